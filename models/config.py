@@ -1,0 +1,120 @@
+"""Reading user input: TOML files and the checks every field goes through.
+
+Every problem is raised as :class:`ConfigError` with a one-line message that
+names the field, what was found and what was expected, so the command line can
+print it as it is and exit with status 2.
+"""
+
+import math
+import tomllib
+from pathlib import Path
+
+
+class ConfigError(ValueError):
+    """Invalid user input; the message names the field and the reason."""
+
+
+def load_toml(path):
+    """Parse a TOML file into a dict.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to read.
+
+    Returns
+    -------
+    dict
+        The parsed document.
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing, unreadable or not valid TOML.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise ConfigError(f"{path}: cannot read ({error.strerror})") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a UTF-8 text file") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigError(f"{path}: malformed TOML: {error}") from None
+
+
+def check_keys(table, allowed, where, required=()):
+    """Reject unknown and missing keys of a TOML table.
+
+    Parameters
+    ----------
+    table : dict
+        The table as parsed.
+    allowed : iterable of str
+        The keys this table may hold.
+    where : str
+        How to name the table in a message, e.g. ``"sensor 2"``.
+    required : iterable of str, optional
+        The keys it must hold.
+
+    Raises
+    ------
+    ConfigError
+        Naming the first unknown key and the allowed ones, or the first
+        missing key.
+    """
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where}: expected a table, got {type(table).__name__}")
+    allowed = list(allowed)
+    for key in table:
+        if key not in allowed:
+            raise ConfigError(
+                f"{where}: unknown key '{key}'; allowed: {', '.join(allowed)}")
+    for key in required:
+        if key not in table:
+            raise ConfigError(f"{where}: missing key '{key}'")
+
+
+def finite_float(value, where):
+    """Return ``value`` as a float, refusing booleans, text, NaN and inf.
+
+    Raises
+    ------
+    ConfigError
+        If ``value`` is not a finite real number.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{where}: expected a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(f"{where}: expected a finite number, got {value}")
+    return value
+
+
+def finite_vector(value, length, where, meaning):
+    """Return ``value`` as a tuple of ``length`` finite floats.
+
+    Parameters
+    ----------
+    value : object
+        What the file holds.
+    length : int
+        The number of entries expected.
+    where : str
+        The field's name for messages.
+    meaning : str
+        What the entries are, e.g. ``"x, y, z in m"``.
+
+    Raises
+    ------
+    ConfigError
+        If ``value`` is not a list of ``length`` finite numbers.
+    """
+    if not isinstance(value, list):
+        raise ConfigError(f"{where}: expected a list of {length} numbers ({meaning}), "
+                          f"got {value!r}")
+    if len(value) != length:
+        raise ConfigError(f"{where}: has {len(value)} entries; expected {length} ({meaning})")
+    return tuple(finite_float(item, f"{where}[{i}]") for i, item in enumerate(value))

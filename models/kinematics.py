@@ -1,0 +1,67 @@
+"""Rotation matrices and skew-symmetric matrices, as CasADi functions.
+
+Each is a :class:`casadi.Function`, so one definition serves symbolic work
+(call it with ``SX`` or ``MX`` and get an expression back) and numbers (call it
+with floats and get a ``DM``; ``numpy.asarray`` turns that into an array).
+"""
+
+import casadi as ca
+
+
+def _yaw_rotation():
+    psi = ca.SX.sym("psi")
+    c, s = ca.cos(psi), ca.sin(psi)
+    matrix = ca.vertcat(ca.horzcat(c, -s, 0), ca.horzcat(s, c, 0), ca.horzcat(0, 0, 1))
+    return ca.Function("rotation_yaw", [psi], [matrix], ["psi"], ["R"])
+
+
+def _yaw_skew():
+    r = ca.SX.sym("r")
+    matrix = ca.vertcat(ca.horzcat(0, -r, 0), ca.horzcat(r, 0, 0), ca.horzcat(0, 0, 0))
+    return ca.Function("yaw_skew", [r], [matrix], ["r"], ["S"])
+
+
+def _skew():
+    l = ca.SX.sym("l", 3)
+    matrix = ca.vertcat(ca.horzcat(0, -l[2], l[1]),
+                        ca.horzcat(l[2], 0, -l[0]),
+                        ca.horzcat(-l[1], l[0], 0))
+    return ca.Function("skew", [l], [matrix], ["l"], ["S"])
+
+
+def _rotation_zyx():
+    theta = ca.SX.sym("Theta", 3)
+    cphi, sphi = ca.cos(theta[0]), ca.sin(theta[0])
+    cth, sth = ca.cos(theta[1]), ca.sin(theta[1])
+    cpsi, spsi = ca.cos(theta[2]), ca.sin(theta[2])
+    matrix = ca.vertcat(
+        ca.horzcat(cpsi * cth, -spsi * cphi + cpsi * sth * sphi, spsi * sphi + cpsi * cphi * sth),
+        ca.horzcat(spsi * cth, cpsi * cphi + sphi * sth * spsi, -cpsi * sphi + sth * spsi * cphi),
+        ca.horzcat(-sth, cth * sphi, cth * cphi))
+    return ca.Function("rotation_zyx", [theta], [matrix], ["Theta"], ["R"])
+
+
+rotation_yaw = _yaw_rotation()
+"""R(psi) of eq. (18a): body-to-NED rotation in 3 DOF, third row (0, 0, 1).
+
+Input ``psi`` is the heading [rad]; the output is 3x3 and orthogonal, eq. (19).
+"""
+
+yaw_skew = _yaw_skew()
+"""S(r) of eq. (21): the skew matrix with dR/dt = R(psi) S(r), eq. (20).
+
+Input ``r`` is the yaw rate [rad/s].
+"""
+
+skew = _skew()
+"""The 3-D cross-product matrix: ``skew(l) @ x == cross(l, x)``.
+
+This is the S(l) that eq. (24a) needs (see ERRATA: not the yaw-only S(r)).
+"""
+
+rotation_zyx = _rotation_zyx()
+"""Body-to-NED rotation R(Theta) for Theta = (phi, theta, psi) [rad], zyx convention.
+
+Used by the accelerometer model to express gravity in the body frame; with
+phi = theta = 0 it reduces to ``rotation_yaw``.
+"""

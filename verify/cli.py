@@ -1,0 +1,136 @@
+"""The ``aff`` command line: parses arguments and hands each command to its module.
+
+Exit status: 0 success, 1 a result that fails its purpose (a singular sensor
+suite), 2 bad input (one line on stderr, no traceback).
+"""
+
+import argparse
+import json
+import sys
+
+from models.config import ConfigError
+from models.disturbances import read_disturbance_csv
+from models.sensor_suites import load_suite, preset_names
+from verify.demo import run_demo
+from verify.files import atomic_path
+from verify.reports import format_example_summary, format_suite_report, suite_report
+from verify.scalar_example import plot_example, run_example, summarize
+
+
+def _print_json(document):
+    print(json.dumps(document, indent=2))
+
+
+def _progress(line):
+    print(line, file=sys.stderr, flush=True)
+
+
+def sensors_check(args):
+    """``aff sensors check SUITE``."""
+    report = suite_report(load_suite(args.suite))
+    if args.json:
+        _print_json(report)
+    else:
+        print(format_suite_report(report))
+    return 1 if report["singular"] else 0
+
+
+def example_scalar(args):
+    """``aff example scalar``."""
+    if args.disturbance:
+        disturbance = read_disturbance_csv(args.disturbance)
+        source = args.disturbance
+    else:
+        disturbance, source = None, "default"
+    _progress("simulating the six controllers of Figure 2 ...")
+    run = run_example(disturbance, source)
+    summary = summarize(run)
+    if args.plot:
+        with atomic_path(args.plot) as temporary:
+            plot_example(run, temporary)
+        summary["plot"] = args.plot
+    if args.json:
+        _print_json(summary)
+    else:
+        print(format_example_summary(summary))
+        if args.plot:
+            print(f"figure: {args.plot}")
+    return 0
+
+
+def demo(args):
+    """``aff demo``."""
+    summary = run_demo(args.out, _progress)
+    if args.json:
+        _print_json(summary)
+    else:
+        for name, report in summary["sensors"].items():
+            state = "SINGULAR" if report["singular"] else (
+                f"usable, condition number {report['condition_number']:.3g}")
+            print(f"sensor suite {name}: {state}")
+        print(format_example_summary(summary["scalar_example"]))
+    print(f"results written to {args.out}/", file=sys.stderr if args.json else sys.stdout)
+    return 0
+
+
+def build_parser():
+    """The argument parser of ``aff`` and all its subcommands."""
+    parser = argparse.ArgumentParser(
+        prog="aff",
+        description="Acceleration feedforward (AFF) design workbench for marine surface "
+                    "vessels in dynamic positioning (Kjerstad & Skjetne, IEEE Access 2016).")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    sub = commands.add_parser("demo", help="run the whole pipeline on the built-in design",
+                              description="Check the preset sensor suites and run the "
+                                          "motivating example; write figures and JSON to OUT.")
+    sub.add_argument("--out", default="aff-out", help="output folder (default: aff-out)")
+    sub.add_argument("--json", action="store_true", help="print the summary as JSON")
+    sub.set_defaults(handler=demo)
+
+    sensors = commands.add_parser("sensors", help="accelerometer suites",
+                                  description="Work with accelerometer suites.")
+    sensor_commands = sensors.add_subparsers(dest="sensors_command", required=True,
+                                             metavar="COMMAND")
+    sub = sensor_commands.add_parser(
+        "check", help="rank, conditioning and noise gains of a suite",
+        description="Assess how well a suite resolves (a_co, alpha, omega_bar), eqs. (27)-(29): "
+                    "rank and singular values of G(l_c), condition number, |eig(G^-1)| (the "
+                    "test of Section III-B), the noise gain of each estimated quantity and the "
+                    "enclosed volume. Exit 0 usable, 1 singular, 2 bad input.")
+    sub.add_argument("suite", metavar="SUITE",
+                     help=f"a preset ({', '.join(preset_names())}) or a suite TOML file")
+    sub.add_argument("--json", action="store_true", help="print the report as JSON")
+    sub.set_defaults(handler=sensors_check)
+
+    examples = commands.add_parser("example", help="examples from the paper",
+                                   description="Examples from the paper.")
+    example_commands = examples.add_subparsers(dest="example_command", required=True,
+                                               metavar="EXAMPLE")
+    sub = example_commands.add_parser(
+        "scalar", help="the motivating example (Section I-A, Figure 2)",
+        description="Run direct AFF (high/low delay), filtered AFF (high/low mu) and PID "
+                    "(low/high integral gain) on the scalar plant x'' + x'^3 = u + d(t), eq. (1), "
+                    "with k = (2, 5), from rest at x = 0.")
+    sub.add_argument("--json", action="store_true", help="print the results as JSON")
+    sub.add_argument("--plot", metavar="FILE", help="write the Figure 2 style plot (PNG) to FILE")
+    sub.add_argument("--disturbance", metavar="FILE.csv",
+                     help="use d(t) from a CSV of t [s], d [N] rows (header optional; "
+                          "linearly interpolated; its time span is simulated) instead of the "
+                          "default profile of increasing severity")
+    sub.set_defaults(handler=example_scalar)
+    return parser
+
+
+def main(argv=None):
+    """Entry point of the ``aff`` console script; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.handler(args)
+    except ConfigError as error:
+        print(f"aff: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,71 @@
+"""Reports of the workbench's runs: the JSON documents and their text renderings."""
+
+from design.sensor_geometry import UNIT_NOTE, assess_suite
+
+
+def suite_report(suite):
+    """The ``aff sensors check`` document for a :class:`models.sensor_suites.SensorSuite`."""
+    assessment = assess_suite(suite.levers)
+    finite = not assessment.singular
+    return {
+        "suite": suite.name,
+        "description": suite.description,
+        "sensors": [{"name": s.name, "position": list(s.position)} for s in suite.sensors],
+        "rank": assessment.rank,
+        "singular": assessment.singular,
+        "reason": assessment.reason,
+        "singular_values": list(assessment.singular_values),
+        "condition_number": assessment.condition_number if finite else None,
+        "max_abs_eig_G_inv": assessment.max_abs_eig_G_inv,
+        "abs_eig_G_inv": list(assessment.eig_abs_G_inv),
+        "noise_gain": assessment.noise_gain,
+        "noise_gain_units": assessment.noise_gain_units,
+        "enclosed_volume": assessment.enclosed_volume,
+        "length_unit": "m",
+        "unit_note": UNIT_NOTE,
+    }
+
+
+def format_suite_report(report):
+    """Render a :func:`suite_report` document for a person."""
+    lines = [f"suite {report['suite']}: {report['description'] or '(no description)'}",
+             f"  sensors: {len(report['sensors'])}"]
+    for sensor in report["sensors"]:
+        x, y, z = sensor["position"]
+        lines.append(f"    {sensor['name']:<20} l = ({x:8.3f}, {y:8.3f}, {z:8.3f}) m")
+    lines.append(f"  rank of G(l_c): {report['rank']} of 12")
+    lines.append(f"  enclosed volume: {report['enclosed_volume']:.4g} m^3")
+    if report["singular"]:
+        lines.append(f"  SINGULAR: {report['reason']}")
+        return "\n".join(lines)
+    sigma = ", ".join(f"{s:.4g}" for s in report["singular_values"])
+    lines.append(f"  singular values: {sigma}")
+    lines.append(f"  condition number: {report['condition_number']:.4g}")
+    if report["max_abs_eig_G_inv"] is not None:
+        verdict = "< 1" if report["max_abs_eig_G_inv"] < 1.0 else ">= 1"
+        lines.append(f"  max |eig(G^-1)|: {report['max_abs_eig_G_inv']:.4g} ({verdict}; "
+                     "the test of Section III-B)")
+    else:
+        lines.append("  max |eig(G^-1)|: n/a (G is not square for N > 4)")
+    lines.append("  noise gain (std of the estimate per unit sensor noise std):")
+    for name, gain in report["noise_gain"].items():
+        lines.append(f"    {name:<8} {gain:10.4g} {report['noise_gain_units'][name]}")
+    lines.append(f"  note: {report['unit_note']}")
+    return "\n".join(lines)
+
+
+def format_example_summary(summary):
+    """Render the ``aff example scalar`` document for a person."""
+    lines = [f"motivating example, eq. (1): k = {summary['gains']}, h = {summary['sample_time']} s, "
+             f"{summary['duration']:g} s on the {summary['disturbance']['source']} disturbance",
+             f"  {'variant':<20} {'RMS x [m]':>11} {'max|x| [m]':>11} {'TV(u) [N/s]':>12} "
+             f"{'excess [N/s]':>13}"]
+    for name, metrics in summary["variants"].items():
+        lines.append(f"  {name:<20} {metrics['rms_x']:11.4g} {metrics['max_abs_x']:11.4g} "
+                     f"{metrics['u_total_variation_per_s']:12.4g} "
+                     f"{metrics['u_excess_variation_per_s']:13.4g}")
+    lines.append("  claims of Section I-A-3:")
+    for claim in summary["conclusions"].values():
+        mark = "holds" if claim["holds"] else "FAILS"
+        lines.append(f"    [{mark}] {claim['statement']}")
+    return "\n".join(lines)

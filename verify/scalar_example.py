@@ -1,0 +1,259 @@
+"""The motivating example of Section I-A, Figure 2: AFF against PID on eq. (1).
+
+Six sampled-data controllers hold x at x_d = 0 under the same disturbance:
+direct AFF (4)+(7) with a short and a long delay, filtered AFF (4)+(13) with a
+high and a low filter gain, and the PID baseline with a low and a high integral
+gain, all with the nominal gains k = (2, 5) of the paper.
+
+How the PID integral gains are chosen (k_i = (ki1, 0); the second entry would
+only add proportional gain): the linearised PID loop has the characteristic
+polynomial s^3 + k2 s^2 + k1 s + ki1. The low gain is the largest for which all
+poles stay real (damping ratio 1: no oscillation at all); the high gain is
+where the least-damped pole pair reaches a damping ratio of 0.1, the point
+where the integral action visibly rings (see
+``design.scalar_laws.pid_integral_gain``).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from design.scalar_controllers import DirectAFF, FilteredAFF, PID, delay_in_samples
+from design.scalar_laws import pid_integral_gain
+from models.disturbances import SEVERITY_DURATION, SEVERITY_EVENTS, increasing_severity
+from models.scalar_plant import scalar_plant
+from verify.metrics import max_abs, rms, total_variation_per_second
+from verify.simulate import simulate
+
+GAINS = (2.0, 5.0)
+"""Nominal gains k = (k1, k2) common to all variants, as in the paper."""
+
+SAMPLE_TIME = 1e-3
+"""Controller sample time h [s]; the plant is integrated by RK4 at the same step."""
+
+DELAYS = {"low": 0.01, "high": 1.0}
+"""Direct-AFF measurement delays delta [s]."""
+
+FILTER_GAINS = {"high": 50.0, "low": 0.5}
+"""Filtered-AFF gains mu [1/s]."""
+
+PID_DAMPING = {"low": 1.0, "high": 0.1}
+"""Least damping ratio of the linearised PID loop that fixes each integral gain."""
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One of the six controllers of Figure 2."""
+
+    name: str        # key in the JSON output
+    label: str       # legend entry
+    law: str         # "direct" | "filtered" | "pid"
+    parameters: dict = field(default_factory=dict)
+
+    def controller(self, dt):
+        """A fresh sampled controller for this variant."""
+        if self.law == "direct":
+            return DirectAFF(GAINS, delay_in_samples(self.parameters["delta"], dt), dt)
+        if self.law == "filtered":
+            return FilteredAFF(GAINS, self.parameters["mu"], dt)
+        return PID(GAINS, self.parameters["ki"], dt)
+
+
+def figure2_variants():
+    """The six variants, in the order the JSON and the legend list them."""
+    ki_low = pid_integral_gain(GAINS, PID_DAMPING["low"])
+    ki_high = pid_integral_gain(GAINS, PID_DAMPING["high"])
+    return (
+        Variant("direct_low_delta", f"direct AFF, δ = {DELAYS['low']} s", "direct",
+                {"delta": DELAYS["low"]}),
+        Variant("direct_high_delta", f"direct AFF, δ = {DELAYS['high']} s", "direct",
+                {"delta": DELAYS["high"]}),
+        Variant("filtered_high_mu", f"filtered AFF, μ = {FILTER_GAINS['high']:g}/s", "filtered",
+                {"mu": FILTER_GAINS["high"]}),
+        Variant("filtered_low_mu", f"filtered AFF, μ = {FILTER_GAINS['low']:g}/s", "filtered",
+                {"mu": FILTER_GAINS["low"]}),
+        Variant("pid_low_ki", f"PID, k_i = {ki_low:.3g}", "pid",
+                {"ki": [ki_low, 0.0], "damping_ratio": PID_DAMPING["low"]}),
+        Variant("pid_high_ki", f"PID, k_i = {ki_high:.3g}", "pid",
+                {"ki": [ki_high, 0.0], "damping_ratio": PID_DAMPING["high"]}),
+    )
+
+
+@dataclass(frozen=True)
+class ExampleRun:
+    """The six trajectories and what they were run on."""
+
+    variants: tuple
+    trajectories: list
+    source: str       # "default" or the CSV path
+    duration: float   # [s]
+
+
+def run_example(disturbance=None, source="default", dt=SAMPLE_TIME):
+    """Simulate the six variants from rest on one disturbance.
+
+    Parameters
+    ----------
+    disturbance : SampledDisturbance, optional
+        A user's d(t); it sets the time span. The default profile
+        :func:`models.disturbances.increasing_severity` over
+        :data:`models.disturbances.SEVERITY_DURATION` when omitted.
+    source : str
+        How to name the disturbance in the report.
+    dt : float
+        Sample time [s].
+    """
+    if disturbance is None:
+        signal, start, duration = increasing_severity, 0.0, SEVERITY_DURATION
+    else:
+        signal = disturbance
+        start, duration = disturbance.times[0], disturbance.times[-1] - disturbance.times[0]
+    variants = figure2_variants()
+    trajectories = simulate(scalar_plant, [v.controller(dt) for v in variants], signal,
+                            [0.0, 0.0], duration, dt, start=start)
+    return ExampleRun(variants, trajectories, source, trajectories[0].t[-1] - start)
+
+
+def variant_metrics(trajectory, duration):
+    """RMS and max |x| [m], and the variation of u per second [N/s].
+
+    ``u_excess_variation_per_s`` subtracts the disturbance's own variation:
+    about 0 for a u that follows the load, positive for one that rings.
+    """
+    x, u, d = trajectory.state[:, 0], trajectory.u[:, 0], trajectory.d[:, 0]
+    variation = float(total_variation_per_second(u, duration))
+    return {"rms_x": float(rms(x)), "max_abs_x": float(max_abs(x)),
+            "u_total_variation_per_s": variation,
+            "u_excess_variation_per_s": variation - float(total_variation_per_second(d, duration))}
+
+
+def figure2_conclusions(variants):
+    """Check the four claims of Section I-A-3 on a run's metrics.
+
+    Parameters
+    ----------
+    variants : dict
+        Name -> metrics, as in :func:`summarize`.
+
+    Returns
+    -------
+    dict
+        Claim name -> {"holds": bool, "statement": str}.
+    """
+    best_pid = min(variants["pid_low_ki"]["rms_x"], variants["pid_high_ki"]["rms_x"])
+    strong = ("direct_low_delta", "filtered_high_mu")
+    weak = ("direct_high_delta", "filtered_low_mu")
+    excess = {name: variants[name]["u_excess_variation_per_s"] for name in variants}
+    claims = {
+        "strong_aff_recovers_nominal": (
+            all(variants[name]["rms_x"] < 0.1 * best_pid for name in strong),
+            "AFF with low delta / high mu has under a tenth of the better PID's RMS error"),
+        "weak_aff_comparable_to_pid": (
+            all(best_pid / 3.0 <= variants[name]["rms_x"] <= 3.0 * best_pid for name in weak),
+            "AFF with high delta / low mu is within a factor 3 of the better PID's RMS error"),
+        "more_integral_action_rejects_better": (
+            variants["pid_high_ki"]["rms_x"] < variants["pid_low_ki"]["rms_x"],
+            "the high-k_i PID has a smaller RMS error than the low-k_i PID"),
+        "more_integral_action_oscillates": (
+            all(excess["pid_high_ki"] > 2.0 * max(excess[name], 0.0)
+                for name in ("pid_low_ki",) + strong),
+            "the high-k_i PID's u varies more than twice as much beyond the load's own "
+            "variation as the low-k_i PID's and the strong AFF variants'"),
+    }
+    return {name: {"holds": bool(holds), "statement": statement}
+            for name, (holds, statement) in claims.items()}
+
+
+def summarize(run):
+    """The JSON report of a run: per-variant metrics and parameters, and the claims."""
+    variants = {}
+    for variant, trajectory in zip(run.variants, run.trajectories):
+        variants[variant.name] = {"law": variant.law, **variant.parameters,
+                                  **variant_metrics(trajectory, run.duration)}
+    d = run.trajectories[0].d[:, 0]
+    return {
+        "variants": variants,
+        "conclusions": figure2_conclusions(variants),
+        "gains": list(GAINS),
+        "sample_time": SAMPLE_TIME,
+        "duration": run.duration,
+        "disturbance": {"source": run.source, "rms": float(rms(d)), "max_abs": float(max_abs(d)),
+                        "total_variation_per_s": float(total_variation_per_second(d, run.duration))},
+    }
+
+
+def _close_up_window(run):
+    """The 20 s around the steepest load change: where the PID's u rings."""
+    trajectory = run.trajectories[0]
+    if run.source == "default":
+        centre = SEVERITY_EVENTS[-2].start + 7.0
+    else:
+        slope = np.abs(np.gradient(trajectory.d[:, 0], trajectory.t))
+        centre = trajectory.t[int(np.argmax(slope))] + 7.0
+    low = max(trajectory.t[0], centre - 10.0)
+    return low, min(trajectory.t[-1], low + 20.0)
+
+
+_LOAD_COLOUR = "lightskyblue"
+_STYLES = {"direct": "-", "filtered": "--", "pid": ":"}
+_COLOURS = {"direct_low_delta": "tab:blue", "direct_high_delta": "tab:purple",
+            "filtered_high_mu": "tab:green", "filtered_low_mu": "tab:olive",
+            "pid_low_ki": "tab:orange", "pid_high_ki": "tab:red"}
+
+
+def plot_example(run, path):
+    """Figure 2 again: x for all six and d on top; close-ups of u below.
+
+    The bottom left shows the two PIDs, the bottom right the four AFF
+    variants, over the same window around the steepest load change.
+
+    Parameters
+    ----------
+    run : ExampleRun
+    path : str or Path
+        Where to write the PNG.
+    """
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib import pyplot
+
+    figure = pyplot.figure(figsize=(11, 7.5), layout="constrained")
+    grid = figure.add_gridspec(2, 2, height_ratios=(1.3, 1))
+    top = figure.add_subplot(grid[0, :])
+    t = run.trajectories[0].t
+    d = run.trajectories[0].d[:, 0]
+    load = top.twinx()
+    load.plot(t, d, color=_LOAD_COLOUR, lw=3, alpha=0.6)
+    load.set_ylabel("disturbance d [N]", color="steelblue")
+    top.set_zorder(load.get_zorder() + 1)
+    top.patch.set_visible(False)
+    for variant, trajectory in zip(run.variants, run.trajectories):
+        top.plot(t, trajectory.state[:, 0], _STYLES[variant.law], color=_COLOURS[variant.name],
+                 label=variant.label, lw=1.4)
+    x_range = 1.1 * max(float(max_abs(tr.state[:, 0])) for tr in run.trajectories)
+    d_range = 1.1 * float(max_abs(d))
+    top.set_ylim(-x_range or -1.0, x_range or 1.0)
+    load.set_ylim(-d_range or -1.0, d_range or 1.0)
+    top.set_ylabel("position x [m]")
+    top.set_xlabel("time [s]")
+    top.set_title("State under each controller (disturbance in light blue, right axis)")
+    top.legend(ncol=3, fontsize=8, loc="upper left")
+    top.grid(alpha=0.3)
+
+    low, high = _close_up_window(run)
+    window = (t[:-1] >= low) & (t[:-1] <= high)
+    for column, laws in ((0, ("pid",)), (1, ("direct", "filtered"))):
+        axes = figure.add_subplot(grid[1, column])
+        axes.plot(t[:-1][window], -d[:-1][window], color=_LOAD_COLOUR, lw=3, alpha=0.6,
+                  label="-d (ideal u)")
+        for variant, trajectory in zip(run.variants, run.trajectories):
+            if variant.law in laws:
+                axes.plot(t[:-1][window], trajectory.u[window, 0], _STYLES[variant.law],
+                          color=_COLOURS[variant.name], label=variant.label, lw=1.2)
+        axes.set_xlabel("time [s]")
+        axes.set_ylabel("control u [N]")
+        axes.set_title("Close-up of u: PID" if column == 0 else "Close-up of u: AFF")
+        axes.legend(fontsize=8)
+        axes.grid(alpha=0.3)
+    figure.savefig(path, dpi=110, format="png")
+    pyplot.close(figure)
