@@ -116,5 +116,5 @@ def finite_vector(value, length, where, meaning):
         raise ConfigError(f"{where}: expected a list of {length} numbers ({meaning}), "
                           f"got {value!r}")
     if len(value) != length:
-        raise ConfigError(f"{where}: has {len(value)} entries; expected {length} ({meaning})")
+        raise ConfigError(f"{where} has {len(value)} entries; expected {length} ({meaning})")
     return tuple(finite_float(item, f"{where}[{i}]") for i, item in enumerate(value))

@@ -1,0 +1,164 @@
+"""The aff command line: exit codes, JSON, bad input, and the README's commands."""
+
+import json
+import os
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from models.disturbances import SEVERITY_DURATION, increasing_severity
+from verify.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def aff(*args, cwd=None):
+    """Run ``aff`` in a fresh interpreter, as a user would."""
+    return subprocess.run([sys.executable, "-m", "verify.cli", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=600,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+
+
+def assert_bad_input(result, *fragments):
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("aff: error: "), result.stderr
+    assert "Traceback" not in result.stderr
+    for fragment in fragments:
+        assert fragment in lines[0]
+
+
+@pytest.mark.parametrize("command", [[], ["demo"], ["sensors"], ["sensors", "check"],
+                                     ["example"], ["example", "scalar"]])
+def test_every_command_explains_itself(command, capsys):
+    with pytest.raises(SystemExit) as done:
+        main([*command, "--help"])
+    assert done.value.code == 0
+    text = capsys.readouterr().out
+    assert "usage: aff" in text
+    if command in (["sensors", "check"], ["example", "scalar"]):
+        assert "--json" in text
+
+
+def test_sensors_check_json_for_a_preset(capsys):
+    assert main(["sensors", "check", "gunnerus", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    for key in ("rank", "singular_values", "condition_number", "max_abs_eig_G_inv",
+                "noise_gain", "singular"):
+        assert key in report
+    assert report["rank"] == 12 and not report["singular"]
+    assert report["max_abs_eig_G_inv"] < 1.0
+    assert len(report["noise_gain"]) == 12
+    sigma = report["singular_values"]
+    assert np.isclose(report["condition_number"], sigma[0] / sigma[-1])
+
+
+def test_sensors_check_text_warns_about_units(capsys):
+    assert main(["sensors", "check", "ads"]) == 0
+    text = capsys.readouterr().out
+    assert "length unit" in text and "noise gain" in text
+
+
+def test_coplanar_suite_exits_1_with_the_reason(tmp_path, capsys):
+    suite = tmp_path / "flat.toml"
+    suite.write_text("".join(f"[[sensor]]\nposition = [{x}, {y}, 0.2]\n"
+                             for x, y in [(3, 0), (0, 1), (-3, 0), (0, -1), (1, 1)]))
+    assert main(["sensors", "check", str(suite), "--json"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["singular"] and "coplanar" in report["reason"]
+    assert report["noise_gain"] is None and report["condition_number"] is None
+
+
+def test_three_sensors_exit_1(tmp_path, capsys):
+    suite = tmp_path / "three.toml"
+    suite.write_text("".join(f"[[sensor]]\nposition = {p}\n" for p in ([1, 0, 0], [0, 1, 0],
+                                                                        [0, 0, 1])))
+    assert main(["sensors", "check", str(suite)]) == 1
+    assert "at least 4" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("text, fragments", [
+    ("[[sensor]\n", ("malformed TOML",)),
+    ('[[sensor]]\nposition = [1.0, 2.0]\n', ("position has 2 entries",)),
+    ('[[sensor]]\nposition = [1.0, nan, 2.0]\n', ("position[1]", "finite")),
+    ('[[sensor]]\nposition = [1, 2, 3]\ncolour = "red"\n', ("unknown key 'colour'", "allowed:")),
+])
+def test_bad_suite_files_exit_2_in_one_line(tmp_path, text, fragments):
+    suite = tmp_path / "bad.toml"
+    suite.write_text(text)
+    assert_bad_input(aff("sensors", "check", suite), *fragments)
+
+
+def test_bad_disturbance_files_exit_2_in_one_line(tmp_path):
+    csv = tmp_path / "d.csv"
+    csv.write_text("t,d\n0,0\n1,nan\n")
+    assert_bad_input(aff("example", "scalar", "--disturbance", csv), "line 3", "finite")
+    csv.write_text("t,d\n0,0\n2,1\n1,0\n")
+    assert_bad_input(aff("example", "scalar", "--disturbance", csv), "increase strictly")
+    assert_bad_input(aff("example", "scalar", "--disturbance", tmp_path / "missing.csv"),
+                     "cannot read")
+    assert_bad_input(aff("sensors", "check", "no-such-preset"), "presets:")
+
+
+@pytest.mark.slow
+def test_example_scalar_on_a_csv_matches_the_default_profile(tmp_path):
+    """The default d(t) written as a CSV gives the same figures (linear interpolation)."""
+    t = np.arange(0.0, SEVERITY_DURATION + 1e-9, 0.002)
+    csv = tmp_path / "d.csv"
+    np.savetxt(csv, np.column_stack([t, increasing_severity(t)]), delimiter=",",
+               header="t,d", comments="")
+    plot = tmp_path / "figure2.png"
+    from_csv = aff("example", "scalar", "--disturbance", csv, "--json", "--plot", plot)
+    default = aff("example", "scalar", "--json")
+    assert from_csv.returncode == 0 and default.returncode == 0, from_csv.stderr
+    ours, reference = json.loads(from_csv.stdout), json.loads(default.stdout)
+    for name, metrics in reference["variants"].items():
+        assert np.isclose(ours["variants"][name]["rms_x"], metrics["rms_x"], rtol=0.02)
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def readme_commands():
+    """The command lines of the README's sh blocks."""
+    text = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```sh\n(.*?)```", text, flags=re.S)
+    return [line.strip() for block in blocks for line in block.splitlines() if line.strip()]
+
+
+def test_ci_runs_the_readme_install_and_test_commands():
+    commands = readme_commands()
+    ci = (ROOT / ".ci" / "run").read_text().splitlines()
+    assert commands[0] in ci and commands[1] in ci
+    assert commands[0].endswith("aff demo") and "pytest" in commands[1]
+
+
+@pytest.mark.slow
+def test_readme_aff_commands_run(tmp_path):
+    """Every ``aff`` example in the README works as printed (run in a scratch folder)."""
+    examples = [shlex.split(line) for line in readme_commands()[2:]]
+    assert examples, "the README shows no aff examples"
+    for words in examples:
+        assert words[0] == ".venv/bin/aff"
+        result = aff(*words[1:], cwd=tmp_path)
+        assert result.returncode == 0, f"{' '.join(words)}: {result.stderr}"
+    assert (tmp_path / "aff-out" / "figure2.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_demo_writes_its_results(tmp_path):
+    result = aff("demo", "--out", tmp_path / "out", "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert set(summary["sensors"]) >= {"gunnerus", "ads"}
+    assert all(claim["holds"] for claim in summary["scalar_example"]["conclusions"].values())
+    for name in summary["files"]:
+        assert (tmp_path / "out" / name).stat().st_size > 0
+    on_disk = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert on_disk == summary
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted(
+        summary["files"] + ["summary.json"])
