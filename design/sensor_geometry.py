@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from models.accelerometers import (QUANTITIES, QUANTITY_UNITS, RANK_TOLERANCE, config_matrix,
-                                   config_rank)
+from models.accelerometers import (QUANTITIES, QUANTITY_UNITS, config_matrix, config_rank,
+                                   estimation_matrix, singularity_reason)
 
 UNIT_NOTE = ("singular values, condition number and eig(G^-1) mix columns of different "
              "units and change with the length unit (quoted for lever arms in m); the noise "
@@ -94,19 +94,12 @@ def assess_suite(levers):
     sigma = np.linalg.svd(matrix, compute_uv=False)
     rank = config_rank(matrix)
     units = {name: _gain_unit(unit) for name, unit in zip(QUANTITIES, QUANTITY_UNITS)}
-    if count < 4:
-        reason = (f"{count} sensor(s) give {3 * count} equations for the 12 unknowns of z; "
-                  "at least 4 non-coplanar sensors are needed")
-    elif rank < 12:
-        reason = (f"G(l_c) has rank {rank} < 12 (smallest singular value below "
-                  f"{RANK_TOLERANCE:g} of the largest): the sensors are coplanar")
-    else:
-        reason = ""
+    reason = singularity_reason(levers)
     singular = bool(reason)
     eig_abs = ()
     gains = None
     if not singular:
-        pseudo_inverse = np.linalg.pinv(matrix)
+        pseudo_inverse = estimation_matrix(levers)
         gains = dict(zip(QUANTITIES, (float(g) for g in noise_gains(pseudo_inverse))))
         if count == 4:
             eig_abs = tuple(sorted((float(v) for v in np.abs(np.linalg.eigvals(pseudo_inverse))),

@@ -88,15 +88,40 @@ def config_matrix(levers):
     if isinstance(levers, (ca.SX, ca.MX)):
         return ca.vertcat(*[sensor_matrix(levers[i, :].T) for i in range(levers.shape[0])])
     levers = np.asarray(levers, dtype=float).reshape(-1, 3)
-    return np.vstack([np.asarray(sensor_matrix(l)) for l in levers])
+    return np.vstack([np.asarray(sensor_matrix(lever)) for lever in levers])
 
 
 def config_rank(matrix):
-    """Numerical rank of G(l_c), with :data:`RANK_TOLERANCE` relative to the largest singular value."""
+    """Numerical rank of G(l_c): singular values above :data:`RANK_TOLERANCE` times the largest."""
     sigma = np.linalg.svd(matrix, compute_uv=False)
     if sigma.size == 0 or sigma[0] == 0.0:
         return 0
     return int(np.sum(sigma > RANK_TOLERANCE * sigma[0]))
+
+
+def singularity_reason(levers):
+    """Why a layout cannot resolve z, or ``""`` if it can.
+
+    Parameters
+    ----------
+    levers : (N, 3) array_like
+        Sensor positions relative to CO in the body frame [m].
+
+    Returns
+    -------
+    str
+        Names the cause: fewer than four sensors, or a rank below 12 (the
+        sensors are coplanar).
+    """
+    levers = np.asarray(levers, dtype=float).reshape(-1, 3)
+    if len(levers) < 4:
+        return (f"{len(levers)} sensor(s) give {3 * len(levers)} equations for the 12 unknowns "
+                "of z; at least 4 non-coplanar sensors are needed")
+    rank = config_rank(config_matrix(levers))
+    if rank < 12:
+        return (f"G(l_c) has rank {rank} < 12 (smallest singular value below {RANK_TOLERANCE:g} "
+                "of the largest): the sensors are coplanar")
+    return ""
 
 
 def estimation_matrix(levers):
@@ -119,15 +144,10 @@ def estimation_matrix(levers):
     GeometryError
         If fewer than four sensors are given or they are coplanar.
     """
-    levers = np.asarray(levers, dtype=float).reshape(-1, 3)
-    if len(levers) < 4:
-        raise GeometryError(f"{len(levers)} sensors cannot resolve the 12 entries of z; "
-                            "at least 4 non-coplanar sensors are needed")
-    matrix = config_matrix(levers)
-    rank = config_rank(matrix)
-    if rank < 12:
-        raise GeometryError(f"G(l_c) has rank {rank} < 12: the sensors are coplanar")
-    return np.linalg.pinv(matrix)
+    reason = singularity_reason(levers)
+    if reason:
+        raise GeometryError(reason)
+    return np.linalg.pinv(config_matrix(levers))
 
 
 def specific_force(count):

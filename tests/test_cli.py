@@ -100,6 +100,8 @@ def test_bad_disturbance_files_exit_2_in_one_line(tmp_path):
     assert_bad_input(aff("example", "scalar", "--disturbance", csv), "line 3", "finite")
     csv.write_text("t,d\n0,0\n2,1\n1,0\n")
     assert_bad_input(aff("example", "scalar", "--disturbance", csv), "increase strictly")
+    csv.write_text("0,0\n0.5,1\n")
+    assert_bad_input(aff("example", "scalar", "--disturbance", csv), "spans 0.5 s")
     assert_bad_input(aff("example", "scalar", "--disturbance", tmp_path / "missing.csv"),
                      "cannot read")
     assert_bad_input(aff("sensors", "check", "no-such-preset"), "presets:")

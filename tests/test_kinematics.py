@@ -59,3 +59,13 @@ def test_functions_accept_sx_mx_and_numbers():
         assert isinstance(rotation_yaw(kind.sym("psi")), kind)
         assert isinstance(skew(kind.sym("l", 3)), kind)
     assert isinstance(yaw_skew(0.5), ca.DM)
+
+
+@given(angles, angles, angles)
+def test_zyx_rotation_is_the_product_of_elementary_rotations(phi, theta, psi):
+    """R(Theta) = R_z(psi) R_y(theta) R_x(phi), each a right-handed rotation."""
+    c, s = np.cos, np.sin
+    r_x = np.array([[1, 0, 0], [0, c(phi), -s(phi)], [0, s(phi), c(phi)]])
+    r_y = np.array([[c(theta), 0, s(theta)], [0, 1, 0], [-s(theta), 0, c(theta)]])
+    r_z = np.array([[c(psi), -s(psi), 0], [s(psi), c(psi), 0], [0, 0, 1]])
+    assert_allclose(np.asarray(rotation_zyx([phi, theta, psi])), r_z @ r_y @ r_x, atol=1e-12)

@@ -70,7 +70,8 @@ def test_direct_aff_recovers_the_disturbance_free_trajectory_as_delay_vanishes()
     for longer, shorter in zip(deviation, deviation[1:3]):
         assert 1.8 < longer / shorter < 2.1
     assert deviation[-1] < 1e-3 * np.max(np.abs(free.state[:, 0]))
-    # (8): V0' <= -q|e|^2 + 2 p_M |e| d_m delta_eff, so |e| <= 2 p_M d_m delta_eff / q * sqrt(p_M/p_m)
+    # (8): V0' <= -q|e|^2 + 2 p_M |e| d_m delta_eff, hence ultimately
+    # |e| <= 2 p_M d_m delta_eff / q * sqrt(p_M / p_m), with q = 1 and delta_eff <= (n + 1) h
     t = np.linspace(0.0, duration, 400001)
     d_m = np.max(np.abs(np.gradient(increasing_severity(t), t)))
     p_min, p_max = np.linalg.eigvalsh(lyapunov_matrix(K))

@@ -13,8 +13,9 @@ from models.disturbances import read_disturbance_csv
 from models.sensor_suites import load_suite, preset_names
 from verify.demo import run_demo
 from verify.files import atomic_path
+from verify.figures import plot_scalar_example, plot_suite
 from verify.reports import format_example_summary, format_suite_report, suite_report
-from verify.scalar_example import plot_example, run_example, summarize
+from verify.scalar_example import run_example, summarize
 
 
 def _print_json(document):
@@ -28,10 +29,16 @@ def _progress(line):
 def sensors_check(args):
     """``aff sensors check SUITE``."""
     report = suite_report(load_suite(args.suite))
+    if args.plot:
+        with atomic_path(args.plot) as temporary:
+            plot_suite(report, temporary)
+        report["plot"] = args.plot
     if args.json:
         _print_json(report)
     else:
         print(format_suite_report(report))
+        if args.plot:
+            print(f"figure: {args.plot}")
     return 1 if report["singular"] else 0
 
 
@@ -42,12 +49,11 @@ def example_scalar(args):
         source = args.disturbance
     else:
         disturbance, source = None, "default"
-    _progress("simulating the six controllers of Figure 2 ...")
-    run = run_example(disturbance, source)
+    run = run_example(disturbance, source, progress=_progress)
     summary = summarize(run)
     if args.plot:
         with atomic_path(args.plot) as temporary:
-            plot_example(run, temporary)
+            plot_scalar_example(run, temporary)
         summary["plot"] = args.plot
     if args.json:
         _print_json(summary)
@@ -101,6 +107,7 @@ def build_parser():
     sub.add_argument("suite", metavar="SUITE",
                      help=f"a preset ({', '.join(preset_names())}) or a suite TOML file")
     sub.add_argument("--json", action="store_true", help="print the report as JSON")
+    sub.add_argument("--plot", metavar="FILE", help="write top and side views (PNG) to FILE")
     sub.set_defaults(handler=sensors_check)
 
     examples = commands.add_parser("example", help="examples from the paper",

@@ -56,14 +56,19 @@ def format_suite_report(report):
 
 def format_example_summary(summary):
     """Render the ``aff example scalar`` document for a person."""
-    lines = [f"motivating example, eq. (1): k = {summary['gains']}, h = {summary['sample_time']} s, "
-             f"{summary['duration']:g} s on the {summary['disturbance']['source']} disturbance",
+    lines = [f"motivating example, eq. (1): k = {summary['gains']}, "
+             f"h = {summary['sample_time']} s, {summary['duration']:g} s on the "
+             f"{summary['disturbance']['source']} disturbance",
              f"  {'variant':<20} {'RMS x [m]':>11} {'max|x| [m]':>11} {'TV(u) [N/s]':>12} "
              f"{'excess [N/s]':>13}"]
     for name, metrics in summary["variants"].items():
         lines.append(f"  {name:<20} {metrics['rms_x']:11.4g} {metrics['max_abs_x']:11.4g} "
                      f"{metrics['u_total_variation_per_s']:12.4g} "
                      f"{metrics['u_excess_variation_per_s']:13.4g}")
+    pid = {name: summary["variants"][name] for name in ("pid_low_ki", "pid_high_ki")}
+    lines.append("  PID integral gains k_i1 set by the least damping of the linearised loop: "
+                 + ", ".join(f"{m['ki'][0]:.3g} (damping {m['damping_ratio']:g})"
+                             for m in pid.values()))
     lines.append("  claims of Section I-A-3:")
     for claim in summary["conclusions"].values():
         mark = "holds" if claim["holds"] else "FAILS"

@@ -16,11 +16,10 @@ where the integral action visibly rings (see
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from design.scalar_controllers import DirectAFF, FilteredAFF, PID, delay_in_samples
 from design.scalar_laws import pid_integral_gain
-from models.disturbances import SEVERITY_DURATION, SEVERITY_EVENTS, increasing_severity
+from models.config import ConfigError
+from models.disturbances import SEVERITY_DURATION, increasing_severity
 from models.scalar_plant import scalar_plant
 from verify.metrics import max_abs, rms, total_variation_per_second
 from verify.simulate import simulate
@@ -39,6 +38,9 @@ FILTER_GAINS = {"high": 50.0, "low": 0.5}
 
 PID_DAMPING = {"low": 1.0, "high": 0.1}
 """Least damping ratio of the linearised PID loop that fixes each integral gain."""
+
+MIN_DURATION = 1.0
+"""Shortest disturbance record the comparison accepts [s]."""
 
 
 @dataclass(frozen=True)
@@ -89,7 +91,7 @@ class ExampleRun:
     duration: float   # [s]
 
 
-def run_example(disturbance=None, source="default", dt=SAMPLE_TIME):
+def run_example(disturbance=None, source="default", dt=SAMPLE_TIME, progress=lambda line: None):
     """Simulate the six variants from rest on one disturbance.
 
     Parameters
@@ -102,12 +104,23 @@ def run_example(disturbance=None, source="default", dt=SAMPLE_TIME):
         How to name the disturbance in the report.
     dt : float
         Sample time [s].
+    progress : callable, optional
+        Told in one line what is being simulated, once the input is checked.
+
+    Raises
+    ------
+    ConfigError
+        If the user's disturbance spans less than :data:`MIN_DURATION`.
     """
     if disturbance is None:
         signal, start, duration = increasing_severity, 0.0, SEVERITY_DURATION
     else:
         signal = disturbance
         start, duration = disturbance.times[0], disturbance.times[-1] - disturbance.times[0]
+        if duration < MIN_DURATION:
+            raise ConfigError(f"{source}: spans {duration:g} s; expected at least "
+                              f"{MIN_DURATION:g} s of disturbance")
+    progress(f"simulating the six controllers of Figure 2 over {duration:g} s ...")
     variants = figure2_variants()
     trajectories = simulate(scalar_plant, [v.controller(dt) for v in variants], signal,
                             [0.0, 0.0], duration, dt, start=start)
@@ -177,83 +190,7 @@ def summarize(run):
         "gains": list(GAINS),
         "sample_time": SAMPLE_TIME,
         "duration": run.duration,
-        "disturbance": {"source": run.source, "rms": float(rms(d)), "max_abs": float(max_abs(d)),
-                        "total_variation_per_s": float(total_variation_per_second(d, run.duration))},
+        "disturbance": {
+            "source": run.source, "rms": float(rms(d)), "max_abs": float(max_abs(d)),
+            "total_variation_per_s": float(total_variation_per_second(d, run.duration))},
     }
-
-
-def _close_up_window(run):
-    """The 20 s around the steepest load change: where the PID's u rings."""
-    trajectory = run.trajectories[0]
-    if run.source == "default":
-        centre = SEVERITY_EVENTS[-2].start + 7.0
-    else:
-        slope = np.abs(np.gradient(trajectory.d[:, 0], trajectory.t))
-        centre = trajectory.t[int(np.argmax(slope))] + 7.0
-    low = max(trajectory.t[0], centre - 10.0)
-    return low, min(trajectory.t[-1], low + 20.0)
-
-
-_LOAD_COLOUR = "lightskyblue"
-_STYLES = {"direct": "-", "filtered": "--", "pid": ":"}
-_COLOURS = {"direct_low_delta": "tab:blue", "direct_high_delta": "tab:purple",
-            "filtered_high_mu": "tab:green", "filtered_low_mu": "tab:olive",
-            "pid_low_ki": "tab:orange", "pid_high_ki": "tab:red"}
-
-
-def plot_example(run, path):
-    """Figure 2 again: x for all six and d on top; close-ups of u below.
-
-    The bottom left shows the two PIDs, the bottom right the four AFF
-    variants, over the same window around the steepest load change.
-
-    Parameters
-    ----------
-    run : ExampleRun
-    path : str or Path
-        Where to write the PNG.
-    """
-    import matplotlib
-    matplotlib.use("Agg")
-    from matplotlib import pyplot
-
-    figure = pyplot.figure(figsize=(11, 7.5), layout="constrained")
-    grid = figure.add_gridspec(2, 2, height_ratios=(1.3, 1))
-    top = figure.add_subplot(grid[0, :])
-    t = run.trajectories[0].t
-    d = run.trajectories[0].d[:, 0]
-    load = top.twinx()
-    load.plot(t, d, color=_LOAD_COLOUR, lw=3, alpha=0.6)
-    load.set_ylabel("disturbance d [N]", color="steelblue")
-    top.set_zorder(load.get_zorder() + 1)
-    top.patch.set_visible(False)
-    for variant, trajectory in zip(run.variants, run.trajectories):
-        top.plot(t, trajectory.state[:, 0], _STYLES[variant.law], color=_COLOURS[variant.name],
-                 label=variant.label, lw=1.4)
-    x_range = 1.1 * max(float(max_abs(tr.state[:, 0])) for tr in run.trajectories)
-    d_range = 1.1 * float(max_abs(d))
-    top.set_ylim(-x_range or -1.0, x_range or 1.0)
-    load.set_ylim(-d_range or -1.0, d_range or 1.0)
-    top.set_ylabel("position x [m]")
-    top.set_xlabel("time [s]")
-    top.set_title("State under each controller (disturbance in light blue, right axis)")
-    top.legend(ncol=3, fontsize=8, loc="upper left")
-    top.grid(alpha=0.3)
-
-    low, high = _close_up_window(run)
-    window = (t[:-1] >= low) & (t[:-1] <= high)
-    for column, laws in ((0, ("pid",)), (1, ("direct", "filtered"))):
-        axes = figure.add_subplot(grid[1, column])
-        axes.plot(t[:-1][window], -d[:-1][window], color=_LOAD_COLOUR, lw=3, alpha=0.6,
-                  label="-d (ideal u)")
-        for variant, trajectory in zip(run.variants, run.trajectories):
-            if variant.law in laws:
-                axes.plot(t[:-1][window], trajectory.u[window, 0], _STYLES[variant.law],
-                          color=_COLOURS[variant.name], label=variant.label, lw=1.2)
-        axes.set_xlabel("time [s]")
-        axes.set_ylabel("control u [N]")
-        axes.set_title("Close-up of u: PID" if column == 0 else "Close-up of u: AFF")
-        axes.legend(fontsize=8)
-        axes.grid(alpha=0.3)
-    figure.savefig(path, dpi=110, format="png")
-    pyplot.close(figure)

@@ -1,0 +1,126 @@
+"""The workbench's figures, drawn with matplotlib's non-interactive Agg backend."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+from matplotlib import pyplot  # noqa: E402
+
+from models.disturbances import SEVERITY_EVENTS  # noqa: E402
+from verify.metrics import max_abs  # noqa: E402
+
+_LOAD_COLOUR = "lightskyblue"
+_STYLES = {"direct": "-", "filtered": "--", "pid": ":"}
+_COLOURS = {"direct_low_delta": "tab:blue", "direct_high_delta": "tab:purple",
+            "filtered_high_mu": "tab:green", "filtered_low_mu": "tab:olive",
+            "pid_low_ki": "tab:orange", "pid_high_ki": "tab:red"}
+
+
+def _close_up_window(run):
+    """The 20 s around the steepest load change: where the PID's u rings."""
+    trajectory = run.trajectories[0]
+    if run.source == "default":
+        centre = SEVERITY_EVENTS[-2].start + 7.0
+    else:
+        slope = np.abs(np.gradient(trajectory.d[:, 0], trajectory.t))
+        centre = trajectory.t[int(np.argmax(slope))] + 7.0
+    low = max(trajectory.t[0], centre - 10.0)
+    return low, min(trajectory.t[-1], low + 20.0)
+
+
+def plot_scalar_example(run, path):
+    """Figure 2 again: x for all six controllers and d on top; close-ups of u below.
+
+    The bottom left shows the two PIDs, the bottom right the four AFF
+    variants, over the same window around the steepest load change.
+
+    Parameters
+    ----------
+    run : verify.scalar_example.ExampleRun
+    path : str or Path
+        Where to write the PNG.
+    """
+    figure = pyplot.figure(figsize=(11, 7.5), layout="constrained")
+    grid = figure.add_gridspec(2, 2, height_ratios=(1.3, 1))
+    top = figure.add_subplot(grid[0, :])
+    t = run.trajectories[0].t
+    d = run.trajectories[0].d[:, 0]
+    load = top.twinx()
+    load.plot(t, d, color=_LOAD_COLOUR, lw=3, alpha=0.6)
+    load.set_ylabel("disturbance d [N]", color="steelblue")
+    top.set_zorder(load.get_zorder() + 1)
+    top.patch.set_visible(False)
+    for variant, trajectory in zip(run.variants, run.trajectories):
+        top.plot(t, trajectory.state[:, 0], _STYLES[variant.law], color=_COLOURS[variant.name],
+                 label=variant.label, lw=1.4)
+    x_range = 1.1 * max(float(max_abs(tr.state[:, 0])) for tr in run.trajectories)
+    d_range = 1.1 * float(max_abs(d))
+    top.set_ylim(-x_range or -1.0, x_range or 1.0)
+    load.set_ylim(-d_range or -1.0, d_range or 1.0)
+    top.set_ylabel("position x [m]")
+    top.set_xlabel("time [s]")
+    top.set_title("State under each controller (disturbance in light blue, right axis)")
+    top.legend(ncol=3, fontsize=8, loc="upper left")
+    top.grid(alpha=0.3)
+
+    low, high = _close_up_window(run)
+    window = (t[:-1] >= low) & (t[:-1] <= high)
+    for column, laws in ((0, ("pid",)), (1, ("direct", "filtered"))):
+        axes = figure.add_subplot(grid[1, column])
+        axes.plot(t[:-1][window], -d[:-1][window], color=_LOAD_COLOUR, lw=3, alpha=0.6,
+                  label="-d (ideal u)")
+        for variant, trajectory in zip(run.variants, run.trajectories):
+            if variant.law in laws:
+                axes.plot(t[:-1][window], trajectory.u[window, 0], _STYLES[variant.law],
+                          color=_COLOURS[variant.name], label=variant.label, lw=1.2)
+        axes.set_xlabel("time [s]")
+        axes.set_ylabel("control u [N]")
+        axes.set_title("Close-up of u: PID" if column == 0 else "Close-up of u: AFF")
+        axes.legend(fontsize=8)
+        axes.grid(alpha=0.3)
+    figure.savefig(path, dpi=110, format="png")
+    pyplot.close(figure)
+
+
+def plot_suite(report, path):
+    """Top and side views of a sensor suite relative to CO.
+
+    Body axes as on board: x forward to the right; the top view has y
+    (starboard) pointing down the page, the side view z (down) pointing down.
+
+    Parameters
+    ----------
+    report : dict
+        A :func:`verify.reports.suite_report` document.
+    path : str or Path
+        Where to write the PNG.
+    """
+    names = [sensor["name"] for sensor in report["sensors"]]
+    levers = np.array([sensor["position"] for sensor in report["sensors"]], dtype=float)
+    figure, axes = pyplot.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
+    for view, (first, second, label) in zip(axes, ((0, 1, "y (starboard) [m]"),
+                                                   (0, 2, "z (down) [m]"))):
+        for i in range(len(levers)):
+            for j in range(i + 1, len(levers)):
+                view.plot(levers[[i, j], first], levers[[i, j], second], color="0.8", lw=0.8,
+                          zorder=1)
+        view.scatter(levers[:, first], levers[:, second], s=45, color="tab:blue", zorder=3)
+        for name, lever in zip(names, levers):
+            view.annotate(name, (lever[first], lever[second]), textcoords="offset points",
+                          xytext=(5, 5), fontsize=8)
+        view.scatter([0.0], [0.0], marker="+", s=120, color="tab:red", zorder=4, label="CO")
+        view.set_xlabel("x (forward) [m]")
+        view.set_ylabel(label)
+        view.invert_yaxis()
+        view.set_aspect("equal", adjustable="datalim")
+        view.grid(alpha=0.3)
+        view.legend(loc="best", fontsize=8)
+    axes[0].set_title("top view")
+    axes[1].set_title("side view (from starboard)")
+    state = ("SINGULAR: " + report["reason"]) if report["singular"] else (
+        f"condition number {report['condition_number']:.3g}, "
+        f"volume {report['enclosed_volume']:.3g} m³")
+    figure.suptitle(f"sensor suite {report['suite']}: {state}", fontsize=10)
+    figure.savefig(path, dpi=110, format="png")
+    pyplot.close(figure)
