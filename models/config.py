@@ -87,7 +87,11 @@ def finite_float(value, where):
     """
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"{where}: expected a number, got {value!r}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:
+        raise ConfigError(f"{where}: expected a finite number, got an integer too large "
+                          "for a float") from None
     if not math.isfinite(value):
         raise ConfigError(f"{where}: expected a finite number, got {value}")
     return value

@@ -67,6 +67,15 @@ def increasing_severity(t, events=SEVERITY_EVENTS):
     return d
 
 
+def describe_profile(events=SEVERITY_EVENTS):
+    """One sentence that states the default profile's episodes, for reports and --help."""
+    parts = [f"at {e.start:g} s the mean load moves by {e.level:+g} N over a {e.ramp:g} s ramp"
+             + (f" and a {e.amplitude:g} N sine at {e.frequency:g} Hz sets in"
+                if e.amplitude else "")
+             for e in events]
+    return "; ".join(parts)
+
+
 class SampledDisturbance:
     """A disturbance given as samples (t_i, d_i), linearly interpolated.
 

@@ -23,6 +23,9 @@ from models.config import ConfigError, check_keys, finite_vector, load_toml
 
 PRESET_DIR = Path(__file__).parent / "suites"
 
+MAX_LEVER_ARM = 1000.0
+"""Largest lever-arm coordinate accepted [m]: well beyond any hull, far below overflow."""
+
 _SUITE_KEYS = ("name", "description", "sensor")
 _SENSOR_KEYS = ("name", "position", "note")
 
@@ -87,6 +90,9 @@ def suite_from_dict(document, source):
         if not isinstance(entry.get("note", ""), str):
             raise ConfigError(f"{where}: note must be a string")
         position = finite_vector(entry["position"], 3, f"{where}: position", "x, y, z in m")
+        if max(abs(c) for c in position) > MAX_LEVER_ARM:
+            raise ConfigError(f"{where}: position {list(position)} lies more than "
+                              f"{MAX_LEVER_ARM:g} m from CO; expected a lever arm on the hull")
         sensors.append(Sensor(name, position))
     for key in ("name", "description"):
         if not isinstance(document.get(key, ""), str):

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import assume, given, settings, strategies as st
 from numpy.testing import assert_allclose
 
 from design.sensor_geometry import assess_suite, enclosed_volume
@@ -61,9 +61,11 @@ def test_coplanar_and_too_few_sensors_are_detected():
     assert not assess_suite(lifted).singular
 
 
-def test_rigid_rotation_keeps_rank_and_volume_not_singular_values():
+@pytest.mark.parametrize("count", [4, 5])
+def test_rigid_rotation_keeps_rank_and_volume_not_singular_values(count):
+    """The tetrahedron (N = 4) and the hull (N = 5) volumes; the omega_bar basis is not invariant."""
     rng = np.random.default_rng(3)
-    levers = rng.uniform(-5.0, 5.0, (5, 3))
+    levers = rng.uniform(-5.0, 5.0, (count, 3))
     rotated = levers @ random_rotation(rng).T
     before, after = assess_suite(levers), assess_suite(rotated)
     assert before.rank == after.rank == 12
@@ -77,8 +79,7 @@ def test_a_co_noise_gain_is_norm_of_barycentric_weights(seed):
     """For N = 4, a_co = sum_i w_i a_i with w the barycentric weights of CO."""
     rng = np.random.default_rng(seed)
     levers = rng.uniform(-5.0, 5.0, (4, 3))
-    if enclosed_volume(levers) < 1.0:
-        return  # nearly flat: the comparison would be ill-conditioned
+    assume(enclosed_volume(levers) > 1.0)  # nearly flat draws are ill-conditioned
     weights = np.linalg.solve(np.vstack([levers.T, np.ones(4)]), [0.0, 0.0, 0.0, 1.0])
     gains = assess_suite(levers).noise_gain
     for axis in "xyz":
@@ -116,6 +117,17 @@ def test_level_vessel_at_rest_reads_minus_g_plus_bias():
     sensors = AccelerometerArray(levers, bias=bias)
     reading = sensors.read(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
     assert_allclose(reading.reshape(4, 3), np.array([0.0, 0.0, -GRAVITY]) + bias)
+
+
+@pytest.mark.parametrize("attitude, expected", [
+    ([np.pi / 2, 0.0, 0.3], [0.0, -GRAVITY, 0.0]),   # rolled 90 deg to starboard
+    ([0.0, np.pi / 2, -1.0], [GRAVITY, 0.0, 0.0]),   # bow pitched up 90 deg
+    ([0.0, 0.0, 2.0], [0.0, 0.0, -GRAVITY]),         # heading does not matter
+])
+def test_gravity_reading_at_rest_in_fixed_attitudes(attitude, expected):
+    sensors = AccelerometerArray(load_suite("ads").levers, bias=np.full((4, 3), 0.01))
+    reading = sensors.read(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), attitude)
+    assert_allclose(reading.reshape(4, 3), np.tile(expected, (4, 1)) + 0.01, atol=1e-12)
 
 
 def test_estimate_separates_z_from_the_common_terms_eq29():

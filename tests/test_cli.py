@@ -102,9 +102,36 @@ def test_bad_disturbance_files_exit_2_in_one_line(tmp_path):
     assert_bad_input(aff("example", "scalar", "--disturbance", csv), "increase strictly")
     csv.write_text("0,0\n0.5,1\n")
     assert_bad_input(aff("example", "scalar", "--disturbance", csv), "spans 0.5 s")
+    csv.write_text("0,0\n1e9,1\n")
+    assert_bad_input(aff("example", "scalar", "--disturbance", csv), "spans 1e+09 s")
+    csv.write_text("0,0\n5,inf\n")
+    assert_bad_input(aff("example", "scalar", "--disturbance", csv), "line 2", "finite")
+    csv.write_text("0,0\n5,1,2\n")
+    assert_bad_input(aff("example", "scalar", "--disturbance", csv), "line 2", "2 columns")
+    csv.write_text("0,0\n5,1e300\n")
+    assert_bad_input(aff("example", "scalar", "--disturbance", csv), "at most 1000 N")
     assert_bad_input(aff("example", "scalar", "--disturbance", tmp_path / "missing.csv"),
                      "cannot read")
     assert_bad_input(aff("sensors", "check", "no-such-preset"), "presets:")
+
+
+def test_unwritable_outputs_are_refused_before_any_work(tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    assert_bad_input(aff("example", "scalar", "--plot", tmp_path), "expected a .png")
+    assert_bad_input(aff("example", "scalar", "--plot", tmp_path / "f.pdf"), "expected a .png")
+    assert_bad_input(aff("sensors", "check", "ads", "--plot", afile / "x.png"),
+                     "not a folder")
+    assert_bad_input(aff("demo", "--out", afile), "not a folder")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+def test_far_away_or_huge_lever_arms_are_refused(tmp_path):
+    suite = tmp_path / "far.toml"
+    suite.write_text("[[sensor]]\nposition = [1e300, 0, 0]\n")
+    assert_bad_input(aff("sensors", "check", suite), "more than 1000 m from CO")
+    suite.write_text("[[sensor]]\nposition = [1" + "0" * 400 + ", 0, 0]\n")
+    assert_bad_input(aff("sensors", "check", suite), "too large for a float")
 
 
 @pytest.mark.slow

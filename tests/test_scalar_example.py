@@ -104,6 +104,12 @@ def test_figure2_claims_can_fail(summary):
     claims = figure2_conclusions(variants)
     assert not claims["strong_aff_recovers_nominal"]["holds"]
     assert not claims["weak_aff_comparable_to_pid"]["holds"]
+    variants = dict(summary["variants"])
+    variants["pid_low_ki"], variants["pid_high_ki"] = (variants["pid_high_ki"],
+                                                       variants["pid_low_ki"])
+    claims = figure2_conclusions(variants)
+    assert not claims["more_integral_action_rejects_better"]["holds"]
+    assert not claims["more_integral_action_oscillates"]["holds"]
 
 
 def test_summary_reports_each_variant_with_its_parameters(summary):

@@ -1,7 +1,8 @@
 """The ``aff`` command line: parses arguments and hands each command to its module.
 
 Exit status: 0 success, 1 a result that fails its purpose (a singular sensor
-suite), 2 bad input (one line on stderr, no traceback).
+suite), 2 bad input or an output that cannot be written
+(one line on stderr, no traceback).
 """
 
 import argparse
@@ -9,17 +10,17 @@ import json
 import sys
 
 from models.config import ConfigError
-from models.disturbances import read_disturbance_csv
+from models.disturbances import SEVERITY_DURATION, describe_profile, read_disturbance_csv
 from models.sensor_suites import load_suite, preset_names
 from verify.demo import run_demo
-from verify.files import atomic_path
+from verify.files import atomic_path, prepare_folder, prepare_output
 from verify.figures import plot_scalar_example, plot_suite
 from verify.reports import format_example_summary, format_suite_report, suite_report
 from verify.scalar_example import run_example, summarize
 
 
 def _print_json(document):
-    print(json.dumps(document, indent=2))
+    print(json.dumps(document, indent=2, allow_nan=False))
 
 
 def _progress(line):
@@ -28,6 +29,8 @@ def _progress(line):
 
 def sensors_check(args):
     """``aff sensors check SUITE``."""
+    if args.plot:
+        prepare_output(args.plot, ".png")
     report = suite_report(load_suite(args.suite))
     if args.plot:
         with atomic_path(args.plot) as temporary:
@@ -49,6 +52,8 @@ def example_scalar(args):
         source = args.disturbance
     else:
         disturbance, source = None, "default"
+    if args.plot:
+        prepare_output(args.plot, ".png")
     run = run_example(disturbance, source, progress=_progress)
     summary = summarize(run)
     if args.plot:
@@ -66,6 +71,7 @@ def example_scalar(args):
 
 def demo(args):
     """``aff demo``."""
+    prepare_folder(args.out)
     summary = run_demo(args.out, _progress)
     if args.json:
         _print_json(summary)
@@ -124,7 +130,8 @@ def build_parser():
     sub.add_argument("--disturbance", metavar="FILE.csv",
                      help="use d(t) from a CSV of t [s], d [N] rows (header optional; "
                           "linearly interpolated; its time span is simulated) instead of the "
-                          "default profile of increasing severity")
+                          f"default profile of increasing severity over {SEVERITY_DURATION:g} s: "
+                          f"{describe_profile()}")
     sub.set_defaults(handler=example_scalar)
     return parser
 
@@ -136,6 +143,9 @@ def main(argv=None):
         return args.handler(args)
     except ConfigError as error:
         print(f"aff: error: {error}", file=sys.stderr)
+        return 2
+    except OSError as error:
+        print(f"aff: error: {error.filename or ''}: {error.strerror or error}", file=sys.stderr)
         return 2
 
 

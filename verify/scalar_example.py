@@ -8,18 +8,22 @@ gain, all with the nominal gains k = (2, 5) of the paper.
 How the PID integral gains are chosen (k_i = (ki1, 0); the second entry would
 only add proportional gain): the linearised PID loop has the characteristic
 polynomial s^3 + k2 s^2 + k1 s + ki1. The low gain is the largest for which all
-poles stay real (damping ratio 1: no oscillation at all); the high gain is
-where the least-damped pole pair reaches a damping ratio of 0.1, the point
-where the integral action visibly rings (see
-``design.scalar_laws.pid_integral_gain``).
+poles stay real (damping ratio 1: no oscillation at all). Past it the poles are
+complex, but on the default load the ringing stays invisible in u down to a
+damping ratio of about 0.2 (u varies no more than under strong AFF); the high
+gain is where the least-damped pair reaches 0.1, the first round value at
+which the integral action's oscillation shows plainly in u, as in Figure 2
+(see ``design.scalar_laws.pid_integral_gain``).
 """
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from design.scalar_controllers import DirectAFF, FilteredAFF, PID, delay_in_samples
 from design.scalar_laws import pid_integral_gain
 from models.config import ConfigError
-from models.disturbances import SEVERITY_DURATION, increasing_severity
+from models.disturbances import SEVERITY_DURATION, describe_profile, increasing_severity
 from models.scalar_plant import scalar_plant
 from verify.metrics import max_abs, rms, total_variation_per_second
 from verify.simulate import simulate
@@ -42,6 +46,12 @@ PID_DAMPING = {"low": 1.0, "high": 0.1}
 MIN_DURATION = 1.0
 """Shortest disturbance record the comparison accepts [s]."""
 
+MAX_DURATION = 1800.0
+"""Longest disturbance record the comparison accepts [s] (about 3 min of computing)."""
+
+MAX_LOAD = 1000.0
+"""Largest |d| accepted [N]: beyond it x' ~ 10 m/s and the cubic damping makes RK4 at h
+stiff, and the comparison says nothing about AFF any more."""
 
 @dataclass(frozen=True)
 class Variant:
@@ -89,6 +99,7 @@ class ExampleRun:
     trajectories: list
     source: str       # "default" or the CSV path
     duration: float   # [s]
+    dt: float         # sample time [s]
 
 
 def run_example(disturbance=None, source="default", dt=SAMPLE_TIME, progress=lambda line: None):
@@ -117,14 +128,17 @@ def run_example(disturbance=None, source="default", dt=SAMPLE_TIME, progress=lam
     else:
         signal = disturbance
         start, duration = disturbance.times[0], disturbance.times[-1] - disturbance.times[0]
-        if duration < MIN_DURATION:
-            raise ConfigError(f"{source}: spans {duration:g} s; expected at least "
-                              f"{MIN_DURATION:g} s of disturbance")
+        if not MIN_DURATION <= duration <= MAX_DURATION:
+            raise ConfigError(f"{source}: spans {duration:g} s; expected {MIN_DURATION:g} s "
+                              f"to {MAX_DURATION:g} s of disturbance")
+        if np.max(np.abs(disturbance.values)) > MAX_LOAD:
+            raise ConfigError(f"{source}: |d| reaches {np.max(np.abs(disturbance.values)):g} N; "
+                              f"expected at most {MAX_LOAD:g} N on the unit mass of eq. (1)")
     progress(f"simulating the six controllers of Figure 2 over {duration:g} s ...")
     variants = figure2_variants()
     trajectories = simulate(scalar_plant, [v.controller(dt) for v in variants], signal,
                             [0.0, 0.0], duration, dt, start=start)
-    return ExampleRun(variants, trajectories, source, trajectories[0].t[-1] - start)
+    return ExampleRun(variants, trajectories, source, trajectories[0].t[-1] - start, dt)
 
 
 def variant_metrics(trajectory, duration):
@@ -188,9 +202,12 @@ def summarize(run):
         "variants": variants,
         "conclusions": figure2_conclusions(variants),
         "gains": list(GAINS),
-        "sample_time": SAMPLE_TIME,
+        "sample_time": run.dt,
         "duration": run.duration,
         "disturbance": {
-            "source": run.source, "rms": float(rms(d)), "max_abs": float(max_abs(d)),
+            "source": run.source,
+            "profile": (describe_profile() if run.source == "default"
+                        else "samples of the CSV, linearly interpolated"),
+            "rms": float(rms(d)), "max_abs": float(max_abs(d)),
             "total_variation_per_s": float(total_variation_per_second(d, run.duration))},
     }
