@@ -63,7 +63,7 @@ def test_coplanar_and_too_few_sensors_are_detected():
 
 @pytest.mark.parametrize("count", [4, 5])
 def test_rigid_rotation_keeps_rank_and_volume_not_singular_values(count):
-    """The tetrahedron (N = 4) and the hull (N = 5) volumes; the omega_bar basis is not invariant."""
+    """Tetrahedron (N = 4) and hull (N = 5) volumes; the omega_bar basis is not invariant."""
     rng = np.random.default_rng(3)
     levers = rng.uniform(-5.0, 5.0, (count, 3))
     rotated = levers @ random_rotation(rng).T

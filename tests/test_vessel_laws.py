@@ -1,0 +1,168 @@
+"""Error dynamics (33)-(35), Propositions 1-2 and the rejection filters, symbolically."""
+
+import casadi as ca
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from design.error_dynamics import error_dynamics
+from design.rejection import (clf_filter_rate, constant_disturbance_model, direct_filter_rate,
+                              injection, ramp_disturbance_model)
+from design.vessel_laws import (backstepping_state, iss_constants, prop1_law, prop2_gains,
+                                prop2_law)
+from models.kinematics import rotation_yaw, yaw_skew
+from models.vessel import hydrodynamic_terms, vessel_dynamics
+from models.vessel_presets import ads
+
+VESSEL = ads()
+MASS = VESSEL.mass
+SYSTEM = error_dynamics(VESSEL)
+RHO = hydrodynamic_terms(VESSEL)
+
+
+def random_point(rng):
+    """A state with r != 0, a moving reference, a control and a load."""
+    return {name: rng.uniform(-1.0, 1.0, 3) * scale for name, scale in
+            (("eta", 5.0), ("nu", 0.3), ("tau", 50.0), ("d", 30.0), ("eta_d", 5.0),
+             ("eta_d_dot", 0.2), ("eta_d_ddot", 0.05))}
+
+
+def test_derived_error_dynamics_equal_eq35():
+    rng = np.random.default_rng(21)
+    for _ in range(25):
+        p = random_point(rng)
+        position_error, velocity_error = (np.asarray(v).ravel() for v in SYSTEM["errors"](
+            p["eta"], p["nu"], p["eta_d"], p["eta_d_dot"]))
+        rates = SYSTEM["rates"](p["eta"], p["nu"], p["tau"], p["d"], p["eta_d"], p["eta_d_dot"],
+                                p["eta_d_ddot"])
+        r, rotation = p["nu"][2], np.asarray(rotation_yaw(p["eta"][2]))
+        skew = np.asarray(yaw_skew(r))
+        v_d = rotation.T @ p["eta_d_dot"]
+        a_d = -skew @ v_d + rotation.T @ p["eta_d_ddot"]                        # (34b)
+        rho = np.asarray(RHO(p["eta"], p["nu"])).ravel()
+        assert abs(r) > 0.0
+        assert_allclose(np.asarray(rates[0]).ravel(), -skew @ position_error + velocity_error,
+                        atol=1e-12)                                              # (35a)
+        assert_allclose(np.asarray(rates[1]).ravel(), p["tau"] + rho + p["d"] - MASS @ a_d,
+                        rtol=1e-10, atol=1e-9)                                   # (35b)
+
+
+def closed_loop_residuals(law, k1, k2, extra_z1_term):
+    """Substitute tau = Gamma - Delta into the derived dynamics; return (40)/(51) residuals."""
+    eta, nu, d, delta = (ca.SX.sym(n, 3) for n in ("eta", "nu", "d", "Delta"))
+    eta_d, eta_d_dot, eta_d_ddot = (ca.SX.sym(n, 3) for n in ("eta_d", "eta_d_dot", "eta_d_ddot"))
+    position_error, velocity_error = SYSTEM["errors"](eta, nu, eta_d, eta_d_dot)
+    a_d = SYSTEM["reference_acceleration"](eta, nu, eta_d_dot, eta_d_ddot)
+    gamma = law(MASS, k1, k2, position_error, velocity_error, nu[2], RHO(eta, nu), a_d)
+    position_rate, momentum_rate = SYSTEM["rates"](eta, nu, gamma - delta, d, eta_d, eta_d_dot,
+                                                   eta_d_ddot)
+    z1, z2 = backstepping_state(k1, position_error, velocity_error)
+    z1_dot = position_rate
+    mass_z2_dot = momentum_rate + ca.DM(MASS) @ ca.DM(k1) @ position_rate
+    eps = d - delta
+    skew = yaw_skew(nu[2])
+    residual_a = z1_dot - (-skew @ z1 - ca.DM(k1) @ z1 + z2)
+    residual_b = mass_z2_dot - (-extra_z1_term * z1 - ca.DM(k2) @ z2 + eps)
+    symbols = [eta, nu, d, delta, eta_d, eta_d_dot, eta_d_ddot]
+    return ca.Function("residuals", symbols, [residual_a, residual_b])
+
+
+def worst(function, rng, trials=25):
+    values = []
+    for _ in range(trials):
+        p = random_point(rng)
+        args = [p["eta"], p["nu"], p["d"], rng.normal(size=3) * 20.0, p["eta_d"],
+                p["eta_d_dot"], p["eta_d_ddot"]]
+        values.extend(float(np.max(np.abs(np.asarray(out)))) for out in function(*args))
+    return max(values)
+
+
+K1 = np.diag([0.3, 0.3, 0.25])
+K2 = np.diag([500.0, 800.0, 2000.0])
+
+
+def test_prop1_gives_eq40():
+    rng = np.random.default_rng(22)
+    assert worst(closed_loop_residuals(prop1_law, K1, K2, 1.0), rng) < 1e-8
+
+
+def test_prop2_gives_the_cascade_eq51():
+    rng = np.random.default_rng(23)
+    k1, k2 = prop2_gains(np.diag([0.2, 0.2, 0.2]), np.diag([500.0, 800.0, 2000.0]), 0.1)
+    assert worst(closed_loop_residuals(prop2_law, k1, k2, 0.0), rng) < 1e-8
+    # and the check can fail: Prop. 1's law does not give the cascade
+    assert worst(closed_loop_residuals(prop1_law, k1, k2, 0.0), rng) > 1e-3
+
+
+def test_prop2_gains():
+    k1, k2 = prop2_gains(np.diag([0.2, 0.3, 0.4]), np.diag([5.0, 6.0, 7.0]), 0.5)
+    assert_allclose(np.diag(k1), [0.7, 0.8, 0.9])
+    assert_allclose(np.diag(k2), [5.5, 6.5, 7.5])
+
+
+def test_filters_give_the_error_dynamics_eq59_eq63():
+    """With a = nu' of the plant under tau = Gamma - Delta: eps = d - Delta (57), and
+    Delta' = mu eps (58) or mu (eps + z_2) (61)."""
+    rng = np.random.default_rng(24)
+    dynamics = vessel_dynamics(VESSEL)
+    k1, k2 = prop2_gains(np.diag([0.2, 0.2, 0.2]), np.diag([500.0, 800.0, 2000.0]), 0.1)
+    for _ in range(10):
+        p = random_point(rng)
+        delta, mu = rng.normal(size=3) * 20.0, 0.7
+        position_error, velocity_error = SYSTEM["errors"](p["eta"], p["nu"], p["eta_d"],
+                                                          p["eta_d_dot"])
+        a_d = SYSTEM["reference_acceleration"](p["eta"], p["nu"], p["eta_d_dot"], p["eta_d_ddot"])
+        rho = RHO(p["eta"], p["nu"])
+        gamma = prop2_law(MASS, k1, k2, position_error, velocity_error, p["nu"][2], rho, a_d)
+        _, acceleration = dynamics(p["eta"], p["nu"], gamma - delta, p["d"])
+        eps = p["d"] - delta
+        assert_allclose(np.asarray(injection(MASS, acceleration, gamma, rho)).ravel(), eps,
+                        atol=1e-9)
+        assert_allclose(np.asarray(direct_filter_rate(mu, MASS, acceleration, gamma, rho)).ravel(),
+                        mu * eps, atol=1e-9)
+        _, z2 = backstepping_state(k1, position_error, velocity_error)
+        assert_allclose(np.asarray(clf_filter_rate(mu, MASS, acceleration, gamma, rho, z2)).ravel(),
+                        mu * (eps + np.asarray(z2).ravel()), atol=1e-9)
+
+
+def test_constant_model_observer_is_the_direct_filter_eq67():
+    model = constant_disturbance_model(0.7)
+    xi, eps = np.array([1.0, -2.0, 3.0]), np.array([0.5, 0.1, -0.4])
+    assert_allclose(np.asarray(model.state_rate(xi, eps)).ravel(), 0.7 * eps)
+    assert_allclose(np.asarray(model.output(xi)).ravel(), xi)
+
+
+def test_ramp_model_observer_tracks_a_ramp_without_lag():
+    """On d = d0 + s t the observer error xi~ obeys (66b) and dies out: Delta -> d exactly."""
+    model = ramp_disturbance_model(2.0)
+    poles = np.linalg.eigvals(model.a_d - model.l_d @ model.c_d)
+    assert_allclose(np.sort_complex(poles)[:2], [-np.sqrt(2) - 1j * np.sqrt(2)] * 2, atol=1e-6)
+    dt, slope = 1e-3, np.array([1.0, -0.5, 0.2])
+    xi_hat = np.zeros(6)
+    for k in range(10000):
+        d = 2.0 + slope * k * dt
+        eps = d - model.c_d @ xi_hat
+        xi_hat = xi_hat + dt * np.asarray(model.state_rate(xi_hat, eps)).ravel()
+    assert_allclose(model.c_d @ xi_hat, 2.0 + slope * 10000 * dt, atol=1e-3)
+
+
+def test_iss_constants_by_hand():
+    """For M = I the constants reduce to closed forms."""
+    k1, k2 = 2.0 * np.eye(3), 3.0 * np.eye(3)
+    constants = iss_constants(np.eye(3), k1, k2, "prop1")
+    assert constants.c1 == constants.c2 == 0.5 and constants.c3 == 1.0
+    # T'T = [[5 I, 2 I], [2 I, I]]: eigenvalues 3 -+ sqrt(8)
+    assert np.isclose(constants.sigma1 ** 2, 3.0 - np.sqrt(8.0))
+    assert np.isclose(constants.k, np.sqrt((3.0 + np.sqrt(8.0)) / (3.0 - np.sqrt(8.0))))
+    assert np.isclose(constants.lam, 2.0)
+    assert np.isclose(constants.gamma, 1.0 / constants.sigma1)
+
+
+def test_iss_constants_of_prop2_use_c1_c2():
+    c1, c2 = np.diag([0.2, 0.2, 0.2]), np.diag([500.0, 800.0, 2000.0])
+    k1, k2 = prop2_gains(c1, c2, 0.1)
+    constants = iss_constants(MASS, k1, k2, "prop2", c1, c2)
+    assert np.isclose(constants.c3, 0.1)
+    assert np.isclose(constants.c2, 0.5 * np.linalg.eigvalsh(MASS)[-1])
+    with pytest.raises(ValueError, match="law"):
+        iss_constants(MASS, k1, k2, "prop3")
