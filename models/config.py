@@ -9,6 +9,8 @@ import math
 import tomllib
 from pathlib import Path
 
+import numpy as np
+
 
 class ConfigError(ValueError):
     """Invalid user input; the message names the field and the reason."""
@@ -122,3 +124,47 @@ def finite_vector(value, length, where, meaning):
     if len(value) != length:
         raise ConfigError(f"{where} has {len(value)} entries; expected {length} ({meaning})")
     return tuple(finite_float(item, f"{where}[{i}]") for i, item in enumerate(value))
+
+
+def positive_float(value, where, unit):
+    """A finite number > 0; ``unit`` names its unit for the message."""
+    number = finite_float(value, where)
+    if number <= 0.0:
+        raise ConfigError(f"{where}: expected a value > 0 {unit}, got {number:g}")
+    return number
+
+
+def matrix3(value, where):
+    """A 3x3 matrix from a list of 3 numbers (its diagonal) or a list of 3 rows.
+
+    Raises
+    ------
+    ConfigError
+        If the shape is wrong or an entry is not a finite number.
+    """
+    if isinstance(value, list) and value and all(isinstance(row, list) for row in value):
+        if len(value) != 3:
+            raise ConfigError(f"{where} has {len(value)} rows; expected 3 (a 3x3 matrix)")
+        rows = [finite_vector(row, 3, f"{where}[{i}]", "a row of a 3x3 matrix")
+                for i, row in enumerate(value)]
+        return np.array(rows)
+    return np.diag(finite_vector(value, 3, where, "the diagonal of a 3x3 matrix, or 3 rows"))
+
+
+def symmetric_positive_definite(value, where):
+    """A 3x3 symmetric positive definite matrix (see :func:`matrix3` for the forms).
+
+    Raises
+    ------
+    ConfigError
+        If the matrix is not symmetric (to 1e-9 relative) or not positive definite.
+    """
+    matrix = matrix3(value, where)
+    scale = max(np.abs(matrix).max(), np.finfo(float).tiny)
+    if np.abs(matrix - matrix.T).max() > 1e-9 * scale:
+        raise ConfigError(f"{where}: expected a symmetric matrix, got {matrix.tolist()}")
+    smallest = np.linalg.eigvalsh(matrix)[0]
+    if smallest <= 0.0:
+        raise ConfigError(f"{where}: expected a positive definite matrix; its smallest "
+                          f"eigenvalue is {smallest:g}")
+    return matrix

@@ -65,3 +65,17 @@ rotation_zyx = _rotation_zyx()
 Used by the accelerometer model to express gravity in the body frame; with
 phi = theta = 0 it reduces to ``rotation_yaw``.
 """
+
+
+def wrap_angle(angle):
+    """The smallest signed angle equal to ``angle`` modulo 2 pi, in (-pi, pi] [rad].
+
+    Works on CasADi expressions (and numbers, returning a DM); used for heading
+    errors, so that 359 deg and 1 deg are 2 deg apart.
+    """
+    return ca.atan2(ca.sin(angle), ca.cos(angle))
+
+
+def wrap_heading(eta):
+    """``eta`` = (x, y, psi) with psi wrapped by :func:`wrap_angle`."""
+    return ca.vertcat(eta[0], eta[1], wrap_angle(eta[2]))

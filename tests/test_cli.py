@@ -191,3 +191,24 @@ def test_demo_writes_its_results(tmp_path):
     assert on_disk == summary
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted(
         summary["files"] + ["summary.json"])
+
+
+def test_design_json_holds_the_derived_gains_and_constants(capsys):
+    assert main(["design", "ads-aff", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    for key in ("law", "M", "K1", "K2", "C1", "C2", "kappa1", "mu", "analytic", "poles_r0"):
+        assert key in report
+    assert set(report["analytic"]) >= {"k", "lambda", "gamma"}
+    assert np.allclose(np.array(report["K1"]), np.array(report["C1"]) + 0.1 * np.eye(3))
+    assert max(p["re"] for p in report["poles_r0"]) < 0.0
+    assert main(["design", "ads-npid"]) == 0
+    assert "Kp" in capsys.readouterr().out
+
+
+def test_bad_design_exits_2(tmp_path):
+    design = tmp_path / "bad.toml"
+    design.write_text('[vessel]\npreset = "ads"\n[law]\nkind = "prop1"\nK1 = [1, 1, 1]\n'
+                      'K2 = [[1, 2, 0], [0, 1, 0], [0, 0, 1]]\n[rejection]\nkind = "direct"\n'
+                      'mu = 1.0\n')
+    assert_bad_input(aff("design", design), "K2: expected a symmetric matrix")
+    assert_bad_input(aff("design", "no-such-design"), "designs: ads-aff, ads-npid")

@@ -9,13 +9,15 @@ import argparse
 import json
 import sys
 
+from design.design_file import design_names, load_design
 from models.config import ConfigError
 from models.disturbances import SEVERITY_DURATION, describe_profile, read_disturbance_csv
 from models.sensor_suites import load_suite, preset_names
 from verify.demo import run_demo
 from verify.files import atomic_path, prepare_folder, prepare_output
 from verify.figures import plot_scalar_example, plot_suite
-from verify.reports import format_example_summary, format_suite_report, suite_report
+from verify.reports import (design_report, format_design_report, format_example_summary,
+                            format_suite_report, suite_report)
 from verify.scalar_example import run_example, summarize
 
 
@@ -69,6 +71,16 @@ def example_scalar(args):
     return 0
 
 
+def design(args):
+    """``aff design DESIGN``."""
+    report = design_report(load_design(args.design))
+    if args.json:
+        _print_json(report)
+    else:
+        print(format_design_report(report))
+    return 0
+
+
 def demo(args):
     """``aff demo``."""
     prepare_folder(args.out)
@@ -99,6 +111,17 @@ def build_parser():
     sub.add_argument("--out", default="aff-out", help="output folder (default: aff-out)")
     sub.add_argument("--json", action="store_true", help="print the summary as JSON")
     sub.set_defaults(handler=demo)
+
+    sub = commands.add_parser(
+        "design", help="derived gains, ISS constants and poles of a design",
+        description="Validate a design and print its derived gains (K1, K2 of Propositions "
+                    "1-2, or the nPID gains of the tuning rule), the analytic ISS constants "
+                    "k, lambda, gamma of eqs. (38), (47)-(48), and the closed-loop poles at "
+                    "r = 0.")
+    sub.add_argument("design", metavar="DESIGN",
+                     help=f"a shipped design ({', '.join(design_names())}) or a design TOML file")
+    sub.add_argument("--json", action="store_true", help="print the report as JSON")
+    sub.set_defaults(handler=design)
 
     sensors = commands.add_parser("sensors", help="accelerometer suites",
                                   description="Work with accelerometer suites.")

@@ -1,6 +1,10 @@
 """Reports of the workbench's runs: the JSON documents and their text renderings."""
 
+import numpy as np
+
+from design.closed_loop import closed_loop_poles
 from design.sensor_geometry import UNIT_NOTE, assess_suite
+from design.vessel_laws import iss_constants
 
 
 def suite_report(suite):
@@ -73,4 +77,68 @@ def format_example_summary(summary):
     for claim in summary["conclusions"].values():
         mark = "holds" if claim["holds"] else "FAILS"
         lines.append(f"    [{mark}] {claim['statement']}")
+    return "\n".join(lines)
+
+
+def _matrix(value):
+    return None if value is None else np.asarray(value, dtype=float).tolist()
+
+
+def design_report(design):
+    """The ``aff design`` document: derived gains, analytic ISS constants, poles at r = 0."""
+    poles = closed_loop_poles(design)
+    report = {
+        "name": design.name, "description": design.description, "digest": design.digest,
+        "law": design.law, "vessel": design.vessel.name, "vessel_source": design.vessel.source,
+        "M": _matrix(design.vessel.mass), "D": _matrix(design.vessel.linear_damping),
+        "K1": _matrix(design.k1), "K2": _matrix(design.k2),
+        "rejection": design.rejection, "mu": design.mu, "r_max": design.r_max,
+        "poles_r0": [{"re": float(p.real), "im": float(p.imag)} for p in poles],
+        "slowest_pole_r0": float(poles[0].real),
+    }
+    if design.law == "prop2":
+        report.update(C1=_matrix(design.c1), C2=_matrix(design.c2), kappa1=design.kappa1)
+    if design.law == "npid":
+        gains = design.npid
+        report.update(Kp=_matrix(gains.kp), Kd=_matrix(gains.kd), Ki=_matrix(gains.ki),
+                      observer={"K1": _matrix(gains.k1), "K3": _matrix(gains.k3),
+                                "K4": _matrix(gains.k4)},
+                      tuning=design.npid_tuning, analytic=None)
+    else:
+        constants = iss_constants(design.vessel.mass, design.k1, design.k2, design.law,
+                                  design.c1, design.c2)
+        report["analytic"] = {"k": constants.k, "lambda": constants.lam,
+                              "gamma": constants.gamma, "c1": constants.c1,
+                              "c2": constants.c2, "c3": constants.c3,
+                              "sigma1": constants.sigma1, "sigma2": constants.sigma2}
+    return report
+
+
+def _format_matrix(name, matrix):
+    rows = np.asarray(matrix)
+    if np.count_nonzero(rows - np.diag(np.diag(rows))) == 0:
+        return f"  {name} = diag({', '.join(f'{v:.4g}' for v in np.diag(rows))})"
+    return f"  {name} = [" + "; ".join(", ".join(f"{v:.4g}" for v in row) for row in rows) + "]"
+
+
+def format_design_report(report):
+    """Render a :func:`design_report` document for a person."""
+    lines = [f"design {report['name']}: {report['description'] or '(no description)'}",
+             f"  law {report['law']} on vessel {report['vessel']} ({report['vessel_source']})",
+             _format_matrix("M", report["M"])]
+    for key in ("C1", "C2", "K1", "K2", "Kp", "Kd", "Ki"):
+        if report.get(key) is not None:
+            lines.append(_format_matrix(key, report[key]))
+    if report.get("kappa1") is not None:
+        lines.append(f"  kappa1 = {report['kappa1']:g} 1/s")
+    if report["rejection"]:
+        lines.append(f"  rejection: {report['rejection']} filter, mu = {report['mu']:g} 1/s")
+    if report["analytic"]:
+        a = report["analytic"]
+        lines.append(f"  analytic ISS constants (38): k = {a['k']:.4g}, lambda = {a['lambda']:.4g}"
+                     f" 1/s, gamma = {a['gamma']:.4g} (|x~| per unit |eps|)")
+    poles = ", ".join(f"{p['re']:.3g}" + (f"{p['im']:+.3g}j" if abs(p["im"]) > 1e-12 else "")
+                      for p in report["poles_r0"])
+    lines.append(f"  closed-loop poles at r = 0 [1/s]: {poles}")
+    lines.append(f"  digest: {report['digest']}")
     return "\n".join(lines)

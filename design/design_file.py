@@ -1,0 +1,193 @@
+"""A controller design: vessel, nominal law, disturbance rejection and envelope, from TOML.
+
+A design file reads::
+
+    name = "my-design"                # optional
+    description = "..."               # optional
+
+    [vessel]
+    preset = "ads"                    # or M = [[...]], D = [[...]] (+ optional M_A, D_quadratic)
+
+    [law]
+    kind = "prop2"                    # "prop1" | "prop2" | "npid"
+    C1 = [0.2, 0.2, 0.2]              # prop2: K1 = C1 + kappa1 I, K2 = C2 + I / (4 kappa1)
+    C2 = [500.0, 800.0, 2000.0]
+    kappa1 = 0.1
+    # prop1: K1 = [...], K2 = [...]
+    # npid: bandwidth, damping_ratio, observer_bandwidth (the tuning rule of design.npid)
+
+    [rejection]                       # not for npid
+    kind = "direct"                   # "direct" (58) | "clf" (61) | "model" (65)
+    mu = 1.0                          # [1/s]
+
+    [envelope]
+    r_max = 0.05                      # yaw-rate bound [rad/s]
+
+A gain written as a list of three numbers is a diagonal matrix; a list of three
+rows is a full matrix. Shipped designs live in ``design/designs/``.
+"""
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from design.npid import tuned_gains
+from design.vessel_laws import prop2_gains
+from models.config import (ConfigError, check_keys, finite_vector, load_toml, matrix3,
+                           positive_float, symmetric_positive_definite)
+from models.vessel import Vessel
+from models.vessel_presets import PRESETS
+
+DESIGN_DIR = Path(__file__).parent / "designs"
+
+LAWS = ("prop1", "prop2", "npid")
+REJECTIONS = ("direct", "clf", "model")
+_LAW_KEYS = {"prop1": ("kind", "K1", "K2"), "prop2": ("kind", "C1", "C2", "kappa1"),
+             "npid": ("kind", "bandwidth", "damping_ratio", "observer_bandwidth")}
+
+
+@dataclass(frozen=True)
+class Design:
+    """A validated design. Gains are (3, 3) ndarrays; absent entries are None."""
+
+    name: str
+    description: str
+    vessel: Vessel
+    law: str                 # "prop1" | "prop2" | "npid"
+    k1: np.ndarray = None    # K_1 [1/s] (prop1, prop2)
+    k2: np.ndarray = None    # K_2 (prop1, prop2)
+    c1: np.ndarray = None    # C_1 (prop2)
+    c2: np.ndarray = None    # C_2 (prop2)
+    kappa1: float = None     # kappa_1 [1/s] (prop2)
+    npid: object = None      # design.npid.NpidGains (npid)
+    npid_tuning: dict = field(default_factory=dict)
+    rejection: str = None    # "direct" | "clf" | "model" (prop1, prop2)
+    mu: float = None         # filter gain [1/s]
+    r_max: float = 0.0       # yaw-rate envelope [rad/s]
+    document: dict = field(default_factory=dict)  # the parsed file, for hashing
+
+    @property
+    def digest(self):
+        """SHA-256 of the design document in canonical JSON: names this exact design."""
+        text = json.dumps(self.document, sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+def design_names():
+    """Names of the shipped designs."""
+    return sorted(path.stem for path in DESIGN_DIR.glob("*.toml"))
+
+
+def _vessel(table, where):
+    check_keys(table, ("preset", "M", "D", "M_A", "D_quadratic", "length"), where)
+    if "preset" in table:
+        if set(table) != {"preset"}:
+            raise ConfigError(f"{where}: give either preset or matrices, not both")
+        preset = table["preset"]
+        if preset not in PRESETS:
+            raise ConfigError(f"{where}: unknown preset {preset!r}; presets: "
+                              f"{', '.join(sorted(PRESETS))}")
+        return PRESETS[preset]()
+    for key in ("M", "D"):
+        if key not in table:
+            raise ConfigError(f"{where}: missing key '{key}' (or give a preset)")
+    mass = symmetric_positive_definite(table["M"], f"{where}: M")
+    damping = matrix3(table["D"], f"{where}: D")
+    if np.linalg.eigvalsh(0.5 * (damping + damping.T))[0] <= 0.0:
+        raise ConfigError(f"{where}: D: expected a dissipative damping (D + D^T > 0)")
+    added = (symmetric_positive_definite(table["M_A"], f"{where}: M_A") if "M_A" in table
+             else np.zeros((3, 3)))
+    if np.linalg.eigvalsh(mass - added)[0] <= 0.0:
+        raise ConfigError(f"{where}: M_A: expected M - M_A (the rigid body) positive definite")
+    quadratic = (finite_vector(table["D_quadratic"], 3, f"{where}: D_quadratic", "d_u, d_v, d_r")
+                 if "D_quadratic" in table else (0.0, 0.0, 0.0))
+    if min(quadratic) < 0.0:
+        raise ConfigError(f"{where}: D_quadratic: expected entries >= 0, got {list(quadratic)}")
+    length = positive_float(table.get("length", 1.0), f"{where}: length", "m")
+    return Vessel("custom", mass - added, added, damping, quadratic, (), length,
+                  "user matrices")
+
+
+def design_from_dict(document, source):
+    """Validate a parsed design document.
+
+    Raises
+    ------
+    ConfigError
+        For unknown laws, rejections or keys, gains that are not symmetric
+        positive definite, mu <= 0, or a missing table.
+    """
+    check_keys(document, ("name", "description", "vessel", "law", "rejection", "envelope"),
+               source, required=("vessel", "law"))
+    vessel = _vessel(document["vessel"], f"{source}: [vessel]")
+    law_table = document["law"]
+    check_keys(law_table, ("kind",) + tuple(k for keys in _LAW_KEYS.values() for k in keys),
+               f"{source}: [law]", required=("kind",))
+    law = law_table["kind"]
+    if law not in LAWS:
+        raise ConfigError(f"{source}: [law] kind: unknown law {law!r}; allowed: {', '.join(LAWS)}")
+    where = f"{source}: [law] ({law})"
+    check_keys(law_table, _LAW_KEYS[law], where, required=_LAW_KEYS[law])
+    fields = {"name": document.get("name", Path(source).stem), "law": law,
+              "description": document.get("description", ""), "vessel": vessel,
+              "document": document}
+    if law == "prop1":
+        fields["k1"] = symmetric_positive_definite(law_table["K1"], f"{where}: K1")
+        fields["k2"] = symmetric_positive_definite(law_table["K2"], f"{where}: K2")
+    elif law == "prop2":
+        fields["c1"] = symmetric_positive_definite(law_table["C1"], f"{where}: C1")
+        fields["c2"] = symmetric_positive_definite(law_table["C2"], f"{where}: C2")
+        fields["kappa1"] = positive_float(law_table["kappa1"], f"{where}: kappa1", "1/s")
+        fields["k1"], fields["k2"] = prop2_gains(fields["c1"], fields["c2"], fields["kappa1"])
+    else:
+        tuning = {key: positive_float(law_table[key], f"{where}: {key}",
+                                      "" if key == "damping_ratio" else "rad/s")
+                  for key in _LAW_KEYS["npid"][1:]}
+        try:
+            fields["npid"] = tuned_gains(vessel.mass, vessel.linear_damping, **tuning)
+        except ValueError as error:
+            raise ConfigError(f"{where}: {error}") from None
+        fields["npid_tuning"] = tuning
+    if law == "npid":
+        if "rejection" in document:
+            raise ConfigError(f"{source}: [rejection]: the npid law has no AFF rejection filter")
+    else:
+        if "rejection" not in document:
+            raise ConfigError(f"{source}: missing table [rejection] (kind, mu)")
+        table = document["rejection"]
+        check_keys(table, ("kind", "mu"), f"{source}: [rejection]", required=("kind", "mu"))
+        if table["kind"] not in REJECTIONS:
+            raise ConfigError(f"{source}: [rejection] kind: unknown filter {table['kind']!r}; "
+                              f"allowed: {', '.join(REJECTIONS)}")
+        fields["rejection"] = table["kind"]
+        fields["mu"] = positive_float(table["mu"], f"{source}: [rejection] mu", "1/s")
+    envelope = document.get("envelope", {})
+    check_keys(envelope, ("r_max",), f"{source}: [envelope]")
+    if "r_max" in envelope:
+        fields["r_max"] = positive_float(envelope["r_max"], f"{source}: [envelope] r_max",
+                                         "rad/s")
+    for key in ("name", "description"):
+        if not isinstance(fields[key], str):
+            raise ConfigError(f"{source}: {key} must be a string")
+    return Design(**fields)
+
+
+def load_design(spec):
+    """Load a shipped design by name or a design TOML file.
+
+    Raises
+    ------
+    ConfigError
+        If ``spec`` is neither, or the file is not a valid design.
+    """
+    spec = str(spec)
+    if spec in design_names():
+        return design_from_dict(load_toml(DESIGN_DIR / f"{spec}.toml"), spec)
+    path = Path(spec)
+    if not path.exists():
+        raise ConfigError(f"design '{spec}': no such file, and not a shipped design "
+                          f"(designs: {', '.join(design_names())})")
+    return design_from_dict(load_toml(path), str(path))

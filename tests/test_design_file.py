@@ -1,0 +1,130 @@
+"""Design files, the shipped designs, and the closed-loop matrices they imply."""
+
+import casadi as ca
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from design.closed_loop import closed_loop_matrix, closed_loop_poles
+from design.design_file import design_names, load_design
+from design.rejection import clf_filter_rate, direct_filter_rate
+from design.vessel_laws import backstepping_state, prop1_law, prop2_law
+from models.config import ConfigError
+from models.vessel import hydrodynamic_terms, vessel_dynamics
+
+AFF = """
+[vessel]
+preset = "ads"
+[law]
+kind = "prop2"
+C1 = [0.2, 0.2, 0.2]
+C2 = [500.0, 800.0, 2000.0]
+kappa1 = 0.1
+[rejection]
+kind = "direct"
+mu = 1.0
+[envelope]
+r_max = 0.05
+"""
+
+
+def write(tmp_path, text):
+    path = tmp_path / "design.toml"
+    path.write_text(text)
+    return path
+
+
+def test_shipped_designs_load():
+    assert {"ads-aff", "ads-npid"} <= set(design_names())
+    aff, npid = load_design("ads-aff"), load_design("ads-npid")
+    assert aff.law == "prop2" and aff.rejection == "direct" and aff.mu == 1.0
+    assert_allclose(aff.k1, 0.3 * np.eye(3))
+    assert_allclose(aff.k2, np.diag([502.5, 802.5, 2002.5]))
+    assert npid.law == "npid" and npid.npid.kp[0, 0] > 0.0
+
+
+def test_a_file_equals_the_shipped_design(tmp_path):
+    assert load_design(write(tmp_path, AFF)).digest != ""
+    assert_allclose(load_design(write(tmp_path, AFF)).k2, load_design("ads-aff").k2)
+
+
+@pytest.mark.parametrize("change, fragment", [
+    (("kind = \"prop2\"", "kind = \"prop3\""), "unknown law 'prop3'; allowed: prop1, prop2, npid"),
+    (("C1 = [0.2, 0.2, 0.2]", "C1 = [[0.2, 0.1, 0], [0, 0.2, 0], [0, 0, 0.2]]"),
+     "C1: expected a symmetric matrix"),
+    (("C2 = [500.0, 800.0, 2000.0]", "C2 = [500.0, -800.0, 2000.0]"),
+     "C2: expected a positive definite matrix"),
+    (("mu = 1.0", "mu = 0.0"), "mu: expected a value > 0"),
+    (("mu = 1.0", "mu = -2.0"), "mu: expected a value > 0"),
+    (("kappa1 = 0.1", "kappa1 = 0.1\nK1 = [1, 1, 1]"), "unknown key 'K1'; allowed: kind, C1"),
+    (("r_max = 0.05", "r_max = 0.05\nv_max = 1.0"), "unknown key 'v_max'; allowed: r_max"),
+    (("kind = \"direct\"", "kind = \"kalman\""), "unknown filter 'kalman'"),
+    (("preset = \"ads\"", "preset = \"titanic\""), "unknown preset 'titanic'"),
+    (("C2 = [500.0, 800.0, 2000.0]", "C2 = [500.0, 800.0]"), "C2 has 2 entries; expected 3"),
+    (("mu = 1.0", "mu = nan"), "mu: expected a finite number"),
+])
+def test_invalid_designs_are_refused(tmp_path, change, fragment):
+    with pytest.raises(ConfigError) as error:
+        load_design(write(tmp_path, AFF.replace(*change)))
+    assert fragment in str(error.value)
+
+
+def test_user_matrices_make_a_vessel(tmp_path):
+    matrices = "M = [3000.0, 5000.0, 12000.0]\nD = [100.0, 300.0, 2000.0]"
+    text = AFF.replace('preset = "ads"', matrices)
+    design = load_design(write(tmp_path, text))
+    assert_allclose(design.vessel.mass, np.diag([3000.0, 5000.0, 12000.0]))
+    bad = AFF.replace('preset = "ads"', "M = [3000.0, 5000.0, 12000.0]")
+    with pytest.raises(ConfigError, match="missing key 'D'"):
+        load_design(write(tmp_path, bad))
+
+
+def linearised_loop(design):
+    """Jacobian at rest of the full nonlinear loop (eta, nu, Delta), built from the models.
+
+    Independent of ``closed_loop_matrix``: it uses the vessel model, the law
+    and the filter as implemented, in the original coordinates.
+    """
+    vessel = design.vessel
+    eta, nu, delta = ca.SX.sym("eta", 3), ca.SX.sym("nu", 3), ca.SX.sym("Delta", 3)
+    rho = hydrodynamic_terms(vessel)(eta, nu)
+    rotation_t = ca.vertcat(ca.horzcat(ca.cos(eta[2]), ca.sin(eta[2]), 0),
+                            ca.horzcat(-ca.sin(eta[2]), ca.cos(eta[2]), 0),
+                            ca.horzcat(0, 0, 1))
+    position_error, velocity_error = rotation_t @ eta, nu   # eta_d = 0
+    law = prop1_law if design.law == "prop1" else prop2_law
+    gamma = law(vessel.mass, design.k1, design.k2, position_error, velocity_error, nu[2], rho,
+                ca.DM.zeros(3))
+    eta_dot, nu_dot = vessel_dynamics(vessel)(eta, nu, gamma - delta, ca.DM.zeros(3))
+    if design.rejection == "direct":
+        delta_dot = direct_filter_rate(design.mu, vessel.mass, nu_dot, gamma, rho)
+    else:
+        _, z2 = backstepping_state(design.k1, position_error, velocity_error)
+        delta_dot = clf_filter_rate(design.mu, vessel.mass, nu_dot, gamma, rho, z2)
+    state = ca.vertcat(eta, nu, delta)
+    jacobian = ca.Function("J", [state], [ca.jacobian(ca.vertcat(eta_dot, nu_dot, delta_dot),
+                                                      state)])
+    return np.asarray(jacobian(np.zeros(9)))
+
+
+@pytest.mark.parametrize("law, rejection", [("prop2", "direct"), ("prop2", "clf"),
+                                            ("prop1", "direct"), ("prop1", "clf")])
+def test_closed_loop_matrix_has_the_poles_of_the_linearised_loop(tmp_path, law, rejection):
+    text = AFF.replace('kind = "direct"', f'kind = "{rejection}"')
+    if law == "prop1":
+        text = text.replace('kind = "prop2"\nC1 = [0.2, 0.2, 0.2]\nC2 = [500.0, 800.0, 2000.0]\n'
+                            'kappa1 = 0.1', 'kind = "prop1"\nK1 = [0.3, 0.3, 0.25]\n'
+                            'K2 = [400.0, 900.0, 1500.0]')
+    design = load_design(write(tmp_path, text))
+    expected = np.sort_complex(np.linalg.eigvals(linearised_loop(design)))
+    assert_allclose(np.sort_complex(closed_loop_poles(design)), expected, atol=1e-9)
+
+
+def test_poles_are_stable_and_the_yaw_rate_enters_affinely():
+    design = load_design("ads-aff")
+    assert np.all(closed_loop_poles(design).real < 0.0)
+    at_zero, at_max = closed_loop_matrix(design, 0.0), closed_loop_matrix(design, design.r_max)
+    at_half = closed_loop_matrix(design, design.r_max / 2)
+    assert_allclose(at_half, 0.5 * (at_zero + at_max), atol=1e-15)
+    npid = closed_loop_poles(load_design("ads-npid"))
+    assert np.all(npid.real < 0.0) and len(npid) == 18
