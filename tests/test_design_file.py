@@ -37,15 +37,16 @@ def write(tmp_path, text):
 def test_shipped_designs_load():
     assert {"ads-aff", "ads-npid"} <= set(design_names())
     aff, npid = load_design("ads-aff"), load_design("ads-npid")
-    assert aff.law == "prop2" and aff.rejection == "direct" and aff.mu == 1.0
-    assert_allclose(aff.k1, 0.3 * np.eye(3))
-    assert_allclose(aff.k2, np.diag([502.5, 802.5, 2002.5]))
+    assert aff.law == "prop2" and aff.rejection == "direct" and aff.mu == 2.0
+    assert_allclose(aff.k1, 0.4 * np.eye(3))                     # C1 + kappa1 I
+    assert_allclose(aff.k2, np.diag([852.5, 1402.5, 3602.5]))    # C2 + I / (4 kappa1)
     assert npid.law == "npid" and npid.npid.kp[0, 0] > 0.0
 
 
-def test_a_file_equals_the_shipped_design(tmp_path):
-    assert load_design(write(tmp_path, AFF)).digest != ""
-    assert_allclose(load_design(write(tmp_path, AFF)).k2, load_design("ads-aff").k2)
+def test_the_digest_names_the_design(tmp_path):
+    first = load_design(write(tmp_path, AFF))
+    assert first.digest == load_design(write(tmp_path, AFF + "\n# a comment\n")).digest
+    assert first.digest != load_design(write(tmp_path, AFF.replace("mu = 1.0", "mu = 1.5"))).digest
 
 
 @pytest.mark.parametrize("change, fragment", [

@@ -1,0 +1,167 @@
+"""Closed-loop simulation of a DP design on the 3-DOF vessel with thrusters.
+
+Per control sample h (50 Hz, as in Section V): the motion source measures the
+plant, the controller commands tau, the allocation turns it into thrust and
+azimuth commands, and over the sample interval the thrusters (first-order
+lag, saturation, slew limits) and the vessel (RK4, ``substeps`` steps) advance
+together, the load d(t) evaluated at every RK4 stage.
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from design.motion_source import NoisyDelayedTruth
+from design.vessel_controllers import make_controller
+from models.references import SetpointReference
+from models.thrusters import ThrusterBank, ThrusterDynamics, allocate_pseudo_inverse
+from models.vessel import vessel_dynamics
+from models.vessel_loads import IceLoad
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """What a closed-loop run faces. Defaults: model-scale DP in ice-like loads."""
+
+    duration: float = 200.0                      # [s]
+    sample_time: float = 0.02                    # controller h [s] (50 Hz)
+    substeps: int = 5                            # RK4 steps per sample
+    load: object = None                          # d(t); None: IceLoad(seed) over the duration
+    seed: int = 0                                # seeds the load and the measurement noise
+    setpoints: tuple = ((0.0, (0.0, 0.0, 0.0)),)  # (t [s], (x [m], y [m], psi [rad]))
+    reference_bandwidth: float = 0.2             # [rad/s]
+    drift_velocity: tuple = (0.0, 0.0)           # positioning frame [m/s]
+    eta_noise: tuple = (0.002, 0.002, math.radians(0.1))     # Qualisys-grade position reference
+    nu_noise: tuple = (0.002, 0.002, math.radians(0.05))
+    nu_dot_noise: tuple = (0.01, 0.01, math.radians(0.2))
+    thrusters: ThrusterDynamics = field(
+        default_factory=lambda: ThrusterDynamics(time_constant=0.3, slew_rate=math.radians(60)))
+
+
+@dataclass(frozen=True)
+class VesselRun:
+    """A closed-loop run on the control sample grid."""
+
+    t: np.ndarray           # (n + 1,) [s]
+    eta: np.ndarray         # (n + 1, 3) true position and heading
+    nu: np.ndarray          # (n + 1, 3)
+    eta_d: np.ndarray       # (n + 1, 3) reference
+    tau_command: np.ndarray  # (n, 3) commanded
+    tau_applied: np.ndarray  # (n + 1, 3) produced by the thrusters at t_k
+    d: np.ndarray           # (n + 1, 3) load at t_k
+    delta: np.ndarray       # (n, 3) the controller's disturbance estimate after sample k
+    design: object
+
+
+def _interval_function(vessel, substeps):
+    """(eta, nu, tau_stages (3 x 2m+1), d_stages (3 x 2m+1), h) -> (eta, nu) after h."""
+    dynamics = vessel_dynamics(vessel)
+    eta, nu, h = ca.SX.sym("eta", 3), ca.SX.sym("nu", 3), ca.SX.sym("h")
+    taus, loads = ca.SX.sym("tau_stages", 3, 2 * substeps + 1), ca.SX.sym("d_stages", 3,
+                                                                              2 * substeps + 1)
+    state, step = ca.vertcat(eta, nu), h / substeps
+
+    def rate(x, j):
+        eta_dot, nu_dot = dynamics(x[:3], x[3:], taus[:, j], loads[:, j])
+        return ca.vertcat(eta_dot, nu_dot)
+
+    for j in range(substeps):
+        k1 = rate(state, 2 * j)
+        k2 = rate(state + step / 2 * k1, 2 * j + 1)
+        k3 = rate(state + step / 2 * k2, 2 * j + 1)
+        k4 = rate(state + step * k3, 2 * j + 2)
+        state = state + step / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("vessel_interval", [eta, nu, taus, loads, h], [state[:3], state[3:]])
+
+
+def simulate_design(design, scenario=Scenario(), progress=None):
+    """Run a design's controller in closed loop over a scenario.
+
+    Parameters
+    ----------
+    design : design.design_file.Design
+    scenario : Scenario
+    progress : callable, optional
+        Called with the fraction done, about every 5 % of the run.
+
+    Returns
+    -------
+    VesselRun
+    """
+    vessel, h, m = design.vessel, scenario.sample_time, scenario.substeps
+    if not vessel.thrusters:
+        raise ValueError(f"vessel {vessel.name}: no thrusters to simulate")
+    load = scenario.load or IceLoad(scenario.duration, vessel.length, seed=scenario.seed)
+    samples = int(round(scenario.duration / h))
+    t = h * np.arange(samples + 1)
+    reference = SetpointReference(scenario.setpoints, scenario.reference_bandwidth,
+                                  drift_velocity=scenario.drift_velocity)
+    eta_d, eta_d_dot, eta_d_ddot = reference.sample(t)
+    stage_times = t[:-1, None] + h * np.arange(2 * m + 1) / (2 * m)
+    stage_loads = load(stage_times)                                # (n, 2m+1, 3)
+    interval = _interval_function(vessel, m)
+    dynamics = vessel_dynamics(vessel)
+    controller = make_controller(design, h)
+    source = NoisyDelayedTruth(scenario.eta_noise, scenario.nu_noise, scenario.nu_dot_noise,
+                               seed=scenario.seed + 1)
+    bank = ThrusterBank(vessel.thrusters, scenario.thrusters)
+
+    eta = np.zeros((samples + 1, 3))
+    nu = np.zeros((samples + 1, 3))
+    eta[0] = eta_d[0]
+    applied = np.zeros((samples + 1, 3))
+    command = np.zeros((samples, 3))
+    delta = np.zeros((samples, 3))
+    tau_stages = np.zeros((3, 2 * m + 1))
+    report_every = max(1, samples // 20)
+    for k in range(samples):
+        applied[k] = bank.force()
+        nu_dot = np.asarray(dynamics(eta[k], nu[k], applied[k], stage_loads[k, 0])[1]).ravel()
+        estimate = source.estimate(eta[k], nu[k], nu_dot)
+        previous_thrust = applied[k - 1] if k else applied[0]
+        command[k] = controller.step(t[k], estimate, (eta_d[k], eta_d_dot[k], eta_d_ddot[k]),
+                                     previous_thrust)
+        delta[k] = controller.delta
+        thrust, angle = allocate_pseudo_inverse(vessel.thrusters, command[k], bank.angle)
+        tau_stages[:, 0] = applied[k]
+        for j in range(1, 2 * m + 1):
+            bank.advance(thrust, angle, h / (2 * m))
+            tau_stages[:, j] = bank.force()
+        next_eta, next_nu = interval(eta[k], nu[k], tau_stages, stage_loads[k].T, h)
+        eta[k + 1], nu[k + 1] = np.asarray(next_eta).ravel(), np.asarray(next_nu).ravel()
+        if progress and k % report_every == 0:
+            progress(k / samples)
+    applied[samples] = bank.force()
+    return VesselRun(t, eta, nu, eta_d, command, applied, load(t), delta, design)
+
+
+def run_metrics(run):
+    """Figures of merit of a run (JSON-ready).
+
+    Position errors are NED distances to the reference [m]; heading error in
+    deg; thrust usage from the applied generalized force; the disturbance
+    estimation error compares the controller's Delta with the true d.
+    """
+    error = run.eta - run.eta_d
+    heading = np.degrees(np.angle(np.exp(1j * error[:, 2])))
+    distance = np.hypot(error[:, 0], error[:, 1])
+    tau = run.tau_applied
+    duration = run.t[-1] - run.t[0]
+    estimation = run.delta - run.d[:-1]
+    return {
+        "rms_position_error": float(np.sqrt(np.mean(distance ** 2))),
+        "max_position_error": float(np.max(distance)),
+        "rms_x_error": float(np.sqrt(np.mean(error[:, 0] ** 2))),
+        "rms_y_error": float(np.sqrt(np.mean(error[:, 1] ** 2))),
+        "max_abs_x_error": float(np.max(np.abs(error[:, 0]))),
+        "max_abs_y_error": float(np.max(np.abs(error[:, 1]))),
+        "rms_heading_error": float(np.sqrt(np.mean(heading ** 2))),
+        "max_heading_error": float(np.max(np.abs(heading))),
+        "mean_abs_thrust": [float(v) for v in np.mean(np.abs(tau), axis=0)],
+        "thrust_variation_per_s": [float(v) for v in
+                                   np.sum(np.abs(np.diff(tau, axis=0)), axis=0) / duration],
+        "rms_disturbance_estimation_error": [float(v) for v in
+                                             np.sqrt(np.mean(estimation ** 2, axis=0))],
+    }
