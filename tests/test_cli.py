@@ -34,14 +34,16 @@ def assert_bad_input(result, *fragments):
 
 
 @pytest.mark.parametrize("command", [[], ["demo"], ["sensors"], ["sensors", "check"],
-                                     ["example"], ["example", "scalar"]])
+                                     ["example"], ["example", "scalar"], ["design"],
+                                     ["simulate"], ["bench"]])
 def test_every_command_explains_itself(command, capsys):
     with pytest.raises(SystemExit) as done:
         main([*command, "--help"])
     assert done.value.code == 0
     text = capsys.readouterr().out
     assert "usage: aff" in text
-    if command in (["sensors", "check"], ["example", "scalar"]):
+    if command in (["sensors", "check"], ["example", "scalar"], ["design"], ["simulate"],
+                   ["bench"]):
         assert "--json" in text
 
 
@@ -184,6 +186,9 @@ def test_demo_writes_its_results(tmp_path):
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     assert set(summary["sensors"]) >= {"gunnerus", "ads"}
+    comparison = summary["vessel_comparison"]
+    assert (comparison["ads-aff"]["max_position_error"]
+            < comparison["ads-npid"]["max_position_error"])
     assert all(claim["holds"] for claim in summary["scalar_example"]["conclusions"].values())
     for name in summary["files"]:
         assert (tmp_path / "out" / name).stat().st_size > 0
@@ -212,3 +217,35 @@ def test_bad_design_exits_2(tmp_path):
                       'mu = 1.0\n')
     assert_bad_input(aff("design", design), "K2: expected a symmetric matrix")
     assert_bad_input(aff("design", "no-such-design"), "designs: ads-aff, ads-npid")
+
+
+def test_simulate_json_and_plot(tmp_path):
+    scenario = tmp_path / "short.toml"
+    scenario.write_text("duration = 10.0\nseed = 2\n[[load]]\nkind = \"step\"\nstart = 1.0\n"
+                        "value = [-20.0, 5.0, 2.0]\n")
+    plot = tmp_path / "run.png"
+    result = aff("simulate", "ads-aff", "--scenario", scenario, "--json", "--plot", plot)
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    for key in ("rms_position_error", "max_position_error", "max_heading_error",
+                "mean_abs_thrust", "real_time_factor"):
+        assert key in report
+    assert report["duration"] == 10.0 and report["seed"] == 2
+    assert 0.0 < report["rms_position_error"] <= report["max_position_error"]
+    assert plot.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_bad_scenario_exits_2(tmp_path):
+    scenario = tmp_path / "bad.toml"
+    scenario.write_text("duration = 10.0\n[[load]]\nkind = \"wave\"\n")
+    assert_bad_input(aff("simulate", "ads-npid", "--scenario", scenario), "unknown load 'wave'")
+
+
+@pytest.mark.slow
+def test_bench_reports_ratios():
+    result = aff("bench", "--json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    factors = report["simulate_real_time_factor"]
+    assert set(factors) == {"ads-aff", "ads-npid"} and min(factors.values()) > 0.0
+    assert np.isclose(report["aff_over_npid_cost"], factors["ads-npid"] / factors["ads-aff"])

@@ -8,16 +8,21 @@ suite), 2 bad input or an output that cannot be written
 import argparse
 import json
 import sys
+import time
 
 from design.design_file import design_names, load_design
 from models.config import ConfigError
 from models.disturbances import SEVERITY_DURATION, describe_profile, read_disturbance_csv
 from models.sensor_suites import load_suite, preset_names
+from verify.bench import run_bench
 from verify.demo import run_demo
 from verify.files import atomic_path, prepare_folder, prepare_output
-from verify.figures import plot_scalar_example, plot_suite
-from verify.reports import (design_report, format_design_report, format_example_summary,
-                            format_suite_report, suite_report)
+from verify.figures import plot_scalar_example, plot_suite, plot_vessel_runs
+from verify.reports import (design_report, format_comparison, format_design_report,
+                            format_example_summary, format_run_report, format_suite_report,
+                            suite_report)
+from verify.scenario_file import load_scenario
+from verify.vessel_simulation import Scenario, run_metrics, simulate_design
 from verify.scalar_example import run_example, summarize
 
 
@@ -81,6 +86,46 @@ def design(args):
     return 0
 
 
+def simulate(args):
+    """``aff simulate DESIGN``."""
+    chosen = load_design(args.design)
+    if args.plot:
+        prepare_output(args.plot, ".png")
+    scenario = (load_scenario(args.scenario, chosen.vessel) if args.scenario
+                else Scenario())
+    _progress(f"simulating {chosen.name} for {scenario.duration:g} s at "
+              f"{1.0 / scenario.sample_time:g} Hz ...")
+    started = time.perf_counter()
+    run = simulate_design(chosen, scenario)
+    wall = time.perf_counter() - started
+    report = {"design": chosen.name, "digest": chosen.digest, "law": chosen.law,
+              "scenario": args.scenario or "default (ice-like impacts on a varying mean)",
+              "duration": scenario.duration, "seed": scenario.seed, **run_metrics(run),
+              "real_time_factor": scenario.duration / wall}
+    if args.plot:
+        with atomic_path(args.plot) as temporary:
+            plot_vessel_runs({chosen.name: run}, temporary,
+                             f"{chosen.name} on {report['scenario']}")
+        report["plot"] = args.plot
+    if args.json:
+        _print_json(report)
+    else:
+        print(format_run_report(report))
+    return 0
+
+
+def bench(args):
+    """``aff bench``."""
+    report = run_bench(_progress)
+    if args.json:
+        _print_json(report)
+    else:
+        for name, factor in report["simulate_real_time_factor"].items():
+            print(f"aff simulate {name}: {factor:.3g} simulated s per wall s")
+        print(f"AFF run / nPID run wall time: {report['aff_over_npid_cost']:.3g}")
+    return 0
+
+
 def demo(args):
     """``aff demo``."""
     prepare_folder(args.out)
@@ -93,6 +138,7 @@ def demo(args):
                 f"usable, condition number {report['condition_number']:.3g}")
             print(f"sensor suite {name}: {state}")
         print(format_example_summary(summary["scalar_example"]))
+        print(format_comparison(summary["vessel_comparison"]))
     print(f"results written to {args.out}/", file=sys.stderr if args.json else sys.stdout)
     return 0
 
@@ -122,6 +168,27 @@ def build_parser():
                      help=f"a shipped design ({', '.join(design_names())}) or a design TOML file")
     sub.add_argument("--json", action="store_true", help="print the report as JSON")
     sub.set_defaults(handler=design)
+
+    sub = commands.add_parser(
+        "simulate", help="closed-loop simulation of a design with thrusters",
+        description="Run a design's controller at 50 Hz on the 3-DOF vessel with thruster "
+                    "dynamics, allocation and measurement noise, and report position, heading, "
+                    "thrust and disturbance-estimation figures. The default scenario is 200 s "
+                    "of ice-like impacts on a slowly varying load (seed 0).")
+    sub.add_argument("design", metavar="DESIGN",
+                     help=f"a shipped design ({', '.join(design_names())}) or a design TOML file")
+    sub.add_argument("--scenario", metavar="FILE",
+                     help="scenario TOML (duration, seed, setpoints, loads, noise, thrusters)")
+    sub.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    sub.add_argument("--plot", metavar="FILE", help="write errors and Delta vs d (PNG) to FILE")
+    sub.set_defaults(handler=simulate)
+
+    sub = commands.add_parser("bench", help="speed figures, as ratios within one run",
+                              description="Time the closed-loop simulation of the shipped "
+                                          "designs in one run and report simulated seconds per "
+                                          "wall-clock second and their ratio.")
+    sub.add_argument("--json", action="store_true", help="print the figures as JSON")
+    sub.set_defaults(handler=bench)
 
     sensors = commands.add_parser("sensors", help="accelerometer suites",
                                   description="Work with accelerometer suites.")

@@ -1,17 +1,21 @@
 """``aff demo``: the whole pipeline on the built-in default design.
 
-For now: the sensor check of every preset suite (models -> design) and the
-motivating example of Section I-A (models -> design -> verify). Each stage
+The sensor check of every preset suite (models -> design), the motivating
+example of Section I-A, and the AFF design against the nPID baseline on the
+vessel with thrusters (models -> design -> verify). Each stage
 writes its figures and JSON into one folder, and ``summary.json`` collects all.
 """
 
 from pathlib import Path
 
+from design.design_file import load_design
 from models.sensor_suites import load_suite, preset_names
-from verify.figures import plot_scalar_example, plot_suite
+from verify.figures import plot_scalar_example, plot_suite, plot_vessel_runs
 from verify.files import atomic_path, write_json
 from verify.reports import suite_report
 from verify.scalar_example import run_example, summarize
+from verify.scenario_file import step_and_impulse_scenario
+from verify.vessel_simulation import run_metrics, simulate_design
 
 
 def run_demo(out_dir, progress=print):
@@ -31,7 +35,7 @@ def run_demo(out_dir, progress=print):
     """
     out = Path(out_dir)
     presets = preset_names()
-    progress(f"[1/2] sensor suites: checking the presets {', '.join(presets)}")
+    progress(f"[1/3] sensor suites: checking the presets {', '.join(presets)}")
     sensors = {name: suite_report(load_suite(name)) for name in presets}
     files = []
     for name, report in sensors.items():
@@ -40,13 +44,27 @@ def run_demo(out_dir, progress=print):
         files.append(f"sensors_{name}.png")
     write_json(out / "sensors.json", sensors)
 
-    run = run_example(progress=lambda line: progress(f"[2/2] motivating example: {line}"))
+    run = run_example(progress=lambda line: progress(f"[2/3] motivating example: {line}"))
     example = summarize(run)
     with atomic_path(out / "scalar_example.png") as temporary:
         plot_scalar_example(run, temporary)
     write_json(out / "scalar_example.json", example)
 
-    summary = {"sensors": sensors, "scalar_example": example,
-               "files": files + ["sensors.json", "scalar_example.json", "scalar_example.png"]}
+    designs = [load_design(name) for name in ("ads-aff", "ads-npid")]
+    scenario = step_and_impulse_scenario(designs[0].vessel)
+    runs = {}
+    for design in designs:
+        progress(f"[3/3] vessel: {design.name} on a step and ice impacts, "
+                 f"{scenario.duration:g} s at 50 Hz")
+        runs[design.name] = simulate_design(design, scenario)
+    comparison = {name: run_metrics(run) for name, run in runs.items()}
+    with atomic_path(out / "vessel_comparison.png") as temporary:
+        plot_vessel_runs(runs, temporary, "AFF (Prop. 2 + direct filter) against the "
+                         "ice-adapted nPID: step at 20 s and ice impacts")
+    write_json(out / "vessel_comparison.json", comparison)
+
+    summary = {"sensors": sensors, "scalar_example": example, "vessel_comparison": comparison,
+               "files": files + ["sensors.json", "scalar_example.json", "scalar_example.png",
+                                 "vessel_comparison.json", "vessel_comparison.png"]}
     write_json(out / "summary.json", summary)
     return summary

@@ -124,3 +124,49 @@ def plot_suite(report, path):
     figure.suptitle(f"sensor suite {report['suite']}: {state}", fontsize=10)
     figure.savefig(path, dpi=110, format="png")
     pyplot.close(figure)
+
+
+_RUN_COLOURS = ("tab:blue", "tab:red", "tab:green", "tab:orange")
+
+
+def plot_vessel_runs(runs, path, title):
+    """Errors of one or more closed-loop runs, and each controller's Delta against d.
+
+    Left column: x and y position error [m] and heading error [deg]. Right
+    column: the true load d (grey) and each controller's estimate Delta, per
+    axis (for the nPID, its observer bias R^T b_hat), as Figure 10 shows.
+
+    Parameters
+    ----------
+    runs : dict
+        Label -> verify.vessel_simulation.VesselRun, sharing a time grid.
+    path : str or Path
+        Where to write the PNG.
+    title : str
+    """
+    figure, axes = pyplot.subplots(3, 2, figsize=(12, 8.5), sharex=True, layout="constrained")
+    first = next(iter(runs.values()))
+    for row, (name, unit) in enumerate((("surge X", "N"), ("sway Y", "N"), ("yaw N", "N m"))):
+        axes[row, 1].plot(first.t, first.d[:, row], color="0.6", lw=2.5, label="true load d")
+        axes[row, 1].set_ylabel(f"{name} [{unit}]")
+    for colour, (label, run) in zip(_RUN_COLOURS, runs.items()):
+        error = run.eta - run.eta_d
+        heading = np.degrees(np.angle(np.exp(1j * error[:, 2])))
+        for row, values in enumerate((error[:, 0], error[:, 1], heading)):
+            axes[row, 0].plot(run.t, values, color=colour, lw=1.0, label=label)
+        for row in range(3):
+            axes[row, 1].plot(run.t[:-1], run.delta[:, row], color=colour, lw=1.0,
+                              label=f"{label}: estimate")
+    for row, label in enumerate(("x error [m]", "y error [m]", "heading error [deg]")):
+        axes[row, 0].set_ylabel(label)
+    for axis in axes.ravel():
+        axis.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    axes[0, 1].legend(fontsize=8)
+    axes[2, 0].set_xlabel("time [s]")
+    axes[2, 1].set_xlabel("time [s]")
+    axes[0, 0].set_title("tracking errors (NED)")
+    axes[0, 1].set_title("disturbance and its estimate (body frame)")
+    figure.suptitle(title, fontsize=11)
+    figure.savefig(path, dpi=100, format="png")
+    pyplot.close(figure)

@@ -142,3 +142,30 @@ def format_design_report(report):
     lines.append(f"  closed-loop poles at r = 0 [1/s]: {poles}")
     lines.append(f"  digest: {report['digest']}")
     return "\n".join(lines)
+
+
+def format_run_report(report):
+    """Render an ``aff simulate`` document for a person."""
+    surge, sway, yaw = report["mean_abs_thrust"]
+    estimation = report["rms_disturbance_estimation_error"]
+    return "\n".join([
+        f"simulation of {report['design']} ({report['law']}) on {report['scenario']}, "
+        f"{report['duration']:g} s, seed {report['seed']}",
+        f"  position error: RMS {report['rms_position_error']:.4g} m, "
+        f"max {report['max_position_error']:.4g} m",
+        f"  heading error: RMS {report['rms_heading_error']:.4g} deg, "
+        f"max {report['max_heading_error']:.4g} deg",
+        f"  mean |tau|: {surge:.4g} N, {sway:.4g} N, {yaw:.4g} N m",
+        f"  RMS of Delta - d: {estimation[0]:.4g} N, {estimation[1]:.4g} N, "
+        f"{estimation[2]:.4g} N m",
+        f"  speed: {report['real_time_factor']:.3g} x real time"])
+
+
+def format_comparison(comparison):
+    """Render design -> metrics as a table for a person."""
+    lines = [f"  {'design':<10} {'RMS pos [m]':>12} {'max pos [m]':>12} {'max hdg [deg]':>14} "
+             f"{'mean |X| [N]':>13}"]
+    for name, m in comparison.items():
+        lines.append(f"  {name:<10} {m['rms_position_error']:12.4g} {m['max_position_error']:12.4g}"
+                     f" {m['max_heading_error']:14.4g} {m['mean_abs_thrust'][0]:13.4g}")
+    return "vessel, step and ice impacts:\n" + "\n".join(lines)

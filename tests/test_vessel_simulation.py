@@ -1,0 +1,140 @@
+"""The vessel closed loop: the ISS bound (38), AFF against nPID, scenarios."""
+
+import math
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy.integrate import solve_ivp
+
+from design.design_file import design_from_dict, load_design
+from design.error_dynamics import error_dynamics
+from design.rejection import direct_filter_rate
+from design.vessel_laws import iss_constants, prop2_law
+from models.config import ConfigError
+from models.thrusters import ThrusterDynamics
+from models.vessel import hydrodynamic_terms, vessel_dynamics
+from models.vessel_loads import StepLoad
+from models.vessel_presets import ads
+from verify.scenario_file import scenario_from_dict
+from verify.vessel_simulation import Scenario, run_metrics, simulate_design
+
+SMALL = {"vessel": {"M": [1.0, 1.2, 0.8], "D": [0.3, 0.4, 0.2], "D_quadratic": [0.1, 0.1, 0.1]},
+         "law": {"kind": "prop2", "C1": [0.5, 0.5, 0.5], "C2": [0.8, 0.8, 0.8], "kappa1": 0.5},
+         "rejection": {"kind": "direct", "mu": 2.0}}
+
+
+def ideal_loop(design, load):
+    """The paper's assumptions: continuous time, tau = Gamma - Delta at once, no saturation.
+
+    Tracks a turning circle (r != 0). Returns t, |x~(t)|, |eps(t)|.
+    """
+    vessel = design.vessel
+    system, rho_function = error_dynamics(vessel), hydrodynamic_terms(vessel)
+    t, eta, nu, delta, d = (ca.SX.sym(n, size) for n, size in
+                            (("t", 1), ("eta", 3), ("nu", 3), ("Delta", 3), ("d", 3)))
+    eta_d = ca.vertcat(2.0 * ca.sin(0.1 * t), 2.0 * (1 - ca.cos(0.1 * t)), 0.1 * t)
+    eta_d_dot = ca.jacobian(eta_d, t)
+    position_error, velocity_error = system["errors"](eta, nu, eta_d, eta_d_dot)
+    a_d = system["reference_acceleration"](eta, nu, eta_d_dot, ca.jacobian(eta_d_dot, t))
+    rho = rho_function(eta, nu)
+    gamma = prop2_law(vessel.mass, design.k1, design.k2, position_error, velocity_error, nu[2],
+                      rho, a_d)
+    eta_dot, nu_dot = vessel_dynamics(vessel)(eta, nu, gamma - delta, d)
+    delta_dot = direct_filter_rate(design.mu, vessel.mass, nu_dot, gamma, rho)
+    loop = ca.Function("loop", [t, eta, nu, delta, d],
+                       [ca.vertcat(eta_dot, nu_dot, delta_dot),
+                        ca.vertcat(position_error, velocity_error)])
+    times = np.linspace(0.0, 60.0, 3001)
+    start = np.concatenate([[0.5, -0.3, 0.2], [0.1, 0.0, -0.05], np.zeros(3)])
+    solution = solve_ivp(lambda s, x: np.asarray(loop(s, x[:3], x[3:6], x[6:], load(s))[0]).ravel(),
+                         (0.0, 60.0), start, t_eval=times, rtol=1e-9, atol=1e-11)
+    assert solution.success
+    error = [np.linalg.norm(np.asarray(loop(s, x[:3], x[3:6], x[6:], load(s))[1]))
+             for s, x in zip(times, solution.y.T)]
+    eps = [np.linalg.norm(load(s) - x[6:]) for s, x in zip(times, solution.y.T)]
+    return times, np.array(error), np.array(eps)
+
+
+@pytest.mark.parametrize("design", [design_from_dict(SMALL, "small"), load_design("ads-aff")],
+                         ids=["small-vessel", "ads-aff"])
+def test_tracking_error_stays_inside_the_iss_bound_eq38(design):
+    scale = np.diag(design.vessel.mass).max()
+
+    def load(s):
+        return scale * np.array([0.5 * np.sin(0.3 * s) + 0.2, 0.3 * np.cos(0.5 * s),
+                                 0.1 * np.sin(0.7 * s + 1.0)])
+
+    t, error, eps = ideal_loop(design, load)
+    c = iss_constants(design.vessel.mass, design.k1, design.k2, "prop2", design.c1, design.c2)
+    bound = np.maximum(c.k * error[0] * np.exp(-c.lam * t), c.gamma * np.maximum.accumulate(eps))
+    assert np.all(error <= bound)
+    if design.name == "small":   # here the bound is tight enough to be violated by a 10x error
+        assert np.any(error > bound / 10.0)
+
+
+def test_sampled_aff_removes_a_constant_load():
+    """No noise, ideal thrusters: Delta converges to d and the vessel returns to the setpoint."""
+    load = StepLoad(5.0, (-30.0, 10.0, 5.0))
+    scenario = replace(Scenario(), duration=120.0, load=load, eta_noise=(0, 0, 0),
+                       nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0),
+                       thrusters=ThrusterDynamics(time_constant=1e-3, slew_rate=100.0))
+    run = simulate_design(load_design("ads-aff"), scenario)
+    assert_allclose(run.delta[-1], [-30.0, 10.0, 5.0], atol=0.05)
+    assert np.max(np.abs(run.eta[-1] - run.eta_d[-1])) < 1e-3
+    assert np.max(np.abs(run.eta[:, 0])) > 1e-3      # the step did move the vessel first
+
+
+@pytest.fixture(scope="module")
+def ice_runs():
+    scenario = replace(Scenario(), duration=100.0)
+    return {name: run_metrics(simulate_design(load_design(name), scenario))
+            for name in ("ads-aff", "ads-npid")}
+
+
+def test_aff_beats_npid_on_the_default_ice_load(ice_runs):
+    aff, npid = ice_runs["ads-aff"], ice_runs["ads-npid"]
+    assert aff["max_position_error"] < 0.5 * npid["max_position_error"]
+    assert aff["rms_position_error"] < 0.5 * npid["rms_position_error"]
+    assert aff["max_heading_error"] < npid["max_heading_error"]
+    for ours, theirs in zip(aff["mean_abs_thrust"], npid["mean_abs_thrust"]):
+        assert ours < 3.0 * theirs + 1.0                 # comparable thrust
+    assert abs(aff["mean_abs_thrust"][0] / npid["mean_abs_thrust"][0] - 1.0) < 0.1
+
+
+def test_aff_estimates_the_load_better_than_the_npid_observer(ice_runs):
+    aff, npid = ice_runs["ads-aff"], ice_runs["ads-npid"]
+    assert aff["rms_disturbance_estimation_error"][0] < npid["rms_disturbance_estimation_error"][0]
+
+
+def test_scenario_file_fields():
+    document = {"duration": 50.0, "seed": 3, "reference": {"drift_velocity": [0.047, 0.0]},
+                "setpoint": [{"time": 0.0}, {"time": 10.0, "position": [0.0, 0.0],
+                                                  "heading": 5.0}],
+                "load": [{"kind": "ramp", "start": 1.0, "duration": 2.0, "value": [1, 2, 3]}],
+                "noise": {"eta": [0.01, 0.01, 1.0]}, "thrusters": {"slew_rate": 30.0}}
+    scenario = scenario_from_dict(document, "s.toml", ads())
+    assert scenario.duration == 50.0 and scenario.seed == 3
+    assert math.isclose(scenario.setpoints[1][1][2], math.radians(5.0))
+    assert math.isclose(scenario.eta_noise[2], math.radians(1.0))
+    assert math.isclose(scenario.thrusters.slew_rate, math.radians(30.0))
+    assert_allclose(scenario.load(np.array([3.0]))[0], [1.0, 2.0, 3.0])
+
+
+@pytest.mark.parametrize("document, fragment", [
+    ({"duration": -1.0}, "duration: expected a value > 0"),
+    ({"duration": 1e6}, "expected at most 3600"),
+    ({"seed": 1.5}, "seed: expected a whole number"),
+    ({"load": [{"kind": "tsunami"}]}, "unknown load 'tsunami'; allowed: step, ramp, ice"),
+    ({"load": [{"kind": "step", "start": 1.0}]}, "missing key 'value'"),
+    ({"load": [{"kind": "ice", "impact_force": [60.0, 10.0]}]}, "expected 0 <= min <= max"),
+    ({"noise": {"eta": [0.01, -0.01, 1.0]}}, "expected values >= 0"),
+    ({"wind": 3.0}, "unknown key 'wind'"),
+    ({"setpoint": [{"time": 5.0}, {"time": 1.0}]}, "increase strictly"),
+])
+def test_bad_scenarios_are_refused(document, fragment):
+    with pytest.raises(ConfigError) as error:
+        scenario_from_dict(document, "s.toml", ads())
+    assert fragment in str(error.value)
