@@ -36,7 +36,7 @@ import numpy as np
 
 from design.npid import tuned_gains
 from design.vessel_laws import prop2_gains
-from models.config import (ConfigError, check_keys, finite_vector, load_toml, matrix3,
+from models.config import (ConfigError, check_keys, finite_vector, load_named_or_file, matrix3,
                            positive_float, symmetric_positive_definite)
 from models.vessel import Vessel
 from models.vessel_presets import PRESETS
@@ -183,11 +183,4 @@ def load_design(spec):
     ConfigError
         If ``spec`` is neither, or the file is not a valid design.
     """
-    spec = str(spec)
-    if spec in design_names():
-        return design_from_dict(load_toml(DESIGN_DIR / f"{spec}.toml"), spec)
-    path = Path(spec)
-    if not path.exists():
-        raise ConfigError(f"design '{spec}': no such file, and not a shipped design "
-                          f"(designs: {', '.join(design_names())})")
-    return design_from_dict(load_toml(path), str(path))
+    return load_named_or_file(spec, DESIGN_DIR, "design", "designs", design_from_dict)

@@ -168,3 +168,33 @@ def symmetric_positive_definite(value, where):
         raise ConfigError(f"{where}: expected a positive definite matrix; its smallest "
                           f"eigenvalue is {smallest:g}")
     return matrix
+
+
+def load_named_or_file(spec, folder, what, listing, build):
+    """Load ``spec`` as the name of a shipped TOML file in ``folder``, or as a path.
+
+    Parameters
+    ----------
+    spec : str or Path
+        A shipped name (a file stem in ``folder``) or a file path.
+    folder : Path
+        Where the shipped files are.
+    what, listing : str
+        How to call one item and the list of names in messages ("suite", "presets").
+    build : callable
+        ``build(document, source)`` validates the parsed document.
+
+    Raises
+    ------
+    ConfigError
+        If ``spec`` is neither, or the document is invalid.
+    """
+    spec = str(spec)
+    names = sorted(path.stem for path in Path(folder).glob("*.toml"))
+    if spec in names:
+        return build(load_toml(Path(folder) / f"{spec}.toml"), spec)
+    path = Path(spec)
+    if not path.exists():
+        raise ConfigError(f"{what} '{spec}': no such file, and not a shipped one "
+                          f"({listing}: {', '.join(names)})")
+    return build(load_toml(path), str(path))

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from models.config import ConfigError, check_keys, finite_vector, load_toml
+from models.config import ConfigError, check_keys, finite_vector, load_named_or_file
 
 PRESET_DIR = Path(__file__).parent / "suites"
 
@@ -114,11 +114,4 @@ def load_suite(spec):
     ConfigError
         If ``spec`` is neither a preset nor a readable, valid suite file.
     """
-    spec = str(spec)
-    if spec in preset_names():
-        return suite_from_dict(load_toml(PRESET_DIR / f"{spec}.toml"), spec)
-    path = Path(spec)
-    if not path.exists():
-        raise ConfigError(f"suite '{spec}': no such file, and not a preset "
-                          f"(presets: {', '.join(preset_names())})")
-    return suite_from_dict(load_toml(path), str(path))
+    return load_named_or_file(spec, PRESET_DIR, "suite", "presets", suite_from_dict)

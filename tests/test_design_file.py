@@ -129,3 +129,29 @@ def test_poles_are_stable_and_the_yaw_rate_enters_affinely():
     assert_allclose(at_half, 0.5 * (at_zero + at_max), atol=1e-15)
     npid = closed_loop_poles(load_design("ads-npid"))
     assert np.all(npid.real < 0.0) and len(npid) == 18
+
+
+def test_npid_tuning_rule_places_the_poles_of_a_decoupled_vessel(tmp_path):
+    """Diagonal M and D: PD poles at w_c with damping zeta, observer poles at -w_o (triple)."""
+    text = """
+[vessel]
+M = [1000.0, 2000.0, 5000.0]
+D = [50.0, 100.0, 400.0]
+[law]
+kind = "npid"
+bandwidth = 0.4
+damping_ratio = 0.7
+observer_bandwidth = 1.5
+"""
+    design = load_design(write(tmp_path, text))
+    gains, m, d = design.npid, np.diag(design.vessel.mass), np.diag(design.vessel.linear_damping)
+    for i in range(3):
+        pd_poles = np.roots([m[i], d[i] + gains.kd[i, i], gains.kp[i, i]])
+        assert_allclose(np.abs(pd_poles), 0.4)
+        assert_allclose(-pd_poles.real / np.abs(pd_poles), 0.7)
+        k1, k3, k4 = gains.k1[i, i], gains.k3[i, i], gains.k4[i, i]
+        observer = np.roots([1.0, k1 + d[i] / m[i], (k1 * d[i] + k4) / m[i], k3 / m[i]])
+        assert_allclose(observer, -1.5, atol=1e-4)
+    assert np.isclose(gains.ki[0, 0], 0.1 * gains.kp[0, 0] * 0.4)
+    observer_block = closed_loop_matrix(design)[9:, 9:]
+    assert_allclose(np.linalg.eigvals(observer_block), -1.5, atol=1e-4)

@@ -7,7 +7,7 @@ from numpy.testing import assert_allclose
 
 from design.error_dynamics import error_dynamics
 from design.rejection import (clf_filter_rate, constant_disturbance_model, direct_filter_rate,
-                              injection, ramp_disturbance_model)
+                              injection, open_loop_rate, ramp_disturbance_model)
 from design.vessel_laws import (backstepping_state, iss_constants, prop1_law, prop2_gains,
                                 prop2_law)
 from models.kinematics import rotation_yaw, yaw_skew
@@ -166,3 +166,13 @@ def test_iss_constants_of_prop2_use_c1_c2():
     assert np.isclose(constants.c2, 0.5 * np.linalg.eigvalsh(MASS)[-1])
     with pytest.raises(ValueError, match="law"):
         iss_constants(MASS, k1, k2, "prop3")
+
+
+def test_open_loop_estimator_is_58_without_a_controller_eq68():
+    """With rho = 0 and M a = tau_o + d: Delta' = mu (d - Delta)."""
+    rng = np.random.default_rng(25)
+    for _ in range(10):
+        thrust, load, delta = (rng.normal(size=3) * 30.0 for _ in range(3))
+        acceleration = np.linalg.solve(MASS, thrust + load)
+        rate = np.asarray(open_loop_rate(1.0, MASS, acceleration, thrust, delta)).ravel()
+        assert_allclose(rate, load - delta, atol=1e-9)

@@ -75,13 +75,15 @@ def test_tracking_error_stays_inside_the_iss_bound_eq38(design):
         assert np.any(error > bound / 10.0)
 
 
-def test_sampled_aff_removes_a_constant_load():
+@pytest.mark.parametrize("rejection", ["direct", "clf", "model"])
+def test_sampled_aff_removes_a_constant_load(rejection):
     """No noise, ideal thrusters: Delta converges to d and the vessel returns to the setpoint."""
     load = StepLoad(5.0, (-30.0, 10.0, 5.0))
     scenario = replace(Scenario(), duration=120.0, load=load, eta_noise=(0, 0, 0),
                        nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0),
                        thrusters=ThrusterDynamics(time_constant=1e-3, slew_rate=100.0))
-    run = simulate_design(load_design("ads-aff"), scenario)
+    design = replace(load_design("ads-aff"), rejection=rejection)
+    run = simulate_design(design, scenario)
     assert_allclose(run.delta[-1], [-30.0, 10.0, 5.0], atol=0.05)
     assert np.max(np.abs(run.eta[-1] - run.eta_d[-1])) < 1e-3
     assert np.max(np.abs(run.eta[:, 0])) > 1e-3      # the step did move the vessel first

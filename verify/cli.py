@@ -30,6 +30,16 @@ def _print_json(document):
     print(json.dumps(document, indent=2, allow_nan=False))
 
 
+def _emit(args, report, render):
+    """Print ``report`` as JSON with --json, else as ``render(report)`` (and the plot path)."""
+    if args.json:
+        _print_json(report)
+        return
+    print(render(report))
+    if getattr(args, "plot", None):
+        print(f"figure: {args.plot}")
+
+
 def _progress(line):
     print(line, file=sys.stderr, flush=True)
 
@@ -43,12 +53,7 @@ def sensors_check(args):
         with atomic_path(args.plot) as temporary:
             plot_suite(report, temporary)
         report["plot"] = args.plot
-    if args.json:
-        _print_json(report)
-    else:
-        print(format_suite_report(report))
-        if args.plot:
-            print(f"figure: {args.plot}")
+    _emit(args, report, format_suite_report)
     return 1 if report["singular"] else 0
 
 
@@ -67,22 +72,13 @@ def example_scalar(args):
         with atomic_path(args.plot) as temporary:
             plot_scalar_example(run, temporary)
         summary["plot"] = args.plot
-    if args.json:
-        _print_json(summary)
-    else:
-        print(format_example_summary(summary))
-        if args.plot:
-            print(f"figure: {args.plot}")
+    _emit(args, summary, format_example_summary)
     return 0
 
 
 def design(args):
     """``aff design DESIGN``."""
-    report = design_report(load_design(args.design))
-    if args.json:
-        _print_json(report)
-    else:
-        print(format_design_report(report))
+    _emit(args, design_report(load_design(args.design)), format_design_report)
     return 0
 
 
@@ -107,10 +103,7 @@ def simulate(args):
             plot_vessel_runs({chosen.name: run}, temporary,
                              f"{chosen.name} on {report['scenario']}")
         report["plot"] = args.plot
-    if args.json:
-        _print_json(report)
-    else:
-        print(format_run_report(report))
+    _emit(args, report, format_run_report)
     return 0
 
 
