@@ -1,36 +1,37 @@
-"""Linear closed-loop error systems of a design at a frozen yaw rate r.
+"""Closed-loop error systems of a design, by symbolic Jacobians of the derived dynamics.
 
-For the AFF laws the error system is exactly linear in (z, eps) once Gamma has
-cancelled rho (eqs. (40), (51), (53)); its matrices follow from the structure
-that ``tests/test_vessel_laws.py`` checks against the symbolically derived
-dynamics:
+For an AFF design the error state is x~ = (eta~_v, nu~) of eqs. (33)-(34),
+with the rejection error eps = d - Delta (direct and CLF filters) or the
+observer error xi~ = xi - xi_hat (model filter) appended. The closed loop is
+assembled from the pieces the controller really uses — the vessel model (18),
+the error map of ``design.error_dynamics``, the law of Proposition 1 or 2,
+and the filter — and differentiated with CasADi at the origin of the errors,
+along a reference that turns at the yaw rate r. Since Gamma cancels rho and
+the remaining terms are linear in the errors once r is frozen, these
+Jacobians are the exact frozen-r matrices of (53) with (59), (63) or (66):
 
-    z' = A(r) z + B eps,   A(r) = [[-S(r) - K_1, I], [-M^-1 c, -M^-1 K_2]],   B = [0; M^-1]
+    d/dt (x~, eps) = A(r) (x~, eps) + E d'
 
-with c = I for Prop. 1 and c = 0 for Prop. 2, and for the filters
+They are affine in r (r enters only through S(r)), so for a time-varying
+r(t) with |r| <= r_max the closed loop is a convex combination of the two
+vertex systems A(-r_max) and A(+r_max) at every instant, and one quadratic
+Lyapunov function that works at both vertices works for every such r(t).
 
-    direct (59):  eps' = -mu eps + d'
-    clf (63):     eps' = -mu eps - mu z_2 + d'
-    model (66b):  xi~' = F_d xi~,   eps = C_d xi~.
-
-For the nPID baseline it is the plant linearised at rest under the PID law
-(states eta, nu, int e) together with the observer error.
+For the nPID baseline the matrix is the plant linearised at rest under the
+PID law (states eta, nu, int e) together with the observer error.
 """
 
+from dataclasses import dataclass
+
+import casadi as ca
 import numpy as np
 
-from design.rejection import ramp_disturbance_model
-from models.kinematics import yaw_skew
-
-
-def nominal_matrices(design, yaw_rate=0.0):
-    """A(r) and B of eq. (53) for a Prop. 1 or Prop. 2 design."""
-    mass_inverse = np.linalg.inv(design.vessel.mass)
-    coupling = np.eye(3) if design.law == "prop1" else np.zeros((3, 3))
-    a = np.block([[-np.asarray(yaw_skew(yaw_rate)) - design.k1, np.eye(3)],
-                  [-mass_inverse @ coupling, -mass_inverse @ design.k2]])
-    b = np.vstack([np.zeros((3, 3)), mass_inverse])
-    return a, b
+from design.error_dynamics import error_dynamics
+from design.rejection import (clf_filter_rate, direct_filter_rate, injection,
+                              ramp_disturbance_model)
+from design.vessel_laws import backstepping_state, prop1_law, prop2_law
+from models.kinematics import rotation_yaw
+from models.vessel import hydrodynamic_terms, vessel_dynamics
 
 
 def disturbance_model(design):
@@ -38,27 +39,114 @@ def disturbance_model(design):
     return ramp_disturbance_model(design.mu)
 
 
+@dataclass(frozen=True)
+class ErrorSystem:
+    """Frozen-r matrices of an AFF design's closed loop, as CasADi functions of r.
+
+    ``nominal(r) -> (A, B)``: x~' = A x~ + B eps, eq. (53) in x~ coordinates.
+    ``full(r) -> (A, E)``: the loop with its filter, input d' (direct, CLF)
+    or the disturbance-model noise w (model filter).
+    ``tracking_states``: how many leading states are x~ (always 6).
+    """
+
+    nominal: ca.Function
+    full: ca.Function
+    tracking_states: int = 6
+
+
+def error_system(design):
+    """Build the :class:`ErrorSystem` of a ``prop1`` or ``prop2`` design."""
+    if design.law not in ("prop1", "prop2"):
+        raise ValueError(f"error systems exist for the AFF laws, not {design.law!r}")
+    vessel = design.vessel
+    mass = ca.DM(vessel.mass)
+    system = error_dynamics(vessel)
+    rho_of = hydrodynamic_terms(vessel)
+    dynamics = vessel_dynamics(vessel)
+    law = prop1_law if design.law == "prop1" else prop2_law
+
+    position_error, velocity_error = ca.SX.sym("eta_v_err", 3), ca.SX.sym("nu_err", 3)
+    yaw_rate, heading_d = ca.SX.sym("r"), ca.SX.sym("psi_d")
+    eta_d = ca.vertcat(0, 0, heading_d)
+    eta_d_dot, eta_d_ddot = ca.vertcat(0, 0, yaw_rate), ca.DM.zeros(3)
+    heading = heading_d + position_error[2]
+    eta = eta_d + rotation_yaw(heading) @ position_error            # inverts (33)
+    nu = velocity_error + rotation_yaw(heading).T @ eta_d_dot       # inverts (34a)
+    errors = system["errors"](eta, nu, eta_d, eta_d_dot)
+    a_d = system["reference_acceleration"](eta, nu, eta_d_dot, eta_d_ddot)
+    rho = rho_of(eta, nu)
+    gamma = law(vessel.mass, design.k1, design.k2, errors[0], errors[1], nu[2], rho, a_d)
+
+    def tracking_rates(tau, load):
+        position_rate, momentum_rate = system["rates"](eta, nu, tau, load, eta_d, eta_d_dot,
+                                                       eta_d_ddot)
+        return ca.vertcat(position_rate, ca.solve(mass, momentum_rate))
+
+    tracking = ca.vertcat(position_error, velocity_error)
+    load, eps = ca.SX.sym("d", 3), ca.SX.sym("eps", 3)
+    nominal_rate = tracking_rates(gamma - (load - eps), load)
+    if design.rejection in ("direct", "clf"):
+        load_rate = ca.SX.sym("d_dot", 3)
+        delta = load - eps
+        _, acceleration = dynamics(eta, nu, gamma - delta, load)
+        if design.rejection == "direct":
+            delta_rate = direct_filter_rate(design.mu, vessel.mass, acceleration, gamma, rho)
+        else:
+            _, z2 = backstepping_state(design.k1, errors[0], errors[1])
+            delta_rate = clf_filter_rate(design.mu, vessel.mass, acceleration, gamma, rho, z2)
+        state = ca.vertcat(tracking, eps)
+        rate = ca.vertcat(nominal_rate, load_rate - delta_rate)
+        point = [tracking, eps, load, heading_d]
+        exogenous = load_rate
+    else:
+        model = disturbance_model(design)
+        xi, xi_err = ca.SX.sym("xi", model.order), ca.SX.sym("xi_err", model.order)
+        noise = ca.SX.sym("w", 3)
+        e_d = np.vstack([np.zeros((model.order - 3, 3)), np.eye(3)])   # w drives d''
+        load_of_xi = model.output(xi)
+        delta = model.output(xi - xi_err)
+        tau = gamma - delta
+        _, acceleration = dynamics(eta, nu, tau, load_of_xi)
+        observer_rate = model.state_rate(xi - xi_err, injection(vessel.mass, acceleration,
+                                                                 gamma, rho))
+        xi_rate = ca.DM(model.a_d) @ xi + ca.DM(e_d) @ noise
+        state = ca.vertcat(tracking, xi_err)
+        rate = ca.vertcat(tracking_rates(tau, load_of_xi), xi_rate - observer_rate)
+        point = [tracking, xi_err, xi, heading_d]
+        exogenous = noise
+    def at_origin(expressions, symbols):
+        """The expressions with every error, load and reference heading set to zero."""
+        return ca.substitute(expressions, symbols, [ca.DM.zeros(p.shape) for p in symbols])
+
+    nominal = ca.Function("nominal_error_system", [yaw_rate],
+                          at_origin([ca.jacobian(nominal_rate, tracking),
+                                     ca.jacobian(nominal_rate, eps)],
+                                    [tracking, eps, load, heading_d]),
+                          ["r"], ["A", "B"])
+    full = ca.Function("closed_loop_error_system", [yaw_rate],
+                       at_origin([ca.jacobian(rate, state), ca.jacobian(rate, exogenous)], point),
+                       ["r"], ["A", "E"])
+    return ErrorSystem(nominal, full)
+
+
+def nominal_matrices(design, yaw_rate=0.0):
+    """A(r) and B of eq. (53), in x~ = (eta~_v, nu~) coordinates, as ndarrays."""
+    a, b = error_system(design).nominal(yaw_rate)
+    return np.asarray(a), np.asarray(b)
+
+
 def closed_loop_matrix(design, yaw_rate=0.0):
-    """The autonomous closed-loop error matrix (d' = 0) of a design at yaw rate r.
+    """The autonomous closed-loop error matrix (d' = 0, w = 0) of a design at yaw rate r.
 
     Returns
     -------
     ndarray
-        (z, eps) for the direct and CLF filters (12 x 12), (z, xi~) for the
+        (x~, eps) for the direct and CLF filters (9 x 9), (x~, xi~) for the
         model filter, and (eta, nu, int e, observer error) for the nPID.
     """
     if design.law == "npid":
         return _npid_matrix(design)
-    a, b = nominal_matrices(design, yaw_rate)
-    mu = design.mu
-    if design.rejection == "direct":
-        return np.block([[a, b], [np.zeros((3, 6)), -mu * np.eye(3)]])
-    if design.rejection == "clf":
-        z2_selector = np.hstack([np.zeros((3, 3)), np.eye(3)])
-        return np.block([[a, b], [-mu * z2_selector, -mu * np.eye(3)]])
-    model = disturbance_model(design)
-    f_d = model.a_d - model.l_d @ model.c_d
-    return np.block([[a, b @ model.c_d], [np.zeros((model.order, 6)), f_d]])
+    return np.asarray(error_system(design).full(yaw_rate)[0])
 
 
 def _npid_matrix(design):

@@ -1,11 +1,14 @@
 """Design files, the shipped designs, and the closed-loop matrices they imply."""
 
+from dataclasses import replace
+
 import casadi as ca
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from design.closed_loop import closed_loop_matrix, closed_loop_poles
+from design.closed_loop import (closed_loop_matrix, closed_loop_poles, disturbance_model,
+                                nominal_matrices)
 from design.design_file import design_names, load_design
 from design.rejection import clf_filter_rate, direct_filter_rate
 from design.vessel_laws import backstepping_state, prop1_law, prop2_law
@@ -126,7 +129,8 @@ def test_poles_are_stable_and_the_yaw_rate_enters_affinely():
     assert np.all(closed_loop_poles(design).real < 0.0)
     at_zero, at_max = closed_loop_matrix(design, 0.0), closed_loop_matrix(design, design.r_max)
     at_half = closed_loop_matrix(design, design.r_max / 2)
-    assert_allclose(at_half, 0.5 * (at_zero + at_max), atol=1e-15)
+    assert_allclose(at_half, 0.5 * (at_zero + at_max), atol=1e-12 * np.abs(at_max).max())
+    assert not np.allclose(at_zero, at_max)
     npid = closed_loop_poles(load_design("ads-npid"))
     assert np.all(npid.real < 0.0) and len(npid) == 18
 
@@ -155,3 +159,33 @@ observer_bandwidth = 1.5
     assert np.isclose(gains.ki[0, 0], 0.1 * gains.kp[0, 0] * 0.4)
     observer_block = closed_loop_matrix(design)[9:, 9:]
     assert_allclose(np.linalg.eigvals(observer_block), -1.5, atol=1e-4)
+
+
+@pytest.mark.parametrize("law", ["prop1", "prop2"])
+def test_jacobian_error_system_is_eq40_or_eq51_in_x_coordinates(tmp_path, law):
+    """A_x = T^-1 A_z T with A_z of (40)/(51) and T of (44); B = (0, M^-1)."""
+    text = AFF if law == "prop2" else AFF.replace(
+        'kind = "prop2"\nC1 = [0.2, 0.2, 0.2]\nC2 = [500.0, 800.0, 2000.0]\nkappa1 = 0.1',
+        'kind = "prop1"\nK1 = [0.3, 0.3, 0.25]\nK2 = [400.0, 900.0, 1500.0]')
+    design = load_design(write(tmp_path, text))
+    mass_inverse = np.linalg.inv(design.vessel.mass)
+    coupling = np.eye(3) if law == "prop1" else np.zeros((3, 3))
+    for r in (0.0, 0.05, -0.2):
+        skew = np.array([[0.0, -r, 0.0], [r, 0.0, 0.0], [0.0, 0.0, 0.0]])
+        a_z = np.block([[-skew - design.k1, np.eye(3)],
+                        [-mass_inverse @ coupling, -mass_inverse @ design.k2]])
+        t = np.block([[np.eye(3), np.zeros((3, 3))], [design.k1, np.eye(3)]])
+        a, b = nominal_matrices(design, r)
+        assert_allclose(a, np.linalg.solve(t, a_z @ t), atol=1e-12)
+        assert_allclose(b, np.vstack([np.zeros((3, 3)), mass_inverse]), atol=1e-15)
+
+
+def test_model_filter_loop_is_the_cascade_eq66():
+    design = replace(load_design("ads-aff"), rejection="model")
+    full = closed_loop_matrix(design, 0.03)
+    a, b = nominal_matrices(design, 0.03)
+    model = disturbance_model(design)
+    assert_allclose(full[:6, :6], a, atol=1e-12)
+    assert_allclose(full[:6, 6:], b @ model.c_d, atol=1e-12)
+    assert_allclose(full[6:, :6], 0.0, atol=1e-9)
+    assert_allclose(full[6:, 6:], model.a_d - model.l_d @ model.c_d, atol=1e-9)
