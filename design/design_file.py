@@ -141,6 +141,9 @@ def design_from_dict(document, source):
         fields["c1"] = symmetric_positive_definite(law_table["C1"], f"{where}: C1")
         fields["c2"] = symmetric_positive_definite(law_table["C2"], f"{where}: C2")
         fields["kappa1"] = positive_float(law_table["kappa1"], f"{where}: kappa1", "1/s")
+        if not 1e-6 <= fields["kappa1"] <= 1e6:
+            raise ConfigError(f"{where}: kappa1: expected 1e-6 to 1e6 1/s, got "
+                              f"{fields['kappa1']:g} (K2 holds I / (4 kappa1))")
         fields["k1"], fields["k2"] = prop2_gains(fields["c1"], fields["c2"], fields["kappa1"])
     else:
         tuning = {key: positive_float(law_table[key], f"{where}: {key}",
@@ -164,6 +167,9 @@ def design_from_dict(document, source):
                               f"allowed: {', '.join(REJECTIONS)}")
         fields["rejection"] = table["kind"]
         fields["mu"] = positive_float(table["mu"], f"{source}: [rejection] mu", "1/s")
+        if fields["mu"] > 1e6:
+            raise ConfigError(f"{source}: [rejection] mu: expected at most 1e6 1/s, got "
+                              f"{fields['mu']:g}")
     envelope = document.get("envelope", {})
     check_keys(envelope, ("r_max",), f"{source}: [envelope]")
     if "r_max" in envelope:

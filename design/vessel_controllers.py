@@ -3,9 +3,8 @@
 A controller runs once per sample time h (50 Hz in Section V). At sample k it
 is handed the time, the motion estimate (see ``design.motion_source``: eta_k,
 nu_k and the acceleration nu'_{k-1} of the previous sample), the reference
-(eta_d, eta_d', eta_d'') at t_k, and the thrust the thrusters produced at the
-previous sample, tau_o,{k-1} (load-cell feedback). It returns the commanded
-tau_k [N, N, N m].
+(eta_d, eta_d', eta_d'') at t_k, and the thrust the thrusters produce now,
+tau_o,k (load-cell feedback). It returns the commanded tau_k [N, N, N m].
 
 The AFF injection uses the applied thrust: eps_{k-1} = M a_{k-1} - tau_o,{k-1}
 - rho_{k-1} - Delta_{k-1}, which is eq. (57) whenever the thrusters deliver
@@ -60,18 +59,23 @@ class AFFController:
         self._law = _aff_law_function(design)
         self.model = disturbance_model(design) if design.rejection == "model" else None
         self.xi = np.zeros(self.model.order) if self.model else None
+        check_filter_step(design, dt)
         self.delta = np.zeros(3)
         self._previous = None   # (rho, z2) of the last sample
 
-    def step(self, t, estimate, reference, previous_thrust):
-        """Return tau_k; advance Delta with the acceleration of the previous sample."""
+    def step(self, t, estimate, reference, thrust):
+        """Return tau_k; advance Delta with the acceleration of the previous sample.
+
+        The acceleration nu'_{k-1} is paired with the thrust and rho of sample
+        k - 1, which the controller kept from its last call.
+        """
         if self._previous is not None and np.all(np.isfinite(estimate.nu_dot)):
-            rho, z2 = self._previous
+            rho, z2, previous_thrust = self._previous
             eps = self.mass @ estimate.nu_dot - previous_thrust - rho - self.delta
             self._advance_filter(eps, z2)
         gamma, rho, z2 = (np.asarray(v).ravel() for v in
                           self._law(estimate.eta, estimate.nu, *reference))
-        self._previous = (rho, z2)
+        self._previous = (rho, z2, np.asarray(thrust, dtype=float))
         return gamma - self.delta
 
     def _advance_filter(self, eps, z2):
@@ -84,6 +88,29 @@ class AFFController:
             model = self.model
             self.xi = self.xi + self.dt * (model.a_d @ self.xi + model.l_d @ eps)
             self.delta = model.c_d @ self.xi
+
+
+def check_filter_step(design, dt):
+    """Refuse a filter too fast for forward Euler at the sample time.
+
+    The filter's own dynamics (-mu I for (58), F_d for (65); (61) adds the
+    slower z_2 coupling) must satisfy |1 + h lambda| < 1 with room to spare:
+    this asks h max|lambda| <= 1.
+
+    Raises
+    ------
+    ValueError
+        Naming the fastest filter pole and the sample time.
+    """
+    if design.rejection == "model":
+        model = disturbance_model(design)
+        fastest = np.max(np.abs(np.linalg.eigvals(model.a_d - model.l_d @ model.c_d)))
+    else:
+        fastest = design.mu
+    if fastest * dt > 1.0:
+        raise ValueError(f"rejection filter too fast for the sample time: its fastest pole "
+                         f"{fastest:.3g} 1/s times h = {dt:g} s is {fastest * dt:.3g} > 1; "
+                         f"lower mu to at most {design.mu / (fastest * dt):.3g} 1/s")
 
 
 def _npid_function(design, dt):
@@ -122,14 +149,14 @@ class NpidController:
         self.delta = np.zeros(3)   # the observer's bias in the body frame, for comparison with d
         self._last_tau = np.zeros(3)
 
-    def step(self, t, estimate, reference, previous_thrust):
-        """Return tau_k; the observer then advances one sample with y_k and tau_o."""
+    def step(self, t, estimate, reference, thrust):
+        """Return tau_k; the observer then advances one sample with y_k and tau_o,k."""
         if self.eta_hat is None:
             self.eta_hat = np.asarray(estimate.eta, dtype=float).copy()
         eta_d, eta_d_dot, _ = reference
         tau, eta_hat, nu_hat, b_hat, integral = (
             np.asarray(v).ravel() for v in self._step(self.eta_hat, self.nu_hat, self.b_hat,
-                                                        estimate.eta, previous_thrust, eta_d,
+                                                        estimate.eta, thrust, eta_d,
                                                         eta_d_dot, self.integral))
         self.eta_hat, self.nu_hat, self.b_hat, self.integral = eta_hat, nu_hat, b_hat, integral
         self.delta = np.asarray(rotation_yaw(eta_hat[2])).T @ b_hat

@@ -86,7 +86,8 @@ class IssConstants:
     """The constants of the bound (38): |x~(t)| <= max{k |x~0| e^(-lambda t), gamma ||eps||}."""
 
     k: float        # overshoot, eq. (47)
-    lam: float      # decay rate lambda [1/s], eq. (47)
+    lam: float      # decay rate lambda [1/s], eq. (47), as printed (valid for eps = 0)
+    lam_with_input: float  # lambda / 2 [1/s]: the rate (38) is proven with when eps != 0
     gamma: float    # ISS gain from eps, eq. (48) [m/N and rad/(N m) mixed: |x~| per |eps|]
     c1: float
     c2: float
@@ -131,5 +132,6 @@ def iss_constants(mass, k1, k2, law, c1_gain=None, c2_gain=None):
     t_eig = eig(transform.T @ transform)
     sigma1, sigma2 = float(np.sqrt(t_eig[0])), float(np.sqrt(t_eig[-1]))
     return IssConstants(k=sigma2 / sigma1 * np.sqrt(c2 / c1), lam=c3 / c2,
+                        lam_with_input=c3 / (2.0 * c2),
                         gamma=c2 / (sigma1 * c1 * c3), c1=c1, c2=c2, c3=c3,
                         sigma1=sigma1, sigma2=sigma2)

@@ -12,12 +12,12 @@ with the ADS's own mass and length. Bis scaling keeps Froude similarity, so
 the ADS gets the supply vessel's non-dimensional dynamics at its own size.
 
 The split of M into rigid body and added mass, which only the Coriolis terms
-need, assumes the centre of gravity at CO (x_g = 0) and a yaw radius of
-gyration of 0.25 L. The quadratic damping is cross-flow drag,
-X = -1/2 rho_w C_x B T |u| u, Y = -1/2 rho_w C_y L T |v| v and
-N = -1/2 rho_w C_y T L^4 / 32 |r| r (strip integral of the sway drag over the
-hull length), with C_x = 0.5 and C_y = 1.0: order-of-magnitude drag
-coefficients of a blunt hull, not identified values.
+need, uses the centre of gravity x_g ahead of CO (the ADS: Table 2; the supply
+vessel: 0) and a yaw radius of gyration of 0.25 L about it. The quadratic
+damping is cross-flow drag, X = -1/2 rho_w C_x B T |u| u, Y = -1/2 rho_w C_y L
+T |v| v and N = -1/2 rho_w C_y T L^4 / 32 |r| r (strip integral of the sway
+drag over the hull length), with C_x = 0.5 and C_y = 1.0: order-of-magnitude
+drag coefficients of a blunt hull, not identified values.
 """
 
 import math
@@ -39,11 +39,17 @@ SURGE_DRAG = 0.5            # C_x, assumed
 CROSS_FLOW_DRAG = 1.0       # C_y, assumed
 
 
-def bis_vessel(name, mass, length, beam, draught, water_density, thrusters, source):
-    """A vessel from the supply-vessel bis model rescaled to ``mass`` [kg] and ``length`` [m]."""
+def bis_vessel(name, mass, length, beam, draught, water_density, thrusters, source,
+               centre_of_gravity=0.0):
+    """A vessel from the supply-vessel bis model rescaled to ``mass`` [kg] and ``length`` [m].
+
+    ``centre_of_gravity`` is x_g [m], positive ahead of CO.
+    """
     scale = np.diag([1.0, 1.0, length])
     total = mass * scale @ SUPPLY_M_BIS @ scale
-    rigid = np.diag([mass, mass, mass * (RADIUS_OF_GYRATION * length) ** 2])
+    x_g = centre_of_gravity
+    yaw_inertia = mass * ((RADIUS_OF_GYRATION * length) ** 2 + x_g ** 2)
+    rigid = np.array([[mass, 0.0, 0.0], [0.0, mass, mass * x_g], [0.0, mass * x_g, yaw_inertia]])
     damping = mass * math.sqrt(GRAVITY / length) * scale @ SUPPLY_D_BIS @ scale
     half_rho = 0.5 * water_density
     quadratic = (half_rho * SURGE_DRAG * beam * draught,
@@ -56,12 +62,14 @@ def ads():
     """The Arctic Drillship at model scale (Tables 2-3).
 
     Mass: displacement 2.535 m^3 (Table 2, MS) in fresh water of 1000 kg/m^3
-    (Table 7) gives 2535 kg. L_pp 6.13 m, beam 1.37 m, draught 0.4 m
-    (Table 2, MS). Six azimuth thrusters of 45 N at the positions of Table 3
-    (given there in mm), together the 270 N of Table 2. Table 3 lists the
-    port thrusters at positive y, while Table 6 puts the starboard sensor at
-    positive y (the body-frame convention used here); the numbers are kept as
-    printed, and since the layout is symmetric only the names may be mirrored.
+    (Table 7) gives 2535 kg. L_pp 6.13 m, beam 1.37 m, draught 0.4 m (Table 2,
+    MS). The centre of gravity lies 3.18 m from the aft perpendicular (Table
+    2), 0.115 m ahead of CO taken at mid-length. Six azimuth thrusters of 45 N
+    at the positions of Table 3 (given there in mm), together the 270 N of
+    Table 2. Table 3 lists the port thrusters at positive y, while Table 6 puts
+    the starboard sensor at positive y (the body-frame convention used here);
+    the numbers are kept as printed, and since the layout is symmetric only the
+    names may be mirrored.
     """
     table_3 = [("port bow", 2272, 316), ("centre bow", 2644, 0), ("starboard bow", 2272, -316),
                ("centre stern", -3102, 0), ("port stern", -2664, 190),
@@ -70,6 +78,7 @@ def ads():
                  for name, x_mm, y_mm in table_3]
     return bis_vessel("ads", mass=2.535 * 1000.0, length=6.13, beam=1.37, draught=0.4,
                       water_density=1000.0, thrusters=thrusters,
+                      centre_of_gravity=3.18 - 6.13 / 2.0,
                       source="Kjerstad & Skjetne (2016) Tables 2, 3 and 7; M and D from MSS "
                              "supply.m rescaled (bis) to the ADS mass and length")
 

@@ -8,7 +8,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from models.vessel import coriolis_matrix, hydrodynamic_terms, vessel_dynamics
-from models.vessel_presets import PRESETS, SUPPLY_M_BIS, ads
+from models.vessel_presets import PRESETS, SUPPLY_D_BIS, SUPPLY_M_BIS, ads
 
 rng = np.random.default_rng(11)
 
@@ -32,6 +32,29 @@ def test_ads_is_the_supply_bis_model_at_the_ads_size():
     assert 1e3 < vessel.mass[0, 0] < 1e4 and 1e3 < vessel.mass[2, 2] < 1e5
     assert sum(t.max_thrust for t in vessel.thrusters) == 270.0  # Table 2
     assert vessel.thrusters[1].position == (2.644, 0.0)          # Table 3, mm -> m
+
+
+def test_ads_damping_and_rigid_body_follow_the_sources():
+    vessel = ads()
+    mass, length = 2535.0, 6.13
+    unscale = np.diag([1.0, 1.0, 1.0 / length])
+    assert_allclose(unscale @ vessel.linear_damping @ unscale / (mass * math.sqrt(9.81 / length)),
+                    SUPPLY_D_BIS, rtol=1e-12)
+    x_g = 3.18 - length / 2.0                                    # Table 2: CG from the AP
+    assert np.isclose(vessel.rigid_body_mass[1, 2], mass * x_g)
+
+
+def test_coriolis_matches_the_explicit_3dof_form():
+    """C(nu) nu = (-(m22 v + m23 r) r, m11 u r, (m22 - m11) u v + m23 u r): Munk moment included."""
+    vessel = ads()
+    for matrix in (vessel.rigid_body_mass, vessel.added_mass):
+        m11, m22, m23 = matrix[0, 0], matrix[1, 1], matrix[1, 2]
+        for _ in range(10):
+            u, v, r = rng.normal(size=3)
+            c = np.asarray(coriolis_matrix(ca.DM(matrix), ca.DM([u, v, r])))
+            force = c @ [u, v, r]
+            expected = [-(m22 * v + m23 * r) * r, m11 * u * r, (m22 - m11) * u * v + m23 * u * r]
+            assert_allclose(force, expected, rtol=1e-12, atol=1e-9)
 
 
 @pytest.mark.parametrize("name", sorted(PRESETS))

@@ -16,7 +16,7 @@ from design.vessel_laws import iss_constants, prop2_law
 from models.config import ConfigError
 from models.thrusters import ThrusterDynamics
 from models.vessel import hydrodynamic_terms, vessel_dynamics
-from models.vessel_loads import StepLoad
+from models.vessel_loads import RampLoad, StepLoad
 from models.vessel_presets import ads
 from verify.scenario_file import scenario_from_dict
 from verify.vessel_simulation import Scenario, run_metrics, simulate_design
@@ -69,7 +69,9 @@ def test_tracking_error_stays_inside_the_iss_bound_eq38(design):
 
     t, error, eps = ideal_loop(design, load)
     c = iss_constants(design.vessel.mass, design.k1, design.k2, "prop2", design.c1, design.c2)
-    bound = np.maximum(c.k * error[0] * np.exp(-c.lam * t), c.gamma * np.maximum.accumulate(eps))
+    # with eps != 0 the max-form bound is proven with half the rate (see iss_constants)
+    bound = np.maximum(c.k * error[0] * np.exp(-c.lam_with_input * t),
+                       c.gamma * np.maximum.accumulate(eps))
     assert np.all(error <= bound)
     if design.name == "small":   # here the bound is tight enough to be violated by a 10x error
         assert np.any(error > bound / 10.0)
@@ -134,9 +136,40 @@ def test_scenario_file_fields():
     ({"load": [{"kind": "ice", "impact_force": [60.0, 10.0]}]}, "expected 0 <= min <= max"),
     ({"noise": {"eta": [0.01, -0.01, 1.0]}}, "expected values >= 0"),
     ({"wind": 3.0}, "unknown key 'wind'"),
-    ({"setpoint": [{"time": 5.0}, {"time": 1.0}]}, "increase strictly"),
+    ({"setpoint": [{"time": 0.0}, {"time": 5.0}, {"time": 1.0}]}, "increase strictly"),
+    ({"setpoint": [{"time": 5.0}]}, "time must be 0"),
+    ({"setpoint": 3}, "must be a non-empty array of tables"),
+    ({"load": [1]}, "must be a non-empty array of tables"),
+    ({"duration": 0.1}, "under ten samples"),
+    ({"load": [{"kind": "step", "start": 1.0, "value": [1e300, 0, 0]}]}, "beyond any load"),
+    ({"load": [{"kind": "ice", "impact_duration": [0.0, 0.0]}]}, "0 < min <= max"),
 ])
 def test_bad_scenarios_are_refused(document, fragment):
     with pytest.raises(ConfigError) as error:
         scenario_from_dict(document, "s.toml", ads())
     assert fragment in str(error.value)
+
+
+def test_acceleration_is_paired_with_the_thrust_of_its_own_sample():
+    """mu h = 1 makes the direct filter Delta_k = d(t_{k-1}) exactly, thruster lag or not."""
+    design = replace(load_design("ads-aff"), mu=50.0)
+    scenario = replace(Scenario(), duration=20.0, load=RampLoad(1.0, 10.0, (-30.0, 10.0, 5.0)),
+                       eta_noise=(0, 0, 0), nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0))
+    run = simulate_design(design, scenario)
+    assert_allclose(run.delta[2:], run.d[1:-2], atol=1e-9)
+
+
+def test_npid_removes_a_constant_load_by_integral_action():
+    scenario = replace(Scenario(), duration=300.0, load=StepLoad(5.0, (-30.0, 10.0, 5.0)),
+                       eta_noise=(0, 0, 0), nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0))
+    run = simulate_design(load_design("ads-npid"), scenario)
+    assert np.max(np.abs(run.eta[-1] - run.eta_d[-1])) < 2e-3
+    assert_allclose(run.delta[-1], [-30.0, 10.0, 5.0], atol=0.5)   # the observer's bias
+
+
+def test_a_vessel_without_thrusters_gets_tau_at_once():
+    document = {**SMALL, "rejection": {"kind": "direct", "mu": 2.0}}
+    design = design_from_dict(document, "small")
+    scenario = replace(Scenario(), duration=5.0, load=StepLoad(1.0, (0.3, 0.0, 0.0)))
+    run = simulate_design(design, scenario)
+    assert_allclose(run.tau_applied[1:], run.tau_command, atol=1e-12)  # held from sample k on

@@ -11,18 +11,21 @@ import sys
 import time
 
 from design.design_file import design_names, load_design
+from design.vessel_controllers import check_filter_step
 from models.config import ConfigError
 from models.disturbances import SEVERITY_DURATION, describe_profile, read_disturbance_csv
 from models.sensor_suites import load_suite, preset_names
 from verify.bench import run_bench
 from verify.demo import run_demo
-from verify.files import atomic_path, prepare_folder, prepare_output
+from verify.certificate import certify, check
+from verify.files import atomic_path, prepare_folder, prepare_output, read_json, write_json
 from verify.figures import plot_scalar_example, plot_suite, plot_vessel_runs
-from verify.reports import (design_report, format_comparison, format_design_report,
+from verify.reports import (design_report, format_certificate, format_comparison,
+                            format_design_report,
                             format_example_summary, format_run_report, format_suite_report,
                             suite_report)
 from verify.scenario_file import load_scenario
-from verify.vessel_simulation import Scenario, run_metrics, simulate_design
+from verify.vessel_simulation import Scenario, SimulationError, run_metrics, simulate_design
 from verify.scalar_example import run_example, summarize
 
 
@@ -89,6 +92,11 @@ def simulate(args):
         prepare_output(args.plot, ".png")
     scenario = (load_scenario(args.scenario, chosen.vessel) if args.scenario
                 else Scenario())
+    if chosen.law != "npid":
+        try:
+            check_filter_step(chosen, scenario.sample_time)
+        except ValueError as error:
+            raise ConfigError(f"{chosen.name}: {error}") from None
     _progress(f"simulating {chosen.name} for {scenario.duration:g} s at "
               f"{1.0 / scenario.sample_time:g} Hz ...")
     started = time.perf_counter()
@@ -105,6 +113,53 @@ def simulate(args):
         report["plot"] = args.plot
     _emit(args, report, format_run_report)
     return 0
+
+
+def certify_command(args):
+    """``aff certify DESIGN``."""
+    chosen = load_design(args.design)
+    if args.out:
+        prepare_output(args.out, ".json")
+    if chosen.law == "npid":
+        document = {"certified": False, "design": chosen.name, "law": chosen.law,
+                    "reason": "certificates cover the AFF laws of Propositions 1-2; the nPID "
+                              "baseline has no LMI certificate here"}
+    else:
+        _progress(f"certifying {chosen.name}: decay rate, ISS and L2 gains over "
+                  f"|r| <= {chosen.r_max:g} rad/s ...")
+        document = certify(chosen)
+    document["design_source"] = args.design
+    if args.out and document["certified"]:
+        write_json(args.out, document)
+        document["out"] = args.out
+    _emit(args, document, format_certificate)
+    return 0 if document["certified"] else 1
+
+
+def check_certificate_command(args):
+    """``aff check-certificate FILE``."""
+    document = read_json(args.certificate)
+    source = document.get("design_source") if isinstance(document, dict) else None
+    design_to_compare = None
+    if source:
+        try:
+            design_to_compare = load_design(source)
+        except ConfigError as error:
+            _progress(f"note: the certified design is not available ({error}); "
+                      "checking the stored matrices only")
+    valid, reasons, margins = check(document, design_to_compare)
+    report = {"valid": valid, "reasons": reasons, "margins": margins,
+              "design_compared": design_to_compare is not None}
+    if args.json:
+        _print_json(report)
+    else:
+        print(f"certificate {args.certificate}: {'VALID' if valid else 'INVALID'}")
+        for reason in reasons:
+            print(f"  {reason}")
+        if margins:
+            print(f"  smallest scaled margins: P {margins['P']:.3g}, "
+                  f"LMI blocks {margins['lmi']:.3g}")
+    return 0 if valid else 1
 
 
 def bench(args):
@@ -176,6 +231,29 @@ def build_parser():
     sub.add_argument("--plot", metavar="FILE", help="write errors and Delta vs d (PNG) to FILE")
     sub.set_defaults(handler=simulate)
 
+    sub = commands.add_parser(
+        "certify", help="LMI certificate: decay rate, ISS and L2 gains",
+        description="Certify a Prop. 1/2 design with LMIs (cvxpy; Clarabel, SCS as fallback) "
+                    "over the vertices r = +-r_max of its closed-loop error system: the decay "
+                    "rate, the ultimate-bound (ISS) gain and the L2 gain from eps and from d' to "
+                    "the tracking error, side by side with the analytic k, lambda, gamma. "
+                    "Exit 0 certified, 1 not certifiable (with the reason), 2 bad input.")
+    sub.add_argument("design", metavar="DESIGN",
+                     help=f"a shipped design ({', '.join(design_names())}) or a design TOML file")
+    sub.add_argument("--json", action="store_true", help="print the certificate as JSON")
+    sub.add_argument("--out", metavar="FILE.json", help="write the certificate to FILE.json")
+    sub.set_defaults(handler=certify_command)
+
+    sub = commands.add_parser(
+        "check-certificate", help="re-check a certificate with numpy alone",
+        description="Re-check every inequality of a certificate with numpy (no solver): each "
+                    "P positive definite and each LMI block negative definite by a margin, the "
+                    "stated figures consistent with them, and, when the design can be loaded, "
+                    "the stored matrices equal to the design's. Exit 0 valid, 1 invalid.")
+    sub.add_argument("certificate", metavar="FILE.json", help="a certificate from aff certify")
+    sub.add_argument("--json", action="store_true", help="print the verdict as JSON")
+    sub.set_defaults(handler=check_certificate_command)
+
     sub = commands.add_parser("bench", help="speed figures, as ratios within one run",
                               description="Time the closed-loop simulation of the shipped "
                                           "designs in one run and report simulated seconds per "
@@ -227,6 +305,9 @@ def main(argv=None):
     except ConfigError as error:
         print(f"aff: error: {error}", file=sys.stderr)
         return 2
+    except SimulationError as error:
+        print(f"aff: failed: {error}", file=sys.stderr)
+        return 1
     except OSError as error:
         print(f"aff: error: {error.filename or ''}: {error.strerror or error}", file=sys.stderr)
         return 2

@@ -81,3 +81,17 @@ def write_json(path, document):
     with atomic_path(path) as temporary:
         text = json.dumps(document, indent=2, allow_nan=False) + "\n"
         Path(temporary).write_text(text, encoding="utf-8")
+
+
+def read_json(path):
+    """Parse a JSON file; a missing or malformed file is a :class:`ConfigError`."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as error:
+        raise ConfigError(f"{path}: cannot read ({error.strerror})") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a UTF-8 text file") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as error:
+        raise ConfigError(f"{path}: malformed JSON: {error}") from None

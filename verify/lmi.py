@@ -23,6 +23,7 @@ P is mapped back, so every matrix returned is in the user's coordinates.
 """
 
 import math
+import warnings
 
 import cvxpy as cp
 import numpy as np
@@ -47,7 +48,9 @@ def _solve(problem):
     statuses = []
     for solver in SOLVERS:
         try:
-            problem.solve(solver=solver)
+            with warnings.catch_warnings():   # the status is judged below, not by warnings
+                warnings.simplefilter("ignore")
+                problem.solve(solver=solver)
         except cp.SolverError as error:
             statuses.append(f"{solver}: {error}")
             continue

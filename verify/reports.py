@@ -108,6 +108,7 @@ def design_report(design):
         constants = iss_constants(design.vessel.mass, design.k1, design.k2, design.law,
                                   design.c1, design.c2)
         report["analytic"] = {"k": constants.k, "lambda": constants.lam,
+                              "lambda_with_input": constants.lam_with_input,
                               "gamma": constants.gamma, "c1": constants.c1,
                               "c2": constants.c2, "c3": constants.c3,
                               "sigma1": constants.sigma1, "sigma2": constants.sigma2}
@@ -169,3 +170,30 @@ def format_comparison(comparison):
         lines.append(f"  {name:<10} {m['rms_position_error']:12.4g} {m['max_position_error']:12.4g}"
                      f" {m['max_heading_error']:14.4g} {m['mean_abs_thrust'][0]:13.4g}")
     return "vessel, step and ice impacts:\n" + "\n".join(lines)
+
+
+def format_certificate(document):
+    """Render an ``aff certify`` document for a person."""
+    lines = [f"certificate for {document['design']}: "
+             + ("CERTIFIED" if document["certified"] else "NOT CERTIFIED")]
+    if not document["certified"]:
+        lines.append(f"  reason: {document['reason']}")
+        return "\n".join(lines)
+    analytic, comparison = document["analytic"], document["comparison"]
+    lines += [
+        f"  vertices r = {', '.join(f'{r:g}' for r in document['yaw_rates'])} rad/s; "
+        f"solver {document['solver']}, status {document['status']}",
+        f"  decay rate: {document['decay_rate']:.4g} 1/s with the {document['rejection']} filter, "
+        f"{document['decay_rate_nominal']:.4g} 1/s for (53); analytic lambda "
+        f"{analytic['lambda']:.3g} 1/s ({comparison['decay_rate_ratio']:.3g} x better)",
+        f"  ISS gain eps -> x~: {document['iss_gain']:.4g} "
+        f"(analytic gamma {analytic['gamma']:.3g}, "
+        f"{comparison['iss_gain_ratio']:.3g} x better); L2 gain "
+        f"{document['l2_gain']:.4g}",
+        f"  from d': ISS gain {document['iss_gain_d_dot']:.4g}, L2 gain "
+        f"{document['l2_gain_d_dot']:.4g}",
+        f"  re-check margins (scaled eigenvalues): P {document['min_eig_margin']['P']:.3g}, "
+        f"LMI blocks {document['min_eig_margin']['lmi']:.3g}"]
+    if document.get("out"):
+        lines.append(f"  written to {document['out']}")
+    return "\n".join(lines)

@@ -61,25 +61,44 @@ def _degrees3(value, where, units):
     return first, second, math.radians(third)
 
 
-def _interval(value, where, unit):
+def _interval(value, where, unit, positive=False):
     low, high = finite_vector(value, 2, where, f"[min, max] in {unit}")
-    if not 0.0 <= low <= high:
-        raise ConfigError(f"{where}: expected 0 <= min <= max, got [{low:g}, {high:g}]")
+    if not 0.0 <= low <= high or (positive and low <= 0.0):
+        relation = "0 < min <= max" if positive else "0 <= min <= max"
+        raise ConfigError(f"{where}: expected {relation}, got [{low:g}, {high:g}]")
     return low, high
 
 
-def _load(table, where, duration, length, seed):
+def _tables(value, where, name):
+    """An array of tables ([[name]]), non-empty."""
+    if not isinstance(value, list) or not value or not all(isinstance(v, dict) for v in value):
+        raise ConfigError(f"{where}: '{name}' must be a non-empty array of tables ([[{name}]])")
+    return value
+
+
+def _load_vector(value, where, limit):
+    vector = finite_vector(value, 3, where, "X N, Y N, N N m")
+    if max(abs(v) for v in vector) > limit:
+        raise ConfigError(f"{where}: |value| exceeds {limit:g}, beyond any load the vessel "
+                          "could hold (1000 x its total thrust)")
+    return vector
+
+
+def _load(table, where, duration, vessel, seed):
     kind = table.get("kind")
+    # a thousand times the thrust available (or, without thrusters, 1000 m/s^2 on the hull)
+    limit = 1000.0 * (sum(t.max_thrust for t in vessel.thrusters)
+                      or float(np.max(np.diag(vessel.mass))))
     if kind == "step":
         check_keys(table, ("kind", "start", "value"), where, required=("start", "value"))
         return StepLoad(finite_float(table["start"], f"{where}: start"),
-                        finite_vector(table["value"], 3, f"{where}: value", "X N, Y N, N N m"))
+                        _load_vector(table["value"], f"{where}: value", limit))
     if kind == "ramp":
         check_keys(table, ("kind", "start", "duration", "value"), where,
                    required=("start", "duration", "value"))
         return RampLoad(finite_float(table["start"], f"{where}: start"),
                         positive_float(table["duration"], f"{where}: duration", "s"),
-                        finite_vector(table["value"], 3, f"{where}: value", "X N, Y N, N N m"))
+                        _load_vector(table["value"], f"{where}: value", limit))
     if kind == "ice":
         check_keys(table, ("kind",) + _ICE_KEYS, where)
         options = {}
@@ -87,16 +106,19 @@ def _load(table, where, duration, length, seed):
             if key not in table:
                 continue
             if key == "mean":
-                options[key] = finite_vector(table[key], 3, f"{where}: mean", "X N, Y N, N N m")
-            elif key in ("impact_duration", "impact_force"):
-                options[key] = _interval(table[key], f"{where}: {key}",
-                                         "s" if key == "impact_duration" else "N")
+                options[key] = _load_vector(table[key], f"{where}: mean", limit)
+            elif key == "impact_duration":
+                options[key] = _interval(table[key], f"{where}: {key}", "s", positive=True)
+            elif key == "impact_force":
+                options[key] = _interval(table[key], f"{where}: {key}", "N")
+                if options[key][1] > limit:
+                    raise ConfigError(f"{where}: impact_force exceeds {limit:g} N")
             else:
                 options[key] = finite_float(table[key], f"{where}: {key}")
                 if options[key] < 0.0 or (key == "period" and options[key] == 0.0):
                     raise ConfigError(f"{where}: {key}: expected a value >= 0"
                                       + (" and > 0" if key == "period" else ""))
-        return IceLoad(duration, length, seed=seed, **options)
+        return IceLoad(duration, vessel.length, seed=seed, **options)
     raise ConfigError(f"{where}: kind: unknown load {kind!r}; allowed: step, ramp, ice")
 
 
@@ -127,6 +149,9 @@ def scenario_from_dict(document, source, vessel):
     if not 1e-4 <= sample_time <= 1.0:
         raise ConfigError(f"{source}: sample_time: expected 1e-4 s to 1 s, got {sample_time:g}")
     fields["sample_time"] = sample_time
+    if duration < 10.0 * sample_time:
+        raise ConfigError(f"{source}: duration: {duration:g} s is under ten samples of "
+                          f"{sample_time:g} s")
     substeps = document.get("substeps", defaults.substeps)
     if isinstance(substeps, bool) or not isinstance(substeps, int) or not 1 <= substeps <= 100:
         raise ConfigError(f"{source}: substeps: expected a whole number from 1 to 100, "
@@ -144,22 +169,24 @@ def scenario_from_dict(document, source, vessel):
                                                  "NED x, y in m/s")
     if "setpoint" in document:
         setpoints = []
-        for index, entry in enumerate(document["setpoint"], start=1):
+        for index, entry in enumerate(_tables(document["setpoint"], source, "setpoint"),
+                                      start=1):
             where = f"{source}: setpoint {index}"
             check_keys(entry, ("time", "position", "heading"), where, required=("time",))
             x, y = finite_vector(entry.get("position", [0.0, 0.0]), 2, f"{where}: position",
                                  "NED x, y in m")
             heading = math.radians(finite_float(entry.get("heading", 0.0), f"{where}: heading"))
             setpoints.append((finite_float(entry["time"], f"{where}: time"), (x, y, heading)))
+        if setpoints[0][0] != 0.0:
+            raise ConfigError(f"{source}: setpoint 1: time must be 0 (it is the start); "
+                              f"got {setpoints[0][0]:g}")
         if any(b[0] <= a[0] for a, b in zip(setpoints, setpoints[1:])):
             raise ConfigError(f"{source}: setpoint times must increase strictly")
         fields["setpoints"] = tuple(setpoints)
     if "load" in document:
-        entries = document["load"]
-        if not isinstance(entries, list) or not entries:
-            raise ConfigError(f"{source}: 'load' must be an array of tables ([[load]])")
-        fields["load"] = LoadSum(_load(entry, f"{source}: load {i}", duration, vessel.length,
-                                       seed) for i, entry in enumerate(entries, start=1))
+        entries = _tables(document["load"], source, "load")
+        fields["load"] = LoadSum(_load(entry, f"{source}: load {i}", duration, vessel, seed)
+                                 for i, entry in enumerate(entries, start=1))
     noise = document.get("noise", {})
     check_keys(noise, ("eta", "nu", "nu_dot"), f"{source}: [noise]")
     for key, units in (("eta", "m, m, deg"), ("nu", "m/s, m/s, deg/s"),

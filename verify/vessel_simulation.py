@@ -4,7 +4,9 @@ Per control sample h (50 Hz, as in Section V): the motion source measures the
 plant, the controller commands tau, the allocation turns it into thrust and
 azimuth commands, and over the sample interval the thrusters (first-order
 lag, saturation, slew limits) and the vessel (RK4, ``substeps`` steps) advance
-together, the load d(t) evaluated at every RK4 stage.
+together, the load d(t) evaluated at every RK4 stage. A vessel given by
+matrices alone has no thrusters; it gets tau as commanded (the paper's
+assumption).
 """
 
 import math
@@ -55,6 +57,45 @@ class VesselRun:
     design: object
 
 
+class SimulationError(RuntimeError):
+    """A run that produced no usable result."""
+
+
+class ThrusterActuators:
+    """Allocation (weighted pseudo-inverse) feeding the thruster dynamics."""
+
+    def __init__(self, thrusters, dynamics):
+        self.thrusters = thrusters
+        self.bank = ThrusterBank(thrusters, dynamics)
+        self._thrust, self._angle = self.bank.thrust.copy(), self.bank.angle.copy()
+
+    def command(self, tau):
+        self._thrust, self._angle = allocate_pseudo_inverse(self.thrusters, tau,
+                                                            self.bank.angle)
+
+    def advance(self, dt):
+        self.bank.advance(self._thrust, self._angle, dt)
+
+    def force(self):
+        return self.bank.force()
+
+
+class IdealActuators:
+    """The paper's assumption for a vessel without thrusters: tau is applied at once."""
+
+    def __init__(self):
+        self._tau = np.zeros(3)
+
+    def command(self, tau):
+        self._tau = np.asarray(tau, dtype=float).copy()
+
+    def advance(self, dt):
+        """Nothing lags."""
+
+    def force(self):
+        return self._tau
+
+
 def _interval_function(vessel, substeps):
     """(eta, nu, tau_stages (3 x 2m+1), d_stages (3 x 2m+1), h) -> (eta, nu) after h."""
     dynamics = vessel_dynamics(vessel)
@@ -91,8 +132,6 @@ def simulate_design(design, scenario=Scenario(), progress=None):
     VesselRun
     """
     vessel, h, m = design.vessel, scenario.sample_time, scenario.substeps
-    if not vessel.thrusters:
-        raise ValueError(f"vessel {vessel.name}: no thrusters to simulate")
     load = scenario.load or IceLoad(scenario.duration, vessel.length, seed=scenario.seed)
     samples = int(round(scenario.duration / h))
     t = h * np.arange(samples + 1)
@@ -106,7 +145,8 @@ def simulate_design(design, scenario=Scenario(), progress=None):
     controller = make_controller(design, h)
     source = NoisyDelayedTruth(scenario.eta_noise, scenario.nu_noise, scenario.nu_dot_noise,
                                seed=scenario.seed + 1)
-    bank = ThrusterBank(vessel.thrusters, scenario.thrusters)
+    actuators = (ThrusterActuators(vessel.thrusters, scenario.thrusters) if vessel.thrusters
+                 else IdealActuators())
 
     eta = np.zeros((samples + 1, 3))
     nu = np.zeros((samples + 1, 3))
@@ -117,23 +157,24 @@ def simulate_design(design, scenario=Scenario(), progress=None):
     tau_stages = np.zeros((3, 2 * m + 1))
     report_every = max(1, samples // 20)
     for k in range(samples):
-        applied[k] = bank.force()
+        applied[k] = actuators.force()
         nu_dot = np.asarray(dynamics(eta[k], nu[k], applied[k], stage_loads[k, 0])[1]).ravel()
         estimate = source.estimate(eta[k], nu[k], nu_dot)
-        previous_thrust = applied[k - 1] if k else applied[0]
         command[k] = controller.step(t[k], estimate, (eta_d[k], eta_d_dot[k], eta_d_ddot[k]),
-                                     previous_thrust)
+                                     applied[k])
         delta[k] = controller.delta
-        thrust, angle = allocate_pseudo_inverse(vessel.thrusters, command[k], bank.angle)
-        tau_stages[:, 0] = applied[k]
+        actuators.command(command[k])
+        tau_stages[:, 0] = actuators.force()   # just after the sample instant
         for j in range(1, 2 * m + 1):
-            bank.advance(thrust, angle, h / (2 * m))
-            tau_stages[:, j] = bank.force()
+            actuators.advance(h / (2 * m))
+            tau_stages[:, j] = actuators.force()
         next_eta, next_nu = interval(eta[k], nu[k], tau_stages, stage_loads[k].T, h)
         eta[k + 1], nu[k + 1] = np.asarray(next_eta).ravel(), np.asarray(next_nu).ravel()
         if progress and k % report_every == 0:
             progress(k / samples)
-    applied[samples] = bank.force()
+    applied[samples] = actuators.force()
+    if not (np.all(np.isfinite(eta)) and np.all(np.isfinite(nu))):
+        raise SimulationError(f"{design.name}: the closed loop diverged (non-finite state)")
     return VesselRun(t, eta, nu, eta_d, command, applied, load(t), delta, design)
 
 

@@ -1,0 +1,139 @@
+"""LMI certificates: figures against closed forms, tampering, and the simulated loop."""
+
+import copy
+import json
+
+import casadi as ca
+import control
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+from scipy.integrate import solve_ivp
+
+from design.design_file import load_design
+from design.error_dynamics import error_dynamics
+from design.vessel_laws import prop2_law
+from models.vessel import hydrodynamic_terms, vessel_dynamics
+from verify.certificate import certify, check, vertex_systems
+from verify.lmi import NotCertified, decay_rate, l2_gain
+
+
+def random_matrix(seed, n, shift):
+    """A random real matrix with spectral abscissa -shift (moderately non-normal)."""
+    rng = np.random.default_rng(seed)
+    basis = rng.normal(size=(n, n)) + 2.0 * np.eye(n)
+    diagonal = -shift - rng.uniform(0.0, 3.0, n)
+    diagonal[0] = -shift
+    return basis @ np.diag(diagonal) @ np.linalg.inv(basis)
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 5), st.floats(0.05, 2.0))
+def test_single_hurwitz_vertex_gets_its_spectral_abscissa(seed, n, shift):
+    a = random_matrix(seed, n, shift)
+    rate, p, solver, status = decay_rate([a])
+    assert status == "optimal"
+    assert 0.99 * shift <= rate <= shift
+    assert np.max(np.linalg.eigvalsh(a.T @ p + p @ a + 2.0 * rate * p)) <= 0.0
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 5), st.floats(0.01, 1.0))
+def test_unstable_systems_are_refused(seed, n, growth):
+    with pytest.raises(NotCertified):
+        decay_rate([random_matrix(seed, n, -growth)])
+
+
+@pytest.fixture(scope="module")
+def certificate():
+    return certify(load_design("ads-aff"))
+
+
+def test_shipped_design_is_certified_and_rechecks(certificate):
+    assert certificate["certified"] and certificate["status"] == "optimal"
+    for key in ("decay_rate", "iss_gain", "l2_gain", "analytic", "solver", "min_eig_margin",
+                "A_vertices", "B", "P"):
+        assert key in certificate
+    valid, reasons, margins = check(json.loads(json.dumps(certificate)), load_design("ads-aff"))
+    assert valid, reasons
+    assert margins["P"] > 0.0 and margins["lmi"] > 0.0
+
+
+def test_lmi_figures_are_never_worse_than_the_analytic_ones(certificate):
+    """The paper's P = diag(I, M) / 2 (in z = T x~) is feasible for the decay LMI at lambda."""
+    design = load_design("ads-aff")
+    analytic = certificate["analytic"]
+    assert certificate["decay_rate_nominal"] >= analytic["lambda"]
+    assert certificate["iss_gain"] <= analytic["gamma"]
+    t = np.block([[np.eye(3), np.zeros((3, 3))], [design.k1, np.eye(3)]])
+    p_paper = t.T @ np.block([[np.eye(3), np.zeros((3, 3))],
+                              [np.zeros((3, 3)), design.vessel.mass]]) @ t / 2.0
+    for a in vertex_systems(design)["nominal"]["A"]:
+        block = a.T @ p_paper + p_paper @ a + 2.0 * analytic["lambda"] * p_paper
+        assert np.max(np.linalg.eigvalsh(block)) <= 1e-9 * np.abs(block).max()
+
+
+def test_l2_gain_at_zero_yaw_rate_is_the_hinf_norm():
+    vertices = vertex_systems(load_design("ads-aff"))
+    a = 0.5 * sum(vertices["nominal"]["A"])            # the vertices are affine in r: r = 0
+    b = vertices["nominal"]["B"]
+    c = np.hstack([np.eye(3), np.zeros((3, 3))])        # eps -> position error, a square system
+    reference = control.norm(control.ss(a, b, c, np.zeros((3, 3))), p="inf")
+    assert np.isclose(l2_gain([a], b, c)["gain"], reference, rtol=2e-3)
+
+
+@pytest.mark.parametrize("tamper", ["P", "rate", "A", "gain", "digest"])
+def test_tampered_certificates_fail(certificate, tamper):
+    forged = copy.deepcopy(json.loads(json.dumps(certificate)))
+    if tamper == "P":
+        p = np.array(forged["lmis"][1]["P"])
+        p[6, 6] = -abs(p[6, 6])
+        forged["lmis"][1]["P"] = p.tolist()
+    elif tamper == "rate":
+        forged["lmis"][1]["rate"] *= 1.5
+        forged["decay_rate"] = forged["lmis"][1]["rate"]
+    elif tamper == "A":
+        forged["systems"]["full"]["A_vertices"][0][3][3] *= 0.5
+    elif tamper == "gain":
+        forged["iss_gain"] *= 0.5
+    else:
+        forged["design_digest"] = "0" * 64
+    valid, reasons, _ = check(forged, load_design("ads-aff"))
+    assert not valid and reasons
+
+
+def test_simulated_loop_stays_inside_the_certified_ellipsoid(certificate):
+    """V = x~' P x~ obeys V(t) <= e^(-alpha t) V(0) + rho sup|eps|^2 along the nonlinear loop."""
+    design = load_design("ads-aff")
+    lmi = next(e for e in certificate["lmis"] if e["kind"] == "ellipsoid"
+               and e["system"] == "nominal")
+    p, alpha, rho = np.array(lmi["P"]), lmi["alpha"], lmi["rho"]
+    vessel = design.vessel
+    system, rho_of = error_dynamics(vessel), hydrodynamic_terms(vessel)
+    t, eta, nu, delta = (ca.SX.sym(n, k) for n, k in (("t", 1), ("eta", 3), ("nu", 3),
+                                                       ("Delta", 3)))
+    eta_d = ca.vertcat(3.0 * ca.sin(0.03 * t), 3.0 * (1 - ca.cos(0.03 * t)), 0.03 * t)
+    eta_d_dot = ca.jacobian(eta_d, t)
+    errors = system["errors"](eta, nu, eta_d, eta_d_dot)
+    a_d = system["reference_acceleration"](eta, nu, eta_d_dot, ca.jacobian(eta_d_dot, t))
+    gamma = prop2_law(vessel.mass, design.k1, design.k2, errors[0], errors[1], nu[2],
+                      rho_of(eta, nu), a_d)
+    load = ca.vertcat(30.0 * ca.sin(0.5 * t), 20.0 * ca.cos(0.3 * t), 15.0 * ca.sin(0.8 * t))
+    eta_dot, nu_dot = vessel_dynamics(vessel)(eta, nu, gamma - delta, load)
+    # Delta is held at a crude, constant estimate so that eps = d - Delta is large
+    loop = ca.Function("loop", [t, eta, nu, delta],
+                       [ca.vertcat(eta_dot, nu_dot), ca.vertcat(*errors), load - delta])
+    held = np.array([5.0, -5.0, 2.0])
+    times = np.linspace(0.0, 120.0, 2401)
+    start = np.array([0.05, -0.03, 0.01, 0.0, 0.0, 0.0])
+    solution = solve_ivp(lambda s, x: np.asarray(loop(s, x[:3], x[3:], held)[0]).ravel(),
+                         (0.0, 120.0), start, t_eval=times, rtol=1e-9, atol=1e-12)
+    assert solution.success
+    outputs = [loop(s, x[:3], x[3:], held) for s, x in zip(times, solution.y.T)]
+    error = np.array([np.asarray(o[1]).ravel() for o in outputs])
+    eps = np.array([np.linalg.norm(np.asarray(o[2]).ravel()) for o in outputs])
+    assert np.max(np.abs(solution.y[5])) <= design.r_max     # r(t) stays in the envelope
+    v = np.einsum("ti,ij,tj->t", error, p, error)
+    bound = np.exp(-alpha * times) * v[0] + rho * np.maximum.accumulate(eps) ** 2
+    assert np.all(v <= bound * (1.0 + 1e-9))
+    assert np.max(v / bound) > 0.01                          # the bound is not vacuous here
