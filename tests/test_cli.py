@@ -35,7 +35,8 @@ def assert_bad_input(result, *fragments):
 
 @pytest.mark.parametrize("command", [[], ["demo"], ["sensors"], ["sensors", "check"],
                                      ["example"], ["example", "scalar"], ["design"],
-                                     ["simulate"], ["bench"]])
+                                     ["simulate"], ["bench"], ["certify"],
+                                     ["check-certificate"]])
 def test_every_command_explains_itself(command, capsys):
     with pytest.raises(SystemExit) as done:
         main([*command, "--help"])
@@ -43,7 +44,7 @@ def test_every_command_explains_itself(command, capsys):
     text = capsys.readouterr().out
     assert "usage: aff" in text
     if command in (["sensors", "check"], ["example", "scalar"], ["design"], ["simulate"],
-                   ["bench"]):
+                   ["bench"], ["certify"], ["check-certificate"]):
         assert "--json" in text
 
 
@@ -249,3 +250,33 @@ def test_bench_reports_ratios():
     factors = report["simulate_real_time_factor"]
     assert set(factors) == {"ads-aff", "ads-npid"} and min(factors.values()) > 0.0
     assert np.isclose(report["aff_over_npid_cost"], factors["ads-npid"] / factors["ads-aff"])
+
+
+def test_certify_writes_a_certificate_that_rechecks_and_detects_tampering(tmp_path):
+    out = tmp_path / "cert.json"
+    result = aff("certify", "ads-aff", "--json", "--out", out)
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    for key in ("certified", "decay_rate", "iss_gain", "l2_gain", "analytic", "solver", "status",
+                "min_eig_margin"):
+        assert key in report
+    assert report["certified"] and report["status"] == "optimal"
+    assert set(report["analytic"]) >= {"k", "lambda", "gamma"}
+    assert aff("check-certificate", out).returncode == 0
+    forged = json.loads(out.read_text())
+    forged["lmis"][0]["rate"] *= 3.0
+    forged["decay_rate_nominal"] = forged["lmis"][0]["rate"]
+    bad = tmp_path / "forged.json"
+    bad.write_text(json.dumps(forged))
+    checked = aff("check-certificate", bad, "--json")
+    assert checked.returncode == 1 and not json.loads(checked.stdout)["valid"]
+    bad.write_text("{not json")
+    assert_bad_input(aff("check-certificate", bad), "malformed JSON")
+
+
+def test_certify_refuses_what_it_cannot_certify(tmp_path):
+    assert aff("certify", "ads-npid").returncode == 1
+    design = tmp_path / "indefinite.toml"
+    design.write_text('[vessel]\npreset = "ads"\n[law]\nkind = "prop1"\nK1 = [0.3, -0.1, 0.3]\n'
+                      'K2 = [800.0, 1400.0, 3600.0]\n[rejection]\nkind = "direct"\nmu = 1.0\n')
+    assert_bad_input(aff("certify", design), "K1: expected a positive definite matrix")

@@ -121,7 +121,9 @@ def decay_feasible(vertices, rate):
     for a in vertices:
         a_bar = scaling.system(a)
         constraints.append(a_bar.T @ p + p @ a_bar + 2.0 * rate * p << 0)
-    problem = cp.Problem(cp.Minimize(cp.trace(p)), constraints)
+    # a pure feasibility problem: the solver returns a central point, which stays
+    # well conditioned closer to the largest rate than a minimal-trace P would
+    problem = cp.Problem(cp.Minimize(0), constraints)
     try:
         solver, status = _solve(problem)
     except NotCertified:
