@@ -280,3 +280,16 @@ def test_certify_refuses_what_it_cannot_certify(tmp_path):
     design.write_text('[vessel]\npreset = "ads"\n[law]\nkind = "prop1"\nK1 = [0.3, -0.1, 0.3]\n'
                       'K2 = [800.0, 1400.0, 3600.0]\n[rejection]\nkind = "direct"\nmu = 1.0\n')
     assert_bad_input(aff("certify", design), "K1: expected a positive definite matrix")
+
+
+def test_readme_design_script_runs(tmp_path):
+    """The README's Python example works as printed."""
+    text = (ROOT / "README.md").read_text()
+    scripts = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert scripts, "the README shows no Python example"
+    script = tmp_path / "design_script.py"
+    script.write_text(scripts[0])
+    result = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                            cwd=tmp_path, timeout=600, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert result.returncode == 0, result.stderr
+    assert "decay rate" in result.stdout and "rank 12" in result.stdout
