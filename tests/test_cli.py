@@ -250,6 +250,12 @@ def test_bench_reports_ratios():
     factors = report["simulate_real_time_factor"]
     assert set(factors) == {"ads-aff", "ads-npid"} and min(factors.values()) > 0.0
     assert np.isclose(report["aff_over_npid_cost"], factors["ads-npid"] / factors["ads-aff"])
+    clarabel, scs = report["certificate"]["CLARABEL"], report["certificate"]["SCS"]
+    assert clarabel["certified"] and clarabel["margin"] > 0.0
+    if scs["certified"]:
+        assert np.isclose(scs["decay_rate"], clarabel["decay_rate"], rtol=1e-3)
+        assert np.isclose(report["scs_over_clarabel_time"],
+                          scs["bisection_s"] / clarabel["bisection_s"])
 
 
 def test_certify_writes_a_certificate_that_rechecks_and_detects_tampering(tmp_path):

@@ -6,7 +6,11 @@ judged by is the ratio of two figures taken side by side in the same run.
 
 import time
 
+import numpy as np
+
 from design.design_file import load_design
+from verify.certificate import scaled_eigenvalues, vertex_systems
+from verify.lmi import NotCertified, decay_feasible, decay_rate, solvers_tried
 from verify.vessel_simulation import Scenario, simulate_design
 
 BENCH_DURATION = 30.0
@@ -26,13 +30,44 @@ def run_bench(progress=lambda line: None):
     -------
     dict
         ``simulate_real_time_factor``: design -> factor; ``aff_over_npid_cost``:
-        how much longer an AFF run takes than an nPID run of the same scenario.
+        how much longer an AFF run takes than an nPID run of the same scenario;
+        ``certificate``: per solver, the time of one LMI solve and of a full
+        decay-rate bisection, the rate and its margin; ``scs_over_clarabel_time``.
     """
     scenario = Scenario(duration=BENCH_DURATION)
     factors = {}
     for name in ("ads-aff", "ads-npid"):
         progress(f"bench: aff simulate {name}, {BENCH_DURATION:g} s simulated ...")
         factors[name] = _real_time_factor(load_design(name), scenario)
+    progress("bench: decay-rate certificate of ads-aff with Clarabel, then SCS ...")
+    solvers = {name: _certificate_timing(name) for name in ("CLARABEL", "SCS")}
+    clarabel, scs = solvers["CLARABEL"], solvers["SCS"]
     return {"simulate_real_time_factor": factors,
             "aff_over_npid_cost": factors["ads-npid"] / factors["ads-aff"],
-            "simulated_seconds": BENCH_DURATION, "sample_rate_hz": 1.0 / scenario.sample_time}
+            "simulated_seconds": BENCH_DURATION, "sample_rate_hz": 1.0 / scenario.sample_time,
+            "certificate": solvers,
+            "scs_over_clarabel_time": (scs["bisection_s"] / clarabel["bisection_s"]
+                                       if scs["certified"] and clarabel["certified"] else None)}
+
+
+def _certificate_timing(solver):
+    """One LMI solve and one full decay-rate bisection of ads-aff with one solver.
+
+    The margin is the smallest scaled eigenvalue margin of the LMI blocks at
+    the rate found (``verify.certificate.scaled_eigenvalues``): how cleanly the
+    solver's P satisfies what it claims.
+    """
+    vertices = vertex_systems(load_design("ads-aff"))["full"]["A"]
+    with solvers_tried([solver]):
+        started = time.perf_counter()
+        decay_feasible(vertices, 0.1)
+        single = time.perf_counter() - started
+        started = time.perf_counter()
+        try:
+            rate, p, _, _ = decay_rate(vertices)
+        except NotCertified as refusal:
+            return {"certified": False, "reason": str(refusal), "single_solve_s": single}
+        bisection = time.perf_counter() - started
+    margin = min(-scaled_eigenvalues(a.T @ p + p @ a + 2.0 * rate * p)[-1] for a in vertices)
+    return {"certified": True, "single_solve_s": single, "bisection_s": bisection,
+            "decay_rate": rate, "margin": float(margin), "p_condition": float(np.linalg.cond(p))}

@@ -171,6 +171,13 @@ def bench(args):
         for name, factor in report["simulate_real_time_factor"].items():
             print(f"aff simulate {name}: {factor:.3g} simulated s per wall s")
         print(f"AFF run / nPID run wall time: {report['aff_over_npid_cost']:.3g}")
+        for solver, figures in report["certificate"].items():
+            if figures["certified"]:
+                print(f"certificate with {solver}: one solve {figures['single_solve_s']:.3g} s, "
+                      f"bisection {figures['bisection_s']:.3g} s, decay rate "
+                      f"{figures['decay_rate']:.5g} 1/s, margin {figures['margin']:.2g}")
+            else:
+                print(f"certificate with {solver}: refused ({figures['reason']})")
     return 0
 
 

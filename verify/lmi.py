@@ -22,6 +22,7 @@ input so that the scaled problem is well conditioned (see :class:`Scaling`);
 P is mapped back, so every matrix returned is in the user's coordinates.
 """
 
+import contextlib
 import math
 import warnings
 
@@ -30,7 +31,20 @@ import numpy as np
 from scipy.linalg import matrix_balance, solve_continuous_lyapunov
 
 SOLVERS = ("CLARABEL", "SCS")
-"""Solvers in the order they are tried."""
+"""Solvers in the order they are tried (see :func:`solvers_tried`)."""
+
+_order = list(SOLVERS)
+
+
+@contextlib.contextmanager
+def solvers_tried(names):
+    """Within the block, try only ``names`` (in that order): for benchmarks and tests."""
+    saved = list(_order)
+    _order[:] = list(names)
+    try:
+        yield
+    finally:
+        _order[:] = saved
 
 SLACK = 1e-3
 """Relative amount by which a reported figure backs off the solver's optimum."""
@@ -46,7 +60,7 @@ class NotCertified(RuntimeError):
 def _solve(problem):
     """Solve with the first solver that reports optimal; return its name and status."""
     statuses = []
-    for solver in SOLVERS:
+    for solver in _order:
         try:
             with warnings.catch_warnings():   # the status is judged below, not by warnings
                 warnings.simplefilter("ignore")
