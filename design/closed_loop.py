@@ -54,8 +54,21 @@ class ErrorSystem:
     tracking_states: int = 6
 
 
-def error_system(design):
-    """Build the :class:`ErrorSystem` of a ``prop1`` or ``prop2`` design."""
+def error_system(design, thrust_lag=None):
+    """Build the :class:`ErrorSystem` of a ``prop1`` or ``prop2`` design.
+
+    Parameters
+    ----------
+    design : design.design_file.Design
+    thrust_lag : float, optional
+        With a time constant T [s], the loop gets first-order thrusters,
+        tau_o' = (Gamma - Delta - tau_o) / T, and the thrust error
+        tau~ = tau_o - tau_o* (tau_o* the thrust at the origin) is appended to
+        the state. The filters then inject eps = M a - tau_o - rho - Delta, as
+        the sampled controller does. Gamma no longer cancels rho at once, so
+        the matrices are the linearisation along the turning reference, and
+        they depend on |r| as well as r: use r = -r_max, 0, r_max as vertices.
+    """
     if design.law not in ("prop1", "prop2"):
         raise ValueError(f"error systems exist for the AFF laws, not {design.law!r}")
     vessel = design.vessel
@@ -76,27 +89,41 @@ def error_system(design):
     a_d = system["reference_acceleration"](eta, nu, eta_d_dot, eta_d_ddot)
     rho = rho_of(eta, nu)
     gamma = law(vessel.mass, design.k1, design.k2, errors[0], errors[1], nu[2], rho, a_d)
+    tracking = ca.vertcat(position_error, velocity_error)
 
     def tracking_rates(tau, load):
         position_rate, momentum_rate = system["rates"](eta, nu, tau, load, eta_d, eta_d_dot,
                                                        eta_d_ddot)
         return ca.vertcat(position_rate, ca.solve(mass, momentum_rate))
 
-    tracking = ca.vertcat(position_error, velocity_error)
+    def actuation(delta):
+        """(applied thrust, extra states, their rates) for a given Delta."""
+        if thrust_lag is None:
+            return gamma - delta, ca.SX(0, 1), ca.SX(0, 1)
+        lag_error = ca.SX.sym("tau_err", 3)
+        applied = ca.substitute(gamma, tracking, ca.DM.zeros(6)) + lag_error
+        return applied, lag_error, (gamma - delta - applied) / thrust_lag
+
     load, eps = ca.SX.sym("d", 3), ca.SX.sym("eps", 3)
-    nominal_rate = tracking_rates(gamma - (load - eps), load)
+    applied, lag_state, lag_rate = actuation(load - eps)
+    nominal_state = ca.vertcat(tracking, lag_state)
+    nominal_rate = ca.vertcat(tracking_rates(applied, load), lag_rate)
+    nominal_point = [nominal_state, eps, load, heading_d]
+
     if design.rejection in ("direct", "clf"):
         load_rate = ca.SX.sym("d_dot", 3)
         delta = load - eps
-        _, acceleration = dynamics(eta, nu, gamma - delta, load)
+        applied, lag_state, lag_rate = actuation(delta)
+        _, acceleration = dynamics(eta, nu, applied, load)
+        measured = applied + delta     # Gamma when tau_o = Gamma - Delta: eq. (57)
         if design.rejection == "direct":
-            delta_rate = direct_filter_rate(design.mu, vessel.mass, acceleration, gamma, rho)
+            delta_rate = direct_filter_rate(design.mu, vessel.mass, acceleration, measured, rho)
         else:
             _, z2 = backstepping_state(design.k1, errors[0], errors[1])
-            delta_rate = clf_filter_rate(design.mu, vessel.mass, acceleration, gamma, rho, z2)
-        state = ca.vertcat(tracking, eps)
-        rate = ca.vertcat(nominal_rate, load_rate - delta_rate)
-        point = [tracking, eps, load, heading_d]
+            delta_rate = clf_filter_rate(design.mu, vessel.mass, acceleration, measured, rho, z2)
+        state = ca.vertcat(tracking, eps, lag_state)
+        rate = ca.vertcat(tracking_rates(applied, load), load_rate - delta_rate, lag_rate)
+        point = [tracking, eps, lag_state, load, heading_d]
         exogenous = load_rate
     else:
         model = disturbance_model(design)
@@ -105,23 +132,23 @@ def error_system(design):
         e_d = np.vstack([np.zeros((model.order - 3, 3)), np.eye(3)])   # w drives d''
         load_of_xi = model.output(xi)
         delta = model.output(xi - xi_err)
-        tau = gamma - delta
-        _, acceleration = dynamics(eta, nu, tau, load_of_xi)
+        applied, lag_state, lag_rate = actuation(delta)
+        _, acceleration = dynamics(eta, nu, applied, load_of_xi)
         observer_rate = model.state_rate(xi - xi_err, injection(vessel.mass, acceleration,
-                                                                 gamma, rho))
+                                                                 applied + delta, rho))
         xi_rate = ca.DM(model.a_d) @ xi + ca.DM(e_d) @ noise
-        state = ca.vertcat(tracking, xi_err)
-        rate = ca.vertcat(tracking_rates(tau, load_of_xi), xi_rate - observer_rate)
-        point = [tracking, xi_err, xi, heading_d]
+        state = ca.vertcat(tracking, xi_err, lag_state)
+        rate = ca.vertcat(tracking_rates(applied, load_of_xi), xi_rate - observer_rate, lag_rate)
+        point = [tracking, xi_err, lag_state, xi, heading_d]
         exogenous = noise
+
     def at_origin(expressions, symbols):
         """The expressions with every error, load and reference heading set to zero."""
         return ca.substitute(expressions, symbols, [ca.DM.zeros(p.shape) for p in symbols])
 
     nominal = ca.Function("nominal_error_system", [yaw_rate],
-                          at_origin([ca.jacobian(nominal_rate, tracking),
-                                     ca.jacobian(nominal_rate, eps)],
-                                    [tracking, eps, load, heading_d]),
+                          at_origin([ca.jacobian(nominal_rate, nominal_state),
+                                     ca.jacobian(nominal_rate, eps)], nominal_point),
                           ["r"], ["A", "B"])
     full = ca.Function("closed_loop_error_system", [yaw_rate],
                        at_origin([ca.jacobian(rate, state), ca.jacobian(rate, exogenous)], point),

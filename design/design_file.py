@@ -23,6 +23,9 @@ A design file reads::
     [envelope]
     r_max = 0.05                      # yaw-rate bound [rad/s]
 
+    [actuators]                       # optional
+    time_constant = 0.3               # first-order thrust lag T_t [s]
+
 A gain written as a list of three numbers is a diagonal matrix; a list of three
 rows is a full matrix. Shipped designs live in ``design/designs/``.
 """
@@ -42,6 +45,9 @@ from models.vessel import Vessel
 from models.vessel_presets import PRESETS
 
 DESIGN_DIR = Path(__file__).parent / "designs"
+
+DEFAULT_THRUST_TIME_CONSTANT = 0.3
+"""First-order thrust lag T_t [s] when a design does not state one (model-scale azimuths)."""
 
 LAWS = ("prop1", "prop2", "npid")
 REJECTIONS = ("direct", "clf", "model")
@@ -67,6 +73,7 @@ class Design:
     rejection: str = None    # "direct" | "clf" | "model" (prop1, prop2)
     mu: float = None         # filter gain [1/s]
     r_max: float = 0.0       # yaw-rate envelope [rad/s]
+    thrust_time_constant: float = DEFAULT_THRUST_TIME_CONSTANT  # T_t [s]
     document: dict = field(default_factory=dict)  # the parsed file, for hashing
 
     @property
@@ -120,8 +127,8 @@ def design_from_dict(document, source):
         For unknown laws, rejections or keys, gains that are not symmetric
         positive definite, mu <= 0, or a missing table.
     """
-    check_keys(document, ("name", "description", "vessel", "law", "rejection", "envelope"),
-               source, required=("vessel", "law"))
+    check_keys(document, ("name", "description", "vessel", "law", "rejection", "envelope",
+                          "actuators"), source, required=("vessel", "law"))
     vessel = _vessel(document["vessel"], f"{source}: [vessel]")
     law_table = document["law"]
     check_keys(law_table, ("kind",) + tuple(k for keys in _LAW_KEYS.values() for k in keys),
@@ -175,6 +182,11 @@ def design_from_dict(document, source):
     if "r_max" in envelope:
         fields["r_max"] = positive_float(envelope["r_max"], f"{source}: [envelope] r_max",
                                          "rad/s")
+    actuators = document.get("actuators", {})
+    check_keys(actuators, ("time_constant",), f"{source}: [actuators]")
+    if "time_constant" in actuators:
+        fields["thrust_time_constant"] = positive_float(
+            actuators["time_constant"], f"{source}: [actuators] time_constant", "s")
     for key in ("name", "description"):
         if not isinstance(fields[key], str):
             raise ConfigError(f"{source}: {key} must be a string")

@@ -2,6 +2,7 @@
 
 import copy
 import json
+from dataclasses import replace
 
 import casadi as ca
 import control
@@ -10,7 +11,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from scipy.integrate import solve_ivp
 
-from design.design_file import load_design
+from design.closed_loop import error_system
+from design.design_file import design_from_dict, load_design
 from design.error_dynamics import error_dynamics
 from design.vessel_laws import prop2_law
 from models.vessel import hydrodynamic_terms, vessel_dynamics
@@ -137,3 +139,41 @@ def test_simulated_loop_stays_inside_the_certified_ellipsoid(certificate):
     bound = np.exp(-alpha * times) * v[0] + rho * np.maximum.accumulate(eps) ** 2
     assert np.all(v <= bound * (1.0 + 1e-9))
     assert np.max(v / bound) > 0.01                          # the bound is not vacuous here
+
+
+HOT = {"vessel": {"preset": "ads"},
+       "law": {"kind": "prop2", "C1": [5.0, 5.0, 5.0], "C2": [85000.0, 140000.0, 360000.0],
+               "kappa1": 0.1},
+       "rejection": {"kind": "direct", "mu": 2.0}, "envelope": {"r_max": 0.05},
+       "actuators": {"time_constant": 0.3}}
+
+
+def test_the_loop_with_thrusters_is_piecewise_affine_in_r():
+    """|r| enters through the damping, so r = -r_max, 0, r_max are the vertices."""
+    system = error_system(load_design("ads-aff"), thrust_lag=0.3)
+    a = {r: np.asarray(system.full(r)[0]) for r in (-0.05, -0.025, 0.0, 0.025, 0.05)}
+    scale = np.abs(a[0.05]).max()
+    for half, end in ((0.025, 0.05), (-0.025, -0.05)):
+        assert np.abs(a[half] - 0.5 * (a[0.0] + a[end])).max() < 1e-12 * scale
+    assert a[0.0].shape == (12, 12)
+
+
+def test_shipped_design_certifies_with_its_thrusters():
+    design = load_design("ads-aff")
+    document = certify(design, with_actuators=True)
+    assert document["certified"] and document["yaw_rates"] == [-0.05, 0.0, 0.05]
+    valid, reasons, _ = check(json.loads(json.dumps(document)), design)
+    assert valid, reasons
+
+
+def test_gains_too_fast_for_the_thrusters_are_refused_with_the_scaling_that_works():
+    design = design_from_dict(HOT, "hot")
+    assert certify(design)["certified"]                    # the paper's instant thrust: fine
+    refusal = certify(design, with_actuators=True)
+    assert not refusal["certified"] and "scaled by at most" in refusal["reason"]
+    scale = refusal["max_gain_scale"]
+    assert 0.0 < scale < 1.0
+    slower = replace(design, k1=0.9 * scale * design.k1, k2=0.9 * scale * design.k2)
+    assert certify(slower, with_actuators=True)["certified"]
+    faster = replace(design, k1=1.2 * scale * design.k1, k2=1.2 * scale * design.k2)
+    assert not certify(faster, with_actuators=True)["certified"]

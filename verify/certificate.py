@@ -20,12 +20,13 @@ the design, it also rebuilds the vertex matrices and compares them.
 """
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from design.closed_loop import error_system
 from design.vessel_laws import iss_constants
-from verify.lmi import NotCertified, decay_rate, l2_gain, ultimate_bound_gain
+from verify.lmi import NotCertified, decay_feasible, decay_rate, l2_gain, ultimate_bound_gain
 
 MARGIN = 1e-9
 """Eigenvalue margin a certificate's inequalities must keep, after unit-diagonal scaling."""
@@ -41,8 +42,15 @@ def scaled_eigenvalues(matrix):
 FORMAT = "aff-certificate/1"
 
 
-def vertex_systems(design):
+def vertex_systems(design, thrust_lag=None):
     """The vertex matrices of a design over its envelope |r| <= r_max.
+
+    Parameters
+    ----------
+    design : design.design_file.Design
+    thrust_lag : float, optional
+        Certify the loop with first-order thrusters of this time constant [s]
+        (see ``design.closed_loop.error_system``); r = 0 is then a vertex too.
 
     Returns
     -------
@@ -50,8 +58,10 @@ def vertex_systems(design):
         ``yaw_rates``; ``nominal``: A_i of (53) and B (input eps);
         ``full``: A_i of the loop with its filter and E (input d' or w).
     """
-    system = error_system(design)
+    system = error_system(design, thrust_lag)
     rates = [-design.r_max, design.r_max] if design.r_max > 0.0 else [0.0]
+    if thrust_lag is not None and design.r_max > 0.0:
+        rates = [-design.r_max, 0.0, design.r_max]
     nominal = [system.nominal(r) for r in rates]
     full = [system.full(r) for r in rates]
     return {"yaw_rates": rates,
@@ -67,13 +77,17 @@ def _as_lists(matrix):
     return np.asarray(matrix, dtype=float).tolist()
 
 
-def certify(design):
+def certify(design, with_actuators=False):
     """Certify a ``prop1``/``prop2`` design; return the certificate document.
 
     ``certified`` is False, with ``reason``, when any LMI is infeasible, a
-    solver does not report optimal, or the independent re-check fails.
+    solver does not report optimal, or the independent re-check fails. With
+    ``with_actuators`` the loop includes the design's thrust lag T_t, and a
+    refusal also reports ``max_gain_scale``: the largest s such that the
+    gains s K_1, s K_2 still certify.
     """
-    vertices = vertex_systems(design)
+    lag = design.thrust_time_constant if with_actuators else None
+    vertices = vertex_systems(design, lag)
     constants = iss_constants(design.vessel.mass, design.k1, design.k2, design.law,
                               design.c1, design.c2)
     document = {
@@ -84,12 +98,19 @@ def certify(design):
                            "B": _as_lists(vertices[kind]["B"])}
                     for kind in ("nominal", "full")},
         "analytic": {"k": constants.k, "lambda": constants.lam, "gamma": constants.gamma},
+        "with_actuators": with_actuators, "thrust_time_constant": lag,
         "certified": False,
     }
     try:
         lmis, figures, solvers = _solve_all(vertices)
     except NotCertified as refusal:
         document.update(reason=str(refusal), status="not certified")
+        if with_actuators:
+            scale = largest_gain_scale(design, lag)
+            document["max_gain_scale"] = scale
+            document["reason"] = (f"with thrust lag T_t = {lag:g} s: {refusal}; the gains "
+                                  + (f"certify when scaled by at most {scale:.3g}" if scale
+                                     else "do not certify at any scaling tried"))
         return document
     document.update(lmis=lmis, **figures)
     document["solver"] = "+".join(sorted(set(s for s, _ in solvers)))
@@ -107,6 +128,33 @@ def certify(design):
     else:
         document["reason"] = "the independent re-check failed: " + "; ".join(reasons)
     return document
+
+
+def largest_gain_scale(design, thrust_lag, steps=12):
+    """Largest s in (0, 1] for which K_1, K_2 scaled by s give a stable, certifiable loop.
+
+    Bisection on s (geometric); the test at each s is that every vertex of
+    the loop with thrusters is Hurwitz and the decay LMI at rate 0 has a
+    common P. Returns 0 if even s = 2^-steps fails.
+    """
+    def certifiable(scale):
+        scaled = replace(design, k1=scale * design.k1, k2=scale * design.k2)
+        vertices = vertex_systems(scaled, thrust_lag)["full"]["A"]
+        if any(np.max(np.linalg.eigvals(a).real) >= 0.0 for a in vertices):
+            return False
+        return decay_feasible(vertices, 0.0) is not None
+
+    low, high = 0.0, 1.0
+    if not certifiable(2.0 ** -steps):
+        return 0.0
+    low = 2.0 ** -steps
+    for _ in range(steps):
+        middle = math.sqrt(low * high)
+        if certifiable(middle):
+            low = middle
+        else:
+            high = middle
+    return low
 
 
 def _solve_all(vertices):
@@ -215,7 +263,7 @@ def check(document, design=None):
         if document.get("design_digest") != design.digest:
             reasons.append("the design's digest differs from the certified one")
         else:
-            rebuilt = vertex_systems(design)
+            rebuilt = vertex_systems(design, document.get("thrust_time_constant"))
             for kind in ("nominal", "full"):
                 stored_a, stored_b = systems[kind]
                 same = (len(stored_a) == len(rebuilt[kind]["A"])

@@ -127,7 +127,7 @@ def certify_command(args):
     else:
         _progress(f"certifying {chosen.name}: decay rate, ISS and L2 gains over "
                   f"|r| <= {chosen.r_max:g} rad/s ...")
-        document = certify(chosen)
+        document = certify(chosen, with_actuators=args.with_actuators)
     document["design_source"] = args.design
     if args.out and document["certified"]:
         write_json(args.out, document)
@@ -249,6 +249,10 @@ def build_parser():
                      help=f"a shipped design ({', '.join(design_names())}) or a design TOML file")
     sub.add_argument("--json", action="store_true", help="print the certificate as JSON")
     sub.add_argument("--out", metavar="FILE.json", help="write the certificate to FILE.json")
+    sub.add_argument("--with-actuators", action="store_true",
+                     help="certify the loop with first-order thrusters (the design's "
+                          "[actuators] time_constant, 0.3 s by default); if it fails, report "
+                          "the largest gain scaling that certifies")
     sub.set_defaults(handler=certify_command)
 
     sub = commands.add_parser(

@@ -11,9 +11,10 @@ Three figures, each with a common quadratic Lyapunov function over all vertices:
 - L2 gain by the bounded-real lemma: the least gamma with
   [[A_i^T P + P A_i + C^T C, P B], [B^T P, -gamma^2 I]] <= 0.
 
-Only a solver status of ``optimal`` counts. Clarabel is tried first and SCS
-after it; if neither reports optimal the figure is refused with the reason
-(:class:`NotCertified`), never returned. Every figure handed back is a little
+Only a solver status of ``optimal`` counts. Clarabel is tried first; SCS
+after it when Clarabel fails or is inaccurate (not when it proves the LMIs
+infeasible). If no solver reports optimal the figure is refused with the
+reason (:class:`NotCertified`), never returned. Every figure handed back is a little
 worse than the solver's optimum (by ``SLACK``), so that its LMIs hold with a
 margin that the independent check (``verify.certificate``) can see.
 
@@ -32,6 +33,10 @@ from scipy.linalg import matrix_balance, solve_continuous_lyapunov
 
 SOLVERS = ("CLARABEL", "SCS")
 """Solvers in the order they are tried (see :func:`solvers_tried`)."""
+
+SOLVER_OPTIONS = {"SCS": {"max_iters": 20000}}
+"""Per-solver options: SCS, a first-order method, is capped so that a problem it
+cannot settle (near the edge of feasibility) costs about a second, not minutes."""
 
 _order = list(SOLVERS)
 
@@ -64,13 +69,15 @@ def _solve(problem):
         try:
             with warnings.catch_warnings():   # the status is judged below, not by warnings
                 warnings.simplefilter("ignore")
-                problem.solve(solver=solver)
+                problem.solve(solver=solver, **SOLVER_OPTIONS.get(solver, {}))
         except cp.SolverError as error:
             statuses.append(f"{solver}: {error}")
             continue
         if problem.status == cp.OPTIMAL:
             return solver, problem.status
         statuses.append(f"{solver}: {problem.status}")
+        if problem.status in (cp.INFEASIBLE, cp.UNBOUNDED):
+            break          # a definite answer: the fallback is for failures and inaccuracy
     raise NotCertified("no solver reported an optimal solution (" + "; ".join(statuses) + ")")
 
 
