@@ -10,6 +10,7 @@ from numpy.testing import assert_allclose
 from design.closed_loop import (closed_loop_matrix, closed_loop_poles, disturbance_model,
                                 nominal_matrices)
 from design.design_file import design_names, load_design
+from design.npid import npid_law, observer_rates
 from design.rejection import clf_filter_rate, direct_filter_rate
 from design.vessel_laws import backstepping_state, prop1_law, prop2_law
 from models.config import ConfigError
@@ -189,3 +190,22 @@ def test_model_filter_loop_is_the_cascade_eq66():
     assert_allclose(full[:6, 6:], b @ model.c_d, atol=1e-12)
     assert_allclose(full[6:, :6], 0.0, atol=1e-9)
     assert_allclose(full[6:, 6:], model.a_d - model.l_d @ model.c_d, atol=1e-9)
+
+
+def test_npid_poles_are_those_of_the_linearised_law_and_observer():
+    """Jacobian of the loop built from npid_law, observer_rates and the vessel model."""
+    design = load_design("ads-npid")
+    vessel, gains = design.vessel, design.npid
+    names = ("eta", "nu", "integral", "eta_hat", "nu_hat", "b_hat")
+    eta, nu, integral, eta_hat, nu_hat, b_hat = (ca.SX.sym(n, 3) for n in names)
+    tau = npid_law(gains, eta_hat, nu_hat, ca.DM.zeros(3), integral)
+    eta_dot, nu_dot = vessel_dynamics(vessel)(eta, nu, tau, ca.DM.zeros(3))
+    observer = observer_rates(gains, vessel.mass, vessel.linear_damping, eta_hat, nu_hat, b_hat,
+                              eta, tau)
+    state = ca.vertcat(eta, nu, integral, eta_hat, nu_hat, b_hat)
+    rate = ca.vertcat(eta_dot, nu_dot, eta_hat, *observer)
+    jacobian = np.asarray(ca.Function("J", [state], [ca.jacobian(rate, state)])(np.zeros(18)))
+    # the surge observer poles form a triple root at -1: eigenvalues of such a
+    # cluster move by about (rounding)^(1/3), hence the tolerance
+    assert_allclose(np.sort_complex(np.linalg.eigvals(jacobian)),
+                    np.sort_complex(closed_loop_poles(design)), atol=1e-4)

@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 from design.design_file import design_from_dict, load_design
 from design.error_dynamics import error_dynamics
 from design.rejection import direct_filter_rate
-from design.vessel_laws import iss_constants, prop2_law
+from design.vessel_laws import iss_constants, prop1_law, prop2_law
 from models.config import ConfigError
 from models.thrusters import ThrusterDynamics
 from models.vessel import hydrodynamic_terms, vessel_dynamics
@@ -40,8 +40,8 @@ def ideal_loop(design, load):
     position_error, velocity_error = system["errors"](eta, nu, eta_d, eta_d_dot)
     a_d = system["reference_acceleration"](eta, nu, eta_d_dot, ca.jacobian(eta_d_dot, t))
     rho = rho_function(eta, nu)
-    gamma = prop2_law(vessel.mass, design.k1, design.k2, position_error, velocity_error, nu[2],
-                      rho, a_d)
+    law = prop1_law if design.law == "prop1" else prop2_law
+    gamma = law(vessel.mass, design.k1, design.k2, position_error, velocity_error, nu[2], rho, a_d)
     eta_dot, nu_dot = vessel_dynamics(vessel)(eta, nu, gamma - delta, d)
     delta_dot = direct_filter_rate(design.mu, vessel.mass, nu_dot, gamma, rho)
     loop = ca.Function("loop", [t, eta, nu, delta, d],
@@ -58,8 +58,13 @@ def ideal_loop(design, load):
     return times, np.array(error), np.array(eps)
 
 
-@pytest.mark.parametrize("design", [design_from_dict(SMALL, "small"), load_design("ads-aff")],
-                         ids=["small-vessel", "ads-aff"])
+SMALL_PROP1 = {**SMALL, "law": {"kind": "prop1", "K1": [0.6, 0.6, 0.6], "K2": [1.0, 1.0, 1.0]}}
+
+
+@pytest.mark.parametrize("design", [design_from_dict(SMALL, "small"),
+                                    design_from_dict(SMALL_PROP1, "small"),
+                                    load_design("ads-aff")],
+                         ids=["small-vessel-prop2", "small-vessel-prop1", "ads-aff"])
 def test_tracking_error_stays_inside_the_iss_bound_eq38(design):
     scale = np.diag(design.vessel.mass).max()
 
@@ -68,7 +73,7 @@ def test_tracking_error_stays_inside_the_iss_bound_eq38(design):
                                  0.1 * np.sin(0.7 * s + 1.0)])
 
     t, error, eps = ideal_loop(design, load)
-    c = iss_constants(design.vessel.mass, design.k1, design.k2, "prop2", design.c1, design.c2)
+    c = iss_constants(design.vessel.mass, design.k1, design.k2, design.law, design.c1, design.c2)
     # with eps != 0 the max-form bound is proven with half the rate (see iss_constants)
     bound = np.maximum(c.k * error[0] * np.exp(-c.lam_with_input * t),
                        c.gamma * np.maximum.accumulate(eps))
