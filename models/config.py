@@ -16,6 +16,22 @@ class ConfigError(ValueError):
     """Invalid user input; the message names the field and the reason."""
 
 
+def read_text(path):
+    """The UTF-8 text of a file.
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing, unreadable or not UTF-8 text.
+    """
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except OSError as error:
+        raise ConfigError(f"{path}: cannot read ({error.strerror})") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a UTF-8 text file") from None
+
+
 def load_toml(path):
     """Parse a TOML file into a dict.
 
@@ -34,13 +50,7 @@ def load_toml(path):
     ConfigError
         If the file is missing, unreadable or not valid TOML.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise ConfigError(f"{path}: cannot read ({error.strerror})") from None
-    except UnicodeDecodeError:
-        raise ConfigError(f"{path}: not a UTF-8 text file") from None
+    text = read_text(path)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models.config import ConfigError
+from models.config import ConfigError, read_text
 
 
 @dataclass(frozen=True)
@@ -109,13 +109,7 @@ def read_disturbance_csv(path):
     ConfigError
         Naming the line of a malformed row, or the file if it cannot be read.
     """
-    try:
-        with open(path, newline="", encoding="utf-8") as handle:
-            rows = list(csv.reader(handle))
-    except OSError as error:
-        raise ConfigError(f"{path}: cannot read ({error.strerror})") from None
-    except UnicodeDecodeError:
-        raise ConfigError(f"{path}: not a UTF-8 text file") from None
+    rows = list(csv.reader(read_text(path).splitlines()))
     times, values = [], []
     for number, row in enumerate(rows, start=1):
         if not row or all(not cell.strip() for cell in row):

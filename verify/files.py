@@ -6,7 +6,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from models.config import ConfigError
+from models.config import ConfigError, read_text
 
 
 def prepare_folder(path):
@@ -85,12 +85,7 @@ def write_json(path, document):
 
 def read_json(path):
     """Parse a JSON file; a missing or malformed file is a :class:`ConfigError`."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as error:
-        raise ConfigError(f"{path}: cannot read ({error.strerror})") from None
-    except UnicodeDecodeError:
-        raise ConfigError(f"{path}: not a UTF-8 text file") from None
+    text = read_text(path)
     try:
         return json.loads(text)
     except json.JSONDecodeError as error:
