@@ -46,12 +46,11 @@ class ErrorSystem:
     ``nominal(r) -> (A, B)``: x~' = A x~ + B eps, eq. (53) in x~ coordinates.
     ``full(r) -> (A, E)``: the loop with its filter, input d' (direct, CLF)
     or the disturbance-model noise w (model filter).
-    ``tracking_states``: how many leading states are x~ (always 6).
+    In both the first six states are x~ = (eta~_v, nu~).
     """
 
     nominal: ca.Function
     full: ca.Function
-    tracking_states: int = 6
 
 
 def error_system(design, thrust_lag=None):

@@ -147,7 +147,6 @@ class NpidController:
         self.eta_hat = None
         self.nu_hat, self.b_hat, self.integral = np.zeros(3), np.zeros(3), np.zeros(3)
         self.delta = np.zeros(3)   # the observer's bias in the body frame, for comparison with d
-        self._last_tau = np.zeros(3)
 
     def step(self, t, estimate, reference, thrust):
         """Return tau_k; the observer then advances one sample with y_k and tau_o,k."""

@@ -198,6 +198,11 @@ def demo(args):
     return 0
 
 
+def _add_design_argument(sub):
+    sub.add_argument("design", metavar="DESIGN",
+                     help=f"a shipped design ({', '.join(design_names())}) or a design TOML file")
+
+
 def build_parser():
     """The argument parser of ``aff`` and all its subcommands."""
     parser = argparse.ArgumentParser(
@@ -207,8 +212,10 @@ def build_parser():
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     sub = commands.add_parser("demo", help="run the whole pipeline on the built-in design",
-                              description="Check the preset sensor suites and run the "
-                                          "motivating example; write figures and JSON to OUT.")
+                              description="Check the preset sensor suites, run the motivating "
+                                          "example of Section I-A, and compare ads-aff with "
+                                          "ads-npid on the vessel; write figures and JSON to "
+                                          "OUT.")
     sub.add_argument("--out", default="aff-out", help="output folder (default: aff-out)")
     sub.add_argument("--json", action="store_true", help="print the summary as JSON")
     sub.set_defaults(handler=demo)
@@ -219,8 +226,7 @@ def build_parser():
                     "1-2, or the nPID gains of the tuning rule), the analytic ISS constants "
                     "k, lambda, gamma of eqs. (38), (47)-(48), and the closed-loop poles at "
                     "r = 0.")
-    sub.add_argument("design", metavar="DESIGN",
-                     help=f"a shipped design ({', '.join(design_names())}) or a design TOML file")
+    _add_design_argument(sub)
     sub.add_argument("--json", action="store_true", help="print the report as JSON")
     sub.set_defaults(handler=design)
 
@@ -230,8 +236,7 @@ def build_parser():
                     "dynamics, allocation and measurement noise, and report position, heading, "
                     "thrust and disturbance-estimation figures. The default scenario is 200 s "
                     "of ice-like impacts on a slowly varying load (seed 0).")
-    sub.add_argument("design", metavar="DESIGN",
-                     help=f"a shipped design ({', '.join(design_names())}) or a design TOML file")
+    _add_design_argument(sub)
     sub.add_argument("--scenario", metavar="FILE",
                      help="scenario TOML (duration, seed, setpoints, loads, noise, thrusters)")
     sub.add_argument("--json", action="store_true", help="print the metrics as JSON")
@@ -245,8 +250,7 @@ def build_parser():
                     "rate, the ultimate-bound (ISS) gain and the L2 gain from eps and from d' to "
                     "the tracking error, side by side with the analytic k, lambda, gamma. "
                     "Exit 0 certified, 1 not certifiable (with the reason), 2 bad input.")
-    sub.add_argument("design", metavar="DESIGN",
-                     help=f"a shipped design ({', '.join(design_names())}) or a design TOML file")
+    _add_design_argument(sub)
     sub.add_argument("--json", action="store_true", help="print the certificate as JSON")
     sub.add_argument("--out", metavar="FILE.json", help="write the certificate to FILE.json")
     sub.add_argument("--with-actuators", action="store_true",

@@ -81,14 +81,6 @@ def _solve(problem):
     raise NotCertified("no solver reported an optimal solution (" + "; ".join(statuses) + ")")
 
 
-def _feasible(problem):
-    try:
-        _solve(problem)
-    except NotCertified:
-        return False
-    return True
-
-
 class Scaling:
     """x = T x_bar and w = s w_bar, chosen so the scaled problem is well conditioned.
 
