@@ -252,7 +252,8 @@ def build_parser():
                     "Exit 0 certified, 1 not certifiable (with the reason), 2 bad input.")
     _add_design_argument(sub)
     sub.add_argument("--json", action="store_true", help="print the certificate as JSON")
-    sub.add_argument("--out", metavar="FILE.json", help="write the certificate to FILE.json")
+    sub.add_argument("--out", metavar="FILE.json",
+                     help="write the certificate to FILE.json (only when certified)")
     sub.add_argument("--with-actuators", action="store_true",
                      help="certify the loop with first-order thrusters (the design's "
                           "[actuators] time_constant, 0.3 s by default); if it fails, report "
