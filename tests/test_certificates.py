@@ -177,3 +177,13 @@ def test_gains_too_fast_for_the_thrusters_are_refused_with_the_scaling_that_work
     assert certify(slower, with_actuators=True)["certified"]
     faster = replace(design, k1=1.2 * scale * design.k1, k2=1.2 * scale * design.k2)
     assert not certify(faster, with_actuators=True)["certified"]
+
+
+@pytest.mark.parametrize("document", [[1, 2], {"systems": 3}, {"systems": {}, "lmis": [{}]},
+                                      {"systems": {"full": {"A_vertices": [[[-1.0]]],
+                                                            "B": [[1.0]]}},
+                                       "lmis": [{"kind": "decay", "system": "full",
+                                                 "P": [[float("nan")]], "rate": 0.5}]}])
+def test_malformed_certificates_are_invalid_not_crashes(document):
+    valid, reasons, _ = check(document)
+    assert not valid and reasons

@@ -217,16 +217,26 @@ def check(document, design=None):
     reasons : list of str
         What failed.
     margins : dict
-        The smallest relative eigenvalue margin of the P's and of the LMI blocks.
+        The smallest scaled eigenvalue margin of the P's and of the LMI blocks.
     """
-    reasons = []
     try:
-        systems = {kind: ([np.asarray(a, dtype=float) for a in entry["A_vertices"]],
-                          np.asarray(entry["B"], dtype=float))
-                   for kind, entry in document["systems"].items()}
-        lmis = document["lmis"]
-    except (KeyError, TypeError, ValueError) as error:
-        return False, [f"malformed certificate: {error}"], {}
+        return _check(document, design)
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError,
+            np.linalg.LinAlgError) as error:
+        return False, [f"malformed certificate: {type(error).__name__}: {error}"], {}
+
+
+def _check(document, design):
+    reasons = []
+    systems = {kind: ([np.asarray(a, dtype=float) for a in entry["A_vertices"]],
+                      np.asarray(entry["B"], dtype=float))
+               for kind, entry in document["systems"].items()}
+    lmis = document["lmis"]
+    numbers = [m for a_list, b in systems.values() for m in a_list + [b]]
+    numbers += [np.asarray(lmi[key], dtype=float) for lmi in lmis
+                for key in ("P", "C", "rate", "alpha", "rho", "gain") if key in lmi]
+    if not all(np.all(np.isfinite(m)) for m in numbers):
+        return False, ["the certificate holds non-finite numbers"], {}
     p_margin, block_margin = math.inf, math.inf
     for index, lmi in enumerate(lmis):
         a_vertices, b = systems[lmi["system"]]
