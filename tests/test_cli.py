@@ -187,6 +187,8 @@ def test_demo_writes_its_results(tmp_path):
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     assert set(summary["sensors"]) >= {"gunnerus", "ads"}
+    assert summary["certificate"]["instant_thrust"]["certified"]
+    assert summary["certificate"]["with_actuators"]["certified"]
     comparison = summary["vessel_comparison"]
     assert (comparison["ads-aff"]["max_position_error"]
             < comparison["ads-npid"]["max_position_error"])

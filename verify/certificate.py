@@ -92,6 +92,7 @@ def certify(design, with_actuators=False):
                               design.c1, design.c2)
     document = {
         "format": FORMAT, "design": design.name, "design_digest": design.digest,
+        "design_source": design.name,   # how to load it again; aff certify stores the path
         "law": design.law, "rejection": design.rejection, "mu": design.mu,
         "r_max": design.r_max, "yaw_rates": vertices["yaw_rates"],
         "systems": {kind: {"A_vertices": [_as_lists(a) for a in vertices[kind]["A"]],

@@ -194,6 +194,11 @@ def demo(args):
             print(f"sensor suite {name}: {state}")
         print(format_example_summary(summary["scalar_example"]))
         print(format_comparison(summary["vessel_comparison"]))
+        for kind, figures in summary["certificate"].items():
+            state = (f"certified, decay rate {figures['decay_rate']:.3g} 1/s, ISS gain "
+                     f"{figures['iss_gain']:.3g}" if figures["certified"]
+                     else f"not certified: {figures['reason']}")
+            print(f"certificate of ads-aff ({kind.replace('_', ' ')}): {state}")
     print(f"results written to {args.out}/", file=sys.stderr if args.json else sys.stdout)
     return 0
 
@@ -213,9 +218,9 @@ def build_parser():
 
     sub = commands.add_parser("demo", help="run the whole pipeline on the built-in design",
                               description="Check the preset sensor suites, run the motivating "
-                                          "example of Section I-A, and compare ads-aff with "
-                                          "ads-npid on the vessel; write figures and JSON to "
-                                          "OUT.")
+                                          "example of Section I-A, compare ads-aff with "
+                                          "ads-npid on the vessel, and certify ads-aff; write "
+                                          "figures and JSON to OUT.")
     sub.add_argument("--out", default="aff-out", help="output folder (default: aff-out)")
     sub.add_argument("--json", action="store_true", help="print the summary as JSON")
     sub.set_defaults(handler=demo)

@@ -1,8 +1,9 @@
 """``aff demo``: the whole pipeline on the built-in default design.
 
 The sensor check of every preset suite (models -> design), the motivating
-example of Section I-A, and the AFF design against the nPID baseline on the
-vessel with thrusters (models -> design -> verify). Each stage
+example of Section I-A, the AFF design against the nPID baseline on the
+vessel with thrusters, and the LMI certificate of the AFF design
+(models -> design -> verify). Each stage
 writes its figures and JSON into one folder, and ``summary.json`` collects all.
 """
 
@@ -10,6 +11,7 @@ from pathlib import Path
 
 from design.design_file import load_design
 from models.sensor_suites import load_suite, preset_names
+from verify.certificate import certify
 from verify.figures import plot_scalar_example, plot_suite, plot_vessel_runs
 from verify.files import atomic_path, write_json
 from verify.reports import suite_report
@@ -35,7 +37,7 @@ def run_demo(out_dir, progress=print):
     """
     out = Path(out_dir)
     presets = preset_names()
-    progress(f"[1/3] sensor suites: checking the presets {', '.join(presets)}")
+    progress(f"[1/4] sensor suites: checking the presets {', '.join(presets)}")
     sensors = {name: suite_report(load_suite(name)) for name in presets}
     files = []
     for name, report in sensors.items():
@@ -44,7 +46,7 @@ def run_demo(out_dir, progress=print):
         files.append(f"sensors_{name}.png")
     write_json(out / "sensors.json", sensors)
 
-    run = run_example(progress=lambda line: progress(f"[2/3] motivating example: {line}"))
+    run = run_example(progress=lambda line: progress(f"[2/4] motivating example: {line}"))
     example = summarize(run)
     with atomic_path(out / "scalar_example.png") as temporary:
         plot_scalar_example(run, temporary)
@@ -54,7 +56,7 @@ def run_demo(out_dir, progress=print):
     scenario = step_and_impulse_scenario(designs[0].vessel)
     runs = {}
     for design in designs:
-        progress(f"[3/3] vessel: {design.name} on a step and ice impacts, "
+        progress(f"[3/4] vessel: {design.name} on a step and ice impacts, "
                  f"{scenario.duration:g} s at 50 Hz")
         runs[design.name] = simulate_design(design, scenario)
     comparison = {name: run_metrics(run) for name, run in runs.items()}
@@ -63,8 +65,18 @@ def run_demo(out_dir, progress=print):
                          "ice-adapted nPID: step at 20 s and ice impacts")
     write_json(out / "vessel_comparison.json", comparison)
 
+    progress("[4/4] certificate: ads-aff by LMIs, without and with its thruster lag")
+    certificates = {"instant_thrust": certify(designs[0]),
+                    "with_actuators": certify(designs[0], with_actuators=True)}
+    write_json(out / "ads-aff-certificate.json", certificates["instant_thrust"])
+    certified = {kind: {key: document.get(key) for key in
+                        ("certified", "reason", "decay_rate", "iss_gain", "l2_gain", "analytic")}
+                 for kind, document in certificates.items()}
+
     summary = {"sensors": sensors, "scalar_example": example, "vessel_comparison": comparison,
+               "certificate": certified,
                "files": files + ["sensors.json", "scalar_example.json", "scalar_example.png",
-                                 "vessel_comparison.json", "vessel_comparison.png"]}
+                                 "vessel_comparison.json", "vessel_comparison.png",
+                                 "ads-aff-certificate.json"]}
     write_json(out / "summary.json", summary)
     return summary
