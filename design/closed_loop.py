@@ -53,28 +53,33 @@ class ErrorSystem:
     full: ca.Function
 
 
-def error_system(design, thrust_lag=None):
-    """Build the :class:`ErrorSystem` of a ``prop1`` or ``prop2`` design.
+@dataclass(frozen=True)
+class TrackingLoop:
+    """Symbolic pieces of an AFF loop along a reference turning at the yaw rate r.
 
-    Parameters
-    ----------
-    design : design.design_file.Design
-    thrust_lag : float, optional
-        With a time constant T [s], the loop gets first-order thrusters,
-        tau_o' = (Gamma - Delta - tau_o) / T, and the thrust error
-        tau~ = tau_o - tau_o* (tau_o* the thrust at the origin) is appended to
-        the state. The filters then inject eps = M a - tau_o - rho - Delta, as
-        the sampled controller does. Gamma no longer cancels rho at once, so
-        the matrices are the linearisation along the turning reference, and
-        they depend on |r| as well as r: use r = -r_max, 0, r_max as vertices.
+    Everything is expressed in the tracking error x~ = (eta~_v, nu~) of
+    eqs. (33)-(34), the reference heading psi_d and r; the vessel's own
+    (eta, nu) are recovered from them by inverting (33) and (34a).
     """
+
+    tracking: ca.SX        # x~ (6,)
+    yaw_rate: ca.SX        # r [rad/s]
+    heading_d: ca.SX       # psi_d [rad]
+    eta: ca.SX             # (3,) in terms of x~, psi_d
+    nu: ca.SX              # (3,) in terms of x~, r, psi_d
+    gamma: ca.SX           # the nominal law Gamma(x~) [N, N, N m]
+    rho: ca.SX             # rho(eta, nu) [N, N, N m]
+    z2: ca.SX              # nu~ + K_1 eta~_v of the backstepping
+    tracking_rates: object  # (applied thrust, load) -> x~'
+
+
+def tracking_loop(design):
+    """Build the :class:`TrackingLoop` of a ``prop1`` or ``prop2`` design."""
     if design.law not in ("prop1", "prop2"):
         raise ValueError(f"error systems exist for the AFF laws, not {design.law!r}")
     vessel = design.vessel
     mass = ca.DM(vessel.mass)
     system = error_dynamics(vessel)
-    rho_of = hydrodynamic_terms(vessel)
-    dynamics = vessel_dynamics(vessel)
     law = prop1_law if design.law == "prop1" else prop2_law
 
     position_error, velocity_error = ca.SX.sym("eta_v_err", 3), ca.SX.sym("nu_err", 3)
@@ -86,25 +91,58 @@ def error_system(design, thrust_lag=None):
     nu = velocity_error + rotation_yaw(heading).T @ eta_d_dot       # inverts (34a)
     errors = system["errors"](eta, nu, eta_d, eta_d_dot)
     a_d = system["reference_acceleration"](eta, nu, eta_d_dot, eta_d_ddot)
-    rho = rho_of(eta, nu)
+    rho = hydrodynamic_terms(vessel)(eta, nu)
     gamma = law(vessel.mass, design.k1, design.k2, errors[0], errors[1], nu[2], rho, a_d)
-    tracking = ca.vertcat(position_error, velocity_error)
+    _, z2 = backstepping_state(design.k1, errors[0], errors[1])
 
     def tracking_rates(tau, load):
         position_rate, momentum_rate = system["rates"](eta, nu, tau, load, eta_d, eta_d_dot,
                                                        eta_d_ddot)
         return ca.vertcat(position_rate, ca.solve(mass, momentum_rate))
 
-    def actuation(delta):
+    return TrackingLoop(ca.vertcat(position_error, velocity_error), yaw_rate, heading_d,
+                        eta, nu, gamma, rho, z2, tracking_rates)
+
+
+def at_origin(expressions, symbols):
+    """The expressions with every symbol in ``symbols`` set to zero."""
+    return ca.substitute(expressions, symbols, [ca.DM.zeros(p.shape) for p in symbols])
+
+
+def error_system(design, thrust_lag=None):
+    """Build the :class:`ErrorSystem` of a ``prop1`` or ``prop2`` design.
+
+    Parameters
+    ----------
+    design : design.design_file.Design
+    thrust_lag : float, optional
+        With a time constant T [s], the loop gets first-order thrusters,
+        tau_o' = (Gamma - Delta - tau_o) / T, and the thrust error
+        tau~ = tau_o - (Gamma(0) - d) against the thrust that holds the
+        origin under the load d is appended to the state (so a constant load
+        leaves the origin an equilibrium, and d' drives tau~ too). The filters
+        then inject eps = M a - tau_o - rho - Delta, as the sampled controller
+        does. Gamma no longer cancels rho at once, so the matrices are the
+        linearisation along the turning reference, and they depend on |r| as
+        well as r: use r = -r_max, 0, r_max as vertices.
+    """
+    loop = tracking_loop(design)
+    vessel = design.vessel
+    dynamics = vessel_dynamics(vessel)
+    tracking, gamma, rho = loop.tracking, loop.gamma, loop.rho
+    eta, nu, yaw_rate, heading_d = loop.eta, loop.nu, loop.yaw_rate, loop.heading_d
+    tracking_rates = loop.tracking_rates
+
+    def actuation(delta, load, load_rate):
         """(applied thrust, extra states, their rates) for a given Delta."""
         if thrust_lag is None:
             return gamma - delta, ca.SX(0, 1), ca.SX(0, 1)
         lag_error = ca.SX.sym("tau_err", 3)
-        applied = ca.substitute(gamma, tracking, ca.DM.zeros(6)) + lag_error
-        return applied, lag_error, (gamma - delta - applied) / thrust_lag
+        applied = ca.substitute(gamma, tracking, ca.DM.zeros(6)) - load + lag_error
+        return applied, lag_error, (gamma - delta - applied) / thrust_lag + load_rate
 
     load, eps = ca.SX.sym("d", 3), ca.SX.sym("eps", 3)
-    applied, lag_state, lag_rate = actuation(load - eps)
+    applied, lag_state, lag_rate = actuation(load - eps, load, ca.DM.zeros(3))
     nominal_state = ca.vertcat(tracking, lag_state)
     nominal_rate = ca.vertcat(tracking_rates(applied, load), lag_rate)
     nominal_point = [nominal_state, eps, load, heading_d]
@@ -112,14 +150,14 @@ def error_system(design, thrust_lag=None):
     if design.rejection in ("direct", "clf"):
         load_rate = ca.SX.sym("d_dot", 3)
         delta = load - eps
-        applied, lag_state, lag_rate = actuation(delta)
+        applied, lag_state, lag_rate = actuation(delta, load, load_rate)
         _, acceleration = dynamics(eta, nu, applied, load)
         measured = applied + delta     # Gamma when tau_o = Gamma - Delta: eq. (57)
         if design.rejection == "direct":
             delta_rate = direct_filter_rate(design.mu, vessel.mass, acceleration, measured, rho)
         else:
-            _, z2 = backstepping_state(design.k1, errors[0], errors[1])
-            delta_rate = clf_filter_rate(design.mu, vessel.mass, acceleration, measured, rho, z2)
+            delta_rate = clf_filter_rate(design.mu, vessel.mass, acceleration, measured, rho,
+                                         loop.z2)
         state = ca.vertcat(tracking, eps, lag_state)
         rate = ca.vertcat(tracking_rates(applied, load), load_rate - delta_rate, lag_rate)
         point = [tracking, eps, lag_state, load, heading_d]
@@ -131,19 +169,16 @@ def error_system(design, thrust_lag=None):
         e_d = np.vstack([np.zeros((model.order - 3, 3)), np.eye(3)])   # w drives d''
         load_of_xi = model.output(xi)
         delta = model.output(xi - xi_err)
-        applied, lag_state, lag_rate = actuation(delta)
+        xi_rate = ca.DM(model.a_d) @ xi + ca.DM(e_d) @ noise
+        applied, lag_state, lag_rate = actuation(delta, load_of_xi,
+                                                 ca.jtimes(load_of_xi, xi, xi_rate))
         _, acceleration = dynamics(eta, nu, applied, load_of_xi)
         observer_rate = model.state_rate(xi - xi_err, injection(vessel.mass, acceleration,
                                                                  applied + delta, rho))
-        xi_rate = ca.DM(model.a_d) @ xi + ca.DM(e_d) @ noise
         state = ca.vertcat(tracking, xi_err, lag_state)
         rate = ca.vertcat(tracking_rates(applied, load_of_xi), xi_rate - observer_rate, lag_rate)
         point = [tracking, xi_err, lag_state, xi, heading_d]
         exogenous = noise
-
-    def at_origin(expressions, symbols):
-        """The expressions with every error, load and reference heading set to zero."""
-        return ca.substitute(expressions, symbols, [ca.DM.zeros(p.shape) for p in symbols])
 
     nominal = ca.Function("nominal_error_system", [yaw_rate],
                           at_origin([ca.jacobian(nominal_rate, nominal_state),

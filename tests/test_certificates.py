@@ -78,7 +78,7 @@ def test_lmi_figures_are_never_worse_than_the_analytic_ones(certificate):
 def test_l2_gain_at_zero_yaw_rate_is_the_hinf_norm():
     vertices = vertex_systems(load_design("ads-aff"))
     a = 0.5 * sum(vertices["nominal"]["A"])            # the vertices are affine in r: r = 0
-    b = vertices["nominal"]["B"]
+    b = vertices["nominal"]["B"][0]
     c = np.hstack([np.eye(3), np.zeros((3, 3))])        # eps -> position error, a square system
     reference = control.norm(control.ss(a, b, c, np.zeros((3, 3))), p="inf")
     assert np.isclose(l2_gain([a], b, c)["gain"], reference, rtol=2e-3)

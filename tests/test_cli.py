@@ -282,6 +282,22 @@ def test_certify_writes_a_certificate_that_rechecks_and_detects_tampering(tmp_pa
     assert_bad_input(aff("check-certificate", bad), "malformed JSON")
 
 
+def test_certify_sampled_rechecks_and_refuses_what_it_does_not_cover(tmp_path):
+    out = tmp_path / "sampled.json"
+    result = aff("certify", "ads-aff", "--sampled", "--sample-time", "0.05", "--json",
+                 "--out", out)
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["certified"] and report["sample_time"] == 0.05
+    assert aff("check-certificate", out).returncode == 0
+    design = tmp_path / "model.toml"
+    design.write_text((ROOT / "design" / "designs" / "ads-aff.toml").read_text()
+                      .replace('kind = "direct"', 'kind = "model"'))
+    assert_bad_input(aff("certify", design, "--sampled"), "--sampled covers the direct and CLF")
+    assert_bad_input(aff("certify", "ads-aff", "--sampled", "--sample-time", "2"),
+                     "--sample-time: expected 1e-4 s to 1 s")
+
+
 def test_certify_refuses_what_it_cannot_certify(tmp_path):
     assert aff("certify", "ads-npid").returncode == 1
     design = tmp_path / "indefinite.toml"

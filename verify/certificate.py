@@ -9,6 +9,19 @@ derived dynamics) and solves the LMIs of ``verify.lmi`` for
   the filter) to x~ = (eta~_v, nu~),
 - the L2 gain from the same inputs.
 
+With a sample time h the same figures are certified for the sampled loop
+(``design.sampled_loop``: the controller as it runs, once per sample, with
+the acceleration one sample late), by the discrete-time LMIs of
+``verify.lmi``. Its matrices are not affine in r, so the vertices are
+equally spaced yaw rates, -r_max, 0, +r_max first: the LMIs, affine in the
+matrices, hold on the chords between them, and ``certify`` also evaluates
+every inequality at 201 frozen yaw rates across the envelope
+(``dense_check``). Where the curve of matrices leaves its chords by more
+than the margin, an inequality fails there, and ``certify`` tries again on
+5, 9 and 17 vertices. A common P for every frozen r also covers any r_k
+that changes from sample to sample, since the decrease of V holds at each
+step whatever r_k is.
+
 The certificate stores every matrix needed to re-check each LMI. ``check``
 re-checks it with numpy only: each P is positive definite and each LMI block
 negative definite, both by a margin of ``MARGIN`` (far above rounding), and
@@ -25,8 +38,10 @@ from dataclasses import replace
 import numpy as np
 
 from design.closed_loop import error_system
+from design.sampled_loop import SampledLoop
 from design.vessel_laws import iss_constants
-from verify.lmi import NotCertified, decay_feasible, decay_rate, l2_gain, ultimate_bound_gain
+from verify.lmi import (NotCertified, decay_feasible, decay_rate, delta_form, l2_gain, lmi_matrix,
+                        spectral_decay, ultimate_bound_gain)
 
 MARGIN = 1e-9
 """Eigenvalue margin a certificate's inequalities must keep, after unit-diagonal scaling."""
@@ -41,8 +56,25 @@ def scaled_eigenvalues(matrix):
 
 FORMAT = "aff-certificate/1"
 
+DENSE_RATES = 201
+"""Frozen yaw rates at which a sampled certificate's inequalities are also evaluated."""
 
-def vertex_systems(design, thrust_lag=None):
+SAMPLED_VERTEX_COUNTS = (3, 5, 9, 17)
+"""Equally spaced vertex yaw rates tried in turn for a sampled certificate, until the
+inequalities also hold between the vertices."""
+
+
+def _frozen_systems(design, thrust_lag, sample_time):
+    """r -> ((A, B) nominal, (A, B) full) of the continuous or the sampled loop."""
+    if sample_time is None:
+        system = error_system(design, thrust_lag)
+        return lambda r: tuple(tuple(np.asarray(m) for m in part(r))
+                               for part in (system.nominal, system.full))
+    loop = SampledLoop(design, sample_time, thrust_lag)
+    return lambda r: tuple((part.a, part.b) for part in (loop.nominal(r), loop.full(r)))
+
+
+def vertex_systems(design, thrust_lag=None, sample_time=None, count=None):
     """The vertex matrices of a design over its envelope |r| <= r_max.
 
     Parameters
@@ -51,22 +83,31 @@ def vertex_systems(design, thrust_lag=None):
     thrust_lag : float, optional
         Certify the loop with first-order thrusters of this time constant [s]
         (see ``design.closed_loop.error_system``); r = 0 is then a vertex too.
+    sample_time : float, optional
+        Certify the sampled loop at this controller sample time [s]
+        (``design.sampled_loop``); r = 0 is then a vertex too.
+    count : int, optional
+        For the sampled loop, the number of equally spaced vertex yaw rates
+        (odd; default 3).
 
     Returns
     -------
     dict
-        ``yaw_rates``; ``nominal``: A_i of (53) and B (input eps);
-        ``full``: A_i of the loop with its filter and E (input d' or w).
+        ``yaw_rates``; ``nominal``: lists ``A`` of A_i of (53) and ``B`` of
+        B_i (input eps); ``full``: the same for the loop with its filter,
+        input d' or w. B_i is the same at every vertex in continuous time.
     """
-    system = error_system(design, thrust_lag)
+    frozen = _frozen_systems(design, thrust_lag, sample_time)
     rates = [-design.r_max, design.r_max] if design.r_max > 0.0 else [0.0]
-    if thrust_lag is not None and design.r_max > 0.0:
+    if (thrust_lag is not None or sample_time is not None) and design.r_max > 0.0:
         rates = [-design.r_max, 0.0, design.r_max]
-    nominal = [system.nominal(r) for r in rates]
-    full = [system.full(r) for r in rates]
+        if sample_time is not None and count is not None:
+            rates = [float(r) for r in np.linspace(-design.r_max, design.r_max, count)]
+    systems = [frozen(r) for r in rates]
     return {"yaw_rates": rates,
-            "nominal": {"A": [np.asarray(a) for a, _ in nominal], "B": np.asarray(nominal[0][1])},
-            "full": {"A": [np.asarray(a) for a, _ in full], "B": np.asarray(full[0][1])}}
+            **{kind: {"A": [pair[index][0] for pair in systems],
+                      "B": [pair[index][1] for pair in systems]}
+               for index, kind in enumerate(("nominal", "full"))}}
 
 
 def _tracking_output(n):
@@ -77,17 +118,34 @@ def _as_lists(matrix):
     return np.asarray(matrix, dtype=float).tolist()
 
 
-def certify(design, with_actuators=False):
+def certify(design, with_actuators=False, sample_time=None):
     """Certify a ``prop1``/``prop2`` design; return the certificate document.
 
     ``certified`` is False, with ``reason``, when any LMI is infeasible, a
     solver does not report optimal, or the independent re-check fails. With
-    ``with_actuators`` the loop includes the design's thrust lag T_t, and a
-    refusal also reports ``max_gain_scale``: the largest s such that the
-    gains s K_1, s K_2 still certify.
+    ``with_actuators`` the loop includes the design's thrust lag T_t, with
+    ``sample_time`` h [s] it is the sampled loop; a refusal of either also
+    reports ``max_gain_scale``: the largest s such that the gains s K_1,
+    s K_2 still certify.
+
+    Raises
+    ------
+    ValueError
+        If the sampled loop is asked for a design it does not cover.
     """
     lag = design.thrust_time_constant if with_actuators else None
-    vertices = vertex_systems(design, lag)
+    counts = SAMPLED_VERTEX_COUNTS if sample_time is not None and design.r_max > 0.0 else (None,)
+    for count in counts:
+        document, between = _certify_on(design, lag, sample_time, count)
+        if not between:
+            break
+    return document
+
+
+def _certify_on(design, lag, sample_time, count):
+    """The certificate on ``count`` vertices; True with it if it fails between them only."""
+    with_actuators = lag is not None
+    vertices = vertex_systems(design, lag, sample_time, count)
     constants = iss_constants(design.vessel.mass, design.k1, design.k2, design.law,
                               design.c1, design.c2)
     document = {
@@ -96,31 +154,41 @@ def certify(design, with_actuators=False):
         "law": design.law, "rejection": design.rejection, "mu": design.mu,
         "r_max": design.r_max, "yaw_rates": vertices["yaw_rates"],
         "systems": {kind: {"A_vertices": [_as_lists(a) for a in vertices[kind]["A"]],
-                           "B": _as_lists(vertices[kind]["B"])}
+                           "B_vertices": [_as_lists(b) for b in vertices[kind]["B"]]}
                     for kind in ("nominal", "full")},
         "analytic": {"k": constants.k, "lambda": constants.lam, "gamma": constants.gamma},
         "with_actuators": with_actuators, "thrust_time_constant": lag,
-        "certified": False,
+        "sample_time": sample_time, "certified": False,
     }
     try:
-        lmis, figures, solvers = _solve_all(vertices)
+        lmis, figures, solvers = _solve_all(vertices, sample_time)
     except NotCertified as refusal:
         document.update(reason=str(refusal), status="not certified")
-        if with_actuators:
-            scale = largest_gain_scale(design, lag)
+        if with_actuators or sample_time is not None:
+            scale = largest_gain_scale(design, lag, sample_time)
             document["max_gain_scale"] = scale
-            document["reason"] = (f"with thrust lag T_t = {lag:g} s: {refusal}; the gains "
+            loop = " and ".join(part for part in (
+                f"thrust lag T_t = {lag:g} s" if lag is not None else "",
+                f"sampling at h = {sample_time:g} s" if sample_time is not None else "") if part)
+            document["reason"] = (f"with {loop}: {refusal}; the gains "
                                   + (f"certify when scaled by at most {scale:.3g}" if scale
                                      else "do not certify at any scaling tried"))
-        return document
+        return document, False
     document.update(lmis=lmis, **figures)
     document["solver"] = "+".join(sorted(set(s for s, _ in solvers)))
     document["status"] = "optimal"
     document["A_vertices"] = document["systems"]["full"]["A_vertices"]
-    document["B"] = document["systems"]["nominal"]["B"]
+    document["B"] = document["systems"]["nominal"]["B_vertices"][0]
     document["P"] = lmis[1]["P"]
     valid, reasons, margins = check(document)
     document["min_eig_margin"] = margins
+    between = False
+    if valid and count is not None:
+        document["dense_check"] = dense_check(document, _frozen_systems(design, lag, sample_time))
+        between = document["dense_check"]["largest_scaled_eigenvalue"] >= -MARGIN
+        if between:
+            valid = False
+            reasons.append(f"an inequality fails between the {count} vertices (see dense_check)")
     if valid:
         document["certified"] = True
         document["comparison"] = {
@@ -128,22 +196,22 @@ def certify(design, with_actuators=False):
             "iss_gain_ratio": constants.gamma / figures["iss_gain"]}
     else:
         document["reason"] = "the independent re-check failed: " + "; ".join(reasons)
-    return document
+    return document, between
 
 
-def largest_gain_scale(design, thrust_lag, steps=12):
+def largest_gain_scale(design, thrust_lag, sample_time=None, steps=12):
     """Largest s in (0, 1] for which K_1, K_2 scaled by s give a stable, certifiable loop.
 
     Bisection on s (geometric); the test at each s is that every vertex of
-    the loop with thrusters is Hurwitz and the decay LMI at rate 0 has a
-    common P. Returns 0 if even s = 2^-steps fails.
+    the loop (with thrusters, or sampled) is stable and the decay LMI at
+    rate 0 has a common P. Returns 0 if even s = 2^-steps fails.
     """
     def certifiable(scale):
         scaled = replace(design, k1=scale * design.k1, k2=scale * design.k2)
-        vertices = vertex_systems(scaled, thrust_lag)["full"]["A"]
-        if any(np.max(np.linalg.eigvals(a).real) >= 0.0 for a in vertices):
+        vertices = vertex_systems(scaled, thrust_lag, sample_time)["full"]["A"]
+        if any(spectral_decay(a, sample_time) <= 0.0 for a in vertices):
             return False
-        return decay_feasible(vertices, 0.0) is not None
+        return decay_feasible(vertices, 0.0, sample_time) is not None
 
     low, high = 0.0, 1.0
     if not certifiable(2.0 ** -steps):
@@ -158,20 +226,21 @@ def largest_gain_scale(design, thrust_lag, steps=12):
     return low
 
 
-def _solve_all(vertices):
+def _solve_all(vertices, sample_time):
     nominal, full = vertices["nominal"], vertices["full"]
     lmis, solvers = [], []
     decay = {}
     for kind, system in (("nominal", nominal), ("full", full)):
-        rate, p, solver, status = decay_rate(system["A"])
+        rate, p, solver, status = decay_rate(system["A"], sample_time=sample_time)
         decay[kind] = rate
         solvers.append((solver, status))
         lmis.append({"kind": "decay", "system": kind, "rate": rate, "P": _as_lists(p)})
     gains = {}
     for kind, system in (("nominal", nominal), ("full", full)):
         c = _tracking_output(system["A"][0].shape[0])
-        ellipsoid = ultimate_bound_gain(system["A"], system["B"], c, decay[kind])
-        l2 = l2_gain(system["A"], system["B"], c)
+        ellipsoid = ultimate_bound_gain(system["A"], system["B"], c, decay[kind],
+                                        sample_time=sample_time)
+        l2 = l2_gain(system["A"], system["B"], c, sample_time=sample_time)
         solvers += [(ellipsoid["solver"], ellipsoid["status"]), (l2["solver"], l2["status"])]
         gains[kind] = (ellipsoid["gain"], l2["gain"])
         lmis.append({"kind": "ellipsoid", "system": kind, "alpha": ellipsoid["alpha"],
@@ -185,20 +254,31 @@ def _solve_all(vertices):
     return lmis, figures, solvers
 
 
-def _blocks(lmi, a_vertices, b):
+def _blocks(lmi, a_vertices, b_vertices, sample_time):
     """The matrices that must be negative definite for one LMI entry, one per vertex."""
-    p = np.asarray(lmi["P"])
-    for a in a_vertices:
-        if lmi["kind"] == "decay":
-            yield a.T @ p + p @ a + 2.0 * lmi["rate"] * p
-        elif lmi["kind"] == "ellipsoid":
-            m = b.shape[1]
-            yield np.block([[a.T @ p + p @ a + lmi["alpha"] * p, p @ b],
-                            [b.T @ p, -lmi["alpha"] * lmi["rho"] * np.eye(m)]])
-        else:
-            c = np.asarray(lmi["C"])
-            yield np.block([[a.T @ p + p @ a + c.T @ c, p @ b],
-                            [b.T @ p, -lmi["gain"] ** 2 * np.eye(b.shape[1])]])
+    p = np.asarray(lmi["P"], dtype=float)
+    f_vertices, g_vertices = delta_form(a_vertices, b_vertices, sample_time)
+    c = np.asarray(lmi["C"], dtype=float) if "C" in lmi else None
+    for f, g in zip(f_vertices, g_vertices):
+        yield lmi_matrix(lmi["kind"], f, p, sample_time, g=g, c=c, rate=lmi.get("rate"),
+                         alpha=lmi.get("alpha"), rho=lmi.get("rho"), gain=lmi.get("gain"))
+
+
+def dense_check(document, frozen, count=DENSE_RATES):
+    """The largest scaled eigenvalue of every certified inequality at ``count`` frozen yaw rates.
+
+    ``frozen(r)`` gives the (nominal, full) systems at r. Negative means
+    every inequality holds at every rate checked.
+    """
+    r_max = document["r_max"]
+    largest = -math.inf
+    for r in np.linspace(-r_max, r_max, count):
+        systems = dict(zip(("nominal", "full"), frozen(r)))
+        for lmi in document["lmis"]:
+            a, b = systems[lmi["system"]]
+            for block in _blocks(lmi, [a], [b], document["sample_time"]):
+                largest = max(largest, scaled_eigenvalues(block)[-1])
+    return {"yaw_rates": count, "largest_scaled_eigenvalue": float(largest)}
 
 
 def check(document, design=None):
@@ -230,17 +310,24 @@ def check(document, design=None):
 def _check(document, design):
     reasons = []
     systems = {kind: ([np.asarray(a, dtype=float) for a in entry["A_vertices"]],
-                      np.asarray(entry["B"], dtype=float))
+                      [np.asarray(b, dtype=float) for b in entry["B_vertices"]])
                for kind, entry in document["systems"].items()}
+    if any(len(a_list) != len(b_list) for a_list, b_list in systems.values()):
+        return False, ["the numbers of A and B vertices differ"], {}
     lmis = document["lmis"]
-    numbers = [m for a_list, b in systems.values() for m in a_list + [b]]
+    sample_time = document.get("sample_time")
+    if sample_time is not None and not (isinstance(sample_time, (int, float))
+                                        and math.isfinite(sample_time) and sample_time > 0.0):
+        return False, [f"sample_time: expected a positive number of seconds or null, "
+                       f"got {sample_time!r}"], {}
+    numbers = [m for a_list, b_list in systems.values() for m in a_list + b_list]
     numbers += [np.asarray(lmi[key], dtype=float) for lmi in lmis
                 for key in ("P", "C", "rate", "alpha", "rho", "gain") if key in lmi]
     if not all(np.all(np.isfinite(m)) for m in numbers):
         return False, ["the certificate holds non-finite numbers"], {}
     p_margin, block_margin = math.inf, math.inf
     for index, lmi in enumerate(lmis):
-        a_vertices, b = systems[lmi["system"]]
+        a_vertices, b_vertices = systems[lmi["system"]]
         p = np.asarray(lmi["P"], dtype=float)
         if not np.allclose(p, p.T, rtol=0.0, atol=1e-12 * np.abs(p).max()):
             reasons.append(f"LMI {index} ({lmi['kind']}): P is not symmetric")
@@ -250,7 +337,7 @@ def _check(document, design):
         if smallest <= MARGIN:
             reasons.append(f"LMI {index} ({lmi['kind']}): P is not positive definite "
                            f"(scaled smallest eigenvalue {smallest:.3g})")
-        for vertex, block in enumerate(_blocks(lmi, a_vertices, b)):
+        for vertex, block in enumerate(_blocks(lmi, a_vertices, b_vertices, sample_time)):
             largest = scaled_eigenvalues(block)[-1]
             block_margin = min(block_margin, -largest)
             if largest >= -MARGIN:
@@ -274,7 +361,8 @@ def _check(document, design):
         if document.get("design_digest") != design.digest:
             reasons.append("the design's digest differs from the certified one")
         else:
-            rebuilt = vertex_systems(design, document.get("thrust_time_constant"))
+            rebuilt = vertex_systems(design, document.get("thrust_time_constant"), sample_time,
+                                     len(document["yaw_rates"]))
             for kind in ("nominal", "full"):
                 stored_a, stored_b = systems[kind]
                 same = (len(stored_a) == len(rebuilt[kind]["A"])

@@ -125,9 +125,15 @@ def certify_command(args):
                     "reason": "certificates cover the AFF laws of Propositions 1-2; the nPID "
                               "baseline has no LMI certificate here"}
     else:
-        _progress(f"certifying {chosen.name}: decay rate, ISS and L2 gains over "
+        sample_time = _sample_time(args.sample_time) if args.sampled else None
+        if sample_time is not None and chosen.rejection not in ("direct", "clf"):
+            raise ConfigError(f"{args.design}: --sampled covers the direct and CLF filters, "
+                              f"not the {chosen.rejection!r} filter (its Euler observer is "
+                              "driven by the disturbance state itself)")
+        loop = "sampled at h = {:g} s, ".format(sample_time) if sample_time else ""
+        _progress(f"certifying {chosen.name}: decay rate, ISS and L2 gains, {loop}over "
                   f"|r| <= {chosen.r_max:g} rad/s ...")
-        document = certify(chosen, with_actuators=args.with_actuators)
+        document = certify(chosen, with_actuators=args.with_actuators, sample_time=sample_time)
     document["design_source"] = args.design
     if args.out and document["certified"]:
         write_json(args.out, document)
@@ -203,6 +209,17 @@ def demo(args):
     return 0
 
 
+def _sample_time(text):
+    """The value of --sample-time [s], in [1e-4, 1]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise ConfigError(f"--sample-time: expected seconds, got {text!r}") from None
+    if not 1e-4 <= value <= 1.0:
+        raise ConfigError(f"--sample-time: expected 1e-4 s to 1 s, got {text}")
+    return value
+
+
 def _add_design_argument(sub):
     sub.add_argument("design", metavar="DESIGN",
                      help=f"a shipped design ({', '.join(design_names())}) or a design TOML file")
@@ -263,6 +280,13 @@ def build_parser():
                      help="certify the loop with first-order thrusters (the design's "
                           "[actuators] time_constant, 0.3 s by default); if it fails, report "
                           "the largest gain scaling that certifies")
+    sub.add_argument("--sampled", action="store_true",
+                     help="certify the sampled loop the controller runs (discrete-time LMIs at "
+                          "the sample time, acceleration one sample late; direct and CLF "
+                          "filters); if it fails, report the largest gain scaling that certifies")
+    sub.add_argument("--sample-time", default=str(Scenario().sample_time),
+                     metavar="H", help="controller sample time for --sampled [s] "
+                                       "(default: %(default)s, 50 Hz as in Section V)")
     sub.set_defaults(handler=certify_command)
 
     sub = commands.add_parser(

@@ -180,8 +180,13 @@ def format_certificate(document):
         lines.append(f"  reason: {document['reason']}")
         return "\n".join(lines)
     analytic, comparison = document["analytic"], document["comparison"]
+    loop = ", ".join(part for part in (
+        f"sampled at h = {document['sample_time']:g} s" if document.get("sample_time") else "",
+        f"thrust lag {document['thrust_time_constant']:g} s"
+        if document.get("with_actuators") else "") if part)
     lines += [
-        f"  vertices r = {', '.join(f'{r:g}' for r in document['yaw_rates'])} rad/s; "
+        f"  loop: {loop or 'continuous time, thrust as commanded'}; vertices r = "
+        f"{', '.join(f'{r:g}' for r in document['yaw_rates'])} rad/s; "
         f"solver {document['solver']}, status {document['status']}",
         f"  decay rate: {document['decay_rate']:.4g} 1/s with the {document['rejection']} filter, "
         f"{document['decay_rate_nominal']:.4g} 1/s for (53); analytic lambda "
@@ -194,6 +199,10 @@ def format_certificate(document):
         f"{document['l2_gain_d_dot']:.4g}",
         f"  re-check margins (scaled eigenvalues): P {document['min_eig_margin']['P']:.3g}, "
         f"LMI blocks {document['min_eig_margin']['lmi']:.3g}"]
+    if document.get("dense_check"):
+        lines.append(f"  between the vertices: worst scaled eigenvalue "
+                     f"{document['dense_check']['largest_scaled_eigenvalue']:.3g} over "
+                     f"{document['dense_check']['yaw_rates']} frozen yaw rates")
     if document.get("out"):
         lines.append(f"  written to {document['out']}")
     return "\n".join(lines)

@@ -1,0 +1,161 @@
+"""The sampled loop: its limit as h -> 0, the nonlinear sampled simulation, discrete LMIs."""
+
+import json
+from dataclasses import replace
+
+import control
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+import verify.vessel_simulation as vessel_simulation
+from design.closed_loop import error_system
+from design.design_file import load_design
+from design.sampled_loop import SampledLoop
+from models.vessel_loads import RampLoad
+from verify.certificate import certify, check
+from verify.lmi import NotCertified, decay_rate, l2_gain
+from verify.vessel_simulation import Scenario, simulate_design
+
+
+@pytest.fixture(scope="module")
+def design():
+    return load_design("ads-aff")
+
+
+def _relative(x, y):
+    return np.abs(x - y).max() / np.abs(y).max()
+
+
+@pytest.mark.parametrize("lag", [None, 0.3])
+@pytest.mark.parametrize("yaw_rate", [-0.05, 0.05])
+def test_the_sampled_loop_tends_to_the_continuous_one(design, lag, yaw_rate):
+    """(A_h - I)/h -> A and B_h/h -> E, at first order in h (independent constructions)."""
+    continuous = error_system(design, lag)
+    errors = []
+    for h in (1e-3, 1e-4):
+        loop = SampledLoop(design, h, lag)
+        for sampled, exact in ((loop.nominal(yaw_rate), continuous.nominal(yaw_rate)),
+                               (loop.full(yaw_rate), continuous.full(yaw_rate))):
+            a, b = (np.asarray(m) for m in exact)
+            errors.append((h, _relative((sampled.a - np.eye(len(a))) / h, a),
+                           _relative(sampled.b / h, b)))
+    coarse = [e for e in errors if e[0] == 1e-3]
+    fine = [e for e in errors if e[0] == 1e-4]
+    assert all(max(e[1:]) < 2e-3 for e in fine)
+    for (_, a_coarse, b_coarse), (_, a_fine, b_fine) in zip(coarse, fine):
+        assert 8.0 < a_coarse / a_fine < 12.0
+        assert b_fine < 1e-6 or 8.0 < b_coarse / b_fine < 12.0
+
+
+class _FirstOrderThrust:
+    """tau_o' = (tau_c - tau_o) / T on the generalized force, integrated exactly."""
+
+    def __init__(self, time_constant):
+        self.time_constant, self._tau, self._command = time_constant, np.zeros(3), np.zeros(3)
+
+    def command(self, tau):
+        self._command = np.asarray(tau, dtype=float)
+
+    def advance(self, dt):
+        self._tau = self._command + (self._tau - self._command) * np.exp(-dt / self.time_constant)
+
+    def force(self):
+        return self._tau
+
+
+@pytest.mark.parametrize("lag", [None, 0.3])
+def test_the_sampled_loop_predicts_the_sampled_simulation(design, lag, monkeypatch):
+    """The controller code on the nonlinear vessel under a ramp load, against the linear map."""
+    if lag is not None:
+        monkeypatch.setattr(vessel_simulation, "IdealActuators", lambda: _FirstOrderThrust(lag))
+    bare = replace(design, vessel=replace(design.vessel, thrusters=()))
+    h, load_rate = 0.02, np.array([0.5, 0.3, 0.2])      # N/s, N/s, N m/s
+    scenario = Scenario(duration=20.0, sample_time=h, substeps=10,
+                        load=RampLoad(0.0, 1e3, tuple(1e3 * load_rate)),
+                        eta_noise=(0, 0, 0), nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0))
+    run = simulate_design(bare, scenario)
+    system = SampledLoop(design, h, lag).full(0.0)
+    state, predicted = np.zeros(system.a.shape[0]), []
+    for _ in run.t:
+        predicted.append(state)
+        state = system.a @ state + system.b @ load_rate
+    predicted = np.array(predicted)
+    position_error = run.eta - run.eta_d                  # heading ~ 0: NED ~ body frame
+    assert _relative(predicted[:, :3], position_error) < 2e-3
+    assert _relative(predicted[:-1, 6:9], run.d[:-1] - run.delta) < 1e-9
+
+
+def _schur_matrix(seed, n, radius):
+    """A random real matrix with spectral radius ``radius``."""
+    rng = np.random.default_rng(seed)
+    basis = rng.normal(size=(n, n)) + 2.0 * np.eye(n)
+    moduli = radius * rng.uniform(0.3, 1.0, n)
+    moduli[0] = radius
+    signs = np.where(rng.uniform(size=n) < 0.2, -1.0, 1.0)
+    signs[0] = 1.0
+    return basis @ np.diag(signs * moduli) @ np.linalg.inv(basis)
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 5), st.floats(0.05, 2.0))
+def test_single_schur_vertex_gets_its_spectral_radius(seed, n, rate):
+    h = 0.02
+    a = _schur_matrix(seed, n, np.exp(-rate * h))
+    certified, p, _, status = decay_rate([a], sample_time=h)
+    assert status == "optimal"
+    assert 0.99 * rate <= certified <= rate
+    assert np.max(np.linalg.eigvalsh(a.T @ p @ a - np.exp(-2.0 * certified * h) * p)) <= 0.0
+
+
+@settings(max_examples=6, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 5), st.floats(1.001, 1.2))
+def test_unstable_discrete_systems_are_refused(seed, n, radius):
+    with pytest.raises(NotCertified):
+        decay_rate([_schur_matrix(seed, n, radius)], sample_time=0.02)
+
+
+def test_discrete_l2_gain_is_the_discrete_hinf_norm(design):
+    system = SampledLoop(design, 0.02).full(0.0)
+    c = np.eye(6, system.a.shape[0])
+    reference = control.norm(control.ss(system.a, system.b, c[:3], np.zeros((3, 3)), 0.02),
+                             p="inf")
+    assert np.isclose(l2_gain([system.a], system.b, c[:3], sample_time=0.02)["gain"],
+                      reference, rtol=2e-3)
+
+
+@pytest.fixture(scope="module")
+def sampled_certificate(design):
+    return certify(design, sample_time=0.02)
+
+
+def test_shipped_design_certifies_sampled_and_rechecks(design, sampled_certificate):
+    document = json.loads(json.dumps(sampled_certificate))
+    assert document["certified"] and document["sample_time"] == 0.02
+    assert document["yaw_rates"] == [-0.05, 0.0, 0.05]
+    assert document["dense_check"]["largest_scaled_eigenvalue"] < 0.0
+    valid, reasons, _ = check(document, design)
+    assert valid, reasons
+    continuous = certify(design)
+    assert np.isclose(document["decay_rate"], continuous["decay_rate"], rtol=0.02)
+
+
+def test_a_sampled_certificate_checked_as_continuous_fails(sampled_certificate):
+    forged = json.loads(json.dumps(sampled_certificate))
+    forged["sample_time"] = None
+    assert not check(forged)[0]
+    forged["sample_time"] = 0.04
+    assert not check(forged)[0]
+
+
+def test_sampling_too_slow_for_the_gains_is_refused_with_the_scaling_that_works(design):
+    h = 0.3
+    assert certify(design, sample_time=h)["certified"]
+    design = replace(design, k1=10.0 * design.k1, k2=10.0 * design.k2)
+    assert certify(design)["certified"]                    # continuous time: fine
+    refusal = certify(design, sample_time=h)
+    assert refusal["certified"] is False and "scaled by at most" in refusal["reason"]
+    scale = refusal["max_gain_scale"]
+    assert 0.0 < scale < 1.0
+    slower = replace(design, k1=0.9 * scale * design.k1, k2=0.9 * scale * design.k2)
+    assert certify(slower, sample_time=h)["certified"]
