@@ -26,6 +26,12 @@ A design file reads::
     [actuators]                       # optional
     time_constant = 0.3               # first-order thrust lag T_t [s]
 
+    [limits]                          # optional: what gain tuning must respect
+    bandwidth = 0.4                   # largest |pole| of the loop (53) at r = 0 [rad/s]
+    noise_thrust = [6.0, 9.0, 8.0]    # RMS thrust from measurement noise [N, N, N m]
+    error_range = [0.05, 0.05, 0.05]  # expected |eta~| [m, m, rad] ...
+    thrust = [60.0, 60.0, 60.0]       # ... and the feedback thrust available there [N, N, N m]
+
 A gain written as a list of three numbers is a diagonal matrix; a list of three
 rows is a full matrix. Shipped designs live in ``design/designs/``.
 """
@@ -51,6 +57,7 @@ DEFAULT_THRUST_TIME_CONSTANT = 0.3
 
 LAWS = ("prop1", "prop2", "npid")
 REJECTIONS = ("direct", "clf", "model")
+LIMIT_KEYS = ("bandwidth", "noise_thrust", "error_range", "thrust")
 _LAW_KEYS = {"prop1": ("kind", "K1", "K2"), "prop2": ("kind", "C1", "C2", "kappa1"),
              "npid": ("kind", "bandwidth", "damping_ratio", "observer_bandwidth")}
 
@@ -74,6 +81,7 @@ class Design:
     mu: float = None         # filter gain [1/s]
     r_max: float = 0.0       # yaw-rate envelope [rad/s]
     thrust_time_constant: float = DEFAULT_THRUST_TIME_CONSTANT  # T_t [s]
+    limits: dict = field(default_factory=dict)  # [limits]: keys of LIMIT_KEYS, vectors as arrays
     document: dict = field(default_factory=dict)  # the parsed file, for hashing
 
     @property
@@ -128,7 +136,7 @@ def design_from_dict(document, source):
         positive definite, mu <= 0, or a missing table.
     """
     check_keys(document, ("name", "description", "vessel", "law", "rejection", "envelope",
-                          "actuators"), source, required=("vessel", "law"))
+                          "actuators", "limits"), source, required=("vessel", "law"))
     vessel = _vessel(document["vessel"], f"{source}: [vessel]")
     law_table = document["law"]
     check_keys(law_table, ("kind",) + tuple(k for keys in _LAW_KEYS.values() for k in keys),
@@ -187,10 +195,31 @@ def design_from_dict(document, source):
     if "time_constant" in actuators:
         fields["thrust_time_constant"] = positive_float(
             actuators["time_constant"], f"{source}: [actuators] time_constant", "s")
+    fields["limits"] = _limits(document.get("limits", {}), f"{source}: [limits]")
     for key in ("name", "description"):
         if not isinstance(fields[key], str):
             raise ConfigError(f"{source}: {key} must be a string")
     return Design(**fields)
+
+
+def _limits(table, where):
+    """The [limits] table: a positive bandwidth, positive 3-vectors for the rest."""
+    check_keys(table, LIMIT_KEYS, where)
+    if ("error_range" in table) != ("thrust" in table):
+        raise ConfigError(f"{where}: give error_range and thrust together (the thrust "
+                          "available at that error)")
+    limits = {}
+    if "bandwidth" in table:
+        limits["bandwidth"] = positive_float(table["bandwidth"], f"{where} bandwidth", "rad/s")
+    units = {"noise_thrust": "N, N, N m", "error_range": "m, m, rad", "thrust": "N, N, N m"}
+    for key, unit in units.items():
+        if key in table:
+            vector = np.asarray(finite_vector(table[key], 3, f"{where} {key}", unit))
+            if np.any(vector <= 0.0):
+                raise ConfigError(f"{where} {key}: expected positive entries, got "
+                                  f"{vector.tolist()}")
+            limits[key] = vector
+    return limits
 
 
 def load_design(spec):

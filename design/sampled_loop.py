@@ -28,6 +28,16 @@ of the augmented system (x_p, v, d') gives Phi, G_v and G_d in
 (a) and (c) are the discrete loop; with eps_k as input instead of (a) they
 are the sampled nominal loop, the counterpart of (53).
 
+Measurement noise: the controller sees x~_k + n_x,k (white noise on eta and
+nu; at the origin of the errors x~ moves one to one with the measured eta
+and nu, as R(psi_d) = I and eta_d' = (0, 0, r) is unchanged by a rotation
+about z) and a_k + n_a,k. Then K n_x joins the command, and the injection
+M a - tau_o - rho(measured) gains M n_a - R n_x, R = drho/dx~, so that
+
+    eps_{k+1} gets - h mu (M n_a,k + (Z - R) n_x,k)
+
+(see :meth:`SampledLoop.measurement_noise`).
+
 The model filter (65) is not covered: Euler-discretised, its estimation
 error is driven by the disturbance state itself (the true xi evolves by
 e^{A_d h}, the observer by I + h A_d), so its sampled loop has no input of
@@ -102,6 +112,9 @@ class SampledLoop:
             at_origin([ca.jacobian(rate, state), ca.jacobian(rate, thrust_deficit),
                        ca.jacobian(loop.gamma, tracking), z2_gain], point) + [load_rate_input],
             ["r"], ["A_p", "B_v", "K", "Z", "B_w"])
+        self._rho_gain = ca.Function("rho_gain", [loop.yaw_rate],
+                                     at_origin([ca.jacobian(loop.rho, tracking)], point))
+        self.mass = np.asarray(design.vessel.mass)
 
     def plant_step(self, yaw_rate):
         """(Phi, G_v, G_d, K, Z) of eq. (c) at a frozen yaw rate r [rad/s]."""
@@ -128,6 +141,31 @@ class SampledLoop:
         b = np.vstack([g_d, self.h * np.eye(3)])
         order = list(range(6)) + list(range(n, n + 3)) + list(range(6, n))   # (x~, eps, tau^)
         return SampledSystem(a[np.ix_(order, order)], b[order])
+
+    def measurement_noise(self, yaw_rate):
+        """How white measurement noise enters the loop of :meth:`full`.
+
+        The noise of sample k is n_k = (n_eta, n_nu, n_a) [m, m, rad; m/s,
+        m/s, rad/s; m/s^2, m/s^2, rad/s^2]: on the measured eta and nu, and
+        on the acceleration that the filter uses at the next sample.
+
+        Returns
+        -------
+        n : ndarray
+            N in X_{k+1} = A X_k + B d'_k + N n_k.
+        c_thrust, d_thrust : ndarray
+            The commanded thrust less the load-holding one,
+            tau_c - (Gamma(0) - d) = c_thrust X_k + d_thrust n_k [N, N, N m].
+        """
+        _, g_v, _, k, z = self.plant_step(yaw_rate)
+        rho_gain = np.asarray(self._rho_gain(yaw_rate)[0])
+        n_plant, mu_h = g_v.shape[0], self.design.mu * self.h
+        noise = np.block([[g_v @ k, np.zeros((n_plant, 3))],
+                          [-mu_h * (z - rho_gain), -mu_h * self.mass]])
+        order = list(range(6)) + list(range(n_plant, n_plant + 3)) + list(range(6, n_plant))
+        c_thrust = np.hstack([k, np.eye(3), np.zeros((3, n_plant - 6))])
+        d_thrust = np.hstack([k, np.zeros((3, 3))])
+        return noise[order], c_thrust, d_thrust
 
     @staticmethod
     def _tracking_selection(phi):

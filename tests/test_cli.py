@@ -189,6 +189,7 @@ def test_demo_writes_its_results(tmp_path):
     assert set(summary["sensors"]) >= {"gunnerus", "ads"}
     assert summary["certificate"]["instant_thrust"]["certified"]
     assert summary["certificate"]["with_actuators"]["certified"]
+    assert summary["certificate"]["sampled_with_actuators"]["certified"]
     comparison = summary["vessel_comparison"]
     assert (comparison["ads-aff"]["max_position_error"]
             < comparison["ads-npid"]["max_position_error"])
@@ -317,3 +318,11 @@ def test_readme_design_script_runs(tmp_path):
                             cwd=tmp_path, timeout=600, env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert result.returncode == 0, result.stderr
     assert "decay rate" in result.stdout and "rank 12" in result.stdout
+
+
+def test_aff_design_optimise_refuses_what_it_does_not_cover(tmp_path):
+    assert_bad_input(aff("design", "ads-npid", "--optimise"), "gain tuning covers")
+    assert_bad_input(aff("design", "ads-aff", "--out", tmp_path / "x.toml"),
+                     "--out: only with --optimise")
+    assert_bad_input(aff("design", "ads-aff", "--optimise", "--seeds", "many"),
+                     "--seeds: expected a whole number")

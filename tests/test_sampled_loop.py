@@ -7,6 +7,7 @@ import control
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
+from scipy.linalg import solve_discrete_lyapunov
 
 import verify.vessel_simulation as vessel_simulation
 from design.closed_loop import error_system
@@ -159,3 +160,21 @@ def test_sampling_too_slow_for_the_gains_is_refused_with_the_scaling_that_works(
     assert 0.0 < scale < 1.0
     slower = replace(design, k1=0.9 * scale * design.k1, k2=0.9 * scale * design.k2)
     assert certify(slower, sample_time=h)["certified"]
+
+
+def test_measurement_noise_gives_the_simulated_thrust_noise(design, monkeypatch):
+    """The discrete Lyapunov equation of the sampled loop against the simulated command RMS."""
+    lag = design.thrust_time_constant
+    monkeypatch.setattr(vessel_simulation, "IdealActuators", lambda: _FirstOrderThrust(lag))
+    bare = replace(design, vessel=replace(design.vessel, thrusters=()))
+    scenario = Scenario(duration=200.0, load=lambda t: np.zeros(np.shape(t) + (3,)))
+    run = simulate_design(bare, scenario)
+    loop = SampledLoop(design, scenario.sample_time, lag)
+    noise, c_thrust, d_thrust = loop.measurement_noise(0.0)
+    covariance = np.diag(np.concatenate([scenario.eta_noise, scenario.nu_noise,
+                                         scenario.nu_dot_noise]) ** 2)
+    state = solve_discrete_lyapunov(loop.full(0.0).a, noise @ covariance @ noise.T)
+    predicted = np.sqrt(np.diag(c_thrust @ state @ c_thrust.T
+                                + d_thrust @ covariance @ d_thrust.T))
+    simulated = run.tau_command[500:].std(axis=0)       # after the first 10 s
+    assert np.allclose(simulated, predicted, rtol=0.06)

@@ -18,15 +18,18 @@ from models.sensor_suites import load_suite, preset_names
 from verify.bench import run_bench
 from verify.demo import run_demo
 from verify.certificate import certify, check
-from verify.files import atomic_path, prepare_folder, prepare_output, read_json, write_json
+from verify.files import (atomic_path, prepare_folder, prepare_output, read_json, write_json,
+                          write_toml)
 from verify.figures import plot_scalar_example, plot_suite, plot_vessel_runs
+from verify.lmi import NotCertified
 from verify.reports import (design_report, format_certificate, format_comparison,
-                            format_design_report,
-                            format_example_summary, format_run_report, format_suite_report,
-                            suite_report)
+                            format_design_report, format_example_summary, format_run_report,
+                            format_suite_report, format_tuning_report, suite_report,
+                            tuning_report)
 from verify.scenario_file import load_scenario
 from verify.vessel_simulation import Scenario, SimulationError, run_metrics, simulate_design
 from verify.scalar_example import run_example, summarize
+from verify.tuning import check_tunable, compare_in_simulation, tune
 
 
 def _print_json(document):
@@ -80,9 +83,45 @@ def example_scalar(args):
 
 
 def design(args):
-    """``aff design DESIGN``."""
-    _emit(args, design_report(load_design(args.design)), format_design_report)
-    return 0
+    """``aff design DESIGN [--optimise]``."""
+    chosen = load_design(args.design)
+    if not args.optimise:
+        if args.out:
+            raise ConfigError("--out: only with --optimise (it writes the tuned design)")
+        _emit(args, design_report(chosen), format_design_report)
+        return 0
+    if args.out:
+        prepare_output(args.out, ".toml")
+    seeds = _seed_count(args.seeds)
+    scenario = load_scenario(args.scenario, chosen.vessel) if args.scenario else Scenario()
+    h = scenario.sample_time
+    try:
+        check_tunable(chosen)
+    except ValueError as error:
+        raise ConfigError(f"{args.design}: {error}") from None
+    _progress(f"tuning {chosen.name}: minimising the certified l2 gain d' -> eta~ of the loop "
+              f"sampled at h = {h:g} s with thrust lag {chosen.thrust_time_constant:g} s ...")
+    try:
+        result = tune(chosen, scenario, progress=_progress)
+    except NotCertified as refusal:
+        print(f"aff: not tuned: {refusal}", file=sys.stderr)
+        return 1
+    tuned = result["design"]
+    _progress(f"certifying {tuned.name} (sampled, with thrust lag) ...")
+    certificate = certify(tuned, with_actuators=True, sample_time=h)
+    simulation = (compare_in_simulation(chosen, tuned, scenario, seeds, _progress)
+                  if seeds else None)
+    report = tuning_report(chosen, result, certificate, simulation, h)
+    if args.out and certificate["certified"]:
+        write_toml(args.out, tuned.document, comment=(
+            f"{tuned.name}: tuned by aff design --optimise from {args.design}\n"
+            f"certified l2 gain d' -> eta~ (sampled at {h:g} s, thrust lag "
+            f"{chosen.thrust_time_constant:g} s): {report['start']['l2_gain']:.4g} -> "
+            f"{report['tuned']['l2_gain']:.4g}"))
+        report["out"] = args.out
+    _emit(args, report, format_tuning_report)
+    confirmed = simulation is None or simulation["confirms"]
+    return 0 if certificate["certified"] and confirmed else 1
 
 
 def simulate(args):
@@ -220,6 +259,17 @@ def _sample_time(text):
     return value
 
 
+def _seed_count(text):
+    """The value of --seeds: a whole number from 0 to 100."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise ConfigError(f"--seeds: expected a whole number, got {text!r}") from None
+    if not 0 <= value <= 100:
+        raise ConfigError(f"--seeds: expected 0 to 100, got {value}")
+    return value
+
+
 def _add_design_argument(sub):
     sub.add_argument("design", metavar="DESIGN",
                      help=f"a shipped design ({', '.join(design_names())}) or a design TOML file")
@@ -247,9 +297,24 @@ def build_parser():
         description="Validate a design and print its derived gains (K1, K2 of Propositions "
                     "1-2, or the nPID gains of the tuning rule), the analytic ISS constants "
                     "k, lambda, gamma of eqs. (38), (47)-(48), and the closed-loop poles at "
-                    "r = 0.")
+                    "r = 0. With --optimise, tune the design by COBYLA on its certified l2 "
+                    "gain (a few minutes). Exit 0 tuned, certified and (unless --seeds 0) "
+                    "better in simulation, 1 otherwise, 2 bad input.")
     _add_design_argument(sub)
     sub.add_argument("--json", action="store_true", help="print the report as JSON")
+    sub.add_argument("--optimise", action="store_true",
+                     help="tune the gains and mu to minimise the certified l2 gain from d' to "
+                          "eta~ of the sampled loop with thrust lag, within the design's "
+                          "[limits] (default: its own bandwidth and noise thrust); certify and "
+                          "simulate the result against the start")
+    sub.add_argument("--out", metavar="FILE.toml",
+                     help="with --optimise: write the tuned design (only when certified)")
+    sub.add_argument("--scenario", metavar="FILE.toml",
+                     help="with --optimise: sample time, noise and loads (default: the "
+                          "simulate defaults)")
+    sub.add_argument("--seeds", default="3", metavar="N",
+                     help="with --optimise: simulate start and tuned on seeds 0..N-1 "
+                          "(default: 3; 0 skips the simulation)")
     sub.set_defaults(handler=design)
 
     sub = commands.add_parser(

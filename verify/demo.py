@@ -2,7 +2,8 @@
 
 The sensor check of every preset suite (models -> design), the motivating
 example of Section I-A, the AFF design against the nPID baseline on the
-vessel with thrusters, and the LMI certificate of the AFF design
+vessel with thrusters, and the LMI certificates of the AFF design (instant thrust,
+thrust lag, and the sampled loop with the lag)
 (models -> design -> verify). Each stage
 writes its figures and JSON into one folder, and ``summary.json`` collects all.
 """
@@ -65,9 +66,12 @@ def run_demo(out_dir, progress=print):
                          "ice-adapted nPID: step at 20 s and ice impacts")
     write_json(out / "vessel_comparison.json", comparison)
 
-    progress("[4/4] certificate: ads-aff by LMIs, without and with its thruster lag")
+    progress("[4/4] certificate: ads-aff by LMIs, without and with its thruster lag, and "
+             f"sampled at {scenario.sample_time:g} s with the lag")
     certificates = {"instant_thrust": certify(designs[0]),
-                    "with_actuators": certify(designs[0], with_actuators=True)}
+                    "with_actuators": certify(designs[0], with_actuators=True),
+                    "sampled_with_actuators": certify(designs[0], with_actuators=True,
+                                                      sample_time=scenario.sample_time)}
     write_json(out / "ads-aff-certificate.json", certificates["instant_thrust"])
     certified = {kind: {key: document.get(key) for key in
                         ("certified", "reason", "decay_rate", "iss_gain", "l2_gain", "analytic")}

@@ -6,6 +6,8 @@ import os
 import tempfile
 from pathlib import Path
 
+import tomli_w
+
 from models.config import ConfigError, read_text
 
 
@@ -81,6 +83,13 @@ def write_json(path, document):
     with atomic_path(path) as temporary:
         text = json.dumps(document, indent=2, allow_nan=False) + "\n"
         Path(temporary).write_text(text, encoding="utf-8")
+
+
+def write_toml(path, document, comment=""):
+    """Write ``document`` as TOML to ``path``, atomically, after ``comment`` lines (``# ...``)."""
+    header = "".join(f"# {line}\n" if line else "#\n" for line in comment.splitlines())
+    with atomic_path(path) as temporary:
+        Path(temporary).write_text(header + tomli_w.dumps(document), encoding="utf-8")
 
 
 def read_json(path):

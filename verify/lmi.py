@@ -235,7 +235,7 @@ def spectral_decay(a, sample_time=None):
     return -math.log(radius) / sample_time if radius > 0.0 else math.inf
 
 
-def decay_rate(vertices, tolerance=1e-4, sample_time=None):
+def decay_rate(vertices, tolerance=1e-3, sample_time=None):
     """The certified decay rate over the vertices, by bisection.
 
     Parameters
@@ -302,7 +302,7 @@ def _ellipsoid_bound(vertices, b, c, alpha, scaling, sample_time):
     return float(t.value), 0.5 * (q.value + q.value.T), solver, status
 
 
-def ultimate_bound_gain(vertices, b, c, decay, evaluations=24, sample_time=None):
+def ultimate_bound_gain(vertices, b, c, decay, evaluations=14, sample_time=None):
     """The invariant-ellipsoid gain from sup|w| to the ultimate |C x|.
 
     alpha [1/s] is searched by golden sections on log(alpha) in (0, w), w the

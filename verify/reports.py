@@ -206,3 +206,75 @@ def format_certificate(document):
     if document.get("out"):
         lines.append(f"  written to {document['out']}")
     return "\n".join(lines)
+
+
+def _plain(value):
+    """JSON-ready: arrays as lists, an infinite figure as None."""
+    if isinstance(value, dict):
+        return {key: _plain(item) for key, item in value.items()}
+    if isinstance(value, (np.ndarray, list, tuple)):
+        return [_plain(item) for item in value]
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    return value
+
+
+def tuning_report(design, result, certificate, simulation, sample_time):
+    """The ``aff design --optimise`` document."""
+    start, tuned = result["start"], result["tuned"]
+    return _plain({
+        "design": design.name, "digest": design.digest, "tuned_design": result["design"].name,
+        "objective": "certified l2 gain from d' to eta~ of the loop sampled at h with the "
+                     "thrust lag",
+        "optimiser": "COBYLA (scipy.optimize)", "evaluations": result["evaluations"],
+        "optimiser_message": result["message"], "sample_time": sample_time,
+        "thrust_time_constant": design.thrust_time_constant,
+        "limits": result["limits"],
+        "start": start, "tuned": tuned,
+        "improvement": start["l2_gain"] / tuned["l2_gain"],
+        "certificate": {key: certificate.get(key) for key in
+                        ("certified", "reason", "decay_rate", "iss_gain_d_dot", "l2_gain_d_dot",
+                         "min_eig_margin", "max_gain_scale")},
+        "simulation": simulation,
+    })
+
+
+def format_tuning_report(report):
+    """Render an ``aff design --optimise`` document for a person."""
+    start, tuned = report["start"], report["tuned"]
+    lines = [f"tuning {report['design']} -> {report['tuned_design']}: {report['objective']} "
+             f"(h = {report['sample_time']:g} s, T_t = {report['thrust_time_constant']:g} s); "
+             f"{report['optimiser']}, {report['evaluations']} evaluations",
+             "  parameter        start        tuned"]
+    for name, value in start["parameters"].items():
+        lines.append(f"  {name:<10} {value:12.5g} {tuned['parameters'][name]:12.5g}")
+    limits = report["limits"]
+    lines += [
+        f"  certified l2 gain d' -> eta~: {start['l2_gain']:.4g} -> {tuned['l2_gain']:.4g} "
+        f"({report['improvement']:.3g} x better)",
+        f"  bandwidth: {start['bandwidth']:.3g} -> {tuned['bandwidth']:.3g} rad/s "
+        f"(limit {limits['bandwidth']:.3g})",
+        "  noise thrust RMS: " + ", ".join(f"{a:.3g} -> {b:.3g} (limit {c:.3g})" for a, b, c in
+                                           zip(start["noise_thrust"], tuned["noise_thrust"],
+                                               limits["noise_thrust"])) + " N, N, N m"]
+    if "thrust" in limits:
+        lines.append("  feedback thrust at the error range: " + ", ".join(
+            f"{a:.3g} -> {b:.3g} (limit {c:.3g})" for a, b, c in
+            zip(start["feedback_thrust"], tuned["feedback_thrust"], limits["thrust"])))
+    certificate = report["certificate"]
+    lines.append("  certificate of the tuned design (sampled, thrust lag): " + (
+        f"CERTIFIED, decay rate {certificate['decay_rate']:.3g} 1/s, l2 gain d' -> x~ "
+        f"{certificate['l2_gain_d_dot']:.3g}" if certificate["certified"]
+        else f"NOT CERTIFIED ({certificate['reason']})"))
+    simulation = report["simulation"]
+    if simulation:
+        lines.append(f"  simulation, median over seeds {simulation['seeds']}:")
+        for key, unit in (("rms_position_error", "m"), ("max_position_error", "m"),
+                          ("max_heading_error", "deg")):
+            lines.append(f"    {key:<20} {simulation['start'][key]:.4g} -> "
+                         f"{simulation['tuned'][key]:.4g} {unit}")
+        lines.append("  the simulation " + ("confirms the improvement" if simulation["confirms"]
+                                            else "does NOT confirm the improvement"))
+    if report.get("out"):
+        lines.append(f"  tuned design written to {report['out']}")
+    return "\n".join(lines)
