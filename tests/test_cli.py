@@ -259,6 +259,12 @@ def test_bench_reports_ratios():
         assert np.isclose(scs["decay_rate"], clarabel["decay_rate"], rtol=1e-3)
         assert np.isclose(report["scs_over_clarabel_time"],
                           scs["bisection_s"] / clarabel["bisection_s"])
+    placement = report["placement"]
+    assert set(placement) == {"4", "6"} and all(p["solved"] > 0 for p in placement.values())
+    assert np.isclose(report["placement_6_over_4"],
+                      placement["6"]["per_start_s"] / placement["4"]["per_start_s"])
+    # six sensors resolve z better than four in the same box
+    assert placement["6"]["criterion_value"] < placement["4"]["criterion_value"]
 
 
 def test_certify_writes_a_certificate_that_rechecks_and_detects_tampering(tmp_path):
@@ -326,3 +332,21 @@ def test_aff_design_optimise_refuses_what_it_does_not_cover(tmp_path):
                      "--out: only with --optimise")
     assert_bad_input(aff("design", "ads-aff", "--optimise", "--seeds", "many"),
                      "--seeds: expected a whole number")
+
+
+def test_sensors_place_reports_and_plots_a_placement_better_than_table_6(tmp_path):
+    plot = tmp_path / "placement.png"
+    result = aff("sensors", "place", "ads-hull", "--json", "--plot", plot)
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    for key in ("positions", "criterion", "criterion_value", "condition_number", "noise_gain"):
+        assert key in report
+    assert np.shape(report["positions"]) == (4, 3) and report["beats_random"]
+    assert report["criterion_value"] <= report["random_best"]
+    assert report["baseline"]["suite"] == "ads" and report["baseline"]["improvement"] > 1.0
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    problem = tmp_path / "bad.toml"
+    problem.write_text('sensors = 4\ncriterion = "a-optimal"\nmin_spacing = 0.5\n'
+                       'noise_std = 0.01\n[[region]]\nlower = [0, 0, 0]\nupper = [1, 1, 0]\n')
+    assert_bad_input(aff("sensors", "place", problem), "upper > lower")
+

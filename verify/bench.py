@@ -5,10 +5,13 @@ judged by is the ratio of two figures taken side by side in the same run.
 """
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from design.design_file import load_design
+from design.placement_file import load_placement
+from design.placement import optimise_placement
 from verify.certificate import scaled_eigenvalues, vertex_systems
 from verify.lmi import NotCertified, decay_feasible, decay_rate, solvers_tried
 from verify.vessel_simulation import Scenario, simulate_design
@@ -32,7 +35,9 @@ def run_bench(progress=lambda line: None):
         ``simulate_real_time_factor``: design -> factor; ``aff_over_npid_cost``:
         how much longer an AFF run takes than an nPID run of the same scenario;
         ``certificate``: per solver, the time of one LMI solve and of a full
-        decay-rate bisection, the rate and its margin; ``scs_over_clarabel_time``.
+        decay-rate bisection, the rate and its margin; ``scs_over_clarabel_time``;
+        ``placement``: per N (4 and 6, the ``ads-hull`` problem), the IPOPT time
+        per start and for all starts, and ``placement_6_over_4``.
     """
     scenario = Scenario(duration=BENCH_DURATION)
     factors = {}
@@ -42,12 +47,28 @@ def run_bench(progress=lambda line: None):
     progress("bench: decay-rate certificate of ads-aff with Clarabel, then SCS ...")
     solvers = {name: _certificate_timing(name) for name in ("CLARABEL", "SCS")}
     clarabel, scs = solvers["CLARABEL"], solvers["SCS"]
+    progress("bench: aff sensors place ads-hull with N = 4 and N = 6 ...")
+    placement = {str(n): _placement_timing(n) for n in (4, 6)}
     return {"simulate_real_time_factor": factors,
             "aff_over_npid_cost": factors["ads-npid"] / factors["ads-aff"],
             "simulated_seconds": BENCH_DURATION, "sample_rate_hz": 1.0 / scenario.sample_time,
             "certificate": solvers,
             "scs_over_clarabel_time": (scs["bisection_s"] / clarabel["bisection_s"]
-                                       if scs["certified"] and clarabel["certified"] else None)}
+                                       if scs["certified"] and clarabel["certified"] else None),
+            "placement": placement,
+            "placement_6_over_4": placement["6"]["per_start_s"] / placement["4"]["per_start_s"]}
+
+
+def _placement_timing(sensors):
+    """IPOPT time of the ``ads-hull`` placement with ``sensors`` accelerometers."""
+    problem = replace(load_placement("ads-hull").problem, sensors=sensors)
+    problem = replace(problem, lower=np.tile(problem.lower[0], (sensors, 1)),
+                      upper=np.tile(problem.upper[0], (sensors, 1)))
+    started = time.perf_counter()
+    result = optimise_placement(problem)
+    elapsed = time.perf_counter() - started
+    return {"total_s": elapsed, "starts": result["starts"], "solved": result["solved"],
+            "per_start_s": elapsed / result["starts"], "criterion_value": result["objective"]}
 
 
 def _certificate_timing(solver):

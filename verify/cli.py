@@ -11,6 +11,8 @@ import sys
 import time
 
 from design.design_file import design_names, load_design
+from design.placement import PlacementError, optimise_placement
+from design.placement_file import load_placement
 from design.vessel_controllers import check_filter_step
 from models.config import ConfigError
 from models.disturbances import SEVERITY_DURATION, describe_profile, read_disturbance_csv
@@ -20,11 +22,12 @@ from verify.demo import run_demo
 from verify.certificate import certify, check
 from verify.files import (atomic_path, prepare_folder, prepare_output, read_json, write_json,
                           write_toml)
-from verify.figures import plot_scalar_example, plot_suite, plot_vessel_runs
+from verify.figures import plot_placement, plot_scalar_example, plot_suite, plot_vessel_runs
 from verify.lmi import NotCertified
 from verify.reports import (design_report, format_certificate, format_comparison,
-                            format_design_report, format_example_summary, format_run_report,
-                            format_suite_report, format_tuning_report, suite_report,
+                            format_design_report, format_example_summary,
+                            format_placement_report, format_run_report, format_suite_report,
+                            format_tuning_report, placement_report, suite_report,
                             tuning_report)
 from verify.scenario_file import load_scenario
 from verify.vessel_simulation import Scenario, SimulationError, run_metrics, simulate_design
@@ -48,6 +51,30 @@ def _emit(args, report, render):
 
 def _progress(line):
     print(line, file=sys.stderr, flush=True)
+
+
+def sensors_place(args):
+    """``aff sensors place PROBLEM``."""
+    placement = load_placement(args.problem)
+    if args.plot:
+        prepare_output(args.plot, ".png")
+    baseline = load_suite(placement.baseline) if placement.baseline else None
+    problem = placement.problem
+    _progress(f"placing {problem.sensors} accelerometers ({problem.criterion}"
+              f"{', fault tolerant' if problem.fault_tolerant else ''}) with IPOPT from "
+              f"{problem.starts} starts ...")
+    try:
+        result = optimise_placement(problem, progress=_progress)
+    except PlacementError as error:
+        print(f"aff: failed: {error}", file=sys.stderr)
+        return 1
+    report = placement_report(placement, result, baseline)
+    if args.plot:
+        with atomic_path(args.plot) as temporary:
+            plot_placement(report, (problem.lower, problem.upper), temporary)
+        report["plot"] = args.plot
+    _emit(args, report, format_placement_report)
+    return 0 if report["beats_random"] else 1
 
 
 def sensors_check(args):
@@ -223,6 +250,10 @@ def bench(args):
                       f"{figures['decay_rate']:.5g} 1/s, margin {figures['margin']:.2g}")
             else:
                 print(f"certificate with {solver}: refused ({figures['reason']})")
+        for sensors, figures in report["placement"].items():
+            print(f"placement ads-hull, N = {sensors}: {figures['per_start_s']:.3g} s per IPOPT "
+                  f"start, {figures['total_s']:.3g} s for {figures['starts']} starts")
+        print(f"placement N = 6 over N = 4: {report['placement_6_over_4']:.3g} x per start")
     return 0
 
 
@@ -386,6 +417,20 @@ def build_parser():
     sub.add_argument("--json", action="store_true", help="print the report as JSON")
     sub.add_argument("--plot", metavar="FILE", help="write top and side views (PNG) to FILE")
     sub.set_defaults(handler=sensors_check)
+    sub = sensor_commands.add_parser(
+        "place", help="optimal accelerometer placement (IPOPT, several starts)",
+        description="Place N triaxial accelerometers in their mounting regions, at least "
+                    "min_spacing apart, to minimise an A-optimal (weighted variance of the "
+                    "estimated z), D-optimal or condition-number criterion of G(l_c), eq. (28), "
+                    "optionally the worst over the loss of any one sensor; compare with 1000 "
+                    "random feasible placements and a baseline suite. Exit 0 placed (not worse "
+                    "than the random ones), 1 failed, 2 bad input.")
+    sub.add_argument("problem", metavar="PROBLEM",
+                     help="a shipped problem (ads-hull) or a placement TOML file")
+    sub.add_argument("--json", action="store_true", help="print the result as JSON")
+    sub.add_argument("--plot", metavar="FILE",
+                     help="write top and side views with the regions (PNG) to FILE")
+    sub.set_defaults(handler=sensors_place)
 
     examples = commands.add_parser("example", help="examples from the paper",
                                    description="Examples from the paper.")

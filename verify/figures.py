@@ -5,7 +5,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
-from matplotlib import pyplot  # noqa: E402
+from matplotlib import patches, pyplot  # noqa: E402
 
 from models.disturbances import SEVERITY_EVENTS  # noqa: E402
 from verify.metrics import max_abs  # noqa: E402
@@ -83,6 +83,27 @@ def plot_scalar_example(run, path):
     pyplot.close(figure)
 
 
+def _body_views(draw, top_title):
+    """A top and a side view in body axes; ``draw(view, first, second)`` fills each.
+
+    x forward to the right; the top view has y (starboard) pointing down the
+    page, the side view z (down) pointing down; CO is marked.
+    """
+    figure, axes = pyplot.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
+    for view, (second, label) in zip(axes, ((1, "y (starboard) [m]"), (2, "z (down) [m]"))):
+        draw(view, 0, second)
+        view.scatter([0.0], [0.0], marker="+", s=120, color="tab:red", zorder=4, label="CO")
+        view.set_xlabel("x (forward) [m]")
+        view.set_ylabel(label)
+        view.invert_yaxis()
+        view.set_aspect("equal", adjustable="datalim")
+        view.grid(alpha=0.3)
+        view.legend(loc="best", fontsize=8)
+    axes[0].set_title(top_title)
+    axes[1].set_title("side view (from starboard)")
+    return figure
+
+
 def plot_suite(report, path):
     """Top and side views of a sensor suite relative to CO.
 
@@ -98,9 +119,8 @@ def plot_suite(report, path):
     """
     names = [sensor["name"] for sensor in report["sensors"]]
     levers = np.array([sensor["position"] for sensor in report["sensors"]], dtype=float)
-    figure, axes = pyplot.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
-    for view, (first, second, label) in zip(axes, ((0, 1, "y (starboard) [m]"),
-                                                   (0, 2, "z (down) [m]"))):
+
+    def draw(view, first, second):
         for i in range(len(levers)):
             for j in range(i + 1, len(levers)):
                 view.plot(levers[[i, j], first], levers[[i, j], second], color="0.8", lw=0.8,
@@ -109,15 +129,8 @@ def plot_suite(report, path):
         for name, lever in zip(names, levers):
             view.annotate(name, (lever[first], lever[second]), textcoords="offset points",
                           xytext=(5, 5), fontsize=8)
-        view.scatter([0.0], [0.0], marker="+", s=120, color="tab:red", zorder=4, label="CO")
-        view.set_xlabel("x (forward) [m]")
-        view.set_ylabel(label)
-        view.invert_yaxis()
-        view.set_aspect("equal", adjustable="datalim")
-        view.grid(alpha=0.3)
-        view.legend(loc="best", fontsize=8)
-    axes[0].set_title("top view")
-    axes[1].set_title("side view (from starboard)")
+
+    figure = _body_views(draw, "top view")
     state = ("SINGULAR: " + report["reason"]) if report["singular"] else (
         f"condition number {report['condition_number']:.3g}, "
         f"volume {report['enclosed_volume']:.3g} m³")
@@ -169,4 +182,42 @@ def plot_vessel_runs(runs, path, title):
     axes[0, 1].set_title("disturbance and its estimate (body frame)")
     figure.suptitle(title, fontsize=11)
     figure.savefig(path, dpi=100, format="png")
+    pyplot.close(figure)
+
+
+def plot_placement(report, regions, path):
+    """Top and side views of an optimised placement, its region boxes and the baseline.
+
+    Parameters
+    ----------
+    report : dict
+        A :func:`verify.reports.placement_report` document.
+    regions : (lower, upper)
+        The (N, 3) region corners of the problem [m]; each distinct box is drawn.
+    path : str or Path
+        Where to write the PNG.
+    """
+    levers = np.asarray(report["positions"], dtype=float)
+    boxes = sorted({(tuple(low), tuple(high)) for low, high in zip(*regions)})
+    baseline = report["baseline"]
+
+    def draw(view, first, second):
+        for low, high in boxes:
+            view.add_patch(patches.Rectangle((low[first], low[second]), high[first] - low[first],
+                                             high[second] - low[second], fill=False,
+                                             edgecolor="0.4", linestyle="--", lw=1.0))
+        view.scatter(levers[:, first], levers[:, second], s=50, color="tab:blue", zorder=3,
+                     label=f"optimum ({report['criterion']})")
+        for index, lever in enumerate(levers):
+            view.annotate(str(index + 1), (lever[first], lever[second]),
+                          textcoords="offset points", xytext=(5, 5), fontsize=8)
+        if baseline:
+            base = np.asarray(baseline["positions"], dtype=float)
+            view.scatter(base[:, first], base[:, second], s=60, facecolors="none",
+                         edgecolors="tab:orange", zorder=3, label=f"baseline {baseline['suite']}")
+
+    figure = _body_views(draw, "top view (dashed: mounting regions)")
+    figure.suptitle(f"placement {report['problem']}: criterion {report['criterion_value']:.4g}, "
+                    f"condition number {report['condition_number']:.3g}", fontsize=10)
+    figure.savefig(path, dpi=110, format="png")
     pyplot.close(figure)

@@ -3,8 +3,10 @@
 import numpy as np
 
 from design.closed_loop import closed_loop_poles
+from design.placement import is_feasible, objective_value, random_placements
 from design.sensor_geometry import UNIT_NOTE, assess_suite
 from design.vessel_laws import iss_constants
+from models.accelerometers import QUANTITIES, QUANTITY_UNITS
 
 
 def suite_report(suite):
@@ -216,6 +218,8 @@ def _plain(value):
         return [_plain(item) for item in value]
     if isinstance(value, (float, np.floating)):
         return float(value) if np.isfinite(value) else None
+    if isinstance(value, np.bool_):
+        return bool(value)
     return value
 
 
@@ -277,4 +281,92 @@ def format_tuning_report(report):
                                             else "does NOT confirm the improvement"))
     if report.get("out"):
         lines.append(f"  tuned design written to {report['out']}")
+    return "\n".join(lines)
+
+
+RANDOM_PLACEMENTS = 1000
+"""Random feasible placements an optimised placement must not be worse than."""
+
+
+def _placement_figures(problem, levers):
+    levers = np.asarray(levers, dtype=float)
+    assessment = assess_suite(levers)
+    return {"positions": levers.tolist(),
+            "criterion_value": objective_value(problem, levers),
+            "condition_number": assessment.condition_number,
+            "noise_gain": assessment.noise_gain,
+            "estimate_std": (None if assessment.noise_gain is None else
+                             {name: problem.noise_std * gain
+                              for name, gain in assessment.noise_gain.items()})}
+
+
+def _improvement(criterion, baseline, optimum):
+    """How much better the optimum is: the ratio of criteria (d-optimal: of ellipsoid volumes)."""
+    if not (np.isfinite(baseline) and np.isfinite(optimum)):
+        return None
+    if criterion == "d-optimal":
+        return float(np.exp((baseline - optimum) / 2.0))
+    return baseline / optimum
+
+
+def placement_report(placement, result, baseline=None):
+    """The ``aff sensors place`` document, with the check against random placements.
+
+    Parameters
+    ----------
+    placement : design.placement_file.PlacementFile
+    result : dict
+        From ``design.placement.optimise_placement``.
+    baseline : models.sensor_suites.SensorSuite, optional
+    """
+    problem = placement.problem
+    rng = np.random.default_rng(problem.seed + 1)
+    random_best = min(objective_value(problem, levers)
+                      for levers in random_placements(problem, RANDOM_PLACEMENTS, rng))
+    report = {"problem": placement.name, "sensors": problem.sensors,
+              "criterion": problem.criterion, "fault_tolerant": problem.fault_tolerant,
+              "noise_std": problem.noise_std, "min_spacing": problem.min_spacing,
+              **_placement_figures(problem, result["positions"]),
+              "noise_gain_units": {name: f"({unit})/(m/s^2)" if unit != "m/s^2"
+                                   else "(m/s^2)/(m/s^2)"
+                                   for name, unit in zip(QUANTITIES, QUANTITY_UNITS)},
+              "starts": result["starts"], "solved": result["solved"],
+              "random_placements": RANDOM_PLACEMENTS, "random_best": random_best,
+              "baseline": None}
+    report["beats_random"] = bool(report["criterion_value"] <= random_best)
+    if baseline is not None:
+        figures = _placement_figures(problem, baseline.levers)
+        report["baseline"] = {"suite": baseline.name, **figures,
+                              "inside_regions": is_feasible(problem, baseline.levers),
+                              "improvement": _improvement(problem.criterion,
+                                                          figures["criterion_value"],
+                                                          report["criterion_value"])}
+    return _plain(report)
+
+
+def format_placement_report(report):
+    """Render an ``aff sensors place`` document for a person."""
+    kind = report["criterion"] + (", fault tolerant (worst over one sensor lost)"
+                                  if report["fault_tolerant"] else "")
+    lines = [f"placement {report['problem']}: {report['sensors']} accelerometers, {kind}",
+             f"  IPOPT solved {report['solved']} of {report['starts']} starts"]
+    for index, (x, y, z) in enumerate(report["positions"]):
+        lines.append(f"    sensor {index + 1}: l = ({x:7.3f}, {y:7.3f}, {z:7.3f}) m")
+    lines += [f"  criterion {report['criterion_value']:.6g}; condition number of G(l_c) "
+              f"{report['condition_number']:.4g}",
+              f"  best of {report['random_placements']} random feasible placements: "
+              f"{report['random_best']:.6g} ("
+              + ("not better than the optimum)" if report["beats_random"]
+                 else "BETTER than the optimum: the solve failed)")]
+    std = report["estimate_std"]
+    lines.append("  estimate std at the sensor noise: " + ", ".join(
+        f"{name} {std[name]:.3g}" for name in ("a_co_x", "a_co_y", "alpha_z")))
+    baseline = report["baseline"]
+    if baseline:
+        improvement = baseline["improvement"]
+        lines.append(f"  baseline {baseline['suite']}: criterion {baseline['criterion_value']:.6g},"
+                     f" condition number {baseline['condition_number']:.4g}; the optimum is "
+                     + (f"{improvement:.3g} x better" if improvement else "not comparable")
+                     + ("" if baseline["inside_regions"] else
+                        " (the baseline lies outside the regions or spacing)"))
     return "\n".join(lines)
