@@ -26,6 +26,9 @@ A design file reads::
     [actuators]                       # optional
     time_constant = 0.3               # first-order thrust lag T_t [s]
 
+    [sensors]                         # AFF designs: the accelerometer suite of the observer
+    suite = "ads"                     # a suite preset or file (models.sensor_suites)
+
     [limits]                          # optional: what gain tuning must respect
     bandwidth = 0.4                   # largest |pole| of the loop (53) at r = 0 [rad/s]
     noise_thrust = [6.0, 9.0, 8.0]    # RMS thrust from measurement noise [N, N, N m]
@@ -47,6 +50,7 @@ from design.npid import tuned_gains
 from design.vessel_laws import prop2_gains
 from models.config import (ConfigError, check_keys, finite_vector, load_named_or_file, matrix3,
                            positive_float, symmetric_positive_definite)
+from models.sensor_suites import load_suite
 from models.vessel import Vessel
 from models.vessel_presets import PRESETS
 
@@ -82,6 +86,7 @@ class Design:
     r_max: float = 0.0       # yaw-rate envelope [rad/s]
     thrust_time_constant: float = DEFAULT_THRUST_TIME_CONSTANT  # T_t [s]
     limits: dict = field(default_factory=dict)  # [limits]: keys of LIMIT_KEYS, vectors as arrays
+    suite: object = None     # models.sensor_suites.SensorSuite of [sensors], or None
     document: dict = field(default_factory=dict)  # the parsed file, for hashing
 
     @property
@@ -136,7 +141,8 @@ def design_from_dict(document, source):
         positive definite, mu <= 0, or a missing table.
     """
     check_keys(document, ("name", "description", "vessel", "law", "rejection", "envelope",
-                          "actuators", "limits"), source, required=("vessel", "law"))
+                          "actuators", "limits", "sensors"), source,
+               required=("vessel", "law"))
     vessel = _vessel(document["vessel"], f"{source}: [vessel]")
     law_table = document["law"]
     check_keys(law_table, ("kind",) + tuple(k for keys in _LAW_KEYS.values() for k in keys),
@@ -196,6 +202,15 @@ def design_from_dict(document, source):
         fields["thrust_time_constant"] = positive_float(
             actuators["time_constant"], f"{source}: [actuators] time_constant", "s")
     fields["limits"] = _limits(document.get("limits", {}), f"{source}: [limits]")
+    sensors = document.get("sensors", {})
+    check_keys(sensors, ("suite",), f"{source}: [sensors]", required=("suite",) if sensors else ())
+    if sensors:
+        if law == "npid":
+            raise ConfigError(f"{source}: [sensors]: the npid law uses no accelerometers")
+        try:
+            fields["suite"] = load_suite(sensors["suite"])
+        except ConfigError as error:
+            raise ConfigError(f"{source}: [sensors] suite: {error}") from None
     for key in ("name", "description"):
         if not isinstance(fields[key], str):
             raise ConfigError(f"{source}: {key} must be a string")

@@ -265,6 +265,8 @@ def test_bench_reports_ratios():
                       placement["6"]["per_start_s"] / placement["4"]["per_start_s"])
     # six sensors resolve z better than four in the same box
     assert placement["6"]["criterion_value"] < placement["4"]["criterion_value"]
+    assert np.isclose(report["observer_share_of_sample"],
+                      1e-6 * report["observer_step_us"] / 0.02)
 
 
 def test_certify_writes_a_certificate_that_rechecks_and_detects_tampering(tmp_path):
@@ -349,4 +351,21 @@ def test_sensors_place_reports_and_plots_a_placement_better_than_table_6(tmp_pat
     problem.write_text('sensors = 4\ncriterion = "a-optimal"\nmin_spacing = 0.5\n'
                        'noise_std = 0.01\n[[region]]\nlower = [0, 0, 0]\nupper = [1, 1, 0]\n')
     assert_bad_input(aff("sensors", "place", problem), "upper > lower")
+
+
+def test_make_log_and_estimate_report_the_error_against_the_true_load(tmp_path):
+    log, plot = tmp_path / "log.csv", tmp_path / "estimate.png"
+    assert aff("make-log", log, "--duration", "30", "--seed", "4").returncode == 0
+    result = aff("estimate", log, "--json", "--plot", plot, "--mu", "1.0")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert set(report["truth"]["rms_error"]) == {"x", "y", "n"}
+    assert report["linear_acceleration"].startswith("bias-corrected")
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    lines = log.read_text().splitlines()
+    lines[5] = ",".join(["nan"] + lines[5].split(",")[1:])
+    log.write_text("\n".join(lines) + "\n")
+    assert_bad_input(aff("estimate", log), "line 6: column t: expected a finite number")
+    assert_bad_input(aff("estimate", log, "--mu", "-1"), "--mu: expected a finite value > 0")
+    assert_bad_input(aff("estimate", log, "--vessel", "titanic"), "--vessel: unknown preset")
 

@@ -67,6 +67,11 @@ def test_the_digest_names_the_design(tmp_path):
     (("preset = \"ads\"", "preset = \"titanic\""), "unknown preset 'titanic'"),
     (("C2 = [500.0, 800.0, 2000.0]", "C2 = [500.0, 800.0]"), "C2 has 2 entries; expected 3"),
     (("mu = 1.0", "mu = nan"), "mu: expected a finite number"),
+    (("r_max = 0.05", "r_max = 0.05\n[sensors]\nsuite = \"nowhere\""),
+     "[sensors] suite: suite 'nowhere': no such file"),
+    (("r_max = 0.05", "r_max = 0.05\n[sensors]\nlayout = \"ads\""), "unknown key 'layout'"),
+    (("r_max = 0.05", "r_max = 0.05\n[limits]\nthrust = [1, 1, 1]"),
+     "give error_range and thrust together"),
 ])
 def test_invalid_designs_are_refused(tmp_path, change, fragment):
     with pytest.raises(ConfigError) as error:

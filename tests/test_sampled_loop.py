@@ -74,7 +74,8 @@ def test_the_sampled_loop_predicts_the_sampled_simulation(design, lag, monkeypat
     h, load_rate = 0.02, np.array([0.5, 0.3, 0.2])      # N/s, N/s, N m/s
     scenario = Scenario(duration=20.0, sample_time=h, substeps=10,
                         load=RampLoad(0.0, 1e3, tuple(1e3 * load_rate)),
-                        eta_noise=(0, 0, 0), nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0))
+                        eta_noise=(0, 0, 0), nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0),
+                        motion_source="truth")
     run = simulate_design(bare, scenario)
     system = SampledLoop(design, h, lag).full(0.0)
     state, predicted = np.zeros(system.a.shape[0]), []
@@ -167,7 +168,8 @@ def test_measurement_noise_gives_the_simulated_thrust_noise(design, monkeypatch)
     lag = design.thrust_time_constant
     monkeypatch.setattr(vessel_simulation, "IdealActuators", lambda: _FirstOrderThrust(lag))
     bare = replace(design, vessel=replace(design.vessel, thrusters=()))
-    scenario = Scenario(duration=200.0, load=lambda t: np.zeros(np.shape(t) + (3,)))
+    scenario = Scenario(duration=200.0, load=lambda t: np.zeros(np.shape(t) + (3,)),
+                        motion_source="truth")
     run = simulate_design(bare, scenario)
     loop = SampledLoop(design, scenario.sample_time, lag)
     noise, c_thrust, d_thrust = loop.measurement_noise(0.0)

@@ -30,7 +30,7 @@ def _frozen_hinf_norms(design):
 
 @pytest.fixture(scope="module")
 def tuned():
-    return tune(load_design("ads-aff"), SCENARIO, max_evaluations=25)
+    return tune(load_design("ads-aff"), SCENARIO, max_evaluations=60)
 
 
 def test_tuning_lowers_the_certified_gain_within_the_limits(tuned):

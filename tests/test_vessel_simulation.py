@@ -87,7 +87,7 @@ def test_sampled_aff_removes_a_constant_load(rejection):
     """No noise, ideal thrusters: Delta converges to d and the vessel returns to the setpoint."""
     load = StepLoad(5.0, (-30.0, 10.0, 5.0))
     scenario = replace(Scenario(), duration=120.0, load=load, eta_noise=(0, 0, 0),
-                       nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0),
+                       nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0), motion_source="truth",
                        thrusters=ThrusterDynamics(time_constant=1e-3, slew_rate=100.0))
     design = replace(load_design("ads-aff"), rejection=rejection)
     run = simulate_design(design, scenario)
@@ -104,12 +104,18 @@ def ice_runs():
 
 
 def test_aff_beats_npid_on_the_default_ice_load(ice_runs):
+    """With the observer of Section III-C on the Table 6 accelerometers in the loop."""
     aff, npid = ice_runs["ads-aff"], ice_runs["ads-npid"]
     assert aff["max_position_error"] < 0.5 * npid["max_position_error"]
     assert aff["rms_position_error"] < 0.5 * npid["rms_position_error"]
     assert aff["max_heading_error"] < npid["max_heading_error"]
-    for ours, theirs in zip(aff["mean_abs_thrust"], npid["mean_abs_thrust"]):
-        assert ours < 3.0 * theirs + 1.0                 # comparable thrust
+    # comparable thrust: each axis's mean |tau| as a share of what the thrusters can give
+    thrusters = load_design("ads-aff").vessel.thrusters
+    capacity = np.array([sum(t.max_thrust for t in thrusters)] * 2
+                        + [sum(t.max_thrust * np.hypot(*t.position) for t in thrusters)])
+    share = {name: np.sum(np.asarray(run["mean_abs_thrust"]) / capacity)
+             for name, run in ice_runs.items()}
+    assert share["ads-aff"] < 1.5 * share["ads-npid"]
     assert abs(aff["mean_abs_thrust"][0] / npid["mean_abs_thrust"][0] - 1.0) < 0.1
 
 
@@ -159,7 +165,8 @@ def test_acceleration_is_paired_with_the_thrust_of_its_own_sample():
     """mu h = 1 makes the direct filter Delta_k = d(t_{k-1}) exactly, thruster lag or not."""
     design = replace(load_design("ads-aff"), mu=50.0)
     scenario = replace(Scenario(), duration=20.0, load=RampLoad(1.0, 10.0, (-30.0, 10.0, 5.0)),
-                       eta_noise=(0, 0, 0), nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0))
+                       eta_noise=(0, 0, 0), nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0),
+                       motion_source="truth")
     run = simulate_design(design, scenario)
     assert_allclose(run.delta[2:], run.d[1:-2], atol=1e-9)
 
@@ -175,6 +182,26 @@ def test_npid_removes_a_constant_load_by_integral_action():
 def test_a_vessel_without_thrusters_gets_tau_at_once():
     document = {**SMALL, "rejection": {"kind": "direct", "mu": 2.0}}
     design = design_from_dict(document, "small")
-    scenario = replace(Scenario(), duration=5.0, load=StepLoad(1.0, (0.3, 0.0, 0.0)))
+    scenario = replace(Scenario(), duration=5.0, load=StepLoad(1.0, (0.3, 0.0, 0.0)),
+                       motion_source="truth")
     run = simulate_design(design, scenario)
     assert_allclose(run.tau_applied[1:], run.tau_command, atol=1e-12)  # held from sample k on
+
+
+def test_scenario_file_chooses_the_motion_source_and_its_noise():
+    document = {"motion_source": "truth",
+                "noise": {"accelerometer": 0.02, "accelerometer_bias": 0.0, "gyro": 0.1}}
+    scenario = scenario_from_dict(document, "s.toml", ads())
+    assert scenario.motion_source == "truth" and scenario.accelerometer_noise == 0.02
+    assert scenario.accelerometer_bias == 0.0
+    assert math.isclose(scenario.gyro_noise, math.radians(0.1))
+    with pytest.raises(ConfigError, match="motion_source: expected one of observer, truth"):
+        scenario_from_dict({"motion_source": "gps"}, "s.toml", ads())
+    with pytest.raises(ConfigError, match=r"\[noise\] gyro: expected >= 0"):
+        scenario_from_dict({"noise": {"gyro": -1.0}}, "s.toml", ads())
+
+
+def test_the_observer_needs_the_designs_accelerometer_suite():
+    design = design_from_dict({**SMALL, "rejection": {"kind": "direct", "mu": 2.0}}, "small")
+    with pytest.raises(ConfigError, match=r"needs the design's accelerometer suite"):
+        simulate_design(design, replace(Scenario(), duration=1.0))

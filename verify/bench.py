@@ -10,8 +10,10 @@ from dataclasses import replace
 import numpy as np
 
 from design.design_file import load_design
-from design.placement_file import load_placement
+from design.observer import AccelerationObserver
 from design.placement import optimise_placement
+from design.placement_file import load_placement
+from models.sensor_suites import load_suite
 from verify.certificate import scaled_eigenvalues, vertex_systems
 from verify.lmi import NotCertified, decay_feasible, decay_rate, solvers_tried
 from verify.vessel_simulation import Scenario, simulate_design
@@ -37,7 +39,9 @@ def run_bench(progress=lambda line: None):
         ``certificate``: per solver, the time of one LMI solve and of a full
         decay-rate bisection, the rate and its margin; ``scs_over_clarabel_time``;
         ``placement``: per N (4 and 6, the ``ads-hull`` problem), the IPOPT time
-        per start and for all starts, and ``placement_6_over_4``.
+        per start and for all starts, and ``placement_6_over_4``;
+        ``observer_step_us``: one update of the LTV Kalman observer (Table 6
+        suite), and ``observer_share_of_sample``: that over the 20 ms sample.
     """
     scenario = Scenario(duration=BENCH_DURATION)
     factors = {}
@@ -49,6 +53,8 @@ def run_bench(progress=lambda line: None):
     clarabel, scs = solvers["CLARABEL"], solvers["SCS"]
     progress("bench: aff sensors place ads-hull with N = 4 and N = 6 ...")
     placement = {str(n): _placement_timing(n) for n in (4, 6)}
+    progress("bench: LTV Kalman observer update ...")
+    observer = _observer_step_seconds(scenario.sample_time)
     return {"simulate_real_time_factor": factors,
             "aff_over_npid_cost": factors["ads-npid"] / factors["ads-aff"],
             "simulated_seconds": BENCH_DURATION, "sample_rate_hz": 1.0 / scenario.sample_time,
@@ -56,7 +62,22 @@ def run_bench(progress=lambda line: None):
             "scs_over_clarabel_time": (scs["bisection_s"] / clarabel["bisection_s"]
                                        if scs["certified"] and clarabel["certified"] else None),
             "placement": placement,
+            "observer_step_us": 1e6 * observer,
+            "observer_share_of_sample": observer / scenario.sample_time,
             "placement_6_over_4": placement["6"]["per_start_s"] / placement["4"]["per_start_s"]}
+
+
+def _observer_step_seconds(sample_time, steps=2000):
+    """Wall time of one observer update (measurement update, output, prediction) [s]."""
+    observer = AccelerationObserver(load_suite("ads").levers, sample_time)
+    rng = np.random.default_rng(0)
+    readings = rng.normal(0.0, 0.01, (steps, 12)) + np.tile([0.0, 0.0, -9.81], 4)
+    positions = rng.normal(0.0, 0.01, (steps, 3))
+    rates = rng.normal(0.0, 0.01, (steps, 3))
+    started = time.perf_counter()
+    for reading, position, rate in zip(readings, positions, rates):
+        observer.step(reading, position, rate)
+    return (time.perf_counter() - started) / steps
 
 
 def _placement_timing(sensors):

@@ -7,8 +7,10 @@ suite), 2 bad input or an output that cannot be written
 
 import argparse
 import json
+import math
 import sys
 import time
+from pathlib import Path
 
 from design.design_file import design_names, load_design
 from design.placement import PlacementError, optimise_placement
@@ -16,13 +18,17 @@ from design.placement_file import load_placement
 from design.vessel_controllers import check_filter_step
 from models.config import ConfigError
 from models.disturbances import SEVERITY_DURATION, describe_profile, read_disturbance_csv
+from models.motion_log import HEADER, motion_log_text, read_motion_log
+from models.vessel_presets import PRESETS
 from models.sensor_suites import load_suite, preset_names
 from verify.bench import run_bench
 from verify.demo import run_demo
 from verify.certificate import certify, check
 from verify.files import (atomic_path, prepare_folder, prepare_output, read_json, write_json,
                           write_toml)
-from verify.figures import plot_placement, plot_scalar_example, plot_suite, plot_vessel_runs
+from verify.figures import (plot_load_estimate, plot_placement, plot_scalar_example, plot_suite,
+                            plot_vessel_runs)
+from verify.load_estimate import estimate_report, format_estimate_report, synthetic_log
 from verify.lmi import NotCertified
 from verify.reports import (design_report, format_certificate, format_comparison,
                             format_design_report, format_example_summary,
@@ -77,6 +83,38 @@ def sensors_place(args):
     return 0 if report["beats_random"] else 1
 
 
+def estimate(args):
+    """``aff estimate LOG.csv``."""
+    vessel = _vessel_preset(args.vessel)
+    mu = _positive_number(args.mu, "--mu", "1/s")
+    if args.plot:
+        prepare_output(args.plot, ".png")
+    log = read_motion_log(args.log, gaps=args.gaps)
+    report, series = estimate_report(log, vessel, mu, args.log)
+    if args.plot:
+        with atomic_path(args.plot) as temporary:
+            plot_load_estimate(series, f"open-loop load estimate (68) of {args.log}, "
+                                       f"mu = {mu:g} 1/s", temporary)
+        report["plot"] = args.plot
+    _emit(args, report, format_estimate_report)
+    return 0
+
+
+def make_log(args):
+    """``aff make-log OUT.csv``."""
+    prepare_output(args.out, ".csv")
+    duration = _positive_number(args.duration, "--duration", "s")
+    if duration > 3600.0:
+        raise ConfigError(f"--duration: expected at most 3600 s, got {duration:g}")
+    seed = _whole_number(args.seed, "--seed", 2 ** 31 - 1)
+    _progress(f"simulating the ADS under ads-npid in the ice-like load for {duration:g} s ...")
+    text = motion_log_text(synthetic_log(duration, seed))
+    with atomic_path(args.out) as temporary:
+        Path(temporary).write_text(text, encoding="utf-8")
+    print(f"synthetic log written to {args.out} (columns: {', '.join(HEADER)})")
+    return 0
+
+
 def sensors_check(args):
     """``aff sensors check SUITE``."""
     if args.plot:
@@ -119,7 +157,7 @@ def design(args):
         return 0
     if args.out:
         prepare_output(args.out, ".toml")
-    seeds = _seed_count(args.seeds)
+    seeds = _whole_number(args.seeds)
     scenario = load_scenario(args.scenario, chosen.vessel) if args.scenario else Scenario()
     h = scenario.sample_time
     try:
@@ -254,6 +292,8 @@ def bench(args):
             print(f"placement ads-hull, N = {sensors}: {figures['per_start_s']:.3g} s per IPOPT "
                   f"start, {figures['total_s']:.3g} s for {figures['starts']} starts")
         print(f"placement N = 6 over N = 4: {report['placement_6_over_4']:.3g} x per start")
+        print(f"observer update: {report['observer_step_us']:.3g} us per step, "
+              f"{100.0 * report['observer_share_of_sample']:.2g} % of the sample time")
     return 0
 
 
@@ -290,15 +330,34 @@ def _sample_time(text):
     return value
 
 
-def _seed_count(text):
-    """The value of --seeds: a whole number from 0 to 100."""
+def _whole_number(text, option="--seeds", largest=100):
+    """The value of a whole-number option, from 0 to ``largest``."""
     try:
         value = int(text)
     except ValueError:
-        raise ConfigError(f"--seeds: expected a whole number, got {text!r}") from None
-    if not 0 <= value <= 100:
-        raise ConfigError(f"--seeds: expected 0 to 100, got {value}")
+        raise ConfigError(f"{option}: expected a whole number, got {text!r}") from None
+    if not 0 <= value <= largest:
+        raise ConfigError(f"{option}: expected 0 to {largest}, got {value}")
     return value
+
+
+def _positive_number(text, option, unit):
+    """The value of an option that takes a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise ConfigError(f"{option}: expected a number in {unit}, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise ConfigError(f"{option}: expected a finite value > 0 {unit}, got {text}")
+    return value
+
+
+def _vessel_preset(name):
+    """A vessel preset by name, for commands that need no design."""
+    if name not in PRESETS:
+        raise ConfigError(f"--vessel: unknown preset {name!r}; presets: "
+                          f"{', '.join(sorted(PRESETS))}")
+    return PRESETS[name]()
 
 
 def _add_design_argument(sub):
@@ -431,6 +490,33 @@ def build_parser():
     sub.add_argument("--plot", metavar="FILE",
                      help="write top and side views with the regions (PNG) to FILE")
     sub.set_defaults(handler=sensors_place)
+
+    sub = commands.add_parser(
+        "estimate", help="open-loop load estimate (68) from a log",
+        description="Estimate the external load in the body frame from a CSV log of "
+                    "accelerations (or accelerometer readings near CO), the gyro rate and the "
+                    "measured thrust, by the filter (68) of Section V-B, and compare it with "
+                    "the actuation (and with the true load of a synthetic log). The log "
+                    "format is in the README. Exit 0 done, 2 bad input.")
+    sub.add_argument("log", metavar="LOG.csv", help="the log (header 'name [unit]' per column)")
+    sub.add_argument("--vessel", default="ads", help="vessel preset for M (default: ads)")
+    sub.add_argument("--mu", default="1.0", help="filter gain [1/s] (default: 1, as in V-B)")
+    sub.add_argument("--gaps", choices=("error", "hold"), default="error",
+                     help="a row with an empty or non-finite cell: an error (default), or "
+                          "dropped and held across")
+    sub.add_argument("--json", action="store_true", help="print the report as JSON")
+    sub.add_argument("--plot", metavar="FILE", help="write the Figure 8 style plot (PNG) to FILE")
+    sub.set_defaults(handler=estimate)
+
+    sub = commands.add_parser(
+        "make-log", help="write a synthetic log with a known load",
+        description="Simulate the model-scale ADS held by ads-npid in the ice-like load and "
+                    "write the log aff estimate reads, with sensor errors (accelerometer noise "
+                    "and bias, gyro noise, load-cell noise) and the true load (d_x, d_y, d_n).")
+    sub.add_argument("out", metavar="OUT.csv", help="where to write the log")
+    sub.add_argument("--duration", default="120", help="simulated time [s] (default: 120)")
+    sub.add_argument("--seed", default="0", help="seed of the load and the errors (default: 0)")
+    sub.set_defaults(handler=make_log)
 
     examples = commands.add_parser("example", help="examples from the paper",
                                    description="Examples from the paper.")

@@ -176,13 +176,8 @@ def plot_vessel_runs(runs, path, title):
         axis.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=8)
     axes[0, 1].legend(fontsize=8)
-    axes[2, 0].set_xlabel("time [s]")
-    axes[2, 1].set_xlabel("time [s]")
-    axes[0, 0].set_title("tracking errors (NED)")
-    axes[0, 1].set_title("disturbance and its estimate (body frame)")
-    figure.suptitle(title, fontsize=11)
-    figure.savefig(path, dpi=100, format="png")
-    pyplot.close(figure)
+    _finish_time_columns(figure, axes, ("tracking errors (NED)",
+                                        "disturbance and its estimate (body frame)"), title, path)
 
 
 def plot_placement(report, regions, path):
@@ -220,4 +215,52 @@ def plot_placement(report, regions, path):
     figure.suptitle(f"placement {report['problem']}: criterion {report['criterion_value']:.4g}, "
                     f"condition number {report['condition_number']:.3g}", fontsize=10)
     figure.savefig(path, dpi=110, format="png")
+    pyplot.close(figure)
+
+
+def plot_load_estimate(series, title, path):
+    """Figure 8's layout: position and heading (left), each load estimate against -tau_o (right).
+
+    Parameters
+    ----------
+    series : dict
+        From :func:`verify.load_estimate.estimate_report`: ``t``, ``delta``,
+        ``thrust``, and optionally ``position`` (x, y, psi) and ``truth``.
+    title : str
+    path : str or Path
+    """
+    t, delta, thrust = series["t"], series["delta"], series["thrust"]
+    figure, axes = pyplot.subplots(3, 2, figsize=(12, 7.5), sharex=True, layout="constrained")
+    position = series["position"]
+    for row, (label, scale) in enumerate((("x [m]", 1.0), ("y [m]", 1.0),
+                                          ("psi [deg]", 180.0 / np.pi))):
+        view = axes[row, 0]
+        if position is not None:
+            view.plot(t, scale * position[:, row], color="tab:blue", lw=0.9)
+        else:
+            view.text(0.5, 0.5, "no position in the log", ha="center", va="center",
+                      transform=view.transAxes, color="0.5")
+        view.set_ylabel(label)
+        view.grid(alpha=0.3)
+    for row, label in enumerate(("X [N]", "Y [N]", "N [N m]")):
+        view = axes[row, 1]
+        view.plot(t, -thrust[:, row], color="0.6", lw=0.7, label="-tau_o (actuation)")
+        if series["truth"] is not None:
+            view.plot(t, series["truth"][:, row], color="tab:green", lw=0.8, label="true load")
+        view.plot(t, delta[:, row], color="tab:red", lw=1.0, label="Delta, eq. (68)")
+        view.set_ylabel(label)
+        view.grid(alpha=0.3)
+        view.legend(loc="upper right", fontsize=7)
+    _finish_time_columns(figure, axes, ("position and heading",
+                                        "body-frame load estimate against the actuation"),
+                         title, path)
+
+
+def _finish_time_columns(figure, axes, column_titles, title, path):
+    """Label the time axes and the two columns of a 3 x 2 figure; write it to ``path``."""
+    for column, column_title in enumerate(column_titles):
+        axes[-1, column].set_xlabel("time [s]")
+        axes[0, column].set_title(column_title)
+    figure.suptitle(title, fontsize=11)
+    figure.savefig(path, dpi=100, format="png")
     pyplot.close(figure)

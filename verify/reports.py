@@ -277,8 +277,9 @@ def format_tuning_report(report):
                           ("max_heading_error", "deg")):
             lines.append(f"    {key:<20} {simulation['start'][key]:.4g} -> "
                          f"{simulation['tuned'][key]:.4g} {unit}")
-        lines.append("  the simulation " + ("confirms the improvement" if simulation["confirms"]
-                                            else "does NOT confirm the improvement"))
+        lines.append("  the simulation " + ("confirms" if simulation["confirms"]
+                                            else "does NOT confirm")
+                     + " the improvement of the RMS position error")
     if report.get("out"):
         lines.append(f"  tuned design written to {report['out']}")
     return "\n".join(lines)

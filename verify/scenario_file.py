@@ -7,6 +7,7 @@ A scenario file reads (every key optional; the defaults are
     seed = 0                      # load and measurement noise
     sample_time = 0.02            # s (controller rate 50 Hz)
     substeps = 5                  # RK4 steps per sample
+    motion_source = "observer"    # AFF designs: "observer" (Section III-C) | "truth"
 
     [reference]
     bandwidth = 0.2               # rad/s, reference filter
@@ -23,9 +24,12 @@ A scenario file reads (every key optional; the defaults are
     value = [-40.0, 15.0, 10.0]   # N, N, N m (body frame)
 
     [noise]                       # standard deviations
-    eta = [0.002, 0.002, 0.1]     # m, m, deg
-    nu = [0.002, 0.002, 0.05]     # m/s, m/s, deg/s
-    nu_dot = [0.01, 0.01, 0.2]    # m/s^2, m/s^2, deg/s^2
+    eta = [0.002, 0.002, 0.1]     # m, m, deg: position reference and compass
+    accelerometer = 0.01          # m/s^2 per axis ("observer")
+    accelerometer_bias = 0.02     # m/s^2, each sensor's constant bias ("observer")
+    gyro = 0.05                   # deg/s ("observer")
+    nu = [0.002, 0.002, 0.05]     # m/s, m/s, deg/s ("truth")
+    nu_dot = [0.01, 0.01, 0.2]    # m/s^2, m/s^2, deg/s^2 ("truth")
 
     [thrusters]
     time_constant = 0.3           # s
@@ -47,6 +51,8 @@ from models.config import (ConfigError, check_keys, finite_float, finite_vector,
 from models.thrusters import ThrusterDynamics
 from models.vessel_loads import IceLoad, LoadSum, RampLoad, StepLoad
 from verify.vessel_simulation import Scenario
+
+MOTION_SOURCES = ("observer", "truth")
 
 MAX_DURATION = 3600.0
 """Longest scenario accepted [s]."""
@@ -130,8 +136,8 @@ def scenario_from_dict(document, source, vessel):
     ConfigError
         Naming the field and the reason.
     """
-    check_keys(document, ("duration", "seed", "sample_time", "substeps", "reference",
-                          "setpoint", "load", "noise", "thrusters"), source)
+    check_keys(document, ("duration", "seed", "sample_time", "substeps", "motion_source",
+                          "reference", "setpoint", "load", "noise", "thrusters"), source)
     defaults = Scenario()
     fields = {}
     duration = positive_float(document.get("duration", defaults.duration), f"{source}: duration",
@@ -157,6 +163,11 @@ def scenario_from_dict(document, source, vessel):
         raise ConfigError(f"{source}: substeps: expected a whole number from 1 to 100, "
                           f"got {substeps!r}")
     fields["substeps"] = substeps
+    if "motion_source" in document:
+        if document["motion_source"] not in MOTION_SOURCES:
+            raise ConfigError(f"{source}: motion_source: expected one of "
+                              f"{', '.join(MOTION_SOURCES)}, got {document['motion_source']!r}")
+        fields["motion_source"] = document["motion_source"]
 
     reference = document.get("reference", {})
     check_keys(reference, ("bandwidth", "drift_velocity"), f"{source}: [reference]")
@@ -188,7 +199,16 @@ def scenario_from_dict(document, source, vessel):
         fields["load"] = LoadSum(_load(entry, f"{source}: load {i}", duration, vessel, seed)
                                  for i, entry in enumerate(entries, start=1))
     noise = document.get("noise", {})
-    check_keys(noise, ("eta", "nu", "nu_dot"), f"{source}: [noise]")
+    check_keys(noise, ("eta", "nu", "nu_dot", "accelerometer", "accelerometer_bias", "gyro"),
+               f"{source}: [noise]")
+    for key, unit, scale in (("accelerometer", "m/s^2", 1.0),
+                             ("accelerometer_bias", "m/s^2", 1.0),
+                             ("gyro", "deg/s", math.pi / 180.0)):
+        if key in noise:
+            value = finite_float(noise[key], f"{source}: [noise] {key}")
+            if value < 0.0:
+                raise ConfigError(f"{source}: [noise] {key}: expected >= 0 {unit}, got {value:g}")
+            fields[f"{key}_noise" if key != "accelerometer_bias" else key] = value * scale
     for key, units in (("eta", "m, m, deg"), ("nu", "m/s, m/s, deg/s"),
                        ("nu_dot", "m/s^2, m/s^2, deg/s^2")):
         if key in noise:

@@ -20,8 +20,11 @@ over the yaw-rate vertices). Subject to
 
 The limits come from the design's [limits] table; without one, the start's
 own bandwidth and noise thrust are the limits (no faster and no noisier than
-the start), and the thrust limit applies only when stated. The noise levels
-are those of the simulation scenario.
+the start), and the thrust limit applies only when stated. The noise model
+is the scenario's white-noise one (its eta, nu and nu' levels, as the
+``truth`` motion source draws them); with the observer in the loop the
+estimation errors are coloured instead, which is one reason the tuned design
+is simulated against the start before it is offered.
 
 Why COBYLA. gamma(p) is the optimal value of a semidefinite program whose
 matrices are matrix exponentials of the parameters: its gradient exists only
@@ -52,6 +55,9 @@ from verify.vessel_simulation import run_metrics, simulate_design
 
 SEARCH_FACTOR = 10.0
 """Each parameter stays within this factor of its starting value."""
+
+STEP_TOLERANCE = 0.01
+"""COBYLA stops when its trust region is this small in log-parameters (1 % steps)."""
 
 
 def noise_variances(scenario):
@@ -226,7 +232,7 @@ def tune(design, scenario, max_evaluations=150, progress=None):
     bounds = [(v - math.log(SEARCH_FACTOR), v + math.log(SEARCH_FACTOR)) for v in x0]
     result = minimize(objective, x0, method="COBYLA", bounds=bounds,
                       constraints=[{"type": "ineq", "fun": constraints}],
-                      options={"maxiter": max_evaluations, "rhobeg": 0.5})
+                      tol=STEP_TOLERANCE, options={"maxiter": max_evaluations, "rhobeg": 0.5})
     best = _best(evaluated, limits)
     if best is None:
         raise NotCertified("no parameters tried, the start included, are certified within the "
@@ -258,7 +264,10 @@ def compare_in_simulation(start, tuned, scenario, seeds, progress=None):
     dict
         ``seeds``; ``start`` and ``tuned``: the median of each scalar metric
         of ``run_metrics``; ``confirms``: the tuned design has the lower
-        median RMS and maximum position error.
+        median RMS position error. The l2 gain bounds the energy of the error
+        per unit energy of d', so the RMS error is what it promises to lower;
+        the peak error is reported alongside, but it answers to the
+        ultimate-bound (ISS) gain instead.
     """
     runs = {"start": [], "tuned": []}
     for seed in range(seeds):
@@ -269,6 +278,5 @@ def compare_in_simulation(start, tuned, scenario, seeds, progress=None):
     medians = {label: {key: float(np.median([m[key] for m in metrics]))
                        for key, value in metrics[0].items() if isinstance(value, float)}
                for label, metrics in runs.items()}
-    confirms = all(medians["tuned"][key] < medians["start"][key]
-                   for key in ("rms_position_error", "max_position_error"))
+    confirms = medians["tuned"]["rms_position_error"] < medians["start"]["rms_position_error"]
     return {"seeds": list(range(seeds)), **medians, "confirms": confirms}

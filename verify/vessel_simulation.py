@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from design.motion_source import NoisyDelayedTruth
+from design.motion_source import NoisyDelayedTruth, ObserverSource
 from design.vessel_controllers import make_controller
+from models.config import ConfigError
 from models.references import SetpointReference
 from models.thrusters import ThrusterBank, ThrusterDynamics, allocate_pseudo_inverse
 from models.vessel import vessel_dynamics
@@ -35,9 +36,13 @@ class Scenario:
     setpoints: tuple = ((0.0, (0.0, 0.0, 0.0)),)  # (t [s], (x [m], y [m], psi [rad]))
     reference_bandwidth: float = 0.2             # [rad/s]
     drift_velocity: tuple = (0.0, 0.0)           # positioning frame [m/s]
+    motion_source: str = "observer"              # AFF designs: "observer" | "truth"
     eta_noise: tuple = (0.002, 0.002, math.radians(0.1))     # Qualisys-grade position reference
-    nu_noise: tuple = (0.002, 0.002, math.radians(0.05))
-    nu_dot_noise: tuple = (0.01, 0.01, math.radians(0.2))
+    accelerometer_noise: float = 0.01            # [m/s^2] per axis ("observer")
+    accelerometer_bias: float = 0.02             # [m/s^2] std of each sensor's bias ("observer")
+    gyro_noise: float = math.radians(0.05)       # [rad/s] ("observer")
+    nu_noise: tuple = (0.002, 0.002, math.radians(0.05))     # "truth" only
+    nu_dot_noise: tuple = (0.01, 0.01, math.radians(0.2))    # "truth" only
     thrusters: ThrusterDynamics = field(
         default_factory=lambda: ThrusterDynamics(time_constant=0.3, slew_rate=math.radians(60)))
 
@@ -117,6 +122,28 @@ def _interval_function(vessel, substeps):
     return ca.Function("vessel_interval", [eta, nu, taus, loads, h], [state[:3], state[3:]])
 
 
+def motion_source(design, scenario):
+    """What the controller measures: the observer on the design's suite, or noisy truth.
+
+    AFF designs get the source the scenario names; the nPID baseline, which
+    uses eta alone, always the noisy truth.
+
+    Raises
+    ------
+    ConfigError
+        If the observer is asked for and the design names no [sensors] suite.
+    """
+    if design.law != "npid" and scenario.motion_source == "observer":
+        if design.suite is None:
+            raise ConfigError(f"{design.name}: the observer needs the design's accelerometer "
+                              "suite ([sensors] suite = ...), or use motion_source = \"truth\"")
+        return ObserverSource(design.suite.levers, scenario.sample_time,
+                              scenario.accelerometer_noise, scenario.accelerometer_bias,
+                              scenario.eta_noise, scenario.gyro_noise, seed=scenario.seed + 1)
+    return NoisyDelayedTruth(scenario.eta_noise, scenario.nu_noise, scenario.nu_dot_noise,
+                             seed=scenario.seed + 1)
+
+
 def simulate_design(design, scenario=Scenario(), progress=None):
     """Run a design's controller in closed loop over a scenario.
 
@@ -143,8 +170,7 @@ def simulate_design(design, scenario=Scenario(), progress=None):
     interval = _interval_function(vessel, m)
     dynamics = vessel_dynamics(vessel)
     controller = make_controller(design, h)
-    source = NoisyDelayedTruth(scenario.eta_noise, scenario.nu_noise, scenario.nu_dot_noise,
-                               seed=scenario.seed + 1)
+    source = motion_source(design, scenario)
     actuators = (ThrusterActuators(vessel.thrusters, scenario.thrusters) if vessel.thrusters
                  else IdealActuators())
 
