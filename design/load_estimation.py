@@ -63,8 +63,8 @@ def open_loop_estimate(times, acceleration, thrust, mass, mu, initial=None):
 
 
 def planar_bias_corrected_acceleration(times, position, heading, yaw_rate, acceleration,
-                                       accelerometer_noise=0.01, position_noise=0.002,
-                                       bias_walk=1e-4):
+                                       specific_force=True, accelerometer_noise=0.01,
+                                       position_noise=0.002, bias_walk=1e-4):
     """(u', v') with the accelerometer bias removed: the subset (30a)-(30d) of Section V-B.
 
     For a level vessel with one accelerometer near CO the planar part of
@@ -75,6 +75,8 @@ def planar_bias_corrected_acceleration(times, position, heading, yaw_rate, accel
 
     observed through the logged position. A Kalman filter on it, with r and
     a_m held over each (possibly uneven) sample, gives v' = a_m - b - S(r) v.
+    When the log holds the body accelerations (u', v') with a bias instead
+    of accelerometer readings, the S(r) v terms drop out: v' = a_m - b.
 
     Parameters
     ----------
@@ -85,7 +87,10 @@ def planar_bias_corrected_acceleration(times, position, heading, yaw_rate, accel
     heading, yaw_rate : (n,) array_like
         psi [rad] and r [rad/s].
     acceleration : (n, 2) array_like
-        The horizontal accelerometer readings a_m [m/s^2].
+        The horizontal accelerometer readings a_m [m/s^2], or (u', v') with a
+        bias when ``specific_force`` is False.
+    specific_force : bool
+        Whether ``acceleration`` holds readings (v' + omega x v + b) or (v' + b).
     accelerometer_noise, position_noise : float
         Standard deviations [m/s^2, m] the filter is tuned for.
     bias_walk : float
@@ -114,13 +119,14 @@ def planar_bias_corrected_acceleration(times, position, heading, yaw_rate, accel
         correction = np.eye(6) - gain @ output
         covariance = correction @ covariance @ correction.T + gain @ noise @ gain.T
         rotation = np.array([[0.0, -yaw_rate[k]], [yaw_rate[k], 0.0]])   # S(r) in the plane
-        result[k] = acceleration[k] - x[4:] - rotation @ x[2:4]
+        transport = rotation if specific_force else np.zeros((2, 2))
+        result[k] = acceleration[k] - x[4:] - transport @ x[2:4]
         if k + 1 == len(times):
             break
         step = times[k + 1] - times[k]
         augmented = np.zeros((8, 8))
         augmented[0:2, 0:2], augmented[0:2, 2:4] = -rotation, identity
-        augmented[2:4, 2:4], augmented[2:4, 4:6], augmented[2:4, 6:8] = -rotation, -identity, \
+        augmented[2:4, 2:4], augmented[2:4, 4:6], augmented[2:4, 6:8] = -transport, -identity, \
             identity
         transition = expm(augmented * step)
         phi, gamma = transition[:6, :6], transition[:6, 6:]

@@ -64,6 +64,10 @@ class NoisyDelayedTruth:
         return np.asarray(value, dtype=float) + self._rng.normal(0.0, 1.0, 3) * std
 
 
+REBASE_DISTANCE = 1.0
+"""How far [m] the vessel may move from the observer's local origin before it moves too."""
+
+
 class ObserverSource:
     """The observer of Section III-C on simulated accelerometers, position reference and gyro.
 
@@ -80,6 +84,13 @@ class ObserverSource:
     Before the first sample the observer runs ``warmup`` seconds on the
     vessel at rest in its first pose, as it would before DP is engaged, so
     that the collective bias b_l + g has settled when the controller starts.
+
+    Positions are taken from a local origin near the vessel, not from the
+    NED origin: p_v = R(psi)^T p rotates with the measured heading, so
+    compass noise would enter as |p| times itself, and gyro noise through
+    S(p_v) as well. The origin starts at the first fix and moves to the
+    estimated position whenever the vessel is more than ``REBASE_DISTANCE``
+    from it (the state's p_v shifts with it), so |p| stays within a metre.
 
     Parameters
     ----------
@@ -112,6 +123,7 @@ class ObserverSource:
                                    position=max(float(self.eta_noise[:2].max()), 1e-6),
                                    gyro=max(self.gyro_noise, 1e-7))
         self.observer, self.warmup = None, float(warmup)
+        self._origin = None
         self._previous_nu_dot = np.full(3, np.nan)
 
     def estimate(self, eta, nu, nu_dot):
@@ -124,8 +136,8 @@ class ObserverSource:
     def _start(self, eta):
         """Create the observer at the first position fix and run it at rest for ``warmup``."""
         measured = eta + self._rng.normal(0.0, 1.0, 3) * self.eta_noise
+        self._origin = measured[:2].copy()
         state = np.zeros(18)
-        state[0:3] = np.asarray(rotation_yaw(measured[2])).T @ np.array([*measured[:2], 0.0])
         state[9:12] = (0.0, 0.0, -GRAVITY)
         self.observer = AccelerationObserver(self.levers, self.h, self.noise, state=state)
         at_rest = np.array([eta[0], eta[1], eta[2]])
@@ -142,9 +154,14 @@ class ObserverSource:
         measured = eta + self._rng.normal(0.0, 1.0, 3) * self.eta_noise
         rate = nu[2] + self._rng.normal(0.0, self.gyro_noise)
         rotation = np.asarray(rotation_yaw(measured[2]))
-        position_body = rotation.T @ np.array([measured[0], measured[1], 0.0])
-        estimate = self.observer.step(reading, position_body, np.array([0.0, 0.0, rate]))
-        position = rotation @ estimate.p_v
+        local = np.append(measured[:2] - self._origin, 0.0)
+        estimate = self.observer.step(reading, rotation.T @ local, np.array([0.0, 0.0, rate]))
+        position = (rotation @ estimate.p_v)[:2]
+        if np.linalg.norm(position) > REBASE_DISTANCE:
+            self.observer.x[0:3] -= rotation.T @ np.append(position, 0.0)
+            self._origin = self._origin + position
+            position = np.zeros(2)
+        position = self._origin + position
         motion = MotionEstimate(np.array([position[0], position[1], measured[2]]),
                                 np.array([estimate.v[0], estimate.v[1], rate]),
                                 self._previous_nu_dot)

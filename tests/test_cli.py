@@ -155,11 +155,16 @@ def test_example_scalar_on_a_csv_matches_the_default_profile(tmp_path):
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
 
 
-def readme_commands():
-    """The command lines of the README's sh blocks."""
+def readme_blocks():
+    """The command lines of the README's sh blocks, one list per block."""
     text = (ROOT / "README.md").read_text()
     blocks = re.findall(r"```sh\n(.*?)```", text, flags=re.S)
-    return [line.strip() for block in blocks for line in block.splitlines() if line.strip()]
+    return [[line.strip() for line in block.splitlines() if line.strip()] for block in blocks]
+
+
+def readme_commands():
+    """The command lines of the README's sh blocks, in order."""
+    return [line for block in readme_blocks() for line in block]
 
 
 def test_ci_runs_the_readme_install_and_test_commands():
@@ -170,15 +175,21 @@ def test_ci_runs_the_readme_install_and_test_commands():
 
 
 @pytest.mark.slow
-def test_readme_aff_commands_run(tmp_path):
-    """Every ``aff`` example in the README works as printed (run in a scratch folder)."""
-    examples = [shlex.split(line) for line in readme_commands()[2:]]
-    assert examples, "the README shows no aff examples"
-    for words in examples:
+@pytest.mark.parametrize("block", readme_blocks()[2:], ids=lambda block: block[0].split()[1])
+def test_readme_aff_commands_run(tmp_path, block):
+    """Every ``aff`` example in the README works as printed; a block runs in a scratch folder."""
+    for line in block:
+        words = shlex.split(line)
         assert words[0] == ".venv/bin/aff"
         result = aff(*words[1:], cwd=tmp_path)
-        assert result.returncode == 0, f"{' '.join(words)}: {result.stderr}"
-    assert (tmp_path / "aff-out" / "figure2.png").stat().st_size > 10_000
+        assert result.returncode == 0, f"{line}: {result.stderr}"
+        outputs = [word for word in words if word.startswith("aff-out/")]
+        for output in outputs:
+            assert (tmp_path / output).stat().st_size > 0, f"{line}: no {output}"
+
+
+def test_the_readme_shows_aff_examples():
+    assert len(readme_blocks()) > 2 and all(block for block in readme_blocks())
 
 
 @pytest.mark.slow

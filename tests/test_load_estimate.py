@@ -38,12 +38,18 @@ def test_the_kalman_filter_removes_a_constant_accelerometer_bias():
                              -s * x_ddot + c * y_ddot - yaw_rate * u])
     bias = np.array([0.02, -0.015])
     rng = np.random.default_rng(1)
-    reading = truth + bias + rng.normal(0.0, 0.01, truth.shape)
+    noise = rng.normal(0.0, 0.01, truth.shape)
     position = np.column_stack([x, y]) + rng.normal(0.0, 0.002, (len(t), 2))
-    corrected = planar_bias_corrected_acceleration(t, position, heading, yaw_rate, reading)
     late = slice(3000, None)
-    assert np.all(np.abs(np.mean(corrected[late] - truth[late], axis=0)) < 0.002)
-    assert np.all(np.abs(np.mean(reading[late] - truth[late], axis=0)) > 0.01)
+    # body accelerations with a bias, and accelerometer readings (adding omega x v)
+    transport = np.column_stack([-yaw_rate * v, yaw_rate * u])
+    for readings, specific_force in ((truth + bias + noise, False),
+                                     (truth + transport + bias + noise, True)):
+        corrected = planar_bias_corrected_acceleration(t, position, heading, yaw_rate, readings,
+                                                       specific_force=specific_force)
+        assert np.all(np.abs(np.mean(corrected[late] - truth[late], axis=0)) < 0.002)
+        assert np.sqrt(np.mean((corrected[late] - truth[late]) ** 2)) < 0.012
+    assert np.all(np.abs(np.mean(readings[late] - truth[late], axis=0)) > 0.01)
 
 
 @pytest.fixture(scope="module")

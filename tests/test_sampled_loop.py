@@ -180,3 +180,13 @@ def test_measurement_noise_gives_the_simulated_thrust_noise(design, monkeypatch)
                                 + d_thrust @ covariance @ d_thrust.T))
     simulated = run.tau_command[500:].std(axis=0)       # after the first 10 s
     assert np.allclose(simulated, predicted, rtol=0.06)
+
+
+def test_a_sampled_certificate_with_a_vertex_removed_fails(design, sampled_certificate):
+    forged = json.loads(json.dumps(sampled_certificate))
+    forged["yaw_rates"] = [-0.05, 0.05]
+    for kind in ("nominal", "full"):
+        for key in ("A_vertices", "B_vertices"):
+            del forged["systems"][kind][key][1]
+    valid, reasons, _ = check(forged, design)
+    assert not valid and any("equally spaced vertex yaw rates" in r for r in reasons)

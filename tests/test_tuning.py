@@ -1,5 +1,7 @@
 """Gain tuning: a lower certified gain, every limit met (checked independently), and the CLI."""
 
+from dataclasses import replace
+
 import control
 import numpy as np
 import pytest
@@ -10,6 +12,7 @@ from design.sampled_loop import SampledLoop
 from design.vessel_controllers import _aff_law_function
 from models.config import ConfigError
 from verify.certificate import certify
+from verify.lmi import NotCertified
 from verify.tuning import SEARCH_FACTOR, parameters, tune
 from verify.vessel_simulation import Scenario
 
@@ -90,3 +93,13 @@ def test_bad_limits_are_refused(limits, message):
     document = dict(load_design("ads-aff").document, limits=limits)
     with pytest.raises(ConfigError, match=message):
         design_from_dict(document, "bad")
+
+
+def test_an_uncertified_start_is_refused_before_any_search():
+    start = load_design("ads-aff")
+    fast = design_from_dict(dict(start.document, law={"kind": "prop2", "C1": [3.0] * 3,
+                                                       "C2": [8500.0, 14000.0, 36000.0],
+                                                       "kappa1": 0.1}), "fast")
+    slow_sampling = replace(SCENARIO, sample_time=0.3)
+    with pytest.raises(NotCertified, match="the starting design is not certified"):
+        tune(fast, slow_sampling, max_evaluations=5)

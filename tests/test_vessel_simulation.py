@@ -205,3 +205,17 @@ def test_the_observer_needs_the_designs_accelerometer_suite():
     design = design_from_dict({**SMALL, "rejection": {"kind": "direct", "mu": 2.0}}, "small")
     with pytest.raises(ConfigError, match=r"needs the design's accelerometer suite"):
         simulate_design(design, replace(Scenario(), duration=1.0))
+
+
+def test_the_observer_works_the_same_far_from_the_ned_origin():
+    """Positions enter the observer from a local origin: compass noise times |p| stays small."""
+    design = load_design("ads-aff")
+    runs = {}
+    for name, setpoints in (("origin", ((0.0, (0.0, 0.0, 0.0)),)),
+                            ("far", ((0.0, (100.0, -60.0, 0.0)),)),
+                            ("moving", ((0.0, (0.0, 0.0, 0.0)), (10.0, (3.0, 3.0, 0.0))))):
+        runs[name] = run_metrics(simulate_design(design, replace(Scenario(), duration=40.0,
+                                                                 setpoints=setpoints)))
+    assert math.isclose(runs["far"]["rms_position_error"], runs["origin"]["rms_position_error"],
+                        rel_tol=0.05)
+    assert runs["moving"]["rms_position_error"] < 0.02       # a 4 m move, rebasing on the way

@@ -177,8 +177,10 @@ def _certify_on(design, lag, sample_time, count):
     document.update(lmis=lmis, **figures)
     document["solver"] = "+".join(sorted(set(s for s, _ in solvers)))
     document["status"] = "optimal"
+    # the loop with its filter at a glance: its vertices, its input matrix (at the first
+    # vertex; systems holds one per vertex) and the P of its decay LMI
     document["A_vertices"] = document["systems"]["full"]["A_vertices"]
-    document["B"] = document["systems"]["nominal"]["B_vertices"][0]
+    document["B"] = document["systems"]["full"]["B_vertices"][0]
     document["P"] = lmis[1]["P"]
     valid, reasons, margins = check(document)
     document["min_eig_margin"] = margins
@@ -357,6 +359,15 @@ def _check(document, design):
         entries = [lmi[key] for lmi in lmis if lmi["kind"] == kind and lmi["system"] == system]
         if not entries or document.get(figure) != entries[0]:
             reasons.append(f"{figure}: does not match its LMI")
+    if sample_time is not None and document.get("r_max", 0.0) > 0.0:
+        rates = document["yaw_rates"]
+        count = len(rates)
+        expected = np.linspace(-document["r_max"], document["r_max"], count)
+        if count not in SAMPLED_VERTEX_COUNTS or not np.allclose(rates, expected, rtol=0.0,
+                                                                  atol=1e-12):
+            allowed = " or ".join(map(str, SAMPLED_VERTEX_COUNTS))
+            reasons.append(f"a sampled certificate needs {allowed} equally spaced vertex yaw "
+                           "rates across the envelope")
     if design is not None:
         if document.get("design_digest") != design.digest:
             reasons.append("the design's digest differs from the certified one")
@@ -371,5 +382,12 @@ def _check(document, design):
                         and np.allclose(stored_b, rebuilt[kind]["B"], rtol=1e-9, atol=1e-15))
                 if not same:
                     reasons.append(f"{kind} vertex matrices differ from the design's")
+            if sample_time is not None and document.get("r_max", 0.0) > 0.0 and not reasons:
+                frozen = _frozen_systems(design, document.get("thrust_time_constant"),
+                                         sample_time)
+                worst = dense_check(document, frozen)["largest_scaled_eigenvalue"]
+                if worst >= -MARGIN:
+                    reasons.append(f"an inequality fails between the vertices (worst scaled "
+                                   f"eigenvalue {worst:.3g} over {DENSE_RATES} yaw rates)")
     margins = {"P": p_margin, "lmi": block_margin}
     return not reasons, reasons, margins

@@ -331,7 +331,7 @@ def ultimate_bound_gain(vertices, b, c, decay, evaluations=14, sample_time=None)
         ``P`` (user coordinates), ``rho`` (the LMI reads
         [[A^T P + P A + alpha P, P B], [B^T P, -alpha rho I]] <= 0 in user
         units, delta form in discrete time (:func:`lmi_matrix`), and the gain is
-        sqrt(rho lambda_max(C P^-1 C^T))),
+        sqrt(rho lambda_max(C P^-1 C^T)), rounded up by a further 1 + SLACK),
         ``solver``, ``status``.
 
     Raises

@@ -74,7 +74,8 @@ def log_inputs(log):
     how = "as logged"
     if all(key in log for key in ("x", "y", "psi")) and yaw_rate is not None:
         linear = planar_bias_corrected_acceleration(
-            log["t"], np.column_stack([log["x"], log["y"]]), log["psi"], yaw_rate, linear)
+            log["t"], np.column_stack([log["x"], log["y"]]), log["psi"], yaw_rate, linear,
+            specific_force="u_dot" not in log)
         how = "bias-corrected by the Kalman filter of (30a)-(30d) on the logged position"
     yaw = log["r_dot"] if "r_dot" in log else yaw_acceleration(log["t"], yaw_rate)
     return (np.column_stack([linear, yaw]),

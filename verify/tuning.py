@@ -72,7 +72,9 @@ def loop_figures(design, sample_time, variances, error_range=None):
     Returns
     -------
     dict
-        ``l2_gain`` (d' -> eta~, certified; inf if the LMI is infeasible),
+        ``l2_gain`` (d' -> eta~, certified at the vertices r = -r_max, 0, r_max;
+        inf if the LMI is infeasible; the tuned design's full certificate adds
+        the check between the vertices),
         ``bandwidth`` [rad/s], ``noise_thrust`` [N, N, N m], ``mu_h``, and
         ``feedback_thrust`` [N, N, N m] when ``error_range`` is given.
     """
@@ -189,15 +191,23 @@ def tune(design, scenario, max_evaluations=150, progress=None):
     ValueError
         For a design the tuning does not cover (nPID, model filter, full gains).
     NotCertified
-        If no evaluated point, the start included, is certified within the limits.
+        If the start is not certified (tuning improves a certified design), or
+        no evaluated point is certified within the limits.
     """
     check_tunable(design)
     h, variances = scenario.sample_time, noise_variances(scenario)
     error_range = design.limits.get("error_range")
     start_values = np.asarray(parameters(design))
     start = loop_figures(design, h, variances, error_range)
+    if not (math.isfinite(start["l2_gain"]) and np.all(np.isfinite(start["noise_thrust"]))):
+        raise NotCertified("the starting design is not certified in the sampled loop with "
+                           "thrust lag (aff certify --sampled --with-actuators says why); tuning "
+                           "starts from a certified design")
     limits = _limits(design, start)
     evaluated = {}
+
+    x0 = np.log(start_values)
+    bounds = [(v - math.log(SEARCH_FACTOR), v + math.log(SEARCH_FACTOR)) for v in x0]
 
     def evaluate(log_values):
         key = tuple(np.round(log_values, 12))
@@ -209,7 +219,7 @@ def tune(design, scenario, max_evaluations=150, progress=None):
                 figures = None
             evaluated[key] = figures
             if progress and len(evaluated) % 10 == 0:
-                best = _best(evaluated, limits)
+                best = _best(evaluated, limits, bounds)
                 progress(f"  {len(evaluated)} evaluations, best certified l2 gain "
                          f"{best[1]['l2_gain']:.4g}" if best else
                          f"  {len(evaluated)} evaluations, none feasible yet")
@@ -227,13 +237,11 @@ def tune(design, scenario, max_evaluations=150, progress=None):
             return -np.ones(len(_violations(start, limits)))
         return _violations(figures, limits)
 
-    x0 = np.log(start_values)
     evaluated[tuple(np.round(x0, 12))] = start      # the start as it is, not re-rounded
-    bounds = [(v - math.log(SEARCH_FACTOR), v + math.log(SEARCH_FACTOR)) for v in x0]
     result = minimize(objective, x0, method="COBYLA", bounds=bounds,
                       constraints=[{"type": "ineq", "fun": constraints}],
                       tol=STEP_TOLERANCE, options={"maxiter": max_evaluations, "rhobeg": 0.5})
-    best = _best(evaluated, limits)
+    best = _best(evaluated, limits, bounds)
     if best is None:
         raise NotCertified("no parameters tried, the start included, are certified within the "
                            "limits")
@@ -245,11 +253,16 @@ def tune(design, scenario, max_evaluations=150, progress=None):
             "design": design_with(design, np.exp(log_values), f"{design.name}-tuned")}
 
 
-def _best(evaluated, limits):
-    """(log parameters, figures) of the lowest certified gain meeting every limit, or None."""
+def _best(evaluated, limits, bounds):
+    """(log parameters, figures) of the lowest certified gain meeting every limit, or None.
+
+    Points outside the search box (COBYLA may step a little beyond it) are left out.
+    """
+    low, high = (np.array(side) for side in zip(*bounds))
     feasible = [(key, figures) for key, figures in evaluated.items()
                 if figures is not None and math.isfinite(figures["l2_gain"])
-                and np.all(_violations(figures, limits) >= 0.0)]
+                and np.all(_violations(figures, limits) >= 0.0)
+                and np.all(np.asarray(key) >= low) and np.all(np.asarray(key) <= high)]
     if not feasible:
         return None
     key, figures = min(feasible, key=lambda item: item[1]["l2_gain"])
