@@ -375,9 +375,11 @@ def build_parser():
 
     sub = commands.add_parser("demo", help="run the whole pipeline on the built-in design",
                               description="Check the preset sensor suites, run the motivating "
-                                          "example of Section I-A, compare ads-aff with "
-                                          "ads-npid on the vessel, and certify ads-aff; write "
-                                          "figures and JSON to OUT.")
+                                          "example of Section I-A, compare ads-aff (measuring "
+                                          "through its accelerometer observer) with ads-npid "
+                                          "on the vessel, and certify ads-aff with instant "
+                                          "thrust, with thrust lag and as the sampled loop; "
+                                          "write figures and JSON to OUT.")
     sub.add_argument("--out", default="aff-out", help="output folder (default: aff-out)")
     sub.add_argument("--json", action="store_true", help="print the summary as JSON")
     sub.set_defaults(handler=demo)
@@ -423,9 +425,11 @@ def build_parser():
     sub = commands.add_parser(
         "certify", help="LMI certificate: decay rate, ISS and L2 gains",
         description="Certify a Prop. 1/2 design with LMIs (cvxpy; Clarabel, SCS as fallback) "
-                    "over the vertices r = +-r_max of its closed-loop error system: the decay "
-                    "rate, the ultimate-bound (ISS) gain and the L2 gain from eps and from d' to "
-                    "the tracking error, side by side with the analytic k, lambda, gamma. "
+                    "over the yaw-rate envelope |r| <= r_max of its closed-loop error system "
+                    "(vertices r = +-r_max; with --sampled or --with-actuators also r = 0, and "
+                    "a check at 201 rates between the vertices for --sampled): the decay rate, "
+                    "the ultimate-bound (ISS) gain and the L2 gain from eps and from d' to the "
+                    "tracking error, side by side with the analytic k, lambda, gamma. "
                     "Exit 0 certified, 1 not certifiable (with the reason), 2 bad input.")
     _add_design_argument(sub)
     sub.add_argument("--json", action="store_true", help="print the certificate as JSON")
