@@ -28,6 +28,9 @@ A design file reads::
 
     [sensors]                         # AFF designs: the accelerometer suite of the observer
     suite = "ads"                     # a suite preset or file (models.sensor_suites)
+    accelerometer_noise = 0.01        # optional: noise the observer is tuned for [m/s^2],
+    position_noise = 0.002            # ... the position reference [m]
+    gyro_noise = 0.00087              # ... and the rate gyro [rad/s] (defaults shown)
 
     [limits]                          # optional: what gain tuning must respect
     bandwidth = 0.4                   # largest |pole| of the loop (53) at r = 0 [rad/s]
@@ -41,12 +44,14 @@ rows is a full matrix. Shipped designs live in ``design/designs/``.
 
 import hashlib
 import json
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from design.npid import tuned_gains
+from design.observer import ObserverNoise
 from design.vessel_laws import prop2_gains
 from models.config import (ConfigError, check_keys, finite_vector, load_named_or_file, matrix3,
                            positive_float, symmetric_positive_definite)
@@ -58,6 +63,12 @@ DESIGN_DIR = Path(__file__).parent / "designs"
 
 DEFAULT_THRUST_TIME_CONSTANT = 0.3
 """First-order thrust lag T_t [s] when a design does not state one (model-scale azimuths)."""
+
+DEFAULT_OBSERVER_NOISE = ObserverNoise(accelerometer=0.01, position=0.002,
+                                       gyro=math.radians(0.05))
+"""The noise the observer is tuned for when [sensors] does not say (the default scenario's)."""
+OBSERVER_NOISE_KEYS = {"accelerometer_noise": ("accelerometer", "m/s^2"),
+                       "position_noise": ("position", "m"), "gyro_noise": ("gyro", "rad/s")}
 
 LAWS = ("prop1", "prop2", "npid")
 REJECTIONS = ("direct", "clf", "model")
@@ -87,6 +98,7 @@ class Design:
     thrust_time_constant: float = DEFAULT_THRUST_TIME_CONSTANT  # T_t [s]
     limits: dict = field(default_factory=dict)  # [limits]: keys of LIMIT_KEYS, vectors as arrays
     suite: object = None     # models.sensor_suites.SensorSuite of [sensors], or None
+    observer_noise: ObserverNoise = DEFAULT_OBSERVER_NOISE  # the observer's tuning ([sensors])
     document: dict = field(default_factory=dict)  # the parsed file, for hashing
 
     @property
@@ -203,7 +215,8 @@ def design_from_dict(document, source):
             actuators["time_constant"], f"{source}: [actuators] time_constant", "s")
     fields["limits"] = _limits(document.get("limits", {}), f"{source}: [limits]")
     sensors = document.get("sensors", {})
-    check_keys(sensors, ("suite",), f"{source}: [sensors]", required=("suite",) if sensors else ())
+    check_keys(sensors, ("suite", *OBSERVER_NOISE_KEYS), f"{source}: [sensors]",
+               required=("suite",) if sensors else ())
     if sensors:
         if law == "npid":
             raise ConfigError(f"{source}: [sensors]: the npid law uses no accelerometers")
@@ -211,6 +224,9 @@ def design_from_dict(document, source):
             fields["suite"] = load_suite(sensors["suite"])
         except ConfigError as error:
             raise ConfigError(f"{source}: [sensors] suite: {error}") from None
+        tuning = {field_name: positive_float(sensors[key], f"{source}: [sensors] {key}", unit)
+                  for key, (field_name, unit) in OBSERVER_NOISE_KEYS.items() if key in sensors}
+        fields["observer_noise"] = replace(DEFAULT_OBSERVER_NOISE, **tuning)
     for key in ("name", "description"):
         if not isinstance(fields[key], str):
             raise ConfigError(f"{source}: {key} must be a string")

@@ -160,7 +160,7 @@ class AccelerationObserver:
             coupling[_block(name)] = _skew(self.x[_block(name)])
         return coupling
 
-    def step(self, a_mc, position_body, omega):
+    def step(self, a_mc, position_body, omega, measured=(True, True)):
         """One sample: update with y = (p_v, omega), output, then predict with the reading.
 
         Parameters
@@ -171,6 +171,9 @@ class AccelerationObserver:
             Measured p_v = R(Theta)^T p [m].
         omega : (3,) array_like
             Measured angular rate [rad/s].
+        measured : (bool, bool)
+            Whether p_v and omega were measured this sample; the update uses
+            only the rows of eq. (32) that were (none: prediction only).
 
         Returns
         -------
@@ -178,13 +181,9 @@ class AccelerationObserver:
             At this sample, after the measurement update.
         """
         omega = np.asarray(omega, dtype=float)
-        measurement = np.concatenate([position_body, omega])
-        innovation = measurement - OUTPUT_MATRIX @ self.x
-        gain_denominator = OUTPUT_MATRIX @ self.p @ OUTPUT_MATRIX.T + self._r
-        gain = np.linalg.solve(gain_denominator, OUTPUT_MATRIX @ self.p).T
-        self.x = self.x + gain @ innovation
-        correction = np.eye(18) - gain @ OUTPUT_MATRIX                # Joseph form
-        self.p = correction @ self.p @ correction.T + gain @ self._r @ gain.T
+        rows = np.repeat(np.asarray(measured, dtype=bool), 3)
+        if rows.any():
+            self._update(np.concatenate([position_body, omega])[rows], rows)
         u = self._estimation @ np.asarray(a_mc, dtype=float)
         estimate = self._estimate(u, omega)
         phi, gamma = self.discretise(omega, self._gyro_input())
@@ -194,6 +193,22 @@ class AccelerationObserver:
                   + self.noise.gyro ** 2 * gyro_gamma @ gyro_gamma.T
                   + np.diag(self._bias_walk))
         return estimate
+
+    def _update(self, measurement, rows):
+        """Kalman measurement update with the chosen rows of y = C x, eq. (32).
+
+        P+ = P - K C P with K = P C^T (C P C^T + R)^-1, kept exactly symmetric
+        by mirroring its lower triangle (C P is just rows of P, so this costs
+        a sixth of the Joseph form; the exported C step computes the same).
+        """
+        output = OUTPUT_MATRIX[rows]
+        noise = self._r[np.ix_(rows, rows)]
+        innovation = measurement - output @ self.x
+        measured = output @ self.p
+        gain = np.linalg.solve(measured @ output.T + noise, measured).T
+        self.x = self.x + gain @ innovation
+        updated = self.p - gain @ measured
+        self.p = np.tril(updated) + np.tril(updated, -1).T
 
     def _estimate(self, u, omega):
         x = self.x

@@ -86,6 +86,31 @@ def _largest_step(start, step, limit):
     return min(1.0, max(0.0, root))
 
 
+SPAN_TOLERANCE = 1e-10
+"""Smallest det / (trace / 3)^3 of the scaled B W^-1 B^T at which free thrusters span 3 DOF."""
+
+
+def allocation_scale(thrusters):
+    """D = diag(1, 1, L^2), L the largest lever arm of a thruster [m] (1 m if all sit at CO).
+
+    It puts the yaw row of B W^-1 B^T, in (N m)^2, on the scale of the force rows.
+    """
+    arm = max((math.hypot(*t.position) for t in thrusters), default=0.0)
+    return np.array([1.0, 1.0, arm ** 2 if arm > 0.0 else 1.0])
+
+
+def spans_three_dof(matrix, scale):
+    """Whether M = B W^-1 B^T of the free columns is invertible with room to spare.
+
+    The test is det(M') >= SPAN_TOLERANCE (trace(M') / 3)^3 on the scaled
+    M' = D^-1/2 M D^-1/2 (D of :func:`allocation_scale`), which is 1 for a
+    multiple of the identity and 0 when the free thrusters miss a direction.
+    """
+    root = np.sqrt(scale)
+    scaled = matrix / np.outer(root, root)
+    return bool(np.linalg.det(scaled) >= SPAN_TOLERANCE * (np.trace(scaled) / 3.0) ** 3)
+
+
 def allocate_pseudo_inverse(thrusters, tau, previous_angle=None, weights=None):
     """Weighted pseudo-inverse allocation with saturation handling.
 
@@ -93,7 +118,9 @@ def allocate_pseudo_inverse(thrusters, tau, previous_angle=None, weights=None):
     some thruster, the allocation moves from zero towards it only as far as
     every thruster allows, freezes the thrusters that reached F_max, and
     allocates what is still missing over the others; it repeats until tau is
-    met or every thruster is at its limit (then the rest of tau is unmet).
+    met, or the thrusters still free no longer span the three DOF (the test of
+    :func:`spans_three_dof`; at least one more has to saturate first). What
+    is then missing of tau is unmet.
 
     Parameters
     ----------
@@ -119,6 +146,7 @@ def allocate_pseudo_inverse(thrusters, tau, previous_angle=None, weights=None):
         weights = [1.0 / t.max_thrust ** 2 for t in thrusters]
     column_weight = np.array([weights[i] for i in owners])
     limits = np.array([t.max_thrust for t in thrusters])
+    scale = allocation_scale(thrusters)
     forces = np.zeros(b.shape[1])
     free = np.ones(n, dtype=bool)
     remaining = np.asarray(tau, dtype=float).copy()
@@ -128,7 +156,10 @@ def allocate_pseudo_inverse(thrusters, tau, previous_angle=None, weights=None):
         sub = b[:, columns]
         w_inv = np.diag(1.0 / column_weight[columns])
         direction = np.zeros_like(forces)
-        direction[columns] = w_inv @ sub.T @ np.linalg.pinv(sub @ w_inv @ sub.T) @ remaining
+        matrix = sub @ w_inv @ sub.T
+        if not spans_three_dof(matrix, scale):
+            break
+        direction[columns] = w_inv @ sub.T @ np.linalg.solve(matrix, remaining)
         step = min(_largest_step(forces[owners == i], direction[owners == i], limits[i])
                    for i in range(n) if free[i])
         forces += step * direction

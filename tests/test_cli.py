@@ -1,11 +1,14 @@
 """The aff command line: exit codes, JSON, bad input, and the README's commands."""
 
+import contextlib
+import io
 import json
 import os
 import re
 import shlex
 import subprocess
 import sys
+import types
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +27,17 @@ def aff(*args, cwd=None):
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
 
 
+def aff_here(*args):
+    """Run ``aff`` in this interpreter (no start-up cost): the exit status and what it printed.
+
+    An exception escaping ``main`` fails the test, so "no traceback" still holds.
+    """
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([str(arg) for arg in args])
+    return types.SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
+
+
 def assert_bad_input(result, *fragments):
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()
@@ -36,7 +50,7 @@ def assert_bad_input(result, *fragments):
 @pytest.mark.parametrize("command", [[], ["demo"], ["sensors"], ["sensors", "check"],
                                      ["example"], ["example", "scalar"], ["design"],
                                      ["simulate"], ["bench"], ["certify"],
-                                     ["check-certificate"]])
+                                     ["check-certificate"], ["export"]])
 def test_every_command_explains_itself(command, capsys):
     with pytest.raises(SystemExit) as done:
         main([*command, "--help"])
@@ -94,47 +108,48 @@ def test_three_sensors_exit_1(tmp_path, capsys):
 def test_bad_suite_files_exit_2_in_one_line(tmp_path, text, fragments):
     suite = tmp_path / "bad.toml"
     suite.write_text(text)
-    assert_bad_input(aff("sensors", "check", suite), *fragments)
+    assert_bad_input(aff_here("sensors", "check", suite), *fragments)
 
 
 def test_bad_disturbance_files_exit_2_in_one_line(tmp_path):
     csv = tmp_path / "d.csv"
     csv.write_text("t,d\n0,0\n1,nan\n")
+    # in a fresh interpreter once, as a user meets it; in this one for the rest
     assert_bad_input(aff("example", "scalar", "--disturbance", csv), "line 3", "finite")
     csv.write_text("t,d\n0,0\n2,1\n1,0\n")
-    assert_bad_input(aff("example", "scalar", "--disturbance", csv), "increase strictly")
+    assert_bad_input(aff_here("example", "scalar", "--disturbance", csv), "increase strictly")
     csv.write_text("0,0\n0.5,1\n")
-    assert_bad_input(aff("example", "scalar", "--disturbance", csv), "spans 0.5 s")
+    assert_bad_input(aff_here("example", "scalar", "--disturbance", csv), "spans 0.5 s")
     csv.write_text("0,0\n1e9,1\n")
-    assert_bad_input(aff("example", "scalar", "--disturbance", csv), "spans 1e+09 s")
+    assert_bad_input(aff_here("example", "scalar", "--disturbance", csv), "spans 1e+09 s")
     csv.write_text("0,0\n5,inf\n")
-    assert_bad_input(aff("example", "scalar", "--disturbance", csv), "line 2", "finite")
+    assert_bad_input(aff_here("example", "scalar", "--disturbance", csv), "line 2", "finite")
     csv.write_text("0,0\n5,1,2\n")
-    assert_bad_input(aff("example", "scalar", "--disturbance", csv), "line 2", "2 columns")
+    assert_bad_input(aff_here("example", "scalar", "--disturbance", csv), "line 2", "2 columns")
     csv.write_text("0,0\n5,1e300\n")
-    assert_bad_input(aff("example", "scalar", "--disturbance", csv), "at most 1000 N")
-    assert_bad_input(aff("example", "scalar", "--disturbance", tmp_path / "missing.csv"),
+    assert_bad_input(aff_here("example", "scalar", "--disturbance", csv), "at most 1000 N")
+    assert_bad_input(aff_here("example", "scalar", "--disturbance", tmp_path / "missing.csv"),
                      "cannot read")
-    assert_bad_input(aff("sensors", "check", "no-such-preset"), "presets:")
+    assert_bad_input(aff_here("sensors", "check", "no-such-preset"), "presets:")
 
 
 def test_unwritable_outputs_are_refused_before_any_work(tmp_path):
     afile = tmp_path / "afile"
     afile.write_text("x")
-    assert_bad_input(aff("example", "scalar", "--plot", tmp_path), "expected a .png")
-    assert_bad_input(aff("example", "scalar", "--plot", tmp_path / "f.pdf"), "expected a .png")
-    assert_bad_input(aff("sensors", "check", "ads", "--plot", afile / "x.png"),
+    assert_bad_input(aff_here("example", "scalar", "--plot", tmp_path), "expected a .png")
+    assert_bad_input(aff_here("example", "scalar", "--plot", tmp_path / "f.pdf"), "expected a .png")
+    assert_bad_input(aff_here("sensors", "check", "ads", "--plot", afile / "x.png"),
                      "not a folder")
-    assert_bad_input(aff("demo", "--out", afile), "not a folder")
+    assert_bad_input(aff_here("demo", "--out", afile), "not a folder")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
 
 
 def test_far_away_or_huge_lever_arms_are_refused(tmp_path):
     suite = tmp_path / "far.toml"
     suite.write_text("[[sensor]]\nposition = [1e300, 0, 0]\n")
-    assert_bad_input(aff("sensors", "check", suite), "more than 1000 m from CO")
+    assert_bad_input(aff_here("sensors", "check", suite), "more than 1000 m from CO")
     suite.write_text("[[sensor]]\nposition = [1" + "0" * 400 + ", 0, 0]\n")
-    assert_bad_input(aff("sensors", "check", suite), "too large for a float")
+    assert_bad_input(aff_here("sensors", "check", suite), "too large for a float")
 
 
 @pytest.mark.slow
@@ -205,6 +220,8 @@ def test_demo_writes_its_results(tmp_path):
     assert (comparison["ads-aff"]["max_position_error"]
             < comparison["ads-npid"]["max_position_error"])
     assert all(claim["holds"] for claim in summary["scalar_example"]["conclusions"].values())
+    assert summary["software_in_the_loop"]["max_rel_difference"] < 1e-9
+    assert "all outputs finite" in summary["software_in_the_loop"]["selftest"]
     for name in summary["files"]:
         assert (tmp_path / "out" / name).stat().st_size > 0
     on_disk = json.loads((tmp_path / "out" / "summary.json").read_text())
@@ -230,8 +247,8 @@ def test_bad_design_exits_2(tmp_path):
     design.write_text('[vessel]\npreset = "ads"\n[law]\nkind = "prop1"\nK1 = [1, 1, 1]\n'
                       'K2 = [[1, 2, 0], [0, 1, 0], [0, 0, 1]]\n[rejection]\nkind = "direct"\n'
                       'mu = 1.0\n')
-    assert_bad_input(aff("design", design), "K2: expected a symmetric matrix")
-    assert_bad_input(aff("design", "no-such-design"), "designs: ads-aff, ads-npid")
+    assert_bad_input(aff_here("design", design), "K2: expected a symmetric matrix")
+    assert_bad_input(aff_here("design", "no-such-design"), "designs: ads-aff, ads-npid")
 
 
 def test_simulate_json_and_plot(tmp_path):
@@ -253,7 +270,8 @@ def test_simulate_json_and_plot(tmp_path):
 def test_bad_scenario_exits_2(tmp_path):
     scenario = tmp_path / "bad.toml"
     scenario.write_text("duration = 10.0\n[[load]]\nkind = \"wave\"\n")
-    assert_bad_input(aff("simulate", "ads-npid", "--scenario", scenario), "unknown load 'wave'")
+    assert_bad_input(aff_here("simulate", "ads-npid", "--scenario", scenario),
+                     "unknown load 'wave'")
 
 
 @pytest.mark.slow
@@ -299,7 +317,7 @@ def test_certify_writes_a_certificate_that_rechecks_and_detects_tampering(tmp_pa
     checked = aff("check-certificate", bad, "--json")
     assert checked.returncode == 1 and not json.loads(checked.stdout)["valid"]
     bad.write_text("{not json")
-    assert_bad_input(aff("check-certificate", bad), "malformed JSON")
+    assert_bad_input(aff_here("check-certificate", bad), "malformed JSON")
 
 
 def test_certify_sampled_rechecks_and_refuses_what_it_does_not_cover(tmp_path):
@@ -313,8 +331,9 @@ def test_certify_sampled_rechecks_and_refuses_what_it_does_not_cover(tmp_path):
     design = tmp_path / "model.toml"
     design.write_text((ROOT / "design" / "designs" / "ads-aff.toml").read_text()
                       .replace('kind = "direct"', 'kind = "model"'))
-    assert_bad_input(aff("certify", design, "--sampled"), "--sampled covers the direct and CLF")
-    assert_bad_input(aff("certify", "ads-aff", "--sampled", "--sample-time", "2"),
+    assert_bad_input(aff_here("certify", design, "--sampled"),
+                     "--sampled covers the direct and CLF")
+    assert_bad_input(aff_here("certify", "ads-aff", "--sampled", "--sample-time", "2"),
                      "--sample-time: expected 1e-4 s to 1 s")
 
 
@@ -323,7 +342,7 @@ def test_certify_refuses_what_it_cannot_certify(tmp_path):
     design = tmp_path / "indefinite.toml"
     design.write_text('[vessel]\npreset = "ads"\n[law]\nkind = "prop1"\nK1 = [0.3, -0.1, 0.3]\n'
                       'K2 = [800.0, 1400.0, 3600.0]\n[rejection]\nkind = "direct"\nmu = 1.0\n')
-    assert_bad_input(aff("certify", design), "K1: expected a positive definite matrix")
+    assert_bad_input(aff_here("certify", design), "K1: expected a positive definite matrix")
 
 
 def test_readme_design_script_runs(tmp_path):
@@ -340,10 +359,10 @@ def test_readme_design_script_runs(tmp_path):
 
 
 def test_aff_design_optimise_refuses_what_it_does_not_cover(tmp_path):
-    assert_bad_input(aff("design", "ads-npid", "--optimise"), "gain tuning covers")
-    assert_bad_input(aff("design", "ads-aff", "--out", tmp_path / "x.toml"),
+    assert_bad_input(aff_here("design", "ads-npid", "--optimise"), "gain tuning covers")
+    assert_bad_input(aff_here("design", "ads-aff", "--out", tmp_path / "x.toml"),
                      "--out: only with --optimise")
-    assert_bad_input(aff("design", "ads-aff", "--optimise", "--seeds", "many"),
+    assert_bad_input(aff_here("design", "ads-aff", "--optimise", "--seeds", "many"),
                      "--seeds: expected a whole number")
 
 
@@ -361,7 +380,7 @@ def test_sensors_place_reports_and_plots_a_placement_better_than_table_6(tmp_pat
     problem = tmp_path / "bad.toml"
     problem.write_text('sensors = 4\ncriterion = "a-optimal"\nmin_spacing = 0.5\n'
                        'noise_std = 0.01\n[[region]]\nlower = [0, 0, 0]\nupper = [1, 1, 0]\n')
-    assert_bad_input(aff("sensors", "place", problem), "upper > lower")
+    assert_bad_input(aff_here("sensors", "place", problem), "upper > lower")
 
 
 def test_make_log_and_estimate_report_the_error_against_the_true_load(tmp_path):
@@ -376,7 +395,7 @@ def test_make_log_and_estimate_report_the_error_against_the_true_load(tmp_path):
     lines = log.read_text().splitlines()
     lines[5] = ",".join(["nan"] + lines[5].split(",")[1:])
     log.write_text("\n".join(lines) + "\n")
-    assert_bad_input(aff("estimate", log), "line 6: column t: expected a finite number")
-    assert_bad_input(aff("estimate", log, "--mu", "-1"), "--mu: expected a finite value > 0")
-    assert_bad_input(aff("estimate", log, "--vessel", "titanic"), "--vessel: unknown preset")
+    assert_bad_input(aff_here("estimate", log), "line 6: column t: expected a finite number")
+    assert_bad_input(aff_here("estimate", log, "--mu", "-1"), "--mu: expected a finite value > 0")
+    assert_bad_input(aff_here("estimate", log, "--vessel", "titanic"), "--vessel: unknown preset")
 

@@ -55,8 +55,8 @@ class _FirstOrderThrust:
     def __init__(self, time_constant):
         self.time_constant, self._tau, self._command = time_constant, np.zeros(3), np.zeros(3)
 
-    def command(self, tau):
-        self._command = np.asarray(tau, dtype=float)
+    def command(self, command):
+        self._command = np.asarray(command.tau, dtype=float)
 
     def advance(self, dt):
         self._tau = self._command + (self._tau - self._command) * np.exp(-dt / self.time_constant)

@@ -4,18 +4,24 @@ Absolute timings on a shared machine are noisy; what a change should be
 judged by is the ratio of two figures taken side by side in the same run.
 """
 
+import tempfile
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
 from design.design_file import load_design
+from design.dp_step import pack_state, reference_computer, step_function
 from design.observer import AccelerationObserver
 from design.placement import optimise_placement
 from design.placement_file import load_placement
+from models.dp_sensors import DpMeasurement
 from models.sensor_suites import load_suite
 from verify.certificate import scaled_eigenvalues, vertex_systems
+from verify.files import read_json
 from verify.lmi import NotCertified, decay_feasible, decay_rate, solvers_tried
+from verify.sil import CStepComputer, export_and_build, time_c_loop
 from verify.vessel_simulation import Scenario, simulate_design
 
 BENCH_DURATION = 30.0
@@ -41,7 +47,8 @@ def run_bench(progress=lambda line: None):
         ``placement``: per N (4 and 6, the ``ads-hull`` problem), the IPOPT time
         per start and for all starts, and ``placement_6_over_4``;
         ``observer_step_us``: one update of the LTV Kalman observer (Table 6
-        suite), and ``observer_share_of_sample``: that over the 20 ms sample.
+        suite), and ``observer_share_of_sample``: that over the 20 ms sample;
+        and the figures of :func:`dp_step_timing` for ads-aff.
     """
     scenario = Scenario(duration=BENCH_DURATION)
     factors = {}
@@ -55,6 +62,9 @@ def run_bench(progress=lambda line: None):
     placement = {str(n): _placement_timing(n) for n in (4, 6)}
     progress("bench: LTV Kalman observer update ...")
     observer = _observer_step_seconds(scenario.sample_time)
+    progress("bench: exported C step of ads-aff: export, compile, C loop, ctypes, CasADi, "
+             "numpy ...")
+    step = dp_step_timing(load_design("ads-aff"), scenario.sample_time)
     return {"simulate_real_time_factor": factors,
             "aff_over_npid_cost": factors["ads-npid"] / factors["ads-aff"],
             "simulated_seconds": BENCH_DURATION, "sample_rate_hz": 1.0 / scenario.sample_time,
@@ -64,7 +74,68 @@ def run_bench(progress=lambda line: None):
             "placement": placement,
             "observer_step_us": 1e6 * observer,
             "observer_share_of_sample": observer / scenario.sample_time,
-            "placement_6_over_4": placement["6"]["per_start_s"] / placement["4"]["per_start_s"]}
+            "placement_6_over_4": placement["6"]["per_start_s"] / placement["4"]["per_start_s"],
+            **step}
+
+
+def _fixed_inputs(design):
+    """One sample's inputs near rest: level readings, small offsets, engaged."""
+    count = design.suite.levers.size if design.suite is not None else 0
+    return {"accelerations": np.tile([0.01, -0.02, -9.81], count // 3),
+            "position": np.array([0.01, -0.02]), "heading": 0.01,
+            "gyro": np.array([0.0, 0.0, 0.002]), "reference": np.zeros(9),
+            "thrust_feedback": np.array([1.0, -2.0, 0.5]), "engaged": 1}
+
+
+def _per_call(call, calls):
+    started = time.perf_counter()
+    for _ in range(calls):
+        call()
+    return 1e6 * (time.perf_counter() - started) / calls
+
+
+def dp_step_timing(design, sample_time):
+    """Microseconds per DP computer step, four ways on the same inputs, and the export's cost.
+
+    Returns
+    -------
+    dict
+        ``c_loop_us`` (the generated C called from a C loop), ``ctypes_us``
+        (the same library through ctypes), ``casadi_python_us`` (the CasADi
+        Function called from Python), ``numpy_us`` (the Python reference);
+        ``step_flops`` and ``step_gflops_per_s`` (the C loop's rate);
+        ``casadi_python_over_c_loop``, ``numpy_over_c_loop``,
+        ``ctypes_over_c_loop``; ``export_s`` and ``compile_s`` (wall time).
+    """
+    inputs = _fixed_inputs(design)
+    measurement = DpMeasurement(inputs["accelerations"], inputs["position"],
+                                inputs["heading"], inputs["gyro"])
+    reference = inputs["reference"].reshape(3, 3)
+    feedback = inputs["thrust_feedback"]
+    with tempfile.TemporaryDirectory(prefix="aff-bench-") as scratch:
+        directory = Path(scratch) / "export"
+        built = export_and_build(design, sample_time, directory)
+        c_loop = time_c_loop(directory, inputs)
+        c_step = CStepComputer(built["library"], read_json(directory / "manifest.json"))
+        ctypes_us = _per_call(lambda: c_step.step(measurement, reference, feedback), 20000)
+    function = step_function(design, sample_time)
+    arguments = [pack_state(reference_computer(design, sample_time)),
+                 inputs["accelerations"], inputs["position"], inputs["heading"],
+                 inputs["gyro"], inputs["reference"], feedback, 1.0]
+
+    def casadi_call():
+        arguments[0] = function(*arguments)[0]
+
+    casadi_us = _per_call(casadi_call, 2000)
+    computer = reference_computer(design, sample_time)
+    numpy_us = _per_call(lambda: computer.step(measurement, reference, feedback), 500)
+    flops = built["operations"]["floating_point"]
+    return {"c_loop_us": c_loop, "ctypes_us": ctypes_us, "casadi_python_us": casadi_us,
+            "numpy_us": numpy_us, "step_flops": flops,
+            "step_gflops_per_s": flops / c_loop / 1e3,
+            "casadi_python_over_c_loop": casadi_us / c_loop,
+            "numpy_over_c_loop": numpy_us / c_loop, "ctypes_over_c_loop": ctypes_us / c_loop,
+            "export_s": built["export_s"], "compile_s": built["compile_s"]}
 
 
 def _observer_step_seconds(sample_time, steps=2000):

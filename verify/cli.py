@@ -9,9 +9,12 @@ import argparse
 import json
 import math
 import sys
+import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
+from design.c_export import ExportError, check_name
 from design.design_file import design_names, load_design
 from design.placement import PlacementError, optimise_placement
 from design.placement_file import load_placement
@@ -32,10 +35,12 @@ from verify.load_estimate import estimate_report, format_estimate_report, synthe
 from verify.lmi import NotCertified
 from verify.reports import (design_report, format_certificate, format_comparison,
                             format_design_report, format_example_summary,
+                            format_export_report,
                             format_placement_report, format_run_report, format_suite_report,
                             format_tuning_report, placement_report, suite_report,
                             tuning_report)
 from verify.scenario_file import load_scenario
+from verify.sil import BuildError, CStepComputer, compare_runs, export_and_build
 from verify.vessel_simulation import Scenario, SimulationError, run_metrics, simulate_design
 from verify.scalar_example import run_example, summarize
 from verify.tuning import check_tunable, compare_in_simulation, tune
@@ -103,9 +108,7 @@ def estimate(args):
 def make_log(args):
     """``aff make-log OUT.csv``."""
     prepare_output(args.out, ".csv")
-    duration = _positive_number(args.duration, "--duration", "s")
-    if duration > 3600.0:
-        raise ConfigError(f"--duration: expected at most 3600 s, got {duration:g}")
+    duration = _duration(args.duration)
     seed = _whole_number(args.seed, "--seed", 2 ** 31 - 1)
     _progress(f"simulating the ADS under ads-npid in the ice-like load for {duration:g} s ...")
     text = motion_log_text(synthetic_log(duration, seed))
@@ -190,32 +193,114 @@ def design(args):
 
 
 def simulate(args):
-    """``aff simulate DESIGN``."""
+    """``aff simulate DESIGN [--backend c [--compare-python]]``."""
     chosen = load_design(args.design)
     if args.plot:
         prepare_output(args.plot, ".png")
+    if args.compare_python and args.backend != "c":
+        raise ConfigError("--compare-python: only with --backend c (it compares the C step "
+                          "with the Python reference)")
     scenario = (load_scenario(args.scenario, chosen.vessel) if args.scenario
                 else Scenario())
+    if args.duration is not None:
+        scenario = replace(scenario, duration=_duration(args.duration))
     if chosen.law != "npid":
         try:
             check_filter_step(chosen, scenario.sample_time)
         except ValueError as error:
             raise ConfigError(f"{chosen.name}: {error}") from None
-    _progress(f"simulating {chosen.name} for {scenario.duration:g} s at "
+    backend = {"backend": args.backend}
+    computer = None
+    if args.backend == "c":
+        computer, backend = _c_computer(chosen, scenario, args.build_dir)
+    _progress(f"simulating {chosen.name} ({args.backend}) for {scenario.duration:g} s at "
               f"{1.0 / scenario.sample_time:g} Hz ...")
     started = time.perf_counter()
-    run = simulate_design(chosen, scenario)
+    run = simulate_design(chosen, scenario, computer=computer)
     wall = time.perf_counter() - started
+    if args.compare_python:
+        _progress(f"simulating {chosen.name} (python reference) ...")
+        reference_started = time.perf_counter()
+        reference = simulate_design(chosen, scenario)
+        backend["python_wall_s"] = time.perf_counter() - reference_started
+        backend.update(compare_runs(run, reference))
     report = {"design": chosen.name, "digest": chosen.digest, "law": chosen.law,
               "scenario": args.scenario or "default (ice-like impacts on a varying mean)",
               "duration": scenario.duration, "seed": scenario.seed, **run_metrics(run),
-              "real_time_factor": scenario.duration / wall}
+              "real_time_factor": scenario.duration / wall, **backend}
     if args.plot:
         with atomic_path(args.plot) as temporary:
             plot_vessel_runs({chosen.name: run}, temporary,
                              f"{chosen.name} on {report['scenario']}")
         report["plot"] = args.plot
     _emit(args, report, format_run_report)
+    return 0
+
+
+def _c_computer(design, scenario, build_dir):
+    """Export and build the design's C step for the scenario's sample time; load it."""
+    if design.law != "npid" and scenario.motion_source != "observer":
+        raise ConfigError(f"{design.name}: --backend c runs the exported DP computer, which "
+                          "measures through the observer; the scenario's motion_source is "
+                          f"{scenario.motion_source!r}")
+    with tempfile.TemporaryDirectory(prefix="aff-sil-") as scratch:
+        directory = Path(build_dir) if build_dir else Path(scratch) / "export"
+        if build_dir:
+            _check_export_folder(directory)
+        _progress(f"exporting and compiling {design.name} (C, h = {scenario.sample_time:g} s) ...")
+        try:
+            report = export_and_build(design, scenario.sample_time, directory)
+            manifest = read_json(directory / "manifest.json")
+            computer = CStepComputer(report["library"], manifest)
+        except (ExportError, BuildError) as error:
+            raise ConfigError(f"{design.name}: {error}") from None
+    return computer, {"backend": "c", "export_s": report["export_s"],
+                      "compile_s": report["compile_s"], "operations": report["operations"]}
+
+
+def _check_export_folder(directory):
+    """Refuse to replace a folder that is not an earlier export."""
+    directory = Path(directory)
+    if directory.exists():
+        if not directory.is_dir():
+            raise ConfigError(f"{directory}: exists and is not a folder")
+        if any(directory.iterdir()) and not (directory / "manifest.json").exists():
+            raise ConfigError(f"{directory}: is a non-empty folder that holds no export "
+                              "(no manifest.json); choose another --out")
+    prepare_folder(directory.parent)
+
+
+def export_command(args):
+    """``aff export DESIGN --out DIR``."""
+    chosen = load_design(args.design)
+    sample_time = _sample_time(args.sample_time)
+    name = args.name
+    if name is not None:
+        try:
+            check_name(name)
+        except ExportError as error:
+            raise ConfigError(str(error)) from None
+    certificate = None
+    if args.certificate:
+        certificate = read_json(args.certificate)
+        valid, reasons, _ = check(certificate, chosen)
+        if not valid or not certificate.get("certified"):
+            raise ConfigError(f"--certificate: {args.certificate} is not a valid certificate "
+                              f"of {chosen.name}: {'; '.join(reasons) or 'not certified'}")
+    if chosen.law != "npid":
+        try:
+            check_filter_step(chosen, sample_time)
+        except ValueError as error:
+            raise ConfigError(f"{chosen.name}: {error}") from None
+    _check_export_folder(args.out)
+    _progress(f"exporting {chosen.name} to {args.out} ...")
+    try:
+        report = export_and_build(chosen, sample_time, Path(args.out), name, certificate,
+                                  build=not args.no_build)
+    except ExportError as error:
+        raise ConfigError(f"{chosen.name}: {error}") from None
+    report["design"] = chosen.name
+    _emit(args, report, format_export_report)
     return 0
 
 
@@ -294,6 +379,13 @@ def bench(args):
         print(f"placement N = 6 over N = 4: {report['placement_6_over_4']:.3g} x per start")
         print(f"observer update: {report['observer_step_us']:.3g} us per step, "
               f"{100.0 * report['observer_share_of_sample']:.2g} % of the sample time")
+        print(f"exported C step (observer + law + filter + allocation): "
+              f"{report['c_loop_us']:.3g} us from a C loop ({report['step_flops']} flops, "
+              f"{report['step_gflops_per_s']:.3g} GFLOP/s), {report['ctypes_us']:.3g} us via "
+              f"ctypes, {report['casadi_python_us']:.3g} us as a CasADi Function from Python "
+              f"({report['casadi_python_over_c_loop']:.3g} x the C loop), "
+              f"{report['numpy_us']:.3g} us in numpy ({report['numpy_over_c_loop']:.3g} x)")
+        print(f"export {report['export_s']:.2g} s, compile {report['compile_s']:.2g} s")
     return 0
 
 
@@ -315,8 +407,21 @@ def demo(args):
                      f"{figures['iss_gain']:.3g}" if figures["certified"]
                      else f"not certified: {figures['reason']}")
             print(f"certificate of ads-aff ({kind.replace('_', ' ')}): {state}")
+        sil = summary["software_in_the_loop"]
+        print(f"C export {sil['name']}: {sil['operations']['floating_point']} flops per step, "
+              f"compiled in {sil['compile_s']:.2g} s; {sil['selftest']}")
+        print(f"software in the loop: C step against the Python run, max_rel_difference "
+              f"{sil['max_rel_difference']:.3g}")
     print(f"results written to {args.out}/", file=sys.stderr if args.json else sys.stdout)
     return 0
+
+
+def _duration(text):
+    """The value of --duration [s], above 0 and at most an hour."""
+    duration = _positive_number(text, "--duration", "s")
+    if duration > 3600.0:
+        raise ConfigError(f"--duration: expected at most 3600 s, got {duration:g}")
+    return duration
 
 
 def _sample_time(text):
@@ -358,6 +463,11 @@ def _vessel_preset(name):
         raise ConfigError(f"--vessel: unknown preset {name!r}; presets: "
                           f"{', '.join(sorted(PRESETS))}")
     return PRESETS[name]()
+
+
+def _add_sample_time_argument(sub, what):
+    sub.add_argument("--sample-time", default=str(Scenario().sample_time), metavar="H",
+                     help=f"{what} [s] (default: %(default)s, 50 Hz as in Section V)")
 
 
 def _add_design_argument(sub):
@@ -420,7 +530,43 @@ def build_parser():
                      help="scenario TOML (duration, seed, setpoints, loads, noise, thrusters)")
     sub.add_argument("--json", action="store_true", help="print the metrics as JSON")
     sub.add_argument("--plot", metavar="FILE", help="write errors and Delta vs d (PNG) to FILE")
+    sub.add_argument("--duration", metavar="SECONDS",
+                     help="simulated time [s], replacing the scenario's (default 200 s)")
+    sub.add_argument("--backend", choices=("python", "c"), default="python",
+                     help="run the Python DP computer (default) or the exported C step, "
+                          "compiled and called through ctypes (software in the loop)")
+    sub.add_argument("--compare-python", action="store_true",
+                     help="with --backend c: run the Python reference too and report "
+                          "max_rel_difference (largest difference over the run / largest "
+                          "magnitude, per signal)")
+    sub.add_argument("--build-dir", metavar="DIR",
+                     help="with --backend c: keep the export and its build in DIR "
+                          "(default: a temporary folder)")
     sub.set_defaults(handler=simulate)
+
+    sub = commands.add_parser(
+        "export", help="generate the DP computer step as C (CasADi) with a wrapper",
+        description="Generate one sample of the design's DP computer (observer, nominal law, "
+                    "rejection filter, thrust allocation, lost-signal handling) as C with "
+                    "CasADi's code generator, plus a wrapper (NAME_init, NAME_update), an "
+                    "example, a self test, a Makefile, CMakeLists.txt, manifest.json and a "
+                    "README, then compile it with -std=c99 -Wall -Wextra -Werror -pedantic "
+                    "and run the self test. Exit 0 done, 1 the compiler or self test "
+                    "failed, 2 bad input.")
+    _add_design_argument(sub)
+    sub.add_argument("--out", metavar="DIR", required=True,
+                     help="folder to write (created; an earlier export there is replaced)")
+    sub.add_argument("--name", metavar="NAME",
+                     help="prefix of every file and C symbol (default: the design's name "
+                          "with - as _)")
+    _add_sample_time_argument(sub, "controller sample time the step is generated for")
+    sub.add_argument("--certificate", metavar="FILE.json",
+                     help="a certificate of this design (aff certify --out); it is re-checked "
+                          "and its figures go into manifest.json")
+    sub.add_argument("--no-build", action="store_true",
+                     help="write the files only; do not compile or run the self test")
+    sub.add_argument("--json", action="store_true", help="print the report as JSON")
+    sub.set_defaults(handler=export_command)
 
     sub = commands.add_parser(
         "certify", help="LMI certificate: decay rate, ISS and L2 gains",
@@ -443,9 +589,7 @@ def build_parser():
                      help="certify the sampled loop the controller runs (discrete-time LMIs at "
                           "the sample time, acceleration one sample late; direct and CLF "
                           "filters); if it fails, report the largest gain scaling that certifies")
-    sub.add_argument("--sample-time", default=str(Scenario().sample_time),
-                     metavar="H", help="controller sample time for --sampled [s] "
-                                       "(default: %(default)s, 50 Hz as in Section V)")
+    _add_sample_time_argument(sub, "controller sample time for --sampled")
     sub.set_defaults(handler=certify_command)
 
     sub = commands.add_parser(
@@ -550,7 +694,7 @@ def main(argv=None):
     except ConfigError as error:
         print(f"aff: error: {error}", file=sys.stderr)
         return 2
-    except SimulationError as error:
+    except (SimulationError, BuildError) as error:
         print(f"aff: failed: {error}", file=sys.stderr)
         return 1
     except OSError as error:

@@ -2,10 +2,11 @@
 
 The sensor check of every preset suite (models -> design), the motivating
 example of Section I-A, the AFF design against the nPID baseline on the
-vessel with thrusters, and the LMI certificates of the AFF design (instant thrust,
-thrust lag, and the sampled loop with the lag)
-(models -> design -> verify). Each stage
-writes its figures and JSON into one folder, and ``summary.json`` collects all.
+vessel with thrusters, the LMI certificates of the AFF design (instant
+thrust, thrust lag, and the sampled loop with the lag), and its export as C:
+generated, compiled, self-tested and run in the loop against the plant, side
+by side with the Python run (models -> design -> verify). Each stage writes
+its figures and JSON into one folder, and ``summary.json`` collects all.
 """
 
 from pathlib import Path
@@ -14,10 +15,11 @@ from design.design_file import load_design
 from models.sensor_suites import load_suite, preset_names
 from verify.certificate import certify
 from verify.figures import plot_scalar_example, plot_suite, plot_vessel_runs
-from verify.files import atomic_path, write_json
+from verify.files import atomic_path, read_json, write_json
 from verify.reports import suite_report
 from verify.scalar_example import run_example, summarize
 from verify.scenario_file import step_and_impulse_scenario
+from verify.sil import CStepComputer, compare_runs, export_and_build
 from verify.vessel_simulation import run_metrics, simulate_design
 
 
@@ -38,7 +40,7 @@ def run_demo(out_dir, progress=print):
     """
     out = Path(out_dir)
     presets = preset_names()
-    progress(f"[1/4] sensor suites: checking the presets {', '.join(presets)}")
+    progress(f"[1/5] sensor suites: checking the presets {', '.join(presets)}")
     sensors = {name: suite_report(load_suite(name)) for name in presets}
     files = []
     for name, report in sensors.items():
@@ -47,7 +49,7 @@ def run_demo(out_dir, progress=print):
         files.append(f"sensors_{name}.png")
     write_json(out / "sensors.json", sensors)
 
-    run = run_example(progress=lambda line: progress(f"[2/4] motivating example: {line}"))
+    run = run_example(progress=lambda line: progress(f"[2/5] motivating example: {line}"))
     example = summarize(run)
     with atomic_path(out / "scalar_example.png") as temporary:
         plot_scalar_example(run, temporary)
@@ -57,7 +59,7 @@ def run_demo(out_dir, progress=print):
     scenario = step_and_impulse_scenario(designs[0].vessel)
     runs = {}
     for design in designs:
-        progress(f"[3/4] vessel: {design.name} on a step and ice impacts, "
+        progress(f"[3/5] vessel: {design.name} on a step and ice impacts, "
                  f"{scenario.duration:g} s at 50 Hz")
         runs[design.name] = simulate_design(design, scenario)
     comparison = {name: run_metrics(run) for name, run in runs.items()}
@@ -66,7 +68,7 @@ def run_demo(out_dir, progress=print):
                          "ice-adapted nPID: step at 20 s and ice impacts")
     write_json(out / "vessel_comparison.json", comparison)
 
-    progress("[4/4] certificate: ads-aff by LMIs, without and with its thruster lag, and "
+    progress("[4/5] certificate: ads-aff by LMIs, without and with its thruster lag, and "
              f"sampled at {scenario.sample_time:g} s with the lag")
     certificates = {"instant_thrust": certify(designs[0]),
                     "with_actuators": certify(designs[0], with_actuators=True),
@@ -77,10 +79,25 @@ def run_demo(out_dir, progress=print):
                         ("certified", "reason", "decay_rate", "iss_gain", "l2_gain", "analytic")}
                  for kind, document in certificates.items()}
 
+    progress("[5/5] C export: ads-aff generated, compiled and self-tested, then run in the "
+             "loop against the plant and compared with the Python run")
+    sampled = certificates["sampled_with_actuators"]
+    export = export_and_build(designs[0], scenario.sample_time, out / "c-export",
+                              certificate=sampled if sampled["certified"] else None)
+    manifest = read_json(out / "c-export" / "manifest.json")
+    c_run = simulate_design(designs[0], scenario,
+                            computer=CStepComputer(export["library"], manifest))
+    software_in_the_loop = {**{key: export[key] for key in
+                               ("name", "export_s", "compile_s", "operations", "selftest")},
+                            **compare_runs(c_run, runs["ads-aff"]),
+                            "metrics": run_metrics(c_run)}
+    write_json(out / "software_in_the_loop.json", software_in_the_loop)
+
     summary = {"sensors": sensors, "scalar_example": example, "vessel_comparison": comparison,
-               "certificate": certified,
+               "certificate": certified, "software_in_the_loop": software_in_the_loop,
                "files": files + ["sensors.json", "scalar_example.json", "scalar_example.png",
                                  "vessel_comparison.json", "vessel_comparison.png",
-                                 "ads-aff-certificate.json"]}
+                                 "ads-aff-certificate.json", "software_in_the_loop.json",
+                                 "c-export"]}
     write_json(out / "summary.json", summary)
     return summary

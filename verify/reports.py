@@ -161,7 +161,28 @@ def format_run_report(report):
         f"  mean |tau|: {surge:.4g} N, {sway:.4g} N, {yaw:.4g} N m",
         f"  RMS of Delta - d: {estimation[0]:.4g} N, {estimation[1]:.4g} N, "
         f"{estimation[2]:.4g} N m",
-        f"  speed: {report['real_time_factor']:.3g} x real time"])
+        f"  speed: {report['real_time_factor']:.3g} x real time"]
+        + ([f"  backend: generated C via ctypes (export {report['export_s']:.2g} s, "
+            f"compile {report['compile_s']:.2g} s)"] if report.get("backend") == "c" else [])
+        + ([f"  C against the Python reference: max_rel_difference "
+            f"{report['max_rel_difference']:.3g}"] if "max_rel_difference" in report else []))
+
+
+def format_export_report(report):
+    """Render an ``aff export`` report for a person."""
+    operations = report["operations"]
+    lines = [f"exported {report['design']} as {report['name']} to {report['directory']} "
+             f"(h = {report['sample_time']:g} s) in {report['export_s']:.2g} s",
+             f"  one step: {operations['floating_point']} floating-point operations "
+             f"({operations['instructions']} instructions)",
+             f"  files: {', '.join(report['files'])}"]
+    if report.get("certificate"):
+        lines.append(f"  certificate: decay rate {report['certificate']['decay_rate']:.4g} 1/s")
+    if "compile_s" in report:
+        lines += [f"  compiled (-std=c99 -Wall -Wextra -Werror -pedantic) in "
+                  f"{report['compile_s']:.2g} s: {report['library']}",
+                  f"  {report['selftest']}"]
+    return "\n".join(lines)
 
 
 def format_comparison(comparison):

@@ -1,12 +1,15 @@
 """Closed-loop simulation of a DP design on the 3-DOF vessel with thrusters.
 
-Per control sample h (50 Hz, as in Section V): the motion source measures the
-plant, the controller commands tau, the allocation turns it into thrust and
-azimuth commands, and over the sample interval the thrusters (first-order
-lag, saturation, slew limits) and the vessel (RK4, ``substeps`` steps) advance
-together, the load d(t) evaluated at every RK4 stage. A vessel given by
-matrices alone has no thrusters; it gets tau as commanded (the paper's
-assumption).
+Per control sample h (50 Hz, as in Section V): the sensors measure the
+plant, the DP computer (``design.dp_computer``: observer, controller and
+allocation) commands thrust and azimuth angles, and over the sample interval
+the thrusters (first-order lag, saturation, slew limits) and the vessel (RK4,
+``substeps`` steps) advance together, the load d(t) evaluated at every RK4
+stage. A vessel given by matrices alone has no thrusters; it gets tau as
+commanded (the paper's assumption). With the observer, the DP computer runs
+``OBSERVER_WARMUP`` seconds on the vessel at rest in its first pose before DP
+is engaged, as it would before a DP operation starts, so that the collective
+bias b_l + g has settled.
 """
 
 import math
@@ -15,11 +18,12 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from design.motion_source import NoisyDelayedTruth, ObserverSource
-from design.vessel_controllers import make_controller
+from design.dp_computer import DpComputer, ObserverFrontEnd, PositionFrontEnd
+from design.motion_source import NoisyDelayedTruth
 from models.config import ConfigError
+from models.dp_sensors import DpSensors
 from models.references import SetpointReference
-from models.thrusters import ThrusterBank, ThrusterDynamics, allocate_pseudo_inverse
+from models.thrusters import ThrusterBank, ThrusterDynamics
 from models.vessel import vessel_dynamics
 from models.vessel_loads import IceLoad
 
@@ -67,16 +71,15 @@ class SimulationError(RuntimeError):
 
 
 class ThrusterActuators:
-    """Allocation (weighted pseudo-inverse) feeding the thruster dynamics."""
+    """The thruster dynamics, driven by the DP computer's thrust and angle commands."""
 
     def __init__(self, thrusters, dynamics):
         self.thrusters = thrusters
         self.bank = ThrusterBank(thrusters, dynamics)
         self._thrust, self._angle = self.bank.thrust.copy(), self.bank.angle.copy()
 
-    def command(self, tau):
-        self._thrust, self._angle = allocate_pseudo_inverse(self.thrusters, tau,
-                                                            self.bank.angle)
+    def command(self, command):
+        self._thrust, self._angle = command.thrust, command.angle
 
     def advance(self, dt):
         self.bank.advance(self._thrust, self._angle, dt)
@@ -91,8 +94,8 @@ class IdealActuators:
     def __init__(self):
         self._tau = np.zeros(3)
 
-    def command(self, tau):
-        self._tau = np.asarray(tau, dtype=float).copy()
+    def command(self, command):
+        self._tau = np.asarray(command.tau, dtype=float).copy()
 
     def advance(self, dt):
         """Nothing lags."""
@@ -122,29 +125,44 @@ def _interval_function(vessel, substeps):
     return ca.Function("vessel_interval", [eta, nu, taus, loads, h], [state[:3], state[3:]])
 
 
-def motion_source(design, scenario):
-    """What the controller measures: the observer on the design's suite, or noisy truth.
+OBSERVER_WARMUP = 30.0
+"""How long [s] the observer runs at rest before DP is engaged."""
 
-    AFF designs get the source the scenario names; the nPID baseline, which
-    uses eta alone, always the noisy truth.
+
+def dp_computer(design, scenario):
+    """The sensors and the Python DP computer a design meets in a scenario.
+
+    AFF designs measure through the observer on their [sensors] suite, or
+    through the idealised source (``motion_source = "truth"``); the nPID
+    baseline, which uses eta alone, always gets the noisy truth.
+
+    Returns
+    -------
+    sensors : models.dp_sensors.DpSensors or design.motion_source.NoisyDelayedTruth
+    computer : design.dp_computer.DpComputer
 
     Raises
     ------
     ConfigError
         If the observer is asked for and the design names no [sensors] suite.
     """
+    h = scenario.sample_time
     if design.law != "npid" and scenario.motion_source == "observer":
         if design.suite is None:
             raise ConfigError(f"{design.name}: the observer needs the design's accelerometer "
                               "suite ([sensors] suite = ...), or use motion_source = \"truth\"")
-        return ObserverSource(design.suite.levers, scenario.sample_time,
-                              scenario.accelerometer_noise, scenario.accelerometer_bias,
-                              scenario.eta_noise, scenario.gyro_noise, seed=scenario.seed + 1)
-    return NoisyDelayedTruth(scenario.eta_noise, scenario.nu_noise, scenario.nu_dot_noise,
-                             seed=scenario.seed + 1)
+        sensors = DpSensors(design.suite.levers, scenario.accelerometer_noise,
+                            scenario.accelerometer_bias, scenario.eta_noise,
+                            scenario.gyro_noise, seed=scenario.seed + 1)
+        return sensors, DpComputer(design, h, ObserverFrontEnd(design.suite.levers, h,
+                                                               design.observer_noise))
+    sensors = NoisyDelayedTruth(scenario.eta_noise, scenario.nu_noise, scenario.nu_dot_noise,
+                                seed=scenario.seed + 1)
+    front_end = PositionFrontEnd() if design.law == "npid" else None
+    return sensors, DpComputer(design, h, front_end)
 
 
-def simulate_design(design, scenario=Scenario(), progress=None):
+def simulate_design(design, scenario=Scenario(), progress=None, computer=None):
     """Run a design's controller in closed loop over a scenario.
 
     Parameters
@@ -153,6 +171,10 @@ def simulate_design(design, scenario=Scenario(), progress=None):
     scenario : Scenario
     progress : callable, optional
         Called with the fraction done, about every 5 % of the run.
+    computer : object, optional
+        A DP computer with the ``step`` and ``delta`` of
+        ``design.dp_computer.DpComputer`` (the generated C step of
+        ``verify.sil``, say); default: the design's Python DP computer.
 
     Returns
     -------
@@ -165,12 +187,16 @@ def simulate_design(design, scenario=Scenario(), progress=None):
     reference = SetpointReference(scenario.setpoints, scenario.reference_bandwidth,
                                   drift_velocity=scenario.drift_velocity)
     eta_d, eta_d_dot, eta_d_ddot = reference.sample(t)
+
+    def reference_at(k):
+        return np.array([eta_d[k], eta_d_dot[k], eta_d_ddot[k]])
+
     stage_times = t[:-1, None] + h * np.arange(2 * m + 1) / (2 * m)
     stage_loads = load(stage_times)                                # (n, 2m+1, 3)
     interval = _interval_function(vessel, m)
     dynamics = vessel_dynamics(vessel)
-    controller = make_controller(design, h)
-    source = motion_source(design, scenario)
+    sensors, python_computer = dp_computer(design, scenario)
+    computer = computer or python_computer
     actuators = (ThrusterActuators(vessel.thrusters, scenario.thrusters) if vessel.thrusters
                  else IdealActuators())
 
@@ -182,14 +208,18 @@ def simulate_design(design, scenario=Scenario(), progress=None):
     delta = np.zeros((samples, 3))
     tau_stages = np.zeros((3, 2 * m + 1))
     report_every = max(1, samples // 20)
+    if isinstance(sensors, DpSensors):
+        at_rest = np.zeros(3)
+        for _ in range(int(round(OBSERVER_WARMUP / h))):
+            computer.step(sensors.measure(eta[0], at_rest, at_rest), reference_at(0), at_rest,
+                          engaged=False)
     for k in range(samples):
         applied[k] = actuators.force()
         nu_dot = np.asarray(dynamics(eta[k], nu[k], applied[k], stage_loads[k, 0])[1]).ravel()
-        estimate = source.estimate(eta[k], nu[k], nu_dot)
-        command[k] = controller.step(t[k], estimate, (eta_d[k], eta_d_dot[k], eta_d_ddot[k]),
-                                     applied[k])
-        delta[k] = controller.delta
-        actuators.command(command[k])
+        measurement = sensors.measure(eta[k], nu[k], nu_dot)
+        order = computer.step(measurement, reference_at(k), applied[k])
+        command[k], delta[k] = order.tau, computer.delta
+        actuators.command(order)
         tau_stages[:, 0] = actuators.force()   # just after the sample instant
         for j in range(1, 2 * m + 1):
             actuators.advance(h / (2 * m))

@@ -1,0 +1,225 @@
+"""The exported C step: strict compilation, no allocation, sanitizers, the loop with the plant."""
+
+import json
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from design.c_export import ExportError, export_design
+from design.design_file import load_design
+from design.dp_step import reference_computer
+from models.dp_sensors import DpMeasurement
+from verify.cli import main
+from verify.sil import (SANITIZERS, CStepComputer, build_export, compare_runs, compiler)
+from verify.vessel_simulation import Scenario, simulate_design
+
+pytestmark = pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None,
+                                reason="no C compiler")
+
+H = 0.02
+
+
+@pytest.fixture(scope="module")
+def exports(tmp_path_factory):
+    """ads-aff and ads-npid exported and built once: name -> (directory, library, manifest)."""
+    built = {}
+    for design_name in ("ads-aff", "ads-npid"):
+        directory = tmp_path_factory.mktemp("export") / design_name
+        manifest = export_design(load_design(design_name), H, directory)
+        library = build_export(directory, programs=("example", "selftest"))
+        built[design_name] = (directory, library, manifest)
+    return built
+
+
+def _symbols(path):
+    listing = subprocess.run(["nm", str(path)], capture_output=True, text=True, check=True)
+    return [line.split() for line in listing.stdout.splitlines()]
+
+
+@pytest.mark.parametrize("design_name", ["ads-aff", "ads-npid"])
+def test_objects_allocate_nothing_and_export_only_prefixed_symbols(exports, design_name):
+    directory, _, manifest = exports[design_name]
+    name = manifest["name"]
+    for source in (f"{name}.o", f"{name}_controller.o"):
+        symbols = _symbols(directory / source)
+        undefined = {entry[-1] for entry in symbols if entry[-2] == "U"}
+        assert not undefined & {"malloc", "calloc", "realloc", "free", "aligned_alloc"}
+        defined = [entry[-1] for entry in symbols if entry[-2] in ("T", "D", "B", "R")]
+        assert defined and all(symbol.startswith(f"{name}_") for symbol in defined)
+
+
+def test_header_and_manifest_agree_on_the_layout(exports):
+    directory, _, manifest = exports["ads-aff"]
+    header = (directory / "ads_aff_controller.h").read_text()
+    state_size = sum(f["size"] for f in manifest["state"])
+    assert f"#define ADS_AFF_STATE_SIZE {state_size}" in header
+    for block in manifest["state"]:
+        macro = re.search(rf"#define ADS_AFF_{block['name'].upper()}_OFFSET (\d+)", header)
+        assert int(macro.group(1)) == block["offset"]
+    assert manifest["design"]["digest"] == load_design("ads-aff").digest
+    assert {f["name"] for f in manifest["inputs"]} >= {"state", "accelerations", "gyro"}
+
+
+def test_example_holds_a_vessel_at_rest_on_its_setpoint(exports):
+    directory, _, manifest = exports["ads-aff"]
+    result = subprocess.run([str(directory / "ads_aff_example")], capture_output=True,
+                            text=True, check=True)
+    tau = [float(v) for v in re.findall(r"(-?[\d.]+(?:e[-+]?\d+)?) N", result.stdout)]
+    assert len(tau) == 3 and max(abs(v) for v in tau) < 1e-6
+    assert "lost" not in result.stdout
+
+
+def test_two_controllers_link_into_one_binary(exports, tmp_path):
+    aff, npid = exports["ads-aff"][0], exports["ads-npid"][0]
+    program = tmp_path / "both.c"
+    program.write_text("""#include <stdio.h>
+#include "ads_aff_controller.h"
+#include "ads_npid_controller.h"
+static ads_aff_controller a;
+static ads_npid_controller b;
+int main(void) {
+  ads_aff_input x = {{0}, {0.1, 0}, 0, {0}, {0}, {0}, 1};
+  ads_npid_input y = {{0}, {0.1, 0}, 0, {0}, {0}, {0}, 1};
+  ads_aff_init(&a);
+  ads_npid_init(&b);
+  if (ads_aff_update(&a, &x) < 0 || ads_npid_update(&b, &y) < 0) return 1;
+  printf("%g %g\\n", a.tau[0], b.tau[0]);
+  return 0;
+}
+""")
+    objects = [str(d / f"{n}{suffix}") for d, n in ((aff, "ads_aff"), (npid, "ads_npid"))
+               for suffix in (".o", "_controller.o")]
+    subprocess.run([compiler(), "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic",
+                    f"-I{aff}", f"-I{npid}", "-o", str(tmp_path / "both"), str(program),
+                    *objects, "-lm"], check=True)
+    surge = [float(v) for v in subprocess.run([str(tmp_path / "both")], capture_output=True,
+                                               text=True, check=True).stdout.split()]
+    assert surge[0] < 0.0 and surge[1] < 0.0      # both push back towards x = 0
+
+
+def test_selftest_is_clean_under_address_and_undefined_behaviour_sanitizers(exports, tmp_path):
+    source = exports["ads-aff"][0]
+    directory = tmp_path / "sanitized"
+    shutil.copytree(source, directory, ignore=shutil.ignore_patterns("*.o", "*.so", "*_*test",
+                                                                     "*_example"))
+    build_export(directory, extra_flags=SANITIZERS, programs=("selftest",))
+    result = subprocess.run([str(directory / "ads_aff_selftest"), "4000"], capture_output=True,
+                            text=True)
+    assert result.returncode == 0, result.stderr
+    assert "runtime error" not in result.stderr and "Sanitizer" not in result.stderr
+    assert "all outputs finite" in result.stdout
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+def test_selftest_is_clean_under_valgrind(exports):
+    directory = exports["ads-npid"][0]
+    result = subprocess.run(["valgrind", "--error-exitcode=3", "--leak-check=full",
+                             str(directory / "ads_npid_selftest"), "1000"],
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "ERROR SUMMARY: 0 errors" in result.stderr
+
+
+@pytest.mark.parametrize("design_name", ["ads-aff", "ads-npid"])
+def test_c_closed_loop_agrees_with_the_python_reference(exports, design_name):
+    """20 s of ice-like loads at 50 Hz: every trajectory within 1e-9 of the Python run.
+
+    The C is compiled with -ffp-contract=off, so each step rounds as numpy
+    does up to the order of summation; the differences stay at 1e-11.
+    """
+    _, library, manifest = exports[design_name]
+    design = load_design(design_name)
+    scenario = Scenario(duration=20.0)
+    c_run = simulate_design(design, scenario, computer=CStepComputer(library, manifest))
+    python_run = simulate_design(design, scenario)
+    comparison = compare_runs(c_run, python_run)
+    assert comparison["max_rel_difference"] < 1e-9, comparison
+    assert np.max(np.abs(c_run.eta[:, :2])) > 1e-3          # the load did move the vessel
+
+
+def test_c_step_replaces_lost_inputs_as_the_python_reference_does(exports):
+    _, library, manifest = exports["ads-aff"]
+    design = load_design("ads-aff")
+    c_step, python = CStepComputer(library, manifest), reference_computer(design, H)
+    count = design.suite.levers.size
+    rng = np.random.default_rng(5)
+    for k in range(200):
+        readings = np.tile([0.0, 0.0, -9.81], count // 3) + rng.normal(0.0, 0.01, count)
+        position, heading, gyro = rng.normal(0.0, 0.01, 2), 0.01, np.array([0.0, 0.0, 0.001])
+        if k % 10 == 3:
+            readings[k % count] = np.nan
+        if k % 10 == 6:
+            position = np.array([np.nan, np.nan])
+        if k % 10 == 8:
+            gyro = np.array([0.0, 0.0, np.inf])
+        measurement = DpMeasurement(readings, position, heading, gyro)
+        feedback = np.array([np.inf, 0.0, 0.0]) if k % 17 == 0 else np.zeros(3)
+        ours = c_step.step(measurement, np.zeros((3, 3)), feedback, engaged=k > 20)
+        theirs = python.step(measurement, np.zeros((3, 3)), feedback, engaged=k > 20)
+        assert ours.status == theirs.status
+        assert np.all(np.isfinite(ours.thrust)) and np.all(np.isfinite(ours.tau))
+        assert_allclose(ours.tau, theirs.tau, atol=1e-9 * (1.0 + np.max(np.abs(theirs.tau))))
+
+
+def test_export_refuses_a_certificate_of_another_design(tmp_path):
+    with pytest.raises(ExportError, match="another design"):
+        export_design(load_design("ads-aff"), H, tmp_path / "x",
+                      certificate={"design_digest": "0" * 64})
+    assert not (tmp_path / "x").exists()
+
+
+def test_manifest_carries_the_figures_of_a_rechecked_certificate(tmp_path, capsys):
+    certificate = tmp_path / "certificate.json"
+    assert main(["certify", "ads-aff", "--out", str(certificate)]) == 0
+    assert main(["export", "ads-aff", "--out", str(tmp_path / "e"), "--no-build",
+                 "--certificate", str(certificate)]) == 0
+    stated = json.loads(certificate.read_text())
+    carried = json.loads((tmp_path / "e" / "manifest.json").read_text())["certificate"]
+    assert carried["certified"] and carried["decay_rate"] == stated["decay_rate"]
+    assert carried["iss_gain"] == stated["iss_gain"]
+    stated["lmis"][0]["P"][0][0] *= -1.0                  # tampered: no longer a certificate
+    certificate.write_text(json.dumps(stated))
+    capsys.readouterr()
+    assert main(["export", "ads-aff", "--out", str(tmp_path / "f"), "--no-build",
+                 "--certificate", str(certificate)]) == 2
+    assert "is not a valid certificate" in capsys.readouterr().err
+
+
+def test_cli_export_rejects_bad_names_foreign_folders_and_designs_without_sensors(tmp_path,
+                                                                                  capsys):
+    assert main(["export", "ads-aff", "--out", str(tmp_path / "e"), "--name", "9lives"]) == 2
+    assert "--name: expected a C identifier" in capsys.readouterr().err
+    occupied = tmp_path / "occupied"
+    occupied.mkdir()
+    (occupied / "notes.txt").write_text("keep me")
+    assert main(["export", "ads-aff", "--out", str(occupied), "--no-build"]) == 2
+    assert "holds no export" in capsys.readouterr().err
+    assert (occupied / "notes.txt").read_text() == "keep me"
+    blind = tmp_path / "blind.toml"
+    text = (Path(__file__).parents[1] / "design" / "designs" / "ads-aff.toml").read_text()
+    blind.write_text(text[:text.index("[sensors]")])
+    assert main(["export", str(blind), "--out", str(tmp_path / "b"), "--no-build"]) == 2
+    assert "needs the design's accelerometer suite" in capsys.readouterr().err
+    assert not (tmp_path / "b").exists()
+
+
+@pytest.mark.slow
+def test_cli_export_builds_with_cmake_and_simulate_compares_backends(tmp_path, capsys):
+    out = tmp_path / "export"
+    assert main(["export", "ads-npid", "--out", str(out), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert "all outputs finite" in report["selftest"]
+    build = tmp_path / "cmake-build"
+    subprocess.run(["cmake", "-S", str(out), "-B", str(build)], check=True,
+                   capture_output=True)
+    subprocess.run(["cmake", "--build", str(build)], check=True, capture_output=True)
+    assert subprocess.run([str(build / "ads_npid_example")], check=True).returncode == 0
+    assert main(["simulate", "ads-npid", "--backend", "c", "--compare-python", "--json",
+                 "--duration", "10"]) == 0
+    document = json.loads(capsys.readouterr().out)
+    assert document["backend"] == "c" and document["max_rel_difference"] < 1e-9

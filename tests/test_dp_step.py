@@ -1,0 +1,184 @@
+"""The DP computer step as CasADi expressions, against its Python reference."""
+
+import math
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy.integrate import quad_vec
+from scipy.linalg import expm
+
+from design.design_file import load_design
+from design.dp_computer import STATUS
+from design.dp_step import (_allocation, _lower_entries, _observer_step, _rotation_integral,
+                            _symmetric, pack_state, reference_computer, state_layout,
+                            step_function)
+from design.motion_source import MotionEstimate
+from models.dp_sensors import DpMeasurement, DpSensors
+from models.thrusters import allocate_pseudo_inverse
+from models.vessel_presets import ads, supply
+
+H = 0.02
+
+
+def _skew(w):
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+@pytest.mark.parametrize("rate", [0.0, 0.05, 5.0, 1.0 / H])
+def test_rotation_integrals_are_the_integrals_of_the_matrix_exponential(rate):
+    """int_0^h s^m/m! e^{-S s} ds by the power series, against quadrature of scipy's expm."""
+    direction = np.array([0.3, -0.5, 0.81])
+    omega = rate * direction / np.linalg.norm(direction)
+    symbol = ca.SX.sym("omega", 3)
+    for order in (-1, 0, 1, 2):
+        series = ca.Function("q", [symbol], [_rotation_integral(symbol, H, order)])
+        got = np.asarray(series(omega))
+        if order < 0:
+            expected = expm(-_skew(omega) * H)
+        else:
+            expected = quad_vec(lambda s: s ** order / math.factorial(order)
+                                * expm(-_skew(omega) * s), 0.0, H, epsabs=1e-22,
+                                epsrel=1e-13)[0]
+        assert_allclose(got, expected, rtol=1e-12, atol=1e-15 * H ** (order + 1))
+
+
+@pytest.mark.parametrize("measured", [(True, True), (False, True), (True, False),
+                                      (False, False)])
+def test_observer_expressions_match_the_observer_with_scipy_expm(measured):
+    """Closed-form discretisation and masked update vs the 18 x 18 expm and row selection."""
+    design = load_design("ads-aff")
+    front = reference_computer(design, H).front_end
+    observer = front.observer
+    rng = np.random.default_rng(4)
+    observer.x = observer.x + rng.normal(0.0, 0.1, 18)
+    spread = rng.normal(0.0, 1.0, (18, 18))
+    observer.p = observer.p + 0.01 * spread @ spread.T
+    x, p = ca.SX.sym("x", 18), ca.SX.sym("P", 171)
+    readings = ca.SX.sym("a", design.suite.levers.size)
+    position, omega = ca.SX.sym("y", 3), ca.SX.sym("w", 3)
+    updated, v_dot, alpha, x_next, p_next = _observer_step(
+        front, x, _symmetric(p), readings, position, omega, ca.SX(float(measured[0])),
+        ca.SX(float(measured[1])))
+    function = ca.Function("f", [x, p, readings, position, omega],
+                           [updated, v_dot, alpha, x_next, _lower_entries(p_next)])
+    reading = rng.normal(0.0, 1.0, design.suite.levers.size)
+    fix, rate = rng.normal(0.0, 0.1, 3), np.array([0.01, -0.02, 0.05])
+    got = [np.asarray(v).ravel() for v in
+           function(observer.x, observer.p[np.triu_indices(18)], reading, fix, rate)]
+    estimate = observer.step(reading, fix, rate, measured=measured)
+    assert_allclose(got[0][3:6], estimate.v, atol=1e-14)
+    assert_allclose(got[1], estimate.v_dot, atol=1e-13)
+    assert_allclose(got[2], estimate.alpha, atol=1e-13)
+    assert_allclose(got[3], observer.x, atol=1e-13)
+    assert_allclose(got[4], observer.p[np.triu_indices(18)], atol=1e-13)
+
+
+@pytest.mark.parametrize("vessel", [ads, supply])
+def test_allocation_expressions_match_the_pseudo_inverse_allocation(vessel):
+    """Unsaturated, partly and fully saturated commands: the same thrusts and angles."""
+    thrusters = vessel().thrusters
+    tau, previous = ca.SX.sym("tau", 3), ca.SX.sym("angle", len(thrusters))
+    function = ca.Function("allocate", [tau, previous],
+                           list(_allocation(thrusters, tau, previous)))
+    scale = max(t.max_thrust for t in thrusters)
+    rng = np.random.default_rng(8)
+    for size in (0.1, 1.0, 3.0, 10.0):
+        for _ in range(25):
+            command = rng.normal(0.0, size, 3) * np.array([scale, scale, 3.0 * scale])
+            angles = rng.uniform(-3.0, 3.0, len(thrusters))
+            thrust, angle = allocate_pseudo_inverse(thrusters, command, angles)
+            got_thrust, got_angle = (np.asarray(v).ravel() for v in function(command, angles))
+            assert_allclose(got_thrust, thrust, atol=1e-12 * scale)
+            assert_allclose(np.angle(np.exp(1j * (got_angle - angle))), 0.0, atol=1e-12)
+
+
+def _designs():
+    aff = load_design("ads-aff")
+    bare = replace(aff, vessel=replace(aff.vessel, thrusters=()))
+    return {"ads-aff": aff, "clf": replace(aff, rejection="clf"),
+            "model": replace(aff, rejection="model"), "prop1": replace(aff, law="prop1"),
+            "no-thrusters": bare, "ads-npid": load_design("ads-npid")}
+
+
+def _sample(design, sensors, rng, k):
+    """A measurement at sample k, with lost and absurd values now and then."""
+    eta = np.array([0.3 * math.sin(0.01 * k), 0.1, 0.2 * math.sin(0.02 * k)])
+    truth = sensors.measure(eta, rng.normal(0.0, 0.05, 3), rng.normal(0.0, 0.05, 3))
+    accelerations, position = truth.accelerations, truth.position
+    heading, gyro = truth.heading, truth.gyro
+    if k % 37 == 5:
+        accelerations = np.where(rng.random(accelerations.size) < 0.3, np.nan, accelerations)
+    if k % 29 == 3:
+        position = np.array([np.inf, 1.0])
+    if k % 31 == 7:
+        heading = 1e9
+    if k % 23 == 11:
+        gyro = np.array([0.0, np.nan, 0.0])
+    if design.law == "npid":
+        return MotionEstimate(np.append(position, heading), None, None)
+    return DpMeasurement(accelerations, position, heading, gyro)
+
+
+def _arguments(state, measurement, reference, feedback, engaged):
+    if isinstance(measurement, MotionEstimate):
+        return [state, np.zeros(0), measurement.eta[:2], measurement.eta[2], np.zeros(3),
+                reference.ravel(), feedback, float(engaged)]
+    return [state, measurement.accelerations, measurement.position, measurement.heading,
+            measurement.gyro, reference.ravel(), feedback, float(engaged)]
+
+
+@pytest.mark.parametrize("variant", list(_designs()))
+def test_step_function_reproduces_the_python_dp_computer(variant):
+    """300 samples (50 before DP is engaged) with lost signals: state, commands and status."""
+    design = _designs()[variant]
+    function = step_function(design, H)
+    computer = reference_computer(design, H)
+    levers = design.suite.levers if design.suite is not None else np.zeros((4, 3))
+    sensors = DpSensors(levers, 0.01, 0.02, (0.002, 0.002, 0.002), 0.001, seed=3)
+    rng = np.random.default_rng(1)
+    layout = state_layout(design)
+    for k in range(300):
+        measurement = _sample(design, sensors, rng, k)
+        reference = rng.normal(0.0, 0.1, (3, 3))
+        feedback = rng.normal(0.0, 20.0, 3) if k % 41 != 7 else np.array([np.nan, 0.0, 0.0])
+        engaged = k >= 50
+        out = [np.asarray(v).ravel() for v in
+               function(*_arguments(pack_state(computer), measurement, reference, feedback,
+                                    engaged))]
+        command = computer.step(measurement, reference, feedback, engaged)
+        state = pack_state(computer)
+        scale = np.ones_like(state)
+        covariance = layout.slice("P") if "P" in layout.offsets else slice(0, 0)
+        scale[covariance] = np.max(np.abs(state[covariance]), initial=1.0)
+        assert_allclose(out[0] / scale, state / scale, rtol=1e-9, atol=1e-9,
+                        err_msg=f"state at sample {k}")
+        assert_allclose(out[1], command.tau, rtol=1e-9, atol=1e-9)
+        assert_allclose(out[2], command.thrust, rtol=1e-9, atol=1e-9)
+        assert_allclose(np.angle(np.exp(1j * (out[3] - command.angle))), 0.0, atol=1e-9)
+        assert int(out[4][0]) == command.status, f"status at sample {k}"
+        assert_allclose(out[5][6:9], computer.delta, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("group, value", [("accelerations", np.nan), ("position", np.inf),
+                                          ("heading", np.nan), ("gyro", -np.inf),
+                                          ("reference", np.nan), ("thrust_feedback", 1e300)])
+def test_each_lost_input_sets_its_own_status_bit_and_the_command_stays_finite(group, value):
+    design = load_design("ads-aff")
+    function = step_function(design, H)
+    computer = reference_computer(design, H)
+    good = {"accelerations": np.tile([0.0, 0.0, -9.81], design.suite.levers.size // 3),
+            "position": np.zeros(2), "heading": np.zeros(1), "gyro": np.zeros(3),
+            "reference": np.zeros(9), "thrust_feedback": np.zeros(3)}
+    state = pack_state(computer)
+    for _ in range(3):                     # engaged, so that the filter has a previous sample
+        state = function(state, *good.values(), 1.0)[0]
+    inputs = dict(good)
+    inputs[group] = np.full_like(good[group], value)
+    out = [np.asarray(v).ravel() for v in function(state, *inputs.values(), 1.0)]
+    bit = STATUS["gyro" if group == "gyro" else group.replace("accelerations",
+                                                              "accelerometers")]
+    assert int(out[4][0]) == bit
+    assert np.all(np.isfinite(np.concatenate(out)))
