@@ -13,7 +13,11 @@ never reaches the arithmetic; per signal group:
 - accelerometers (any entry): the last good reading is used again for the
   observer's prediction, and this sample's acceleration is not given to the
   rejection filter, so Delta keeps its last value;
-- position (x or y): no position update (the observer predicts);
+- position (x or y): no position update (the observer predicts). A fix
+  more than ``POSITION_GATE`` from the estimate (a jump of the position
+  reference) is treated as lost too, unless fixes have jumped for
+  ``REACQUIRE_TIME`` in a row: then the observer takes the fix as a new
+  first fix (its local origin moves there);
 - heading: the last good heading is used;
 - gyro (any entry, or a rate beyond ``GYRO_RANGE`` radians per sample, where
   the step's series for the rotation would lose accuracy): the last good rate
@@ -24,8 +28,17 @@ never reaches the arithmetic; per signal group:
 
 Each group sets its bit of the status (``STATUS``); a status of 0 means
 every input was good. Should the command itself come out non-finite (an
-overflow), the last good command is repeated and the ``output`` bit is set.
-Before the first good position fix the observer's local origin is (0, 0).
+overflow), the last good command is repeated and the ``output`` bit is set;
+a command beyond ``TAU_LIMIT`` is scaled down to it. Should the observer's
+innovation covariance not be positive definite (rounding after extreme
+inputs), its covariance restarts from the initial one and the ``observer``
+bit is set. Before the first good position fix the observer's local origin
+is (0, 0).
+
+Engaging. While DP is not engaged only the front end runs. The controller
+keeps Delta, but not the sample it would pair the next acceleration with;
+the nPID starts afresh at each engagement (its observer at the measured eta,
+velocity, bias and integral at zero).
 """
 
 from dataclasses import dataclass
@@ -39,7 +52,7 @@ from models.accelerometers import GRAVITY
 from models.thrusters import allocate_pseudo_inverse
 
 STATUS = {"accelerometers": 1, "position": 2, "heading": 4, "gyro": 8, "reference": 16,
-          "thrust_feedback": 32, "output": 64}
+          "thrust_feedback": 32, "output": 64, "observer": 128}
 """Status bits of a DP computer step: which inputs were replaced, and why the output was held."""
 
 GYRO_RANGE = 1.0
@@ -49,13 +62,22 @@ REBASE_DISTANCE = 1.0
 """How far [m] the vessel may move from the observer's local origin before it moves too."""
 
 
-RANGES = {"accelerations": 1e3, "position": 1e7, "heading": 1e3, "reference": 1e7,
+RANGES = {"accelerations": 1e3, "position": 1e7, "heading": 1e6, "reference": 1e7,
           "thrust_feedback": 1e12}
 """Largest |value| of a good input, per group [SI units: m/s^2, m, rad, m and /s, N and N m].
 
-Generous bounds (100 g; 10 000 km; 160 turns): they only keep a corrupted
-value from overflowing the arithmetic.
+Generous bounds (100 g; 10 000 km; an unwrapped heading of 160 000 turns):
+they only keep a corrupted value from overflowing the arithmetic.
 """
+
+POSITION_GATE = 10.0
+"""Largest jump [m] of a position fix from the observer's estimate (per body axis)."""
+
+REACQUIRE_TIME = 5.0
+"""How long [s] fixes must jump in a row before the observer restarts its position on them."""
+
+TAU_LIMIT = 1e12
+"""Largest |tau| entry [N, N m] of a command; a larger one is scaled down to it."""
 
 
 def _finite(values):
@@ -107,7 +129,7 @@ class ObserverFrontEnd:
         state = np.zeros(18)
         state[9:12] = (0.0, 0.0, -GRAVITY)
         self.observer = AccelerationObserver(levers, sample_time, noise, state=state)
-        self.origin, self.started = np.zeros(2), False
+        self.origin, self.started, self.jumps = np.zeros(2), False, 0
         self.readings = np.tile((0.0, 0.0, -GRAVITY), len(levers))   # level and at rest
         self.heading, self.gyro = 0.0, np.zeros(3)
         self.previous_nu_dot = np.full(3, np.nan)
@@ -129,20 +151,21 @@ class ObserverFrontEnd:
             self.gyro = np.array(measurement.gyro, dtype=float)
         else:
             status |= STATUS["gyro"]
-        position_good = _good(measurement.position, "position")
-        if not position_good:
-            status |= STATUS["position"]
-        elif not self.started:
-            self.origin, self.started = np.array(measurement.position, dtype=float), True
         c, s = np.cos(self.heading), np.sin(self.heading)
         rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        position_good = self._accept_fix(measurement.position, rotation)
+        if not position_good:
+            status |= STATUS["position"]
         local = (np.append(np.asarray(measurement.position) - self.origin, 0.0) if position_good
                  else np.zeros(3))
         estimate = self.observer.step(self.readings, rotation.T @ local, self.gyro,
                                       measured=(position_good, gyro_good))
+        if self.observer.reset:
+            status |= STATUS["observer"]
         position = (rotation @ estimate.p_v)[:2]
-        if np.linalg.norm(position) > REBASE_DISTANCE:
-            self.observer.x[0:3] -= rotation.T @ np.append(position, 0.0)
+        if np.linalg.norm(position) > REBASE_DISTANCE:      # p_v moved on by Phi_pp = Q
+            shift = rotation.T @ np.append(position, 0.0)
+            self.observer.x[0:3] -= self.observer.transition[0:3, 0:3] @ shift
             self.origin = self.origin + position
             position = np.zeros(2)
         position = self.origin + position
@@ -153,6 +176,24 @@ class ObserverFrontEnd:
                                           estimate.alpha[2]])
                                 if not status & STATUS["accelerometers"] else np.full(3, np.nan))
         return motion, status
+
+    def _accept_fix(self, fix, rotation):
+        """Whether a position fix is used; the first fix and a reacquired one move the origin."""
+        if not _good(fix, "position"):
+            return False
+        fix = np.array(fix, dtype=float)
+        if not self.started:
+            self.origin, self.started = fix, True
+        jump = rotation.T @ np.append(fix - self.origin, 0.0) - self.observer.x[0:3]
+        if np.max(np.abs(jump)) <= POSITION_GATE:
+            self.jumps = 0
+            return True
+        if self.jumps < round(REACQUIRE_TIME / self.observer.h):
+            self.jumps += 1
+            return False
+        self.origin, self.jumps = fix, 0                    # a new first fix
+        self.observer.x[0:3] = 0.0
+        return True
 
 
 class PositionFrontEnd:
@@ -223,6 +264,7 @@ class DpComputer:
                             else (measurement, 0))
         if not engaged:
             self.tau = np.zeros(3)
+            self._disengage()
             return self._allocate(status)
         reference = np.asarray(reference, dtype=float)
         if _good(reference, "reference"):
@@ -234,10 +276,22 @@ class DpComputer:
             feedback, status = self.tau, status | STATUS["thrust_feedback"]
         tau = self.controller.step(0.0, estimate, tuple(self.reference), feedback)
         if _finite(tau):
-            self.tau = np.asarray(tau, dtype=float)
+            largest = np.max(np.abs(tau))
+            self.tau = np.asarray(tau, dtype=float) * (TAU_LIMIT / largest if largest > TAU_LIMIT
+                                                       else 1.0)
         else:
             status |= STATUS["output"]
         return self._allocate(status)
+
+    def _disengage(self):
+        """Forget what pairs with the next sample; the nPID will start afresh."""
+        controller = self.controller
+        if self.design.law == "npid":
+            controller.eta_hat = None
+            controller.nu_hat, controller.b_hat = np.zeros(3), np.zeros(3)
+            controller.integral, controller.delta = np.zeros(3), np.zeros(3)
+        else:
+            controller._previous = None
 
     def _allocate(self, status):
         if not self.thrusters:

@@ -48,7 +48,8 @@ import casadi as ca
 import numpy as np
 
 from design.closed_loop import disturbance_model
-from design.dp_computer import (GYRO_RANGE, RANGES, REBASE_DISTANCE, STATUS, DpComputer,
+from design.dp_computer import (GYRO_RANGE, POSITION_GATE, RANGES, REACQUIRE_TIME,
+                                REBASE_DISTANCE, STATUS, TAU_LIMIT, DpComputer,
                                 ObserverFrontEnd, PositionFrontEnd)
 from design.observer import OUTPUT_MATRIX
 from design.vessel_controllers import _aff_law_function, _npid_function
@@ -129,6 +130,7 @@ def state_layout(design):
               "observer covariance, lower triangle by columns"),
         Field("origin", 2, "m", "local position origin in NED"),
         Field("started", 1, "-", "1 once a position fix set the origin"),
+        Field("jumps", 1, "-", "position fixes rejected in a row as jumps"),
         Field("readings", sensors, "m/s^2", "last good accelerometer readings"),
         Field("heading", 1, "rad", "last good heading"),
         Field("gyro", 3, "rad/s", "last good angular rate"),
@@ -230,15 +232,22 @@ def _rotation_integral(omega, h, order):
 
 
 def _cholesky(matrix):
-    """The lower-triangular F with F F^T = matrix (symmetric positive definite, small)."""
+    """(F, definite): the lower-triangular F with F F^T = matrix (small), and 1 if it exists.
+
+    ``definite`` is 1 when every pivot is positive (NaN is not), as LAPACK's
+    potrf decides; otherwise F holds garbage and must not be used.
+    """
     n = matrix.shape[0]
     factor = [[ca.SX(0)] * n for _ in range(n)]
+    definite = ca.SX(1)
     for j in range(n):
-        factor[j][j] = ca.sqrt(matrix[j, j] - sum(factor[j][k] ** 2 for k in range(j)))
+        pivot = matrix[j, j] - sum(factor[j][k] ** 2 for k in range(j))
+        definite = ca.logic_and(definite, pivot > 0)
+        factor[j][j] = ca.sqrt(_select(pivot > 0, pivot, 1))
         for i in range(j + 1, n):
             factor[i][j] = (matrix[i, j] - sum(factor[i][k] * factor[j][k]
                                                for k in range(j))) / factor[j][j]
-    return factor
+    return factor, definite
 
 
 def _forward_substitution(factor, right):
@@ -285,7 +294,10 @@ def _observer_step(front, x, p, readings, position_body, omega, measured_positio
                    measured_rate):
     """Measurement update, the estimate, and the exact prediction of one sample.
 
-    Returns (x_updated, v_dot, alpha, x_next, P_next), P_next as a full matrix.
+    Returns (x_updated, v_dot, alpha, x_next, P_next, Q, reset): P_next as a
+    full matrix, Q = e^{-S h} (the p_v block of Phi), and reset = 1 when the
+    innovation covariance was not positive definite, so that the update was
+    skipped and P restarted from the initial covariance.
     """
     observer, h = front.observer, front.observer.h
     mask = ca.vertcat(*([measured_position] * 3 + [measured_rate] * 3))
@@ -294,12 +306,17 @@ def _observer_step(front, x, p, readings, position_body, omega, measured_positio
     rows = p[_MEASURED_STATES, :]                                     # C P
     innovation_covariance = (rows[:, _MEASURED_STATES] * (mask @ mask.T)
                              + ca.diag(mask * noise + (1 - mask)))
-    factor = _cholesky(innovation_covariance)                         # S = F F^T
+    factor, definite = _cholesky(innovation_covariance)               # S = F F^T
+    reset = ca.logic_not(definite)
+    factor = [[_select(definite, entry, float(i == j)) for j, entry in enumerate(row)]
+              for i, row in enumerate(factor)]
+    mask = _select(definite, mask, 0)
     scaled = _forward_substitution(factor, rows.T * ca.repmat(mask.T, 18, 1))   # U = P C^T F^-T
     measurement = ca.vertcat(position_body, omega)
     innovation = mask * (measurement - output @ x)
     x = x + scaled @ _forward_substitution(factor, innovation.T).T   # K = U F^-1
-    p = _symmetric(_lower_entries(p - scaled @ scaled.T))            # P - K S K^T = P - K C P
+    p = _symmetric(_select(definite, _lower_entries(p - scaled @ scaled.T),   # P - K C P
+                           _lower_entries(ca.DM(observer.initial_covariance))))
 
     u = ca.DM(observer._estimation) @ readings
     v, b_l, g, b_omega = x[3:6], x[6:9], x[9:12], x[15:18]
@@ -335,7 +352,7 @@ def _observer_step(front, x, p, readings, position_body, omega, measured_positio
               + input_gain @ ca.DM(observer._input_covariance) @ input_gain.T
               + observer.noise.gyro ** 2 * (gyro_gain @ gyro_gain.T)
               + ca.diag(ca.DM(observer._bias_walk)))
-    return x, v_dot, alpha, x_next, p_next
+    return x, v_dot, alpha, x_next, p_next, rotation, reset
 
 
 def _allocation(thrusters, tau, previous_angle):
@@ -401,7 +418,7 @@ def _rotation(heading):
     return ca.SX(rotation_yaw(heading))
 
 
-def _aff_front_end(computer, state, layout, accelerations, position, heading, gyro):
+def _aff_front_end(computer, state, accelerations, position, heading, gyro):
     """The observer front end: (state updates, eta, nu, nu_dot, nu_dot valid, status)."""
     front, new, status = computer.front_end, {}, ca.SX(0)
     h = front.observer.h
@@ -412,22 +429,18 @@ def _aff_front_end(computer, state, layout, accelerations, position, heading, gy
     gyro_good = ca.logic_and(_all_finite(gyro),
                              ca.norm_2(_select(_all_finite(gyro), gyro, 0)) * h <= GYRO_RANGE)
     new["gyro"] = _select(gyro_good, gyro, state["gyro"])
-    position_good = _good(position, "position")
-    status += STATUS["accelerometers"] * (1 - readings_good) + STATUS["heading"] * (
-        1 - heading_good) + STATUS["gyro"] * (1 - gyro_good) + STATUS["position"] * (
-        1 - position_good)
-    first_fix = ca.logic_and(position_good, ca.logic_not(state["started"]))
-    origin = _select(first_fix, _select(position_good, position, 0), state["origin"])
-    new["started"] = ca.logic_or(state["started"], position_good)
     rotation = _rotation(new["heading"])
-    local = ca.vertcat(_select(position_good, position, 0) - origin, 0)
-    local = _select(position_good, local, 0)
-    x_updated, v_dot, alpha, x_next, p_next = _observer_step(
-        front, state["x"], _symmetric(state["P"]), new["readings"], rotation.T @ local,
+    position_good, origin, x = _accept_fix(front, state, position, rotation, new)
+    x_updated, v_dot, alpha, x_next, p_next, turn, reset = _observer_step(
+        front, x, _symmetric(state["P"]), new["readings"],
+        rotation.T @ ca.vertcat(_select(position_good, position - origin, 0), 0),
         new["gyro"], position_good, gyro_good)
+    status += (STATUS["accelerometers"] * (1 - readings_good) + STATUS["heading"] * (
+        1 - heading_good) + STATUS["gyro"] * (1 - gyro_good) + STATUS["position"] * (
+        1 - position_good) + STATUS["observer"] * reset)
     planar = (rotation @ x_updated[0:3])[0:2]
-    rebase = ca.norm_2(planar) > REBASE_DISTANCE
-    x_next[0:3] = x_next[0:3] - _select(rebase, rotation.T @ ca.vertcat(planar, 0), 0)
+    rebase = ca.norm_2(planar) > REBASE_DISTANCE                    # p_v moved on by Q
+    x_next[0:3] = x_next[0:3] - _select(rebase, turn @ rotation.T @ ca.vertcat(planar, 0), 0)
     new["origin"] = _select(rebase, origin + planar, origin)
     here = new["origin"] + _select(rebase, 0, planar)
     new["x"], new["P"] = x_next, _lower_entries(p_next)
@@ -436,6 +449,27 @@ def _aff_front_end(computer, state, layout, accelerations, position, heading, gy
     new["nu_dot"] = _select(readings_good, ca.vertcat(v_dot[0:2], alpha[2]), 0)
     new["nu_dot_valid"] = readings_good
     return new, eta, nu, state["nu_dot"], state["nu_dot_valid"], status
+
+
+def _accept_fix(front, state, position, rotation, new):
+    """ObserverFrontEnd._accept_fix: (fix used, origin, observer state before the update)."""
+    in_range = _good(position, "position")
+    fix = _select(in_range, position, 0)
+    origin = _select(ca.logic_and(in_range, ca.logic_not(state["started"])), fix,
+                     state["origin"])
+    new["started"] = ca.logic_or(state["started"], in_range)
+    jump = rotation.T @ ca.vertcat(fix - origin, 0) - state["x"][0:3]
+    close = ca.mmax(ca.fabs(jump)) <= POSITION_GATE
+    patience = round(REACQUIRE_TIME / front.observer.h)
+    reacquire = ca.logic_and(in_range, ca.logic_and(ca.logic_not(close),
+                                                    state["jumps"] >= patience))
+    rejected = ca.logic_and(in_range, ca.logic_and(ca.logic_not(close),
+                                                   ca.logic_not(reacquire)))
+    new["jumps"] = _select(rejected, state["jumps"] + 1,
+                           _select(in_range, 0, state["jumps"]))
+    origin = _select(reacquire, fix, origin)
+    x = ca.vertcat(_select(reacquire, 0, state["x"][0:3]), state["x"][3:])
+    return ca.logic_and(in_range, ca.logic_not(rejected)), origin, x
 
 
 def _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid, reference, feedback,
@@ -462,10 +496,9 @@ def _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid, reference, f
         delta = _select(update, delta + dt * mu * drive, delta)
         new["delta"] = delta
     gamma, rho, z2 = law(eta, nu, reference[0:3], reference[3:6], reference[6:9])
-    new["rho"] = _select(engaged, rho, state["rho"])
-    new["z2"] = _select(engaged, z2, state["z2"])
-    new["thrust_previous"] = _select(engaged, feedback, state["thrust_previous"])
-    new["has_previous"] = ca.logic_or(state["has_previous"], engaged)
+    new["rho"], new["z2"] = _select(engaged, rho, 0), _select(engaged, z2, 0)
+    new["thrust_previous"] = _select(engaged, feedback, 0)
+    new["has_previous"] = engaged               # a pause forgets the sample to pair with
     return new, gamma - delta, delta
 
 
@@ -484,8 +517,8 @@ def _npid_controller(computer, state, position, heading, reference, feedback, en
         state["integral"])
     for name, value in (("eta_hat", eta_hat_next), ("nu_hat", nu_hat_next),
                         ("b_hat", b_hat_next), ("integral", integral_next)):
-        new[name] = _select(engaged, value, state[name])
-    new["started"] = ca.logic_or(state["started"], engaged)
+        new[name] = _select(engaged, value, 0)          # afresh at the next engagement
+    new["started"] = engaged
     delta = _rotation(new["eta_hat"][2]).T @ new["b_hat"]
     estimate = ca.vertcat(new["eta_hat"], new["nu_hat"], delta)
     return new, tau, status, estimate
@@ -532,7 +565,7 @@ def step_function(design, sample_time, name="dp_step"):
             engaged)
     else:
         new, eta, nu, nu_dot, nu_dot_valid, status = _aff_front_end(
-            computer, state, layout, symbols["accelerations"], symbols["position"],
+            computer, state, symbols["accelerations"], symbols["position"],
             symbols["heading"], symbols["gyro"])
         control, tau, delta = _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid,
                                               reference, feedback, engaged)
@@ -540,6 +573,8 @@ def step_function(design, sample_time, name="dp_step"):
         estimate = ca.vertcat(eta, nu, delta)
     tau_good = _all_finite(tau)
     status += guards + engaged * STATUS["output"] * (1 - tau_good)
+    largest = ca.mmax(ca.fabs(_select(tau_good, tau, 0)))
+    tau = tau * _select(largest > TAU_LIMIT, TAU_LIMIT / _select(largest > 0, largest, 1), 1)
     tau = _select(engaged, _select(tau_good, tau, state["tau"]), 0)
     new["reference"] = _select(engaged, reference, state["reference"])
     new["tau"] = tau
@@ -591,9 +626,9 @@ def pack_state(computer):
         previous = controller._previous
         values.update(
             x=front.observer.x, P=front.observer.p[np.triu_indices(18)], origin=front.origin,
-            started=[float(front.started)], readings=front.readings, heading=[front.heading],
-            gyro=front.gyro, nu_dot=front.previous_nu_dot if valid else np.zeros(3),
-            nu_dot_valid=[float(valid)],
+            started=[float(front.started)], jumps=[float(front.jumps)],
+            readings=front.readings, heading=[front.heading], gyro=front.gyro,
+            nu_dot=front.previous_nu_dot if valid else np.zeros(3), nu_dot_valid=[float(valid)],
             rho=previous[0] if previous else np.zeros(3),
             z2=previous[1] if previous else np.zeros(3),
             thrust_previous=previous[2] if previous else np.zeros(3),

@@ -135,8 +135,11 @@ class AccelerationObserver:
         if state is None:
             self.x[_block("g")] = (0.0, 0.0, -GRAVITY)
         spread = np.repeat([1.0, 1.0, 0.5, 0.5, 0.1, 0.05], 3)
-        self.p = (np.diag(spread ** 2) if covariance is None
-                  else np.asarray(covariance, dtype=float).copy())
+        self.initial_covariance = (np.diag(spread ** 2) if covariance is None
+                                   else np.asarray(covariance, dtype=float).copy())
+        self.p = self.initial_covariance.copy()
+        self.transition = np.eye(18)       # Phi of the last prediction
+        self.reset = False                 # whether the last update reset the covariance
         self._bias_walk = np.zeros(18)
         self._bias_walk[_block("b_l")] = self._bias_walk[_block("b_omega")] = \
             noise.bias_walk ** 2 * self.h
@@ -182,12 +185,14 @@ class AccelerationObserver:
         """
         omega = np.asarray(omega, dtype=float)
         rows = np.repeat(np.asarray(measured, dtype=bool), 3)
+        self.reset = False
         if rows.any():
             self._update(np.concatenate([position_body, omega])[rows], rows)
         u = self._estimation @ np.asarray(a_mc, dtype=float)
         estimate = self._estimate(u, omega)
         phi, gamma = self.discretise(omega, self._gyro_input())
         gamma, gyro_gamma = gamma[:, :6], gamma[:, 6:]
+        self.transition = phi
         self.x = phi @ self.x + gamma @ u
         self.p = (phi @ self.p @ phi.T + gamma @ self._input_covariance @ gamma.T
                   + self.noise.gyro ** 2 * gyro_gamma @ gyro_gamma.T
@@ -200,12 +205,22 @@ class AccelerationObserver:
         P+ = P - K C P with K = P C^T (C P C^T + R)^-1, kept exactly symmetric
         by mirroring its lower triangle (C P is just rows of P, so this costs
         a sixth of the Joseph form; the exported C step computes the same).
+
+        Should C P C^T + R not be positive definite (rounding after extreme
+        inputs), the update is skipped and P restarts from the initial
+        covariance; ``reset`` tells.
         """
         output = OUTPUT_MATRIX[rows]
         noise = self._r[np.ix_(rows, rows)]
         innovation = measurement - output @ self.x
         measured = output @ self.p
-        gain = np.linalg.solve(measured @ output.T + noise, measured).T
+        innovation_covariance = measured @ output.T + noise
+        try:
+            np.linalg.cholesky(innovation_covariance)
+        except np.linalg.LinAlgError:
+            self.p, self.reset = self.initial_covariance.copy(), True
+            return
+        gain = np.linalg.solve(innovation_covariance, measured).T
         self.x = self.x + gain @ innovation
         updated = self.p - gain @ measured
         self.p = np.tril(updated) + np.tril(updated, -1).T

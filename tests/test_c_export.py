@@ -116,10 +116,11 @@ def test_selftest_is_clean_under_address_and_undefined_behaviour_sanitizers(expo
 
 
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
-def test_selftest_is_clean_under_valgrind(exports):
-    directory = exports["ads-npid"][0]
+@pytest.mark.parametrize("design_name", ["ads-aff", "ads-npid"])
+def test_selftest_is_clean_under_valgrind(exports, design_name):
+    directory, _, manifest = exports[design_name]
     result = subprocess.run(["valgrind", "--error-exitcode=3", "--leak-check=full",
-                             str(directory / "ads_npid_selftest"), "1000"],
+                             str(directory / f"{manifest['name']}_selftest"), "1500"],
                             capture_output=True, text=True)
     assert result.returncode == 0, result.stderr[-2000:]
     assert "ERROR SUMMARY: 0 errors" in result.stderr
@@ -198,7 +199,7 @@ def test_cli_export_rejects_bad_names_foreign_folders_and_designs_without_sensor
     occupied.mkdir()
     (occupied / "notes.txt").write_text("keep me")
     assert main(["export", "ads-aff", "--out", str(occupied), "--no-build"]) == 2
-    assert "holds no export" in capsys.readouterr().err
+    assert "holds no aff export" in capsys.readouterr().err
     assert (occupied / "notes.txt").read_text() == "keep me"
     blind = tmp_path / "blind.toml"
     text = (Path(__file__).parents[1] / "design" / "designs" / "ads-aff.toml").read_text()

@@ -296,6 +296,16 @@ def test_bench_reports_ratios():
     assert placement["6"]["criterion_value"] < placement["4"]["criterion_value"]
     assert np.isclose(report["observer_share_of_sample"],
                       1e-6 * report["observer_step_us"] / 0.02)
+    step = {key: report[key] for key in ("c_loop_us", "ctypes_us", "casadi_python_us",
+                                         "numpy_us")}
+    assert all(value > 0.0 for value in step.values())
+    # the C loop is the floor: ctypes adds Python's call overhead to the same code
+    assert step["ctypes_us"] > step["c_loop_us"]
+    assert np.isclose(report["casadi_python_over_c_loop"],
+                      step["casadi_python_us"] / step["c_loop_us"])
+    assert np.isclose(report["step_gflops_per_s"],
+                      report["step_flops"] / report["c_loop_us"] / 1e3)
+    assert report["step_flops"] > 1000 and report["compile_s"] > 0.0
 
 
 def test_certify_writes_a_certificate_that_rechecks_and_detects_tampering(tmp_path):

@@ -11,7 +11,7 @@ from scipy.integrate import quad_vec
 from scipy.linalg import expm
 
 from design.design_file import load_design
-from design.dp_computer import STATUS
+from design.dp_computer import REACQUIRE_TIME, STATUS
 from design.dp_step import (_allocation, _lower_entries, _observer_step, _rotation_integral,
                             _symmetric, pack_state, reference_computer, state_layout,
                             step_function)
@@ -59,11 +59,11 @@ def test_observer_expressions_match_the_observer_with_scipy_expm(measured):
     x, p = ca.SX.sym("x", 18), ca.SX.sym("P", 171)
     readings = ca.SX.sym("a", design.suite.levers.size)
     position, omega = ca.SX.sym("y", 3), ca.SX.sym("w", 3)
-    updated, v_dot, alpha, x_next, p_next = _observer_step(
+    updated, v_dot, alpha, x_next, p_next, _, reset = _observer_step(
         front, x, _symmetric(p), readings, position, omega, ca.SX(float(measured[0])),
         ca.SX(float(measured[1])))
     function = ca.Function("f", [x, p, readings, position, omega],
-                           [updated, v_dot, alpha, x_next, _lower_entries(p_next)])
+                           [updated, v_dot, alpha, x_next, _lower_entries(p_next), reset])
     reading = rng.normal(0.0, 1.0, design.suite.levers.size)
     fix, rate = rng.normal(0.0, 0.1, 3), np.array([0.01, -0.02, 0.05])
     got = [np.asarray(v).ravel() for v in
@@ -74,6 +74,17 @@ def test_observer_expressions_match_the_observer_with_scipy_expm(measured):
     assert_allclose(got[2], estimate.alpha, atol=1e-13)
     assert_allclose(got[3], observer.x, atol=1e-13)
     assert_allclose(got[4], observer.p[np.triu_indices(18)], atol=1e-13)
+    assert got[5][0] == 0.0 and not observer.reset
+    if any(measured):                  # an indefinite P: the update is skipped, P restarts
+        broken = -np.eye(18)
+        got = [np.asarray(v).ravel() for v in
+               function(observer.x, broken[np.triu_indices(18)], reading, fix, rate)]
+        observer.p = broken
+        x_before = observer.x.copy()
+        estimate = observer.step(reading, fix, rate, measured=measured)
+        assert observer.reset and got[5][0] == 1.0
+        assert_allclose(got[0][3:6], x_before[3:6], atol=0.0)
+        assert_allclose(got[4], observer.p[np.triu_indices(18)], rtol=1e-13, atol=1e-16)
 
 
 @pytest.mark.parametrize("vessel", [ads, supply])
@@ -103,20 +114,33 @@ def _designs():
             "no-thrusters": bare, "ads-npid": load_design("ads-npid")}
 
 
+SAMPLES = 600
+
+
 def _sample(design, sensors, rng, k):
-    """A measurement at sample k, with lost and absurd values now and then."""
-    eta = np.array([0.3 * math.sin(0.01 * k), 0.1, 0.2 * math.sin(0.02 * k)])
+    """A measurement at sample k, with lost, absurd and jumping values now and then.
+
+    The vessel sweeps 12 m and turns (so the observer's origin moves); the
+    first position fix comes late; fixes jump 40 m for 5.5 s (the observer
+    rejects them, then takes them as a new first fix).
+    """
+    eta = np.array([6.0 * math.sin(0.005 * k), 2.0 * math.sin(0.003 * k),
+                    0.5 * math.sin(0.002 * k)])
     truth = sensors.measure(eta, rng.normal(0.0, 0.05, 3), rng.normal(0.0, 0.05, 3))
     accelerations, position = truth.accelerations, truth.position
     heading, gyro = truth.heading, truth.gyro
     if k % 37 == 5:
         accelerations = np.where(rng.random(accelerations.size) < 0.3, np.nan, accelerations)
-    if k % 29 == 3:
+    if k % 29 == 3 or k < 20:
         position = np.array([np.inf, 1.0])
+    if 300 <= k < 300 + 280:
+        position = position + 40.0
     if k % 31 == 7:
         heading = 1e9
     if k % 23 == 11:
         gyro = np.array([0.0, np.nan, 0.0])
+    if k % 43 == 13:
+        gyro = np.array([0.0, 0.0, 60.0])            # finite, beyond the gyro's range
     if design.law == "npid":
         return MotionEstimate(np.append(position, heading), None, None)
     return DpMeasurement(accelerations, position, heading, gyro)
@@ -132,7 +156,7 @@ def _arguments(state, measurement, reference, feedback, engaged):
 
 @pytest.mark.parametrize("variant", list(_designs()))
 def test_step_function_reproduces_the_python_dp_computer(variant):
-    """300 samples (50 before DP is engaged) with lost signals: state, commands and status."""
+    """600 samples with lost signals, DP engaged at 50 and paused at 200-260: all outputs."""
     design = _designs()[variant]
     function = step_function(design, H)
     computer = reference_computer(design, H)
@@ -140,11 +164,12 @@ def test_step_function_reproduces_the_python_dp_computer(variant):
     sensors = DpSensors(levers, 0.01, 0.02, (0.002, 0.002, 0.002), 0.001, seed=3)
     rng = np.random.default_rng(1)
     layout = state_layout(design)
-    for k in range(300):
+    statuses, origins, jumps = set(), set(), []
+    for k in range(SAMPLES):
         measurement = _sample(design, sensors, rng, k)
         reference = rng.normal(0.0, 0.1, (3, 3))
         feedback = rng.normal(0.0, 20.0, 3) if k % 41 != 7 else np.array([np.nan, 0.0, 0.0])
-        engaged = k >= 50
+        engaged = k >= 50 and not 200 <= k < 260
         out = [np.asarray(v).ravel() for v in
                function(*_arguments(pack_state(computer), measurement, reference, feedback,
                                     engaged))]
@@ -160,6 +185,14 @@ def test_step_function_reproduces_the_python_dp_computer(variant):
         assert_allclose(np.angle(np.exp(1j * (out[3] - command.angle))), 0.0, atol=1e-9)
         assert int(out[4][0]) == command.status, f"status at sample {k}"
         assert_allclose(out[5][6:9], computer.delta, rtol=1e-9, atol=1e-9)
+        statuses.add(command.status)
+        if "origin" in layout.offsets:
+            origins.add(tuple(np.round(state[layout.slice("origin")], 6)))
+            jumps.append(computer.front_end.jumps)
+    assert len(statuses) >= 5              # the lost-signal branches were taken
+    if "origin" in layout.offsets:
+        assert len(origins) > 10             # the local origin moved with the vessel
+        assert max(jumps) == round(REACQUIRE_TIME / H) and jumps[570] == 0   # reacquired
 
 
 @pytest.mark.parametrize("group, value", [("accelerations", np.nan), ("position", np.inf),

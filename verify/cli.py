@@ -14,7 +14,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from design.c_export import ExportError, check_name
+from design.c_export import ExportError
 from design.design_file import design_names, load_design
 from design.placement import PlacementError, optimise_placement
 from design.placement_file import load_placement
@@ -200,6 +200,8 @@ def simulate(args):
     if args.compare_python and args.backend != "c":
         raise ConfigError("--compare-python: only with --backend c (it compares the C step "
                           "with the Python reference)")
+    if args.build_dir and args.backend != "c":
+        raise ConfigError("--build-dir: only with --backend c (it keeps the C export)")
     scenario = (load_scenario(args.scenario, chosen.vessel) if args.scenario
                 else Scenario())
     if args.duration is not None:
@@ -245,41 +247,20 @@ def _c_computer(design, scenario, build_dir):
                           f"{scenario.motion_source!r}")
     with tempfile.TemporaryDirectory(prefix="aff-sil-") as scratch:
         directory = Path(build_dir) if build_dir else Path(scratch) / "export"
-        if build_dir:
-            _check_export_folder(directory)
         _progress(f"exporting and compiling {design.name} (C, h = {scenario.sample_time:g} s) ...")
         try:
             report = export_and_build(design, scenario.sample_time, directory)
-            manifest = read_json(directory / "manifest.json")
-            computer = CStepComputer(report["library"], manifest)
-        except (ExportError, BuildError) as error:
-            raise ConfigError(f"{design.name}: {error}") from None
+        except ExportError as error:
+            raise ConfigError(str(error)) from None
+        computer = CStepComputer(report["library"], read_json(directory / "manifest.json"))
     return computer, {"backend": "c", "export_s": report["export_s"],
                       "compile_s": report["compile_s"], "operations": report["operations"]}
-
-
-def _check_export_folder(directory):
-    """Refuse to replace a folder that is not an earlier export."""
-    directory = Path(directory)
-    if directory.exists():
-        if not directory.is_dir():
-            raise ConfigError(f"{directory}: exists and is not a folder")
-        if any(directory.iterdir()) and not (directory / "manifest.json").exists():
-            raise ConfigError(f"{directory}: is a non-empty folder that holds no export "
-                              "(no manifest.json); choose another --out")
-    prepare_folder(directory.parent)
 
 
 def export_command(args):
     """``aff export DESIGN --out DIR``."""
     chosen = load_design(args.design)
     sample_time = _sample_time(args.sample_time)
-    name = args.name
-    if name is not None:
-        try:
-            check_name(name)
-        except ExportError as error:
-            raise ConfigError(str(error)) from None
     certificate = None
     if args.certificate:
         certificate = read_json(args.certificate)
@@ -292,13 +273,12 @@ def export_command(args):
             check_filter_step(chosen, sample_time)
         except ValueError as error:
             raise ConfigError(f"{chosen.name}: {error}") from None
-    _check_export_folder(args.out)
     _progress(f"exporting {chosen.name} to {args.out} ...")
     try:
-        report = export_and_build(chosen, sample_time, Path(args.out), name, certificate,
+        report = export_and_build(chosen, sample_time, Path(args.out), args.name, certificate,
                                   build=not args.no_build)
     except ExportError as error:
-        raise ConfigError(f"{chosen.name}: {error}") from None
+        raise ConfigError(str(error)) from None
     report["design"] = chosen.name
     _emit(args, report, format_export_report)
     return 0

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from design.c_export import (FLOATING_POINT, GENERATED_EXCEPTION, OPTIMISE, WARNINGS,
-                             export_design)
+                             check_target, export_design, move_into_place, staging_folder,
+                             validate_export)
 from design.dp_computer import ThrusterCommand
 
 SANITIZERS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g", "-O1",
@@ -192,6 +193,9 @@ def compare_runs(run, reference):
 def export_and_build(design, sample_time, directory, name=None, certificate=None, build=True):
     """Export a design, compile it and run its self test; report what was made and how fast.
 
+    Everything happens in a staging folder beside ``directory``, which is
+    moved into place only when the export compiled and passed its self test.
+
     Returns
     -------
     dict
@@ -203,25 +207,32 @@ def export_and_build(design, sample_time, directory, name=None, certificate=None
     ------
     design.c_export.ExportError, BuildError
     """
-    started = time.perf_counter()
-    manifest = export_design(design, sample_time, directory, name, certificate)
-    report = {"directory": str(directory), "name": manifest["name"],
-              "export_s": time.perf_counter() - started,
-              "operations": manifest["operations"], "sample_time": manifest["sample_time"],
-              "certificate": manifest["certificate"]}
-    if build:
+    validate_export(design, sample_time, name, certificate)
+    check_target(directory)
+    staging = staging_folder(directory)
+    try:
         started = time.perf_counter()
-        library = build_export(directory, programs=("example", "selftest"))
-        report["compile_s"] = time.perf_counter() - started
-        report["library"] = str(library)
-        result = subprocess.run([str(Path(directory) / f"{manifest['name']}_selftest")],
-                                capture_output=True, text=True)
-        if result.returncode != 0:
-            raise BuildError(f"the self test failed: {result.stderr.strip()}")
-        report["selftest"] = result.stdout.strip()
-    report["files"] = sorted(p.name for p in Path(directory).iterdir()
-                             if p.suffix not in (".o", ".so") and p.is_file()
-                             and not p.name.endswith(("_example", "_selftest")))
+        manifest = export_design(design, sample_time, staging / "export", name, certificate)
+        report = {"directory": str(directory), "name": manifest["name"],
+                  "export_s": time.perf_counter() - started,
+                  "operations": manifest["operations"], "sample_time": manifest["sample_time"],
+                  "certificate": manifest["certificate"]}
+        if build:
+            started = time.perf_counter()
+            library = build_export(staging / "export", programs=("example", "selftest"))
+            report["compile_s"] = time.perf_counter() - started
+            result = subprocess.run([str(staging / "export" / f"{manifest['name']}_selftest")],
+                                    capture_output=True, text=True)
+            if result.returncode != 0:
+                raise BuildError(f"the self test failed: {result.stderr.strip()}")
+            report["selftest"] = result.stdout.strip()
+            report["library"] = str(Path(directory) / library.name)
+        report["files"] = sorted(p.name for p in (staging / "export").iterdir()
+                                 if p.is_file() and p.suffix not in (".o", ".so")
+                                 and not p.name.endswith(("_example", "_selftest")))
+        move_into_place(staging / "export", directory)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
     return report
 
 
@@ -259,7 +270,7 @@ int main(void) {{
 """
 
 
-def time_c_loop(directory, inputs, steps=20000):
+def time_c_loop(directory, inputs, steps=50000):
     """Microseconds per step of the built export called from a C loop (same flags, -O2)."""
     directory = Path(directory)
     name = json.loads((directory / "manifest.json").read_text())["name"]
