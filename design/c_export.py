@@ -30,7 +30,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from design.dp_computer import (GYRO_RANGE, POSITION_GATE, RANGES, REACQUIRE_TIME, STATUS,
+from design.dp_computer import (GYRO_RANGE, POSITION_GATE, RANGES, REACQUIRE_FIXES, STATUS,
                                 TAU_LIMIT)
 from design.dp_step import (input_layout, output_layout, pack_state, reference_computer,
                             state_layout, step_function)
@@ -171,7 +171,7 @@ def _limits():
     """The input ranges and limits of ``design.dp_computer``, by macro suffix."""
     limits = {f"range_{group}": value for group, value in RANGES.items()}
     limits.update(gyro_range=GYRO_RANGE, position_gate=POSITION_GATE,
-                  reacquire_time=REACQUIRE_TIME, tau_limit=TAU_LIMIT)
+                  reacquire_fixes=REACQUIRE_FIXES, tau_limit=TAU_LIMIT)
     return limits
 
 
@@ -453,7 +453,7 @@ the Python reference's.
 
 A NaN, infinite or out-of-range input never reaches the arithmetic (the
 ranges, per group, are the `{upper}_RANGE_*` macros of `{name}_controller.h`,
-with the gyro range, the position gate, the reacquire time and the command
+with the gyro range, the position gate, the reacquire count and the command
 limit). The step replaces it and sets its bit of `status` (0: every input
 was good):
 
@@ -474,8 +474,8 @@ _STATUS_TEXT = (
     "an accelerometer reading is lost: the last good readings are reused, and the "
     "rejection filter does not advance with this sample (Delta holds)",
     "the position fix is lost, or jumped more than the gate from the estimate: the "
-    "observer predicts without it (after fixes have jumped for the reacquire time in a "
-    "row, the next one restarts the observer's position)",
+    "observer predicts without it (after the reacquire count of jumping fixes in a row, "
+    "the next one restarts the observer's position)",
     "the heading is lost: the last good heading is used",
     "the rate is lost, or its norm times h exceeds the gyro range: the last good rate is "
     "used, with no rate update",
@@ -487,8 +487,9 @@ _STATUS_TEXT = (
 )
 
 
-RESERVED_NAMES = ("main", "selftest", "loop_timer")
-"""Names whose NAME.c would collide with a file the export or the bench writes."""
+RESERVED_NAMES = ("main", "selftest", "loop_timer", "all", "clean", "help", "install", "test",
+                  "package", "m")
+"""Names that collide with a file the export or the bench writes, or with a Make or CMake target."""
 
 
 def check_target(directory):
@@ -528,9 +529,13 @@ def move_into_place(staging, directory):
     target = Path(directory).resolve()
     check_target(target)
     os.chmod(staging, 0o755)
-    if target.exists():
-        shutil.rmtree(target)
-    Path(staging).rename(target)
+    if not target.exists():
+        Path(staging).rename(target)
+        return
+    retired = Path(tempfile.mkdtemp(prefix=f".{target.name}.old.", dir=target.parent))
+    target.rename(retired / "export")          # the earlier export is out of the way ...
+    Path(staging).rename(target)               # ... for as short a time as two renames take
+    shutil.rmtree(retired)
 
 
 def validate_export(design, sample_time, name=None, certificate=None):

@@ -15,9 +15,9 @@ never reaches the arithmetic; per signal group:
   rejection filter, so Delta keeps its last value;
 - position (x or y): no position update (the observer predicts). A fix
   more than ``POSITION_GATE`` from the estimate (a jump of the position
-  reference) is treated as lost too, unless fixes have jumped for
-  ``REACQUIRE_TIME`` in a row: then the observer takes the fix as a new
-  first fix (its local origin moves there);
+  reference) is treated as lost too, unless ``REACQUIRE_FIXES`` fixes in a
+  row have jumped: then the observer takes the next one as a new first fix
+  (its local origin moves there);
 - heading: the last good heading is used;
 - gyro (any entry, or a rate beyond ``GYRO_RANGE`` radians per sample, where
   the step's series for the rotation would lose accuracy): the last good rate
@@ -30,10 +30,11 @@ Each group sets its bit of the status (``STATUS``); a status of 0 means
 every input was good. Should the command itself come out non-finite (an
 overflow), the last good command is repeated and the ``output`` bit is set;
 a command beyond ``TAU_LIMIT`` is scaled down to it. Should the observer's
-innovation covariance not be positive definite (rounding after extreme
-inputs), its covariance restarts from the initial one and the ``observer``
-bit is set. Before the first good position fix the observer's local origin
-is (0, 0).
+state or covariance hold a non-finite value, or its innovation covariance
+not be positive definite (rounding after extreme inputs), it restarts from
+its initial state or covariance and the ``observer`` bit is set. Before the
+first good position fix the observer dead-reckons from a local origin at
+(0, 0); the first fix moves the origin there and zeroes p_v.
 
 Engaging. While DP is not engaged only the front end runs. The controller
 keeps Delta, but not the sample it would pair the next acceleration with;
@@ -73,8 +74,10 @@ they only keep a corrupted value from overflowing the arithmetic.
 POSITION_GATE = 10.0
 """Largest jump [m] of a position fix from the observer's estimate (per body axis)."""
 
-REACQUIRE_TIME = 5.0
-"""How long [s] fixes must jump in a row before the observer restarts its position on them."""
+REACQUIRE_FIXES = 250
+"""Jumping fixes in a row (5 s at 50 Hz) after which the next one restarts the observer's position.
+
+Lost (NaN) fixes in between neither count nor break the row."""
 
 TAU_LIMIT = 1e12
 """Largest |tau| entry [N, N m] of a command; a larger one is scaled down to it."""
@@ -178,20 +181,22 @@ class ObserverFrontEnd:
         return motion, status
 
     def _accept_fix(self, fix, rotation):
-        """Whether a position fix is used; the first fix and a reacquired one move the origin."""
+        """Whether a position fix is used; the first fix and a reacquired one restart p_v.
+
+        The jump is the horizontal distance in NED between the fix and the
+        estimate before this sample's update.
+        """
         if not _good(fix, "position"):
             return False
         fix = np.array(fix, dtype=float)
-        if not self.started:
-            self.origin, self.started = fix, True
-        jump = rotation.T @ np.append(fix - self.origin, 0.0) - self.observer.x[0:3]
-        if np.max(np.abs(jump)) <= POSITION_GATE:
+        jump = fix - self.origin - (rotation @ self.observer.x[0:3])[:2]
+        if self.started and np.max(np.abs(jump)) <= POSITION_GATE:
             self.jumps = 0
             return True
-        if self.jumps < round(REACQUIRE_TIME / self.observer.h):
+        if self.started and self.jumps < REACQUIRE_FIXES:
             self.jumps += 1
             return False
-        self.origin, self.jumps = fix, 0                    # a new first fix
+        self.origin, self.started, self.jumps = fix, True, 0      # a (new) first fix
         self.observer.x[0:3] = 0.0
         return True
 

@@ -48,7 +48,7 @@ import casadi as ca
 import numpy as np
 
 from design.closed_loop import disturbance_model
-from design.dp_computer import (GYRO_RANGE, POSITION_GATE, RANGES, REACQUIRE_TIME,
+from design.dp_computer import (GYRO_RANGE, POSITION_GATE, RANGES, REACQUIRE_FIXES,
                                 REBASE_DISTANCE, STATUS, TAU_LIMIT, DpComputer,
                                 ObserverFrontEnd, PositionFrontEnd)
 from design.observer import OUTPUT_MATRIX
@@ -234,16 +234,17 @@ def _rotation_integral(omega, h, order):
 def _cholesky(matrix):
     """(F, definite): the lower-triangular F with F F^T = matrix (small), and 1 if it exists.
 
-    ``definite`` is 1 when every pivot is positive (NaN is not), as LAPACK's
-    potrf decides; otherwise F holds garbage and must not be used.
+    ``definite`` is 1 when every pivot is positive and finite (NaN is not);
+    otherwise F holds garbage and must not be used.
     """
     n = matrix.shape[0]
     factor = [[ca.SX(0)] * n for _ in range(n)]
     definite = ca.SX(1)
     for j in range(n):
         pivot = matrix[j, j] - sum(factor[j][k] ** 2 for k in range(j))
-        definite = ca.logic_and(definite, pivot > 0)
-        factor[j][j] = ca.sqrt(_select(pivot > 0, pivot, 1))
+        usable = ca.logic_and(pivot > 0, pivot <= sys.float_info.max)
+        definite = ca.logic_and(definite, usable)
+        factor[j][j] = ca.sqrt(_select(usable, pivot, 1))
         for i in range(j + 1, n):
             factor[i][j] = (matrix[i, j] - sum(factor[i][k] * factor[j][k]
                                                for k in range(j))) / factor[j][j]
@@ -295,11 +296,16 @@ def _observer_step(front, x, p, readings, position_body, omega, measured_positio
     """Measurement update, the estimate, and the exact prediction of one sample.
 
     Returns (x_updated, v_dot, alpha, x_next, P_next, Q, reset): P_next as a
-    full matrix, Q = e^{-S h} (the p_v block of Phi), and reset = 1 when the
-    innovation covariance was not positive definite, so that the update was
-    skipped and P restarted from the initial covariance.
+    full matrix, Q = e^{-S h} (the p_v block of Phi), and reset = 1 when x or
+    P held a non-finite value (both restart from their initial values) or
+    the innovation covariance was not positive definite (the update is
+    skipped and P restarts from the initial covariance).
     """
     observer, h = front.observer, front.observer.h
+    healthy = ca.logic_and(_all_finite(x), _all_finite(_lower_entries(p)))
+    x = _select(healthy, x, ca.DM(observer.initial_state))
+    p = _symmetric(_select(healthy, _lower_entries(p),
+                           _lower_entries(ca.DM(observer.initial_covariance))))
     mask = ca.vertcat(*([measured_position] * 3 + [measured_rate] * 3))
     output = ca.sparsify(ca.DM(OUTPUT_MATRIX))
     noise = ca.DM(np.diag(observer._r))
@@ -307,7 +313,7 @@ def _observer_step(front, x, p, readings, position_body, omega, measured_positio
     innovation_covariance = (rows[:, _MEASURED_STATES] * (mask @ mask.T)
                              + ca.diag(mask * noise + (1 - mask)))
     factor, definite = _cholesky(innovation_covariance)               # S = F F^T
-    reset = ca.logic_not(definite)
+    reset = ca.logic_or(ca.logic_not(healthy), ca.logic_not(definite))
     factor = [[_select(definite, entry, float(i == j)) for j, entry in enumerate(row)]
               for i, row in enumerate(factor)]
     mask = _select(definite, mask, 0)
@@ -430,7 +436,7 @@ def _aff_front_end(computer, state, accelerations, position, heading, gyro):
                              ca.norm_2(_select(_all_finite(gyro), gyro, 0)) * h <= GYRO_RANGE)
     new["gyro"] = _select(gyro_good, gyro, state["gyro"])
     rotation = _rotation(new["heading"])
-    position_good, origin, x = _accept_fix(front, state, position, rotation, new)
+    position_good, origin, x = _accept_fix(state, position, rotation, new)
     x_updated, v_dot, alpha, x_next, p_next, turn, reset = _observer_step(
         front, x, _symmetric(state["P"]), new["readings"],
         rotation.T @ ca.vertcat(_select(position_good, position - origin, 0), 0),
@@ -451,24 +457,21 @@ def _aff_front_end(computer, state, accelerations, position, heading, gyro):
     return new, eta, nu, state["nu_dot"], state["nu_dot_valid"], status
 
 
-def _accept_fix(front, state, position, rotation, new):
+def _accept_fix(state, position, rotation, new):
     """ObserverFrontEnd._accept_fix: (fix used, origin, observer state before the update)."""
     in_range = _good(position, "position")
     fix = _select(in_range, position, 0)
-    origin = _select(ca.logic_and(in_range, ca.logic_not(state["started"])), fix,
-                     state["origin"])
-    new["started"] = ca.logic_or(state["started"], in_range)
-    jump = rotation.T @ ca.vertcat(fix - origin, 0) - state["x"][0:3]
+    started = ca.logic_and(in_range, state["started"])
+    jump = fix - state["origin"] - (rotation @ state["x"][0:3])[0:2]
     close = ca.mmax(ca.fabs(jump)) <= POSITION_GATE
-    patience = round(REACQUIRE_TIME / front.observer.h)
-    reacquire = ca.logic_and(in_range, ca.logic_and(ca.logic_not(close),
-                                                    state["jumps"] >= patience))
-    rejected = ca.logic_and(in_range, ca.logic_and(ca.logic_not(close),
-                                                   ca.logic_not(reacquire)))
-    new["jumps"] = _select(rejected, state["jumps"] + 1,
-                           _select(in_range, 0, state["jumps"]))
-    origin = _select(reacquire, fix, origin)
-    x = ca.vertcat(_select(reacquire, 0, state["x"][0:3]), state["x"][3:])
+    rejected = ca.logic_and(started, ca.logic_and(ca.logic_not(close),
+                                                  state["jumps"] < REACQUIRE_FIXES))
+    restart = ca.logic_and(in_range, ca.logic_not(ca.logic_or(
+        ca.logic_and(started, close), rejected)))                  # a (new) first fix
+    new["started"] = ca.logic_or(state["started"], in_range)
+    new["jumps"] = _select(rejected, state["jumps"] + 1, _select(in_range, 0, state["jumps"]))
+    origin = _select(restart, fix, state["origin"])
+    x = ca.vertcat(_select(restart, 0, state["x"][0:3]), state["x"][3:])
     return ca.logic_and(in_range, ca.logic_not(rejected)), origin, x
 
 

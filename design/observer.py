@@ -134,12 +134,13 @@ class AccelerationObserver:
         self.x = np.zeros(18) if state is None else np.asarray(state, dtype=float).copy()
         if state is None:
             self.x[_block("g")] = (0.0, 0.0, -GRAVITY)
+        self.initial_state = self.x.copy()
         spread = np.repeat([1.0, 1.0, 0.5, 0.5, 0.1, 0.05], 3)
         self.initial_covariance = (np.diag(spread ** 2) if covariance is None
                                    else np.asarray(covariance, dtype=float).copy())
         self.p = self.initial_covariance.copy()
         self.transition = np.eye(18)       # Phi of the last prediction
-        self.reset = False                 # whether the last update reset the covariance
+        self.reset = False                 # whether the last step restarted x or P
         self._bias_walk = np.zeros(18)
         self._bias_walk[_block("b_l")] = self._bias_walk[_block("b_omega")] = \
             noise.bias_walk ** 2 * self.h
@@ -185,7 +186,9 @@ class AccelerationObserver:
         """
         omega = np.asarray(omega, dtype=float)
         rows = np.repeat(np.asarray(measured, dtype=bool), 3)
-        self.reset = False
+        self.reset = not (np.all(np.isfinite(self.x)) and np.all(np.isfinite(self.p)))
+        if self.reset:                     # a corrupted state: start again
+            self.x, self.p = self.initial_state.copy(), self.initial_covariance.copy()
         if rows.any():
             self._update(np.concatenate([position_body, omega])[rows], rows)
         u = self._estimation @ np.asarray(a_mc, dtype=float)
@@ -206,9 +209,10 @@ class AccelerationObserver:
         by mirroring its lower triangle (C P is just rows of P, so this costs
         a sixth of the Joseph form; the exported C step computes the same).
 
-        Should C P C^T + R not be positive definite (rounding after extreme
-        inputs), the update is skipped and P restarts from the initial
-        covariance; ``reset`` tells.
+        Should C P C^T + R not be positive definite and finite (rounding after
+        extreme inputs), the update is skipped and P restarts from the
+        initial covariance; ``reset`` tells. (A state or covariance that is
+        not finite at all restarts at the start of :meth:`step`.)
         """
         output = OUTPUT_MATRIX[rows]
         noise = self._r[np.ix_(rows, rows)]
@@ -216,8 +220,11 @@ class AccelerationObserver:
         measured = output @ self.p
         innovation_covariance = measured @ output.T + noise
         try:
-            np.linalg.cholesky(innovation_covariance)
+            definite = (np.all(np.isfinite(innovation_covariance))
+                        and np.all(np.isfinite(np.linalg.cholesky(innovation_covariance))))
         except np.linalg.LinAlgError:
+            definite = False
+        if not definite:
             self.p, self.reset = self.initial_covariance.copy(), True
             return
         gain = np.linalg.solve(innovation_covariance, measured).T

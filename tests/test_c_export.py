@@ -179,6 +179,9 @@ def test_manifest_carries_the_figures_of_a_rechecked_certificate(tmp_path, capsy
     assert main(["certify", "ads-aff", "--out", str(certificate)]) == 0
     assert main(["export", "ads-aff", "--out", str(tmp_path / "e"), "--no-build",
                  "--certificate", str(certificate)]) == 0
+    assert main(["export", "ads-aff", "--out", str(tmp_path / "e"), "--no-build",
+                 "--certificate", str(certificate)]) == 0           # replaces the earlier one
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["certificate.json", "e"]
     stated = json.loads(certificate.read_text())
     carried = json.loads((tmp_path / "e" / "manifest.json").read_text())["certificate"]
     assert carried["certified"] and carried["decay_rate"] == stated["decay_rate"]

@@ -11,7 +11,7 @@ from scipy.integrate import quad_vec
 from scipy.linalg import expm
 
 from design.design_file import load_design
-from design.dp_computer import REACQUIRE_TIME, STATUS
+from design.dp_computer import REACQUIRE_FIXES, STATUS
 from design.dp_step import (_allocation, _lower_entries, _observer_step, _rotation_integral,
                             _symmetric, pack_state, reference_computer, state_layout,
                             step_function)
@@ -85,6 +85,16 @@ def test_observer_expressions_match_the_observer_with_scipy_expm(measured):
         assert observer.reset and got[5][0] == 1.0
         assert_allclose(got[0][3:6], x_before[3:6], atol=0.0)
         assert_allclose(got[4], observer.p[np.triu_indices(18)], rtol=1e-13, atol=1e-16)
+    corrupt = observer.x.copy()                   # a NaN state: x and P start again
+    corrupt[4] = np.nan
+    got = [np.asarray(v).ravel() for v in
+           function(corrupt, observer.p[np.triu_indices(18)], reading, fix, rate)]
+    observer.x = corrupt
+    observer.step(reading, fix, rate, measured=measured)
+    assert observer.reset and got[5][0] == 1.0
+    assert np.all(np.isfinite(observer.x)) and np.all(np.isfinite(got[3]))
+    assert_allclose(got[3], observer.x, atol=1e-13)
+    assert_allclose(got[4], observer.p[np.triu_indices(18)], rtol=1e-12, atol=1e-15)
 
 
 @pytest.mark.parametrize("vessel", [ads, supply])
@@ -192,7 +202,7 @@ def test_step_function_reproduces_the_python_dp_computer(variant):
     assert len(statuses) >= 5              # the lost-signal branches were taken
     if "origin" in layout.offsets:
         assert len(origins) > 10             # the local origin moved with the vessel
-        assert max(jumps) == round(REACQUIRE_TIME / H) and jumps[570] == 0   # reacquired
+        assert max(jumps) == REACQUIRE_FIXES and jumps[570] == 0    # rejected, then reacquired
 
 
 @pytest.mark.parametrize("group, value", [("accelerations", np.nan), ("position", np.inf),

@@ -194,7 +194,8 @@ def export_and_build(design, sample_time, directory, name=None, certificate=None
     """Export a design, compile it and run its self test; report what was made and how fast.
 
     Everything happens in a staging folder beside ``directory``, which is
-    moved into place only when the export compiled and passed its self test.
+    moved into place only when complete: with ``build``, only when the
+    export compiled and passed its self test.
 
     Returns
     -------
