@@ -18,9 +18,6 @@ from verify.cli import main
 from verify.sil import (SANITIZERS, CStepComputer, build_export, compare_runs, compiler)
 from verify.vessel_simulation import Scenario, simulate_design
 
-pytestmark = pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None,
-                                reason="no C compiler")
-
 H = 0.02
 
 
@@ -115,6 +112,7 @@ def test_selftest_is_clean_under_address_and_undefined_behaviour_sanitizers(expo
     assert "all outputs finite" in result.stdout
 
 
+# The issue asks for valgrind "where present"; the sanitizer test above always runs.
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
 @pytest.mark.parametrize("design_name", ["ads-aff", "ads-npid"])
 def test_selftest_is_clean_under_valgrind(exports, design_name):
