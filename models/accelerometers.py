@@ -18,6 +18,7 @@ span R^3, i.e. when the sensors are not coplanar.
 import casadi as ca
 import numpy as np
 
+from models.buffered_function import BufferedFunction
 from models.delay import DelayLine
 from models.kinematics import rotation_zyx, skew
 
@@ -206,7 +207,7 @@ class AccelerometerArray:
         if not noise_std >= 0.0:
             raise ValueError(f"noise_std: expected >= 0 m/s^2, got {noise_std}")
         self.noise_std = float(noise_std)
-        self._force = specific_force(count)
+        self._force = BufferedFunction(specific_force(count))
         self._rng = np.random.default_rng(seed)
         self._delay = DelayLine(delay_samples, None)
 
@@ -218,7 +219,7 @@ class AccelerometerArray:
         returned reading is the one taken n calls earlier, and NaN for the
         first n calls (no reading has arrived yet).
         """
-        exact = np.asarray(self._force(self.levers, a_co, alpha, omega, velocity, attitude)).ravel()
+        exact = self._force(self.levers, a_co, alpha, omega, velocity, attitude)[0]
         noise = self._rng.normal(0.0, self.noise_std, exact.shape) if self.noise_std else 0.0
         delayed = self._delay.push(exact + self.bias.ravel() + noise)
         return np.full(exact.shape, np.nan) if delayed is None else delayed

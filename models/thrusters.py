@@ -224,6 +224,7 @@ class ThrusterBank:
         self.angle = np.array([t.angle for t in self.thrusters], dtype=float)
         self.max_thrust = np.array([t.max_thrust for t in self.thrusters])
         self.azimuth = np.array([t.azimuth for t in self.thrusters])
+        self._x, self._y = np.array([t.position for t in self.thrusters], dtype=float).T
 
     def advance(self, thrust_command, angle_command, dt):
         """Move the actual thrusts and angles over ``dt`` [s] towards the commands.
@@ -231,13 +232,19 @@ class ThrusterBank:
         The thrust follows the saturated command with the exact first-order
         step; each azimuth turns the short way round at no more than the slew rate.
         """
-        target = np.clip(thrust_command, -self.max_thrust, self.max_thrust)
+        target = np.minimum(np.maximum(thrust_command, -self.max_thrust), self.max_thrust)
         decay = math.exp(-dt / self.dynamics.time_constant)
         self.thrust = target + (self.thrust - target) * decay
-        error = np.angle(np.exp(1j * (np.asarray(angle_command) - self.angle)))
-        step = np.clip(error, -self.dynamics.slew_rate * dt, self.dynamics.slew_rate * dt)
+        turning = np.asarray(angle_command) - self.angle
+        error = np.remainder(turning + math.pi, 2 * math.pi) - math.pi      # the short way
+        turn = self.dynamics.slew_rate * dt
+        step = np.minimum(np.maximum(error, -turn), turn)
         self.angle = np.where(self.azimuth, self.angle + step, self.angle)
 
     def force(self):
-        """The generalized force tau [N, N, N m] the thrusters produce now."""
-        return generalized_force(self.thrusters, self.thrust, self.angle)
+        """The generalized force tau [N, N, N m] the thrusters produce now.
+
+        What :func:`generalized_force` gives, with the thrusters' sums as array operations.
+        """
+        fx, fy = self.thrust * np.cos(self.angle), self.thrust * np.sin(self.angle)
+        return np.array([fx.sum(), fy.sum(), np.dot(self._x, fy) - np.dot(self._y, fx)])

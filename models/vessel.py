@@ -108,3 +108,32 @@ def vessel_dynamics(vessel):
     nu_dot = ca.solve(ca.DM(vessel.mass), tau + rho + d)
     return ca.Function("vessel_dynamics", [eta, nu, tau, d], [rotation_yaw(eta[2]) @ nu, nu_dot],
                        ["eta", "nu", "tau", "d"], ["eta_dot", "nu_dot"])
+
+
+def vessel_interval(vessel, substeps, held_loads=False):
+    """Eq. (18) over one interval h by ``substeps`` RK4 steps, as a CasADi function.
+
+    (eta, nu, tau_stages (3 x 2m+1), d, h) -> (eta, nu) after h, with tau
+    given at the RK4 stage times, every h / (2m). The load d is given the same
+    way, (3 x 2m+1), or with ``held_loads`` as one value per RK4 step (3 x m),
+    held over the step (what a contact engine returns).
+    """
+    dynamics = vessel_dynamics(vessel)
+    eta, nu, h = ca.SX.sym("eta", 3), ca.SX.sym("nu", 3), ca.SX.sym("h")
+    taus = ca.SX.sym("tau_stages", 3, 2 * substeps + 1)
+    loads = (ca.SX.sym("d_steps", 3, substeps) if held_loads
+             else ca.SX.sym("d_stages", 3, 2 * substeps + 1))
+    state, step = ca.vertcat(eta, nu), h / substeps
+
+    def rate(x, stage, j):
+        load = loads[:, j] if held_loads else loads[:, stage]
+        eta_dot, nu_dot = dynamics(x[:3], x[3:], taus[:, stage], load)
+        return ca.vertcat(eta_dot, nu_dot)
+
+    for j in range(substeps):
+        k1 = rate(state, 2 * j, j)
+        k2 = rate(state + step / 2 * k1, 2 * j + 1, j)
+        k3 = rate(state + step / 2 * k2, 2 * j + 1, j)
+        k4 = rate(state + step * k3, 2 * j + 2, j)
+        state = state + step / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("vessel_interval", [eta, nu, taus, loads, h], [state[:3], state[3:]])

@@ -1,20 +1,18 @@
 """The aff command line: exit codes, JSON, bad input, and the README's commands."""
 
-import contextlib
-import io
 import json
 import os
 import re
 import shlex
 import subprocess
 import sys
-import types
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from models.disturbances import SEVERITY_DURATION, increasing_severity
+from cli_helpers import aff_here, assert_bad_input
 from verify.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,26 +23,6 @@ def aff(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "verify.cli", *map(str, args)], cwd=cwd,
                           capture_output=True, text=True, timeout=600,
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
-
-
-def aff_here(*args):
-    """Run ``aff`` in this interpreter (no start-up cost): the exit status and what it printed.
-
-    An exception escaping ``main`` fails the test, so "no traceback" still holds.
-    """
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main([str(arg) for arg in args])
-    return types.SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
-
-
-def assert_bad_input(result, *fragments):
-    assert result.returncode == 2, result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("aff: error: "), result.stderr
-    assert "Traceback" not in result.stderr
-    for fragment in fragments:
-        assert fragment in lines[0]
 
 
 @pytest.mark.parametrize("command", [[], ["demo"], ["sensors"], ["sensors", "check"],
@@ -222,6 +200,10 @@ def test_demo_writes_its_results(tmp_path):
     assert all(claim["holds"] for claim in summary["scalar_example"]["conclusions"].values())
     assert summary["software_in_the_loop"]["max_rel_difference"] < 1e-9
     assert "all outputs finite" in summary["software_in_the_loop"]["selftest"]
+    ice = summary["ice_case_study"]
+    for label in ("aff", "npid"):
+        assert ice[label]["mean_ice_load"][0] < 0.0                # the ice resists the drift
+        assert ice[label]["max_position_error"] < 1.0
     for name in summary["files"]:
         assert (tmp_path / "out" / name).stat().st_size > 0
     on_disk = json.loads((tmp_path / "out" / "summary.json").read_text())
@@ -306,6 +288,12 @@ def test_bench_reports_ratios():
     assert np.isclose(report["step_gflops_per_s"],
                       report["step_flops"] / report["c_loop_us"] / 1e3)
     assert report["step_flops"] > 1000 and report["compile_s"] > 0.0
+    ice = report["ice_tank"]
+    assert np.isclose(ice["ice_over_open_water_cost"],
+                      ice["open_water_real_time_factor"] / ice["real_time_factor"])
+    # the engine costs something, and holds still all but the floes near the hull
+    assert ice["ice_over_open_water_cost"] > 1.0 and 0 < ice["active_floes"] < ice["floes"]
+    assert ice["breaks"] >= ice["rubble"] > 0 and ice["engine_rate_hz"] == 100.0
 
 
 def test_certify_writes_a_certificate_that_rechecks_and_detects_tampering(tmp_path):

@@ -74,3 +74,16 @@ def test_azimuth_turns_the_short_way_at_the_slew_rate():
     for _ in range(10):
         bank.advance(np.zeros(6), target, 1.0)
     assert_allclose(np.angle(np.exp(1j * (bank.angle - target))), 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("vessel", [ads(), supply()], ids=["ads", "supply"])
+def test_bank_force_is_the_generalized_force_of_its_thrusts_and_angles(vessel):
+    """The bank's array sums against the per-thruster sum (the supply has fixed tunnels)."""
+    bank = ThrusterBank(vessel.thrusters, ThrusterDynamics(0.3, math.radians(60.0)))
+    rng = np.random.default_rng(5)
+    limits = np.array([t.max_thrust for t in vessel.thrusters])
+    for _ in range(3):
+        bank.advance(rng.uniform(-1.0, 1.0, len(limits)) * limits,
+                     rng.uniform(-math.pi, math.pi, len(limits)), 0.7)
+        assert_allclose(bank.force(), generalized_force(vessel.thrusters, bank.thrust, bank.angle),
+                        rtol=1e-12, atol=1e-9)

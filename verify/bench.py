@@ -19,13 +19,18 @@ from design.placement_file import load_placement
 from models.dp_sensors import DpMeasurement
 from models.sensor_suites import load_suite
 from verify.certificate import scaled_eigenvalues, vertex_systems
+from models.vessel_loads import LoadSum
 from verify.files import read_json
+from verify.ice_scenario import IceScenario
 from verify.lmi import NotCertified, decay_feasible, decay_rate, solvers_tried
 from verify.sil import CStepComputer, export_and_build, time_c_loop
 from verify.vessel_simulation import Scenario, simulate_design
 
 BENCH_DURATION = 30.0
 """Simulated time of each closed-loop benchmark run [s]."""
+
+ICE_BENCH_DURATION = 200.0
+"""Simulated time of the ice-tank benchmark [s]: long enough for the active zone to fill."""
 
 
 def _real_time_factor(design, scenario):
@@ -48,7 +53,8 @@ def run_bench(progress=lambda line: None):
         per start and for all starts, and ``placement_6_over_4``;
         ``observer_step_us``: one update of the LTV Kalman observer (Table 6
         suite), and ``observer_share_of_sample``: that over the 20 ms sample;
-        and the figures of :func:`dp_step_timing` for ads-aff.
+        the figures of :func:`dp_step_timing` for ads-aff; and ``ice_tank``,
+        those of :func:`ice_tank_timing`.
     """
     scenario = Scenario(duration=BENCH_DURATION)
     factors = {}
@@ -64,8 +70,14 @@ def run_bench(progress=lambda line: None):
     observer = _observer_step_seconds(scenario.sample_time)
     progress("bench: exported C step of ads-aff: export, compile, C loop, ctypes, CasADi, "
              "numpy ...")
-    step = dp_step_timing(load_design("ads-aff"), scenario.sample_time)
-    return {"simulate_real_time_factor": factors,
+    with tempfile.TemporaryDirectory(prefix="aff-bench-") as scratch:
+        directory = Path(scratch) / "export"
+        built = export_and_build(load_design("ads-aff"), scenario.sample_time, directory)
+        step = dp_step_timing(load_design("ads-aff"), scenario.sample_time, directory, built)
+        progress(f"bench: ads-aff (generated C) in the default ice tank, "
+                 f"{ICE_BENCH_DURATION:g} s simulated, and in open water ...")
+        ice = ice_tank_timing(directory, built)
+    return {"ice_tank": ice,"simulate_real_time_factor": factors,
             "aff_over_npid_cost": factors["ads-npid"] / factors["ads-aff"],
             "simulated_seconds": BENCH_DURATION, "sample_rate_hz": 1.0 / scenario.sample_time,
             "certificate": solvers,
@@ -94,8 +106,11 @@ def _per_call(call, calls):
     return 1e6 * (time.perf_counter() - started) / calls
 
 
-def dp_step_timing(design, sample_time):
+def dp_step_timing(design, sample_time, directory, built):
     """Microseconds per DP computer step, four ways on the same inputs, and the export's cost.
+
+    ``directory`` holds the design's export for ``sample_time`` and ``built`` is
+    what ``verify.sil.export_and_build`` reported making it.
 
     Returns
     -------
@@ -112,12 +127,9 @@ def dp_step_timing(design, sample_time):
                                 inputs["heading"], inputs["gyro"])
     reference = inputs["reference"].reshape(3, 3)
     feedback = inputs["thrust_feedback"]
-    with tempfile.TemporaryDirectory(prefix="aff-bench-") as scratch:
-        directory = Path(scratch) / "export"
-        built = export_and_build(design, sample_time, directory)
-        c_loop = time_c_loop(directory, inputs)
-        c_step = CStepComputer(built["library"], read_json(directory / "manifest.json"))
-        ctypes_us = _per_call(lambda: c_step.step(measurement, reference, feedback), 20000)
+    c_loop = time_c_loop(directory, inputs)
+    c_step = CStepComputer(built["library"], read_json(Path(directory) / "manifest.json"))
+    ctypes_us = _per_call(lambda: c_step.step(measurement, reference, feedback), 20000)
     function = step_function(design, sample_time)
     arguments = [pack_state(reference_computer(design, sample_time)),
                  inputs["accelerations"], inputs["position"], inputs["heading"],
@@ -184,3 +196,38 @@ def _certificate_timing(solver):
     margin = min(-scaled_eigenvalues(a.T @ p + p @ a + 2.0 * rate * p)[-1] for a in vertices)
     return {"certified": True, "single_solve_s": single, "bisection_s": bisection,
             "decay_rate": rate, "margin": float(margin), "p_condition": float(np.linalg.cond(p))}
+
+
+def ice_tank_timing(directory, built, duration=ICE_BENCH_DURATION, seed=0):
+    """ads-aff through its generated C step in the default ice tank, and the same in open water.
+
+    ``directory`` and ``built`` are the ads-aff export, as in :func:`dp_step_timing`.
+
+    Returns
+    -------
+    dict
+        ``real_time_factor`` (simulated over wall seconds of the ice run),
+        ``open_water_real_time_factor`` (the same run with no load),
+        ``ice_over_open_water_cost`` (their ratio: what the contact engine
+        costs), ``simulated_s``, ``engine_rate_hz``, and the tank's
+        ``active_floes`` at the end, ``floes``, ``breaks`` and ``rubble``.
+    """
+    design, scenario = load_design("ads-aff"), IceScenario()
+    loop = replace(scenario.closed_loop(seed), duration=duration)
+    manifest = read_json(Path(directory) / "manifest.json")
+    plant = scenario.plant(design.vessel, seed)
+    started = time.perf_counter()
+    simulate_design(design, loop, computer=CStepComputer(built["library"], manifest),
+                    plant=plant)
+    ice_s = time.perf_counter() - started
+    started = time.perf_counter()
+    simulate_design(design, replace(loop, load=LoadSum(())),
+                    computer=CStepComputer(built["library"], manifest))
+    open_water_s = time.perf_counter() - started
+    tank = plant.tank
+    return {"simulated_s": duration, "real_time_factor": duration / ice_s,
+            "open_water_real_time_factor": duration / open_water_s,
+            "ice_over_open_water_cost": ice_s / open_water_s,
+            "engine_rate_hz": loop.substeps / loop.sample_time,
+            "active_floes": sum(f.body_type == f.DYNAMIC for f in tank.floes),
+            "floes": len(tank.floes), "breaks": tank.breaks, "rubble": tank.rubble}

@@ -14,6 +14,8 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from design.c_export import ExportError
 from design.design_file import design_names, load_design
 from design.placement import PlacementError, optimise_placement
@@ -29,13 +31,16 @@ from verify.demo import run_demo
 from verify.certificate import certify, check
 from verify.files import (atomic_path, prepare_folder, prepare_output, read_json, write_json,
                           write_toml)
-from verify.figures import (plot_load_estimate, plot_placement, plot_scalar_example, plot_suite,
-                            plot_vessel_runs)
+from verify.figures import (plot_ice_case_study, plot_load_estimate, plot_placement,
+                            plot_scalar_example, plot_suite, plot_vessel_runs)
+from verify.ice_case_study import run_case_study
+from verify.ice_scenario import IceScenario, check_fits, load_ice_scenario
 from verify.load_estimate import estimate_report, format_estimate_report, synthetic_log
 from verify.lmi import NotCertified
+from verify.progress import ProgressBar
 from verify.reports import (design_report, format_certificate, format_comparison,
                             format_design_report, format_example_summary,
-                            format_export_report,
+                            format_export_report, format_ice_case_study,
                             format_placement_report, format_run_report, format_suite_report,
                             format_tuning_report, placement_report, suite_report,
                             tuning_report)
@@ -236,6 +241,56 @@ def simulate(args):
                              f"{chosen.name} on {report['scenario']}")
         report["plot"] = args.plot
     _emit(args, report, format_run_report)
+    return 0
+
+
+def case_study_ice(args):
+    """``aff case-study ice``: AFF against the ice-adapted nPID on the same ice fields."""
+    designs = {"aff": load_design(args.aff), "npid": load_design(args.npid)}
+    if designs["aff"].law == "npid" or designs["aff"].suite is None:
+        raise ConfigError(f"--aff: {designs['aff'].name} is not an AFF design measuring through "
+                          "its accelerometer observer ([sensors] suite = ...)")
+    if designs["npid"].law != "npid":
+        raise ConfigError(f"--npid: {designs['npid'].name} is a {designs['npid'].law} design; "
+                          "expected the nPID baseline (law kind = \"npid\")")
+    aff_vessel, npid_vessel = designs["aff"].vessel, designs["npid"].vessel
+    if not (aff_vessel.name == npid_vessel.name and aff_vessel.thrusters == npid_vessel.thrusters
+            and np.array_equal(aff_vessel.mass, npid_vessel.mass)):
+        raise ConfigError(f"--npid: {designs['npid'].name} is for another vessel than "
+                          f"{designs['aff'].name}; both must drive the same hull")
+    scenario = (load_ice_scenario(args.scenario, designs["aff"].vessel) if args.scenario
+                else IceScenario())
+    if args.segment_length is not None:
+        length = _positive_number(args.segment_length, "--segment-length", "m")
+        scenario = replace(scenario, segments=tuple((heading, length)
+                                                    for heading, _ in scenario.segments))
+        check_fits(scenario, "--segment-length")
+    try:
+        check_filter_step(designs["aff"], scenario.loop.sample_time)
+    except ValueError as error:
+        raise ConfigError(f"{designs['aff'].name}: {error}") from None
+    seeds = _whole_number(args.seeds, "--seeds", largest=1000)
+    if seeds == 0:
+        raise ConfigError("--seeds: expected at least 1")
+    first = (_whole_number(args.first_seed, "--first-seed", largest=10 ** 9)
+             if args.first_seed is not None else scenario.seed)
+    workers = _whole_number(args.workers, "--workers", largest=256) if args.workers else None
+    if workers == 0:
+        raise ConfigError("--workers: expected at least 1")
+    if args.plot:
+        prepare_output(args.plot, ".png")
+    bar = ProgressBar(2 * seeds, "runs")
+    report = run_case_study(designs, scenario, range(first, first + seeds), args.backend,
+                            workers, progress=_progress,
+                            on_run=lambda done, total, note: bar.update(done, note))
+    report["scenario"] = args.scenario or "default: Tables 5 and 7 in a 78 m x 10 m tank"
+    if args.plot:
+        with atomic_path(args.plot) as temporary:
+            plot_ice_case_study(report, temporary, f"DP in ice, seed {first}: "
+                                f"{designs['aff'].name} and {designs['npid'].name}")
+        report["plot"] = args.plot
+    del report["series"]
+    _emit(args, report, format_ice_case_study)
     return 0
 
 
@@ -645,6 +700,43 @@ def build_parser():
     sub.add_argument("--duration", default="120", help="simulated time [s] (default: 120)")
     sub.add_argument("--seed", default="0", help="seed of the load and the errors (default: 0)")
     sub.set_defaults(handler=make_log)
+
+    cases = commands.add_parser("case-study", help="the paper's case studies",
+                                description="The case studies of Section V.")
+    case_commands = cases.add_subparsers(dest="case_command", required=True, metavar="CASE")
+    sub = case_commands.add_parser(
+        "ice", help="DP in managed ice: AFF against the ice-adapted nPID (Section V-C)",
+        description="Hold the model-scale ADS in a 2-D numerical ice tank (Chipmunk rigid "
+                    "floes, Table 7 ice drifting at 0.047 m/s, the Table 5 headings 0, 5 and "
+                    "10 deg for 17 m of ice each) with the AFF design and with the ice-adapted "
+                    "nPID, on the same ice field and sensor noise for each seed, through the "
+                    "generated C DP computers. Reports per seed and as medians [min, max]: "
+                    "position and heading errors, thrust, the ice load, and how Delta tracks "
+                    "the load low-passed at the filter bandwidth. Runs go to worker processes "
+                    "on the local cores. Exit 0 done, 1 a run failed, 2 bad input.")
+    sub.add_argument("--seeds", default="8", metavar="N",
+                     help="number of ice fields (default: %(default)s)")
+    sub.add_argument("--first-seed", metavar="S",
+                     help="seed of the first field (default: the scenario's seed, 0)")
+    sub.add_argument("--scenario", metavar="FILE.toml",
+                     help="tank, ice, hull, segments and noise (see verify/ice_scenario.py; "
+                          "default: the paper's case)")
+    sub.add_argument("--segment-length", metavar="M",
+                     help="metres of ice per heading setpoint (default: the scenario's, 17 m "
+                          "as in Table 5; 1 m makes a run of about a minute)")
+    sub.add_argument("--aff", default="ads-aff", metavar="DESIGN",
+                     help="the AFF design (default: %(default)s)")
+    sub.add_argument("--npid", default="ads-npid", metavar="DESIGN",
+                     help="the nPID baseline (default: %(default)s)")
+    sub.add_argument("--backend", choices=("c", "python"), default="c",
+                     help="DP computers: the generated C steps (default) or the Python "
+                          "references")
+    sub.add_argument("--workers", metavar="N",
+                     help="worker processes (default: the cores available)")
+    sub.add_argument("--json", action="store_true", help="print the report as JSON")
+    sub.add_argument("--plot", metavar="FILE",
+                     help="write Figure 10's panels for the first seed (PNG) to FILE")
+    sub.set_defaults(handler=case_study_ice)
 
     examples = commands.add_parser("example", help="examples from the paper",
                                    description="Examples from the paper.")

@@ -5,7 +5,8 @@ example of Section I-A, the AFF design against the nPID baseline on the
 vessel with thrusters, the LMI certificates of the AFF design (instant
 thrust, thrust lag, and the sampled loop with the lag), and its export as C:
 generated, compiled, self-tested and run in the loop against the plant, side
-by side with the Python run (models -> design -> verify). Each stage writes
+by side with the Python run, and a short run of both designs in the
+numerical ice tank of Section V-C (models -> design -> verify). Each stage writes
 its figures and JSON into one folder, and ``summary.json`` collects all.
 """
 
@@ -14,13 +15,20 @@ from pathlib import Path
 from design.design_file import load_design
 from models.sensor_suites import load_suite, preset_names
 from verify.certificate import certify
-from verify.figures import plot_scalar_example, plot_suite, plot_vessel_runs
+from verify.figures import (plot_ice_case_study, plot_scalar_example, plot_suite,
+                            plot_vessel_runs)
 from verify.files import atomic_path, read_json, write_json
+from verify.ice_case_study import run_case_study
+from verify.ice_scenario import IceScenario
 from verify.reports import suite_report
 from verify.scalar_example import run_example, summarize
 from verify.scenario_file import step_and_impulse_scenario
 from verify.sil import CStepComputer, compare_runs, export_and_build
 from verify.vessel_simulation import run_metrics, simulate_design
+
+
+DEMO_ICE_SEGMENTS = ((0.0, 1.0), (5.0, 1.0), (10.0, 1.0))
+"""The demo's ice run: the Table 5 headings, 1 m of ice each (about 64 s)."""
 
 
 def run_demo(out_dir, progress=print):
@@ -40,7 +48,7 @@ def run_demo(out_dir, progress=print):
     """
     out = Path(out_dir)
     presets = preset_names()
-    progress(f"[1/5] sensor suites: checking the presets {', '.join(presets)}")
+    progress(f"[1/6] sensor suites: checking the presets {', '.join(presets)}")
     sensors = {name: suite_report(load_suite(name)) for name in presets}
     files = []
     for name, report in sensors.items():
@@ -49,7 +57,7 @@ def run_demo(out_dir, progress=print):
         files.append(f"sensors_{name}.png")
     write_json(out / "sensors.json", sensors)
 
-    run = run_example(progress=lambda line: progress(f"[2/5] motivating example: {line}"))
+    run = run_example(progress=lambda line: progress(f"[2/6] motivating example: {line}"))
     example = summarize(run)
     with atomic_path(out / "scalar_example.png") as temporary:
         plot_scalar_example(run, temporary)
@@ -59,7 +67,7 @@ def run_demo(out_dir, progress=print):
     scenario = step_and_impulse_scenario(designs[0].vessel)
     runs = {}
     for design in designs:
-        progress(f"[3/5] vessel: {design.name} on a step and ice impacts, "
+        progress(f"[3/6] vessel: {design.name} on a step and ice impacts, "
                  f"{scenario.duration:g} s at 50 Hz")
         runs[design.name] = simulate_design(design, scenario)
     comparison = {name: run_metrics(run) for name, run in runs.items()}
@@ -68,7 +76,7 @@ def run_demo(out_dir, progress=print):
                          "ice-adapted nPID: step at 20 s and ice impacts")
     write_json(out / "vessel_comparison.json", comparison)
 
-    progress("[4/5] certificate: ads-aff by LMIs, without and with its thruster lag, and "
+    progress("[4/6] certificate: ads-aff by LMIs, without and with its thruster lag, and "
              f"sampled at {scenario.sample_time:g} s with the lag")
     certificates = {"instant_thrust": certify(designs[0]),
                     "with_actuators": certify(designs[0], with_actuators=True),
@@ -79,7 +87,7 @@ def run_demo(out_dir, progress=print):
                         ("certified", "reason", "decay_rate", "iss_gain", "l2_gain", "analytic")}
                  for kind, document in certificates.items()}
 
-    progress("[5/5] C export: ads-aff generated, compiled and self-tested, then run in the "
+    progress("[5/6] C export: ads-aff generated, compiled and self-tested, then run in the "
              "loop against the plant and compared with the Python run")
     sampled = certificates["sampled_with_actuators"]
     export = export_and_build(designs[0], scenario.sample_time, out / "c-export",
@@ -93,11 +101,27 @@ def run_demo(out_dir, progress=print):
                             "metrics": run_metrics(c_run)}
     write_json(out / "software_in_the_loop.json", software_in_the_loop)
 
+    ice = IceScenario(segments=DEMO_ICE_SEGMENTS)
+    progress(f"[6/6] DP in ice: ads-aff and ads-npid (generated C) in the numerical ice tank, "
+             f"seed 0, {ice.duration:.0f} s (1 m of ice per heading; aff case-study ice runs "
+             "the paper's 17 m)")
+    ice_report = run_case_study(dict(zip(("aff", "npid"), designs)), ice, [0],
+                                progress=lambda line: progress(f"[6/6] {line}"),
+                                builds={"aff": {"library": export["library"],
+                                                "manifest": manifest}})
+    with atomic_path(out / "ice_case_study.png") as temporary:
+        plot_ice_case_study(ice_report, temporary, "DP in ice (short run, seed 0): ads-aff "
+                            "and ads-npid")
+    del ice_report["series"]
+    write_json(out / "ice_case_study.json", ice_report)
+
     summary = {"sensors": sensors, "scalar_example": example, "vessel_comparison": comparison,
                "certificate": certified, "software_in_the_loop": software_in_the_loop,
+               "ice_case_study": {label: ice_report[label]["per_seed"][0]
+                                  for label in ("aff", "npid")},
                "files": files + ["sensors.json", "scalar_example.json", "scalar_example.png",
                                  "vessel_comparison.json", "vessel_comparison.png",
                                  "ads-aff-certificate.json", "software_in_the_loop.json",
-                                 "c-export"]}
+                                 "c-export", "ice_case_study.json", "ice_case_study.png"]}
     write_json(out / "summary.json", summary)
     return summary

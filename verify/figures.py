@@ -170,14 +170,9 @@ def plot_vessel_runs(runs, path, title):
         for row in range(3):
             axes[row, 1].plot(run.t[:-1], run.delta[:, row], color=colour, lw=1.0,
                               label=f"{label}: estimate")
-    for row, label in enumerate(("x error [m]", "y error [m]", "heading error [deg]")):
-        axes[row, 0].set_ylabel(label)
-    for axis in axes.ravel():
-        axis.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=8)
-    axes[0, 1].legend(fontsize=8)
-    _finish_time_columns(figure, axes, ("tracking errors (NED)",
-                                        "disturbance and its estimate (body frame)"), title, path)
+    _finish_error_and_load_columns(figure, axes, ("tracking errors (NED)",
+                                                  "disturbance and its estimate (body frame)"),
+                                   title, path)
 
 
 def plot_placement(report, regions, path):
@@ -256,6 +251,17 @@ def plot_load_estimate(series, title, path):
                          title, path)
 
 
+def _finish_error_and_load_columns(figure, axes, column_titles, title, path):
+    """Figure 10's layout: errors on the left, loads on the right; label, grid, legends, write."""
+    for row, label in enumerate(("x error [m]", "y error [m]", "heading error [deg]")):
+        axes[row, 0].set_ylabel(label)
+    for axis in axes.ravel():
+        axis.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    axes[0, 1].legend(fontsize=8)
+    _finish_time_columns(figure, axes, column_titles, title, path)
+
+
 def _finish_time_columns(figure, axes, column_titles, title, path):
     """Label the time axes and the two columns of a 3 x 2 figure; write it to ``path``."""
     for column, column_title in enumerate(column_titles):
@@ -264,3 +270,40 @@ def _finish_time_columns(figure, axes, column_titles, title, path):
     figure.suptitle(title, fontsize=11)
     figure.savefig(path, dpi=100, format="png")
     pyplot.close(figure)
+
+
+def plot_ice_case_study(report, path, title):
+    """Figure 10's panels from a case-study report: one seed, both designs.
+
+    Left column: x, y and heading error of AFF and the nPID. Right column:
+    the simulated ice load per axis (faint: averaged over each series
+    interval; bold: low-passed at the filter bandwidth mu, what Delta is
+    judged against) and AFF's Delta.
+
+    Parameters
+    ----------
+    report : dict
+        From ``verify.ice_case_study.run_case_study``; its ``series``.
+    path : str or Path
+    title : str
+    """
+    figure, axes = pyplot.subplots(3, 2, figsize=(12, 8.5), sharex=True, layout="constrained")
+    series = report["series"]
+    for colour, label in zip(_RUN_COLOURS, ("aff", "npid")):
+        run = series[label]
+        for row, key in enumerate(("x_error", "y_error", "heading_error")):
+            axes[row, 0].plot(run["t"], run[key], color=colour, lw=0.9,
+                              label=report[label]["design"])
+    aff = series["aff"]
+    t, load, delta = np.array(aff["t"]), np.array(aff["load"]), np.array(aff["delta"])
+    smooth = np.array(aff["load_filtered"])
+    for row, (name, unit) in enumerate((("surge X", "N"), ("sway Y", "N"), ("yaw N", "N m"))):
+        view = axes[row, 1]
+        view.plot(t, load[:, row], color="0.75", lw=0.6, label="simulated ice load")
+        view.plot(t, smooth[:, row], color="0.3", lw=1.4, label="ice load, low-passed at mu")
+        view.plot(t, delta[:, row], color=_RUN_COLOURS[0], lw=0.9,
+                  label=f"{report['aff']['design']}: Delta")
+        view.set_ylabel(f"{name} [{unit}]")
+    _finish_error_and_load_columns(figure, axes,
+                                   ("position and heading error in the drifting frame",
+                                    "ice load and AFF's estimate (body frame)"), title, path)

@@ -392,3 +392,50 @@ def format_placement_report(report):
                      + ("" if baseline["inside_regions"] else
                         " (the baseline lies outside the regions or spacing)"))
     return "\n".join(lines)
+
+
+_ICE_ROWS = (("RMS position error [m]", "rms_position_error", None),
+             ("max position error [m]", "max_position_error", None),
+             ("RMS heading error [deg]", "rms_heading_error", None),
+             ("max heading error [deg]", "max_heading_error", None),
+             ("mean |tau_X| [N]", "mean_abs_thrust", 0),
+             ("mean |tau_Y| [N]", "mean_abs_thrust", 1),
+             ("mean |tau_N| [N m]", "mean_abs_thrust", 2),
+             ("mean ice load X [N]", "mean_ice_load", 0),
+             ("RMS ice load X [N]", "rms_ice_load", 0),
+             ("real time factor", "real_time_factor", None))
+
+
+def format_ice_case_study(report):
+    """Render an ``aff case-study ice`` report: medians [min, max] over seeds, and who wins."""
+    def cell(design, key, index):
+        median, (low, high) = design["median"][key], design["spread"][key]
+        if index is not None:
+            median, low, high = median[index], low[index], high[index]
+        return f"{median:.4g} [{low:.3g}, {high:.3g}]"
+
+    aff, npid, comparison = report["aff"], report["npid"], report["comparison"]
+    seeds = comparison["seeds"]
+    lines = [f"DP in ice (Section V-C): {aff['design']} against {npid['design']} on "
+             f"{seeds} ice field{'s' * (seeds > 1)} (seeds {report['seeds'][0]}-"
+             f"{report['seeds'][-1]}), {report['duration']:.0f} s each, "
+             f"{'generated C' if report['backend'] == 'c' else 'Python'} DP computers",
+             f"  {'median [min, max] over seeds':<26} {aff['design']:>28} {npid['design']:>28}"
+             f"  AFF smaller"]
+    for label, key, index in _ICE_ROWS:
+        wins = comparison["aff_better"].get(key) if index is None else None
+        lines.append(f"  {label:<26} {cell(aff, key, index):>28} {cell(npid, key, index):>28}"
+                     + (f"  {wins}/{seeds}" if wins is not None else ""))
+    lines.append(f"  AFF better on RMS and max position and max heading error together: "
+                 f"{comparison['aff_better_on_all_three']}/{seeds} seeds; thrust "
+                 f"(|tau_X| + |tau_Y|) AFF/nPID, median {comparison['thrust_ratio_median']:.3g}")
+    for design in (aff, npid):
+        tracking = design["median"]["disturbance_tracking"]
+        lines.append(f"  {design['design']}: Delta against the ice load low-passed at "
+                     f"mu = {report['filter_bandwidth']:g} 1/s, median correlation X/Y/N "
+                     + "/".join(f"{v:.2f}" for v in tracking["correlation"])
+                     + ", RMS error " + "/".join(f"{v:.3g}" for v in tracking["rms_error"])
+                     + " N, N, N m")
+    lines.append(f"  wall time {report['wall_s']:.0f} s on {report['workers']} "
+                 f"worker{'s' * (report['workers'] > 1)}")
+    return "\n".join(lines)

@@ -15,16 +15,16 @@ bias b_l + g has settled.
 import math
 from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 
 from design.dp_computer import DpComputer, ObserverFrontEnd, PositionFrontEnd
 from design.motion_source import NoisyDelayedTruth
 from models.config import ConfigError
+from models.buffered_function import BufferedFunction
 from models.dp_sensors import DpSensors
 from models.references import SetpointReference
 from models.thrusters import ThrusterBank, ThrusterDynamics
-from models.vessel import vessel_dynamics
+from models.vessel import vessel_dynamics, vessel_interval
 from models.vessel_loads import IceLoad
 
 
@@ -104,25 +104,38 @@ class IdealActuators:
         return self._tau
 
 
-def _interval_function(vessel, substeps):
-    """(eta, nu, tau_stages (3 x 2m+1), d_stages (3 x 2m+1), h) -> (eta, nu) after h."""
-    dynamics = vessel_dynamics(vessel)
-    eta, nu, h = ca.SX.sym("eta", 3), ca.SX.sym("nu", 3), ca.SX.sym("h")
-    taus, loads = ca.SX.sym("tau_stages", 3, 2 * substeps + 1), ca.SX.sym("d_stages", 3,
-                                                                              2 * substeps + 1)
-    state, step = ca.vertcat(eta, nu), h / substeps
+class PrescribedLoadPlant:
+    """The vessel under a load given as a function of time, d(t).
 
-    def rate(x, j):
-        eta_dot, nu_dot = dynamics(x[:3], x[3:], taus[:, j], loads[:, j])
-        return ca.vertcat(eta_dot, nu_dot)
+    The load is evaluated at every RK4 stage of every sample, all at once.
 
-    for j in range(substeps):
-        k1 = rate(state, 2 * j)
-        k2 = rate(state + step / 2 * k1, 2 * j + 1)
-        k3 = rate(state + step / 2 * k2, 2 * j + 1)
-        k4 = rate(state + step * k3, 2 * j + 2)
-        state = state + step / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function("vessel_interval", [eta, nu, taus, loads, h], [state[:3], state[3:]])
+    Parameters
+    ----------
+    vessel : models.vessel.Vessel
+    load : callable
+        times (any shape) -> loads (..., 3) [N, N, N m], body frame.
+    times : (n + 1,) ndarray
+        The sample instants [s].
+    substeps : int
+    """
+
+    def __init__(self, vessel, load, times, substeps):
+        h, m = times[1] - times[0], substeps
+        self.load, self.times, self.h = load, times, h
+        self.stage_loads = load(times[:-1, None] + h * np.arange(2 * m + 1) / (2 * m))
+        self.interval = BufferedFunction(vessel_interval(vessel, m))
+
+    def load_now(self, k):
+        """d(t_k) [N, N, N m]."""
+        return self.stage_loads[k, 0]
+
+    def advance(self, k, eta, nu, tau_stages):
+        """(eta, nu) at t_{k+1} from t_k, with tau at the RK4 stages."""
+        return self.interval(eta, nu, tau_stages, self.stage_loads[k].T, self.h)
+
+    def loads(self):
+        """(n + 1, 3) d at the sample instants."""
+        return self.load(self.times)
 
 
 OBSERVER_WARMUP = 30.0
@@ -162,7 +175,7 @@ def dp_computer(design, scenario):
     return sensors, DpComputer(design, h, front_end)
 
 
-def simulate_design(design, scenario=Scenario(), progress=None, computer=None):
+def simulate_design(design, scenario=Scenario(), progress=None, computer=None, plant=None):
     """Run a design's controller in closed loop over a scenario.
 
     Parameters
@@ -175,13 +188,17 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None):
         A DP computer with the ``step`` and ``delta`` of
         ``design.dp_computer.DpComputer`` (the generated C step of
         ``verify.sil``, say); default: the design's Python DP computer.
+    plant : object, optional
+        The vessel and what loads it, with the ``load_now``, ``advance`` and
+        ``loads`` of ``PrescribedLoadPlant`` (the ice tank of
+        ``verify.ice_coupling``, say); default: the vessel under
+        ``scenario.load``.
 
     Returns
     -------
     VesselRun
     """
     vessel, h, m = design.vessel, scenario.sample_time, scenario.substeps
-    load = scenario.load or IceLoad(scenario.duration, vessel.length, seed=scenario.seed)
     samples = int(round(scenario.duration / h))
     t = h * np.arange(samples + 1)
     reference = SetpointReference(scenario.setpoints, scenario.reference_bandwidth,
@@ -191,10 +208,10 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None):
     def reference_at(k):
         return np.array([eta_d[k], eta_d_dot[k], eta_d_ddot[k]])
 
-    stage_times = t[:-1, None] + h * np.arange(2 * m + 1) / (2 * m)
-    stage_loads = load(stage_times)                                # (n, 2m+1, 3)
-    interval = _interval_function(vessel, m)
-    dynamics = vessel_dynamics(vessel)
+    if plant is None:
+        load = scenario.load or IceLoad(scenario.duration, vessel.length, seed=scenario.seed)
+        plant = PrescribedLoadPlant(vessel, load, t, m)
+    dynamics = BufferedFunction(vessel_dynamics(vessel))
     sensors, python_computer = dp_computer(design, scenario)
     computer = computer or python_computer
     actuators = (ThrusterActuators(vessel.thrusters, scenario.thrusters) if vessel.thrusters
@@ -215,7 +232,7 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None):
                           engaged=False)
     for k in range(samples):
         applied[k] = actuators.force()
-        nu_dot = np.asarray(dynamics(eta[k], nu[k], applied[k], stage_loads[k, 0])[1]).ravel()
+        nu_dot = dynamics(eta[k], nu[k], applied[k], plant.load_now(k))[1]
         measurement = sensors.measure(eta[k], nu[k], nu_dot)
         order = computer.step(measurement, reference_at(k), applied[k])
         command[k], delta[k] = order.tau, computer.delta
@@ -224,14 +241,13 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None):
         for j in range(1, 2 * m + 1):
             actuators.advance(h / (2 * m))
             tau_stages[:, j] = actuators.force()
-        next_eta, next_nu = interval(eta[k], nu[k], tau_stages, stage_loads[k].T, h)
-        eta[k + 1], nu[k + 1] = np.asarray(next_eta).ravel(), np.asarray(next_nu).ravel()
+        eta[k + 1], nu[k + 1] = plant.advance(k, eta[k], nu[k], tau_stages)
         if progress and k % report_every == 0:
             progress(k / samples)
     applied[samples] = actuators.force()
     if not (np.all(np.isfinite(eta)) and np.all(np.isfinite(nu))):
         raise SimulationError(f"{design.name}: the closed loop diverged (non-finite state)")
-    return VesselRun(t, eta, nu, eta_d, command, applied, load(t), delta, design)
+    return VesselRun(t, eta, nu, eta_d, command, applied, plant.loads(), delta, design)
 
 
 def run_metrics(run):
