@@ -11,18 +11,20 @@ frame with the moment about CO, that is the ice load d(t) of eq. (18b) over
 the step: the true load, known exactly, against which the estimate Delta is
 judged.
 
-The hull body carries the vessel's rigid-body mass and yaw inertia about CO,
-so a floe meets the inertia of the hull it hits; the impulse is read from the
+The hull body carries the vessel's rigid-body mass and yaw inertia about CO
+(its centre of gravity at CO: the small x_g of M_RB is left out here), so a
+floe meets the inertia of the hull it hits; the impulse is read from the
 velocity change as J = m (v+ - v), L = I_z (r+ - r), which sums every contact
 of the step, the warm-started ones included. Added mass does not enter the
 contact (it is the 3-DOF model's), a simplification of the same order as
 leaving out the floes' own added mass.
 
 Water drag on the floes is linear, Chipmunk's space damping: a floe's
-velocity decays with the time constant ``drag_time``. For a floe of size b,
-draft t rho_i / rho_w and form drag 1/2 rho_w C_d (draft b) v^2, the drag
-linearised at the drift speed v0 gives the time constant 2 b / (C_d v0):
-about 40 s for b = 1 m, C_d = 1 and v0 = 0.047 m/s (Table 7), the default.
+velocity (and spin) decays with the time constant ``drag_time``. For a floe
+of size b, draft t rho_i / rho_w and form drag 1/2 rho_w C_d (draft b) v^2,
+the linear drag of equal force at the drift speed v0 (the secant) gives the
+time constant 2 b / (C_d v0): about 40 s for b = 1 m, C_d = 1 and
+v0 = 0.047 m/s (Table 7), the default.
 Friction coefficients combine as a product in Chipmunk; the shapes'
 coefficients are chosen so that the ice-ice, ice-hull and ice-wall products
 are those asked for. Collisions are inelastic.
@@ -166,7 +168,8 @@ def waterline_polygon(length, beam, stem_angle):
         Breadth [m].
     stem_angle : float
         Angle between the bow's sides and the centre line at the waterline
-        [rad], in (0, pi/2); 45 deg for the ADS (Table 2).
+        [rad], in (0, pi/2). Table 2's 45 deg stem angle is the stem's slope
+        in profile; a waterline needs an entrance angle, taken equal to it.
 
     Returns
     -------
@@ -252,7 +255,9 @@ class IceTank:
         self.floes = {}          # floe bodies, as an ordered set (a run must not depend on ids)
         for vertices in field.floes:
             self._add_floe(np.asarray(vertices, dtype=float), (0.0, 0.0), 0.0)
-        keep_out = pymunk.Poly(body, shape.get_vertices(),
+        probe = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        probe.position, probe.angle = body.position, body.angle
+        keep_out = pymunk.Poly(probe, shape.get_vertices(),
                                radius=materials.contact_radius + clearance)
         for hit in space.shape_query(keep_out):
             if hit.shape.collision_type == FLOE:
@@ -265,7 +270,10 @@ class IceTank:
             space.add(wall)
 
     def _scaled_friction(self, pair):
-        """A shape's coefficient that gives ``pair`` against ice (Chipmunk multiplies them)."""
+        """A shape's coefficient that gives ``pair`` against ice (Chipmunk multiplies them).
+
+        With frictionless ice (``ice_friction = 0``) every contact is frictionless.
+        """
         return pair / self._ice_friction if self._ice_friction > 0.0 else 0.0
 
     def _add_floe(self, vertices, velocity, spin):
@@ -275,8 +283,8 @@ class IceTank:
         -------
         bool
             False if, without its short edges, the polygon is no floe (fewer
-            than three corners, or thinner than two shortest edges) and was
-            left out.
+            than three corners, or a mean thickness 2 area / perimeter below
+            the shortest edge) and was left out.
         """
         vertices = without_short_edges(vertices, SHORTEST_EDGE)
         if len(vertices) < 3:
@@ -341,6 +349,9 @@ class IceTank:
                 found.append((floe, force))
 
         self.hull_body.each_arbiter(press)
+        for floe, (fx, fy) in before.items():      # a push that chatters still adds up
+            if floe not in pressing and floe in floes and fx * fx + fy * fy > 1e-6 * limit:
+                pressing[floe] = (keep * fx, keep * fy)
         self._pressing = pressing
         return found
 
@@ -426,11 +437,14 @@ def _no_velocity_update(body, gravity, damping, dt):
 class IceTankPlant:
     """The 3-DOF vessel of eq. (18) moving through an ice tank.
 
-    Every sample h is split into ``substeps`` engine steps: the tank takes the
-    hull at the vessel's pose and velocity over the step and returns the mean
-    ice load of the step, and one RK4 step of eq. (18) carries the vessel
-    over it under that load and the thrust at its stage times. The NED origin
-    of the run is the point ``origin`` (x, y) of the tank; headings agree.
+    Every sample h is split into ``substeps`` steps, and tank and vessel
+    take them in turn: the tank takes the hull at the vessel's pose and
+    velocity and returns the mean ice load of the step, then one RK4 step of
+    eq. (18) carries the vessel over it under that load and the thrust at its
+    stage times. (Taking all the engine steps first, from the sample's
+    velocity, would hit pinned ice once per step with the full velocity and
+    bounce the vessel back.) The NED origin of the run is the point
+    ``origin`` (x, y) of the tank; headings agree.
 
     Parameters
     ----------
@@ -447,7 +461,7 @@ class IceTankPlant:
     def __init__(self, vessel, tank, origin, sample_time, substeps):
         self.tank, self.h, self.substeps = tank, float(sample_time), int(substeps)
         self.offset = np.array([origin[0], origin[1], 0.0], dtype=float)
-        self.interval = BufferedFunction(vessel_interval(vessel, self.substeps, held_loads=True))
+        self.step = BufferedFunction(vessel_interval(vessel, 1, held_loads=True))
         self._now = np.zeros(3)
         self._sample_loads = []
 
@@ -463,12 +477,16 @@ class IceTankPlant:
         FloatingPointError
             If the vessel's state is no longer finite (the engine cannot take it).
         """
-        if not (np.all(np.isfinite(eta)) and np.all(np.isfinite(nu))):
-            raise FloatingPointError("the vessel's state is no longer finite")
-        loads = self.tank.advance(eta + self.offset, nu, self.h / self.substeps, self.substeps)
-        self._now = loads[-1]
-        self._sample_loads.append(loads.mean(axis=0))
-        return self.interval(eta, nu, tau_stages, loads.T, self.h)
+        dt, total = self.h / self.substeps, np.zeros(3)
+        for j in range(self.substeps):
+            if not (np.all(np.isfinite(eta)) and np.all(np.isfinite(nu))):
+                raise FloatingPointError("the vessel's state is no longer finite")
+            load = self.tank.advance(eta + self.offset, nu, dt, 1)[0]
+            eta, nu = self.step(eta, nu, tau_stages[:, 2 * j:2 * j + 3], load[:, None], dt)
+            total += load
+        self._now = load
+        self._sample_loads.append(total / self.substeps)
+        return eta, nu
 
     def loads(self):
         """(n + 1, 3) mean ice load over each sample (the last one repeated) [N, N, N m]."""

@@ -94,8 +94,9 @@ def test_low_pass_is_the_exact_first_order_step_response():
 def test_disturbance_tracking_scores_a_perfect_low_passed_estimate_as_exact():
     rng = np.random.default_rng(0)
     load = rng.normal(size=(400, 3)) * [20.0, 10.0, 30.0]
+    filtered = low_pass(load, 2.0, 0.02)      # at t_1 ... t_400
     run = types.SimpleNamespace(t=0.02 * np.arange(401), d=np.vstack([load, load[-1:]]),
-                                delta=low_pass(load, 2.0, 0.02))
+                                delta=np.vstack([np.zeros((1, 3)), filtered[:-1]]))
     tracking = disturbance_tracking(run, 2.0)
     np.testing.assert_allclose(tracking["correlation"], 1.0)
     np.testing.assert_allclose(tracking["rms_error"], 0.0, atol=1e-12)

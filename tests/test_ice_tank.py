@@ -101,20 +101,39 @@ def test_held_loads_equal_stage_loads_when_the_load_is_constant():
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-13, atol=1e-15)
 
 
-def test_the_coupled_vessel_is_pushed_back_by_the_ice_it_meets():
-    """Drifting at 0.1 m/s into a floe with no thrust: the floe takes momentum, the vessel slows."""
+def _drift_into(floe_centre, materials, samples, substeps=2):
+    """The ADS drifting at 0.1 m/s, no thrust, towards a 1 m floe; returns (plant, u over time)."""
     vessel = ads()
-    tank = _one_floe_tank((14.0, 10.0), NO_DRAG)
-    plant = IceTankPlant(vessel, tank, (10.0, 10.0), 0.02, 5)
-    eta, nu, no_thrust = np.zeros(3), np.array([0.1, 0.0, 0.0]), np.zeros((3, 11))
-    for k in range(500):
+    tank = _one_floe_tank(floe_centre, materials)
+    plant = IceTankPlant(vessel, tank, (10.0, 10.0), 0.02, substeps)
+    eta, nu, no_thrust = np.zeros(3), np.array([0.1, 0.0, 0.0]), np.zeros((3, 2 * substeps + 1))
+    surge = []
+    for k in range(samples):
         eta, nu = plant.advance(k, eta, nu, no_thrust)
+        surge.append(nu[0])
+    return plant, np.array(surge)
+
+
+def test_the_coupled_vessel_is_pushed_back_by_the_ice_it_meets():
+    """Into a free floe: the floe takes the momentum the vessel loses, against open water."""
+    plant, surge = _drift_into((14.0, 10.0), NO_DRAG, 500)
+    _, open_water = _drift_into((34.0, 10.0), NO_DRAG, 500)       # the floe out of reach
     loads = plant.loads()
     assert loads.shape == (501, 3) and loads[:, 0].min() < 0.0
-    floe = next(iter(tank.floes))
-    assert floe.velocity.x > 0.0
+    floe = next(iter(plant.tank.floes))
+    assert floe.velocity.x > 0.0 and surge[-1] < open_water[-1] - 5e-4      # 3.3 N s less
     # the impulse the vessel took is the floe's momentum
     assert np.sum(loads[:-1, 0]) * 0.02 == pytest.approx(-floe.mass * floe.velocity.x, rel=1e-6)
+
+
+@pytest.mark.parametrize("substeps", [1, 2, 5])
+def test_ice_pinned_against_a_wall_stops_the_vessel_without_a_rebound(substeps):
+    """Tank and vessel take each engine step in turn, so a rigid obstacle stops the hull once."""
+    wall_side = 40.0 - 0.05 - 0.5 - 0.005                          # floe touching the end wall
+    plant, surge = _drift_into((wall_side, 10.0), TankMaterials(rubble_size=2.0, drag_time=1e12),
+                               1500, substeps)
+    assert surge.min() > -0.01                                    # it stops; it does not bounce
+    assert plant.tank.breaks == 0 or plant.tank.rubble > 0
 
 
 def test_breaking_load_is_the_bending_load_turned_by_the_slope():

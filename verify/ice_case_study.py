@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from models.config import ConfigError
 from verify.files import read_json
 from verify.sil import CStepComputer, export_and_build
 from verify.vessel_simulation import SimulationError, run_metrics, simulate_design
@@ -71,7 +72,8 @@ def low_pass(signal, bandwidth, sample_time):
 def disturbance_tracking(run, bandwidth):
     """How Delta follows the true load low-passed at ``bandwidth``, per axis (X, Y, N).
 
-    Delta after sample k is compared with the filtered load after sample k.
+    Delta after sample k, computed from the measurements at t_k, is compared
+    with the filtered load at t_k.
 
     Returns
     -------
@@ -79,11 +81,12 @@ def disturbance_tracking(run, bandwidth):
         ``correlation`` (3 floats) and ``rms_error`` [N, N, N m].
     """
     sample_time = run.t[1] - run.t[0]
-    target = low_pass(run.d[:-1], bandwidth, sample_time)
-    correlation = [float(np.corrcoef(run.delta[:, i], target[:, i])[0, 1])
-                   if np.std(run.delta[:, i]) > 0 and np.std(target[:, i]) > 0 else 0.0
+    target = low_pass(run.d[:-2], bandwidth, sample_time)        # at t_1 ... t_{n-1}
+    delta = run.delta[1:]
+    correlation = [float(np.corrcoef(delta[:, i], target[:, i])[0, 1])
+                   if np.std(delta[:, i]) > 0 and np.std(target[:, i]) > 0 else 0.0
                    for i in range(3)]
-    rms_error = np.sqrt(np.mean((run.delta - target) ** 2, axis=0))
+    rms_error = np.sqrt(np.mean((delta - target) ** 2, axis=0))
     return {"correlation": correlation, "rms_error": [float(v) for v in rms_error]}
 
 
@@ -116,12 +119,18 @@ def run_ice(design, scenario, seed, computer=None, progress=None):
 
     Raises
     ------
+    models.config.ConfigError
+        If the scenario's ice conditions cannot be met for this seed.
     verify.vessel_simulation.SimulationError
         If the closed loop diverged.
     """
     try:
+        plant = scenario.plant(design.vessel, seed)
+    except ValueError as error:
+        raise ConfigError(f"the ice field of seed {seed}: {error}") from None
+    try:
         return simulate_design(design, scenario.closed_loop(seed), progress=progress,
-                               computer=computer, plant=scenario.plant(design.vessel, seed))
+                               computer=computer, plant=plant)
     except FloatingPointError as error:
         raise SimulationError(f"{design.name}, seed {seed}: {error}") from None
 
@@ -175,7 +184,10 @@ def _median(records, key):
 
 
 def summarise(per_seed):
-    """Median and [min, max] over seeds of every figure (lists per component)."""
+    """Median and [min, max] over seeds of every figure (lists per component).
+
+    Of ``disturbance_tracking`` only the median is kept.
+    """
     keys = [k for k in per_seed[0] if k not in ("seed", "disturbance_tracking")]
     median = {key: _median(per_seed, key) for key in keys}
     spread = {}

@@ -429,9 +429,9 @@ def format_ice_case_study(report):
     lines.append(f"  AFF better on RMS and max position and max heading error together: "
                  f"{comparison['aff_better_on_all_three']}/{seeds} seeds; thrust "
                  f"(|tau_X| + |tau_Y|) AFF/nPID, median {comparison['thrust_ratio_median']:.3g}")
-    for design in (aff, npid):
+    for design, estimate in ((aff, "Delta"), (npid, "observer bias R^T b")):
         tracking = design["median"]["disturbance_tracking"]
-        lines.append(f"  {design['design']}: Delta against the ice load low-passed at "
+        lines.append(f"  {design['design']}: {estimate} against the ice load low-passed at "
                      f"mu = {report['filter_bandwidth']:g} 1/s, median correlation X/Y/N "
                      + "/".join(f"{v:.2f}" for v in tracking["correlation"])
                      + ", RMS error " + "/".join(f"{v:.3g}" for v in tracking["rms_error"])

@@ -4,8 +4,9 @@ Per control sample h (50 Hz, as in Section V): the sensors measure the
 plant, the DP computer (``design.dp_computer``: observer, controller and
 allocation) commands thrust and azimuth angles, and over the sample interval
 the thrusters (first-order lag, saturation, slew limits) and the vessel (RK4,
-``substeps`` steps) advance together, the load d(t) evaluated at every RK4
-stage. A vessel given by matrices alone has no thrusters; it gets tau as
+``substeps`` steps) advance together, a load d(t) evaluated at every RK4
+stage (or, in the ice tank, returned by the contact engine step by step).
+A vessel given by matrices alone has no thrusters; it gets tau as
 commanded (the paper's assumption). With the observer, the DP computer runs
 ``OBSERVER_WARMUP`` seconds on the vessel at rest in its first pose before DP
 is engaged, as it would before a DP operation starts, so that the collective
@@ -191,7 +192,7 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None, p
     plant : object, optional
         The vessel and what loads it, with the ``load_now``, ``advance`` and
         ``loads`` of ``PrescribedLoadPlant`` (the ice tank of
-        ``verify.ice_coupling``, say); default: the vessel under
+        ``models.ice_tank.IceTankPlant``, say); default: the vessel under
         ``scenario.load``.
 
     Returns
