@@ -277,8 +277,9 @@ def run_case_study(designs, scenario, seeds, backend="c", workers=None,
                                             progress))
         tasks = [(label, design, scenario, seed, builds[label], bandwidth, seed == seeds[0])
                  for seed in seeds for label, design in designs.items()]
-        progress(f"running {total} runs of {scenario.duration:g} s ({len(seeds)} seeds x "
-                 f"{len(designs)} designs) on {workers} worker{'s' * (workers > 1)} ...")
+        progress(f"running {total} runs of {scenario.duration:g} s ({len(seeds)} "
+                 f"seed{'s' * (len(seeds) > 1)} x {len(designs)} designs) on {workers} "
+                 f"worker{'s' * (workers > 1)} ...")
         results = []
         if workers == 1:
             for done, task in enumerate(tasks, start=1):
