@@ -14,7 +14,7 @@ A design file reads::
     C2 = [500.0, 800.0, 2000.0]
     kappa1 = 0.1
     # prop1: K1 = [...], K2 = [...]
-    # npid: bandwidth, damping_ratio, observer_bandwidth (the tuning rule of design.npid)
+    # npid: bandwidth, damping_ratio, observer_bandwidth (the tuning rule of aff.design.vessel.npid)
 
     [rejection]                       # not for npid
     kind = "direct"                   # "direct" (58) | "clf" (61) | "model" (65)
@@ -27,7 +27,7 @@ A design file reads::
     time_constant = 0.3               # first-order thrust lag T_t [s]
 
     [sensors]                         # AFF designs: the accelerometer suite of the observer
-    suite = "ads"                     # a suite preset or file (models.sensor_suites)
+    suite = "ads"                     # a suite preset or file (aff.models.sensors.suites)
     accelerometer_noise = 0.01        # optional: noise the observer is tuned for [m/s^2],
     position_noise = 0.002            # ... the position reference [m]
     gyro_noise = 0.00087              # ... and the rate gyro [rad/s] (defaults shown)
@@ -50,14 +50,14 @@ from pathlib import Path
 
 import numpy as np
 
-from design.npid import tuned_gains
-from design.observer import ObserverNoise
-from design.vessel_laws import prop2_gains
-from models.config import (ConfigError, check_keys, finite_vector, load_named_or_file, matrix3,
-                           positive_float, symmetric_positive_definite)
-from models.sensor_suites import load_suite
-from models.vessel import Vessel
-from models.vessel_presets import PRESETS
+from aff.design.sensing.observer import ObserverNoise
+from aff.design.vessel.laws import prop2_gains
+from aff.design.vessel.npid import tuned_gains
+from aff.models.config import (ConfigError, check_keys, finite_vector, load_named_or_file, matrix3,
+                               positive_float, symmetric_positive_definite)
+from aff.models.sensors.suites import load_suite
+from aff.models.vessel.dynamics import Vessel
+from aff.models.vessel.presets import PRESETS
 
 DESIGN_DIR = Path(__file__).parent / "designs"
 
@@ -90,14 +90,14 @@ class Design:
     c1: np.ndarray = None    # C_1 (prop2)
     c2: np.ndarray = None    # C_2 (prop2)
     kappa1: float = None     # kappa_1 [1/s] (prop2)
-    npid: object = None      # design.npid.NpidGains (npid)
+    npid: object = None      # aff.design.vessel.npid.NpidGains (npid)
     npid_tuning: dict = field(default_factory=dict)
     rejection: str = None    # "direct" | "clf" | "model" (prop1, prop2)
     mu: float = None         # filter gain [1/s]
     r_max: float = 0.0       # yaw-rate envelope [rad/s]
     thrust_time_constant: float = DEFAULT_THRUST_TIME_CONSTANT  # T_t [s]
     limits: dict = field(default_factory=dict)  # [limits]: keys of LIMIT_KEYS, vectors as arrays
-    suite: object = None     # models.sensor_suites.SensorSuite of [sensors], or None
+    suite: object = None     # aff.models.sensors.suites.SensorSuite of [sensors], or None
     observer_noise: ObserverNoise = DEFAULT_OBSERVER_NOISE  # the observer's tuning ([sensors])
     document: dict = field(default_factory=dict)  # the parsed file, for hashing
 

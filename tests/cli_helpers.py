@@ -4,7 +4,7 @@ import contextlib
 import io
 import types
 
-from verify.cli import main
+from aff.verify.cli import main
 
 
 def aff_here(*args):

@@ -2,14 +2,16 @@
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings, strategies as st
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from design.sensor_geometry import assess_suite, enclosed_volume
-from models.accelerometers import (GRAVITY, AccelerometerArray, GeometryError, config_matrix,
-                                   estimation_matrix, omega_bar, sensor_matrix, specific_force)
-from models.kinematics import rotation_zyx
-from models.sensor_suites import load_suite
+from aff.design.sensing.geometry import assess_suite, enclosed_volume
+from aff.models.kinematics import rotation_zyx
+from aff.models.sensors.accelerometers import (GRAVITY, AccelerometerArray, GeometryError,
+                                               config_matrix, estimation_matrix, omega_bar,
+                                               sensor_matrix, specific_force)
+from aff.models.sensors.suites import load_suite
 
 finite = st.floats(-20.0, 20.0, allow_nan=False)
 vector = st.lists(finite, min_size=3, max_size=3).map(np.array)

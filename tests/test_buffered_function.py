@@ -4,7 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from models.buffered_function import BufferedFunction
+from aff.models.buffered_function import BufferedFunction
 
 
 def test_buffered_call_equals_the_plain_call_for_vectors_matrices_and_scalars():

@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from design.c_export import ExportError, export_design
-from design.design_file import load_design
-from design.dp_step import reference_computer
-from models.dp_sensors import DpMeasurement
-from verify.cli import main
-from verify.sil import (SANITIZERS, CStepComputer, build_export, compare_runs, compiler)
-from verify.vessel_simulation import Scenario, simulate_design
+from aff.design.design_file import load_design
+from aff.design.dp.step import reference_computer
+from aff.design.export.c_code import ExportError, export_design
+from aff.models.sensors.dp_sensors import DpMeasurement
+from aff.verify.cli import main
+from aff.verify.simulation.software_in_loop import (SANITIZERS, CStepComputer, build_export,
+                                                    compare_runs, compiler)
+from aff.verify.simulation.vessel import Scenario, simulate_design
 
 H = 0.02
 

@@ -8,16 +8,17 @@ import casadi as ca
 import control
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from design.closed_loop import error_system
-from design.design_file import design_from_dict, load_design
-from design.error_dynamics import error_dynamics
-from design.vessel_laws import prop2_law
-from models.vessel import hydrodynamic_terms, vessel_dynamics
-from verify.certificate import certify, check, vertex_systems
-from verify.lmi import NotCertified, decay_rate, l2_gain
+from aff.design.design_file import design_from_dict, load_design
+from aff.design.vessel.closed_loop import error_system
+from aff.design.vessel.error_dynamics import error_dynamics
+from aff.design.vessel.laws import prop2_law
+from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
+from aff.verify.certificates.certificate import certify, check, vertex_systems
+from aff.verify.certificates.lmi import NotCertified, decay_rate, l2_gain
 
 
 def random_matrix(seed, n, shift):

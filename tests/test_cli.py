@@ -10,17 +10,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from models.disturbances import SEVERITY_DURATION, increasing_severity
 from cli_helpers import aff_here, assert_bad_input
-from verify.cli import main
+
+from aff.models.scalar.disturbances import SEVERITY_DURATION, increasing_severity
+from aff.verify.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def aff(*args, cwd=None):
     """Run ``aff`` in a fresh interpreter, as a user would."""
-    return subprocess.run([sys.executable, "-m", "verify.cli", *map(str, args)], cwd=cwd,
+    return subprocess.run([sys.executable, "-m", "aff.verify.cli", *map(str, args)], cwd=cwd,
                           capture_output=True, text=True, timeout=600,
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
 

@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from design.closed_loop import (closed_loop_matrix, closed_loop_poles, disturbance_model,
-                                nominal_matrices)
-from design.design_file import design_names, load_design
-from design.npid import npid_law, observer_rates
-from design.rejection import clf_filter_rate, direct_filter_rate
-from design.vessel_laws import backstepping_state, prop1_law, prop2_law
-from models.config import ConfigError
-from models.vessel import hydrodynamic_terms, vessel_dynamics
+from aff.design.design_file import design_names, load_design
+from aff.design.vessel.closed_loop import (closed_loop_matrix, closed_loop_poles, disturbance_model,
+                                           nominal_matrices)
+from aff.design.vessel.laws import backstepping_state, prop1_law, prop2_law
+from aff.design.vessel.npid import npid_law, observer_rates
+from aff.design.vessel.rejection import clf_filter_rate, direct_filter_rate
+from aff.models.config import ConfigError
+from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
 
 AFF = """
 [vessel]

@@ -10,15 +10,15 @@ from numpy.testing import assert_allclose
 from scipy.integrate import quad_vec
 from scipy.linalg import expm
 
-from design.design_file import load_design
-from design.dp_computer import REACQUIRE_FIXES, STATUS
-from design.dp_step import (_allocation, _lower_entries, _observer_step, _rotation_integral,
-                            _symmetric, pack_state, reference_computer, state_layout,
-                            step_function)
-from design.motion_source import MotionEstimate
-from models.dp_sensors import DpMeasurement, DpSensors
-from models.thrusters import allocate_pseudo_inverse
-from models.vessel_presets import ads, supply
+from aff.design.design_file import load_design
+from aff.design.dp.computer import REACQUIRE_FIXES, STATUS
+from aff.design.dp.step import (_allocation, _lower_entries, _observer_step, _rotation_integral,
+                                _symmetric, pack_state, reference_computer, state_layout,
+                                step_function)
+from aff.design.sensing.motion_source import MotionEstimate
+from aff.models.sensors.dp_sensors import DpMeasurement, DpSensors
+from aff.models.vessel.presets import ads, supply
+from aff.models.vessel.thrusters import allocate_pseudo_inverse
 
 H = 0.02
 

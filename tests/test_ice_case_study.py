@@ -7,13 +7,13 @@ import types
 
 import numpy as np
 import pytest
-
-from design.design_file import load_design
-from models.config import ConfigError
-from models.vessel_presets import ads
-from verify.ice_case_study import compare, disturbance_tracking, low_pass, summarise
-from verify.ice_scenario import IceScenario, ice_scenario_from_dict
 from cli_helpers import aff_here, assert_bad_input
+
+from aff.design.design_file import load_design
+from aff.models.config import ConfigError
+from aff.models.vessel.presets import ads
+from aff.verify.studies.ice_case_study import compare, disturbance_tracking, low_pass, summarise
+from aff.verify.studies.ice_scenario import IceScenario, ice_scenario_from_dict
 
 SHORT = """
 seed = 3

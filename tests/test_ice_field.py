@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from models.ice_field import IceConditions, managed_ice_field, polygon_area, polygon_centroid
+from aff.models.ice.field import IceConditions, managed_ice_field, polygon_area, polygon_centroid
 
 LENGTH, WIDTH = 30.0, 10.0
 

@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from models.ice_field import IceConditions, IceField, polygon_area
-from models.ice_tank import (IceTank, IceTankPlant, TankMaterials, breaking_load, split_polygon,
-                             waterline_polygon)
-from models.vessel import vessel_interval
-from models.vessel_presets import ads
+from aff.models.ice.field import IceConditions, IceField, polygon_area
+from aff.models.ice.tank import (IceTank, IceTankPlant, TankMaterials, breaking_load, split_polygon,
+                                 waterline_polygon)
+from aff.models.vessel.dynamics import vessel_interval
+from aff.models.vessel.presets import ads
 
 HULL = waterline_polygon(6.67, 1.37, math.radians(45.0))
 NO_DRAG = TankMaterials(drag_time=1e12)

@@ -2,10 +2,11 @@
 
 import casadi as ca
 import numpy as np
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from models.kinematics import rotation_yaw, rotation_zyx, skew, yaw_skew
+from aff.models.kinematics import rotation_yaw, rotation_zyx, skew, yaw_skew
 
 angles = st.floats(-10.0, 10.0, allow_nan=False)
 vectors = st.lists(st.floats(-100.0, 100.0, allow_nan=False), min_size=3, max_size=3)

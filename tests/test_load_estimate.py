@@ -5,11 +5,11 @@ import re
 import numpy as np
 import pytest
 
-from design.load_estimation import open_loop_estimate, planar_bias_corrected_acceleration
-from models.config import ConfigError
-from models.motion_log import motion_log_text, read_motion_log
-from models.vessel_presets import ads
-from verify.load_estimate import estimate_report, synthetic_log
+from aff.design.sensing.load_estimator import open_loop_estimate, planar_bias_corrected_acceleration
+from aff.models.config import ConfigError
+from aff.models.sensors.motion_log import motion_log_text, read_motion_log
+from aff.models.vessel.presets import ads
+from aff.verify.studies.log_estimate import estimate_report, synthetic_log
 
 
 def test_the_sampled_filter_is_exact_for_a_constant_injection():

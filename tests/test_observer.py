@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from design.observer import STATES, AccelerationObserver, system_matrix
-from models.accelerometers import GRAVITY, AccelerometerArray, estimation_matrix
-from models.kinematics import rotation_zyx
-from models.rigid_motion import RigidMotion
-from models.sensor_suites import load_suite
+from aff.design.sensing.observer import STATES, AccelerationObserver, system_matrix
+from aff.models.kinematics import rotation_zyx
+from aff.models.sensors.accelerometers import GRAVITY, AccelerometerArray, estimation_matrix
+from aff.models.sensors.rigid_motion import RigidMotion
+from aff.models.sensors.suites import load_suite
 
 H = 0.02
 LEVERS = load_suite("ads").levers

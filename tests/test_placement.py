@@ -4,12 +4,13 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from design.placement import (CONDITION_POWERS, PlacementProblem, _condition_bound,
-                              criterion_value, information_matrix, is_feasible, objective_value,
-                              optimise_placement, random_placements, symbolic_criterion)
-from design.placement_file import load_placement, placement_from_dict
-from models.accelerometers import config_matrix
-from models.config import ConfigError
+from aff.design.sensing.placement import (CONDITION_POWERS, PlacementProblem, _condition_bound,
+                                          criterion_value, information_matrix, is_feasible,
+                                          objective_value, optimise_placement, random_placements,
+                                          symbolic_criterion)
+from aff.design.sensing.placement_file import load_placement, placement_from_dict
+from aff.models.config import ConfigError
+from aff.models.sensors.accelerometers import config_matrix
 
 BOX = (np.array([-3.0, -0.6, -0.3]), np.array([3.0, 0.6, 0.4]))
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from models.config import ConfigError
-from models.references import SetpointReference
-from models.vessel_loads import IceLoad, LoadSum, RampLoad, StepLoad
+from aff.models.config import ConfigError
+from aff.models.vessel.loads import IceLoad, LoadSum, RampLoad, StepLoad
+from aff.models.vessel.references import SetpointReference
 
 
 def test_reference_filter_reaches_the_setpoint_smoothly():

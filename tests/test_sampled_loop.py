@@ -6,17 +6,18 @@ from dataclasses import replace
 import control
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.linalg import solve_discrete_lyapunov
 
-import verify.vessel_simulation as vessel_simulation
-from design.closed_loop import error_system
-from design.design_file import load_design
-from design.sampled_loop import SampledLoop
-from models.vessel_loads import RampLoad
-from verify.certificate import certify, check
-from verify.lmi import NotCertified, decay_rate, l2_gain
-from verify.vessel_simulation import Scenario, simulate_design
+import aff.verify.simulation.vessel as vessel_simulation
+from aff.design.design_file import load_design
+from aff.design.vessel.closed_loop import error_system
+from aff.design.vessel.sampled_loop import SampledLoop
+from aff.models.vessel.loads import RampLoad
+from aff.verify.certificates.certificate import certify, check
+from aff.verify.certificates.lmi import NotCertified, decay_rate, l2_gain
+from aff.verify.simulation.vessel import Scenario, simulate_design
 
 
 @pytest.fixture(scope="module")

@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from design.scalar_controllers import DirectAFF, FilteredAFF, delay_in_samples
-from design.scalar_laws import lyapunov_matrix
-from models.disturbances import increasing_severity
-from models.scalar_plant import scalar_plant
-from verify.scalar_example import figure2_conclusions, run_example, summarize
-from verify.simulate import simulate
+from aff.design.scalar.controllers import DirectAFF, FilteredAFF, delay_in_samples
+from aff.design.scalar.laws import lyapunov_matrix
+from aff.models.scalar.disturbances import increasing_severity
+from aff.models.scalar.plant import scalar_plant
+from aff.verify.simulation.sampled_data import simulate
+from aff.verify.studies.scalar_example import figure2_conclusions, run_example, summarize
 
 K = (2.0, 5.0)
 DT = 1e-3

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from design.scalar_laws import (direct_feedforward, direct_feedforward_model_free, error_matrix,
-                                filtered_feedforward_rate, filtered_feedforward_rate_model_free,
-                                lyapunov_matrix, nominal_term, nominal_term_model_free,
-                                pid_integral_gain, pid_least_damping)
-from models.scalar_plant import scalar_plant
+from aff.design.scalar.laws import (direct_feedforward, direct_feedforward_model_free, error_matrix,
+                                    filtered_feedforward_rate, filtered_feedforward_rate_model_free,
+                                    lyapunov_matrix, nominal_term, nominal_term_model_free,
+                                    pid_integral_gain, pid_least_damping)
+from aff.models.scalar.plant import scalar_plant
 
 K = (2.0, 5.0)
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from models.thrusters import (ThrusterBank, ThrusterDynamics, allocate_pseudo_inverse,
-                              allocate_qp, configuration_matrix, generalized_force)
-from models.vessel_presets import ads, supply
+from aff.models.vessel.presets import ads, supply
+from aff.models.vessel.thrusters import (ThrusterBank, ThrusterDynamics, allocate_pseudo_inverse,
+                                         allocate_qp, configuration_matrix, generalized_force)
 
 ADS = ads().thrusters
 

@@ -6,15 +6,15 @@ import control
 import numpy as np
 import pytest
 
-from design.closed_loop import nominal_matrices
-from design.design_file import design_from_dict, load_design
-from design.sampled_loop import SampledLoop
-from design.vessel_controllers import _aff_law_function
-from models.config import ConfigError
-from verify.certificate import certify
-from verify.lmi import NotCertified
-from verify.tuning import SEARCH_FACTOR, parameters, tune
-from verify.vessel_simulation import Scenario
+from aff.design.design_file import design_from_dict, load_design
+from aff.design.vessel.closed_loop import nominal_matrices
+from aff.design.vessel.controllers import _aff_law_function
+from aff.design.vessel.sampled_loop import SampledLoop
+from aff.models.config import ConfigError
+from aff.verify.certificates.certificate import certify
+from aff.verify.certificates.lmi import NotCertified
+from aff.verify.simulation.vessel import Scenario
+from aff.verify.studies.tuning import SEARCH_FACTOR, parameters, tune
 
 SCENARIO = Scenario()
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from models.vessel import coriolis_matrix, hydrodynamic_terms, vessel_dynamics
-from models.vessel_presets import PRESETS, SUPPLY_D_BIS, SUPPLY_M_BIS, ads
+from aff.models.vessel.dynamics import coriolis_matrix, hydrodynamic_terms, vessel_dynamics
+from aff.models.vessel.presets import PRESETS, SUPPLY_D_BIS, SUPPLY_M_BIS, ads
 
 rng = np.random.default_rng(11)
 

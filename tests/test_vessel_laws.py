@@ -5,14 +5,15 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from design.error_dynamics import error_dynamics
-from design.rejection import (clf_filter_rate, constant_disturbance_model, direct_filter_rate,
-                              injection, open_loop_rate, ramp_disturbance_model)
-from design.vessel_laws import (backstepping_state, iss_constants, prop1_law, prop2_gains,
-                                prop2_law)
-from models.kinematics import rotation_yaw, yaw_skew
-from models.vessel import hydrodynamic_terms, vessel_dynamics
-from models.vessel_presets import ads
+from aff.design.vessel.error_dynamics import error_dynamics
+from aff.design.vessel.laws import (backstepping_state, iss_constants, prop1_law, prop2_gains,
+                                    prop2_law)
+from aff.design.vessel.rejection import (clf_filter_rate, constant_disturbance_model,
+                                         direct_filter_rate, injection, open_loop_rate,
+                                         ramp_disturbance_model)
+from aff.models.kinematics import rotation_yaw, yaw_skew
+from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
+from aff.models.vessel.presets import ads
 
 VESSEL = ads()
 MASS = VESSEL.mass

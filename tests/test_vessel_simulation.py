@@ -9,17 +9,17 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
-from design.design_file import design_from_dict, load_design
-from design.error_dynamics import error_dynamics
-from design.rejection import direct_filter_rate
-from design.vessel_laws import iss_constants, prop1_law, prop2_law
-from models.config import ConfigError
-from models.thrusters import ThrusterDynamics
-from models.vessel import hydrodynamic_terms, vessel_dynamics
-from models.vessel_loads import RampLoad, StepLoad
-from models.vessel_presets import ads
-from verify.scenario_file import scenario_from_dict
-from verify.vessel_simulation import Scenario, run_metrics, simulate_design
+from aff.design.design_file import design_from_dict, load_design
+from aff.design.vessel.error_dynamics import error_dynamics
+from aff.design.vessel.laws import iss_constants, prop1_law, prop2_law
+from aff.design.vessel.rejection import direct_filter_rate
+from aff.models.config import ConfigError
+from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
+from aff.models.vessel.loads import RampLoad, StepLoad
+from aff.models.vessel.presets import ads
+from aff.models.vessel.thrusters import ThrusterDynamics
+from aff.verify.simulation.scenario_file import scenario_from_dict
+from aff.verify.simulation.vessel import Scenario, run_metrics, simulate_design
 
 SMALL = {"vessel": {"M": [1.0, 1.2, 0.8], "D": [0.3, 0.4, 0.2], "D_quadratic": [0.1, 0.1, 0.1]},
          "law": {"kind": "prop2", "C1": [0.5, 0.5, 0.5], "C2": [0.8, 0.8, 0.8], "kappa1": 0.5},

@@ -11,20 +11,20 @@ from pathlib import Path
 
 import numpy as np
 
-from design.design_file import load_design
-from design.dp_step import pack_state, reference_computer, step_function
-from design.observer import AccelerationObserver
-from design.placement import optimise_placement
-from design.placement_file import load_placement
-from models.dp_sensors import DpMeasurement
-from models.sensor_suites import load_suite
-from verify.certificate import scaled_eigenvalues, vertex_systems
-from models.vessel_loads import LoadSum
-from verify.files import read_json
-from verify.ice_scenario import IceScenario
-from verify.lmi import NotCertified, decay_feasible, decay_rate, solvers_tried
-from verify.sil import CStepComputer, export_and_build, time_c_loop
-from verify.vessel_simulation import Scenario, simulate_design
+from aff.design.design_file import load_design
+from aff.design.dp.step import pack_state, reference_computer, step_function
+from aff.design.sensing.observer import AccelerationObserver
+from aff.design.sensing.placement import optimise_placement
+from aff.design.sensing.placement_file import load_placement
+from aff.models.sensors.dp_sensors import DpMeasurement
+from aff.models.sensors.suites import load_suite
+from aff.models.vessel.loads import LoadSum
+from aff.verify.certificates.certificate import scaled_eigenvalues, vertex_systems
+from aff.verify.certificates.lmi import NotCertified, decay_feasible, decay_rate, solvers_tried
+from aff.verify.result_files import read_json
+from aff.verify.simulation.software_in_loop import CStepComputer, export_and_build, time_c_loop
+from aff.verify.simulation.vessel import Scenario, simulate_design
+from aff.verify.studies.ice_scenario import IceScenario
 
 BENCH_DURATION = 30.0
 """Simulated time of each closed-loop benchmark run [s]."""
@@ -110,7 +110,7 @@ def dp_step_timing(design, sample_time, directory, built):
     """Microseconds per DP computer step, four ways on the same inputs, and the export's cost.
 
     ``directory`` holds the design's export for ``sample_time`` and ``built`` is
-    what ``verify.sil.export_and_build`` reported making it.
+    what ``aff.verify.simulation.software_in_loop.export_and_build`` reported making it.
 
     Returns
     -------
@@ -179,7 +179,7 @@ def _certificate_timing(solver):
     """One LMI solve and one full decay-rate bisection of ads-aff with one solver.
 
     The margin is the smallest scaled eigenvalue margin of the LMI blocks at
-    the rate found (``verify.certificate.scaled_eigenvalues``): how cleanly the
+    the rate found (``aff.verify.certificates.certificate.scaled_eigenvalues``): how cleanly the
     solver's P satisfies what it claims.
     """
     vertices = vertex_systems(load_design("ads-aff"))["full"]["A"]

@@ -16,39 +16,39 @@ from pathlib import Path
 
 import numpy as np
 
-from design.c_export import ExportError
-from design.design_file import design_names, load_design
-from design.placement import PlacementError, optimise_placement
-from design.placement_file import load_placement
-from design.vessel_controllers import check_filter_step
-from models.config import ConfigError
-from models.disturbances import SEVERITY_DURATION, describe_profile, read_disturbance_csv
-from models.motion_log import HEADER, motion_log_text, read_motion_log
-from models.vessel_presets import PRESETS
-from models.sensor_suites import load_suite, preset_names
-from verify.bench import run_bench
-from verify.demo import run_demo
-from verify.certificate import certify, check
-from verify.files import (atomic_path, prepare_folder, prepare_output, read_json, write_json,
-                          write_toml)
-from verify.figures import (plot_ice_case_study, plot_load_estimate, plot_placement,
-                            plot_scalar_example, plot_suite, plot_vessel_runs)
-from verify.ice_case_study import run_case_study
-from verify.ice_scenario import IceScenario, check_fits, load_ice_scenario
-from verify.load_estimate import estimate_report, format_estimate_report, synthetic_log
-from verify.lmi import NotCertified
-from verify.progress import ProgressBar
-from verify.reports import (design_report, format_certificate, format_comparison,
-                            format_design_report, format_example_summary,
-                            format_export_report, format_ice_case_study,
-                            format_placement_report, format_run_report, format_suite_report,
-                            format_tuning_report, placement_report, suite_report,
-                            tuning_report)
-from verify.scenario_file import load_scenario
-from verify.sil import BuildError, CStepComputer, compare_runs, export_and_build
-from verify.vessel_simulation import Scenario, SimulationError, run_metrics, simulate_design
-from verify.scalar_example import run_example, summarize
-from verify.tuning import check_tunable, compare_in_simulation, tune
+from aff.design.design_file import design_names, load_design
+from aff.design.export.c_code import ExportError
+from aff.design.sensing.placement import PlacementError, optimise_placement
+from aff.design.sensing.placement_file import load_placement
+from aff.design.vessel.controllers import check_filter_step
+from aff.models.config import ConfigError
+from aff.models.scalar.disturbances import SEVERITY_DURATION, describe_profile, read_disturbance_csv
+from aff.models.sensors.motion_log import HEADER, motion_log_text, read_motion_log
+from aff.models.sensors.suites import load_suite, preset_names
+from aff.models.vessel.presets import PRESETS
+from aff.verify.bench import run_bench
+from aff.verify.certificates.certificate import certify, check
+from aff.verify.certificates.lmi import NotCertified
+from aff.verify.demo import run_demo
+from aff.verify.figures import (plot_ice_case_study, plot_load_estimate, plot_placement,
+                                plot_scalar_example, plot_suite, plot_vessel_runs)
+from aff.verify.progress import ProgressBar
+from aff.verify.reports import (design_report, format_certificate, format_comparison,
+                                format_design_report, format_example_summary, format_export_report,
+                                format_ice_case_study, format_placement_report, format_run_report,
+                                format_suite_report, format_tuning_report, placement_report,
+                                suite_report, tuning_report)
+from aff.verify.result_files import (atomic_path, prepare_folder, prepare_output, read_json,
+                                     write_json, write_toml)
+from aff.verify.simulation.scenario_file import load_scenario
+from aff.verify.simulation.software_in_loop import (BuildError, CStepComputer, compare_runs,
+                                                    export_and_build)
+from aff.verify.simulation.vessel import Scenario, SimulationError, run_metrics, simulate_design
+from aff.verify.studies.ice_case_study import run_case_study
+from aff.verify.studies.ice_scenario import IceScenario, check_fits, load_ice_scenario
+from aff.verify.studies.log_estimate import estimate_report, format_estimate_report, synthetic_log
+from aff.verify.studies.scalar_example import run_example, summarize
+from aff.verify.studies.tuning import check_tunable, compare_in_simulation, tune
 
 
 def _print_json(document):
@@ -719,8 +719,8 @@ def build_parser():
     sub.add_argument("--first-seed", metavar="S",
                      help="seed of the first field (default: the scenario's seed, 0)")
     sub.add_argument("--scenario", metavar="FILE.toml",
-                     help="tank, ice, hull, segments and noise (see verify/ice_scenario.py; "
-                          "default: the paper's case)")
+                     help="tank, ice, hull, segments and noise (see "
+                          "verify/studies/ice_scenario.py; default: the paper's case)")
     sub.add_argument("--segment-length", metavar="M",
                      help="metres of ice per heading setpoint (default: the scenario's, 17 m "
                           "as in Table 5; 1 m makes a run of about a minute)")

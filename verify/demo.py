@@ -12,20 +12,19 @@ its figures and JSON into one folder, and ``summary.json`` collects all.
 
 from pathlib import Path
 
-from design.design_file import load_design
-from models.sensor_suites import load_suite, preset_names
-from verify.certificate import certify
-from verify.figures import (plot_ice_case_study, plot_scalar_example, plot_suite,
-                            plot_vessel_runs)
-from verify.files import atomic_path, read_json, write_json
-from verify.ice_case_study import run_case_study
-from verify.ice_scenario import IceScenario
-from verify.reports import suite_report
-from verify.scalar_example import run_example, summarize
-from verify.scenario_file import step_and_impulse_scenario
-from verify.sil import CStepComputer, compare_runs, export_and_build
-from verify.vessel_simulation import run_metrics, simulate_design
-
+from aff.design.design_file import load_design
+from aff.models.sensors.suites import load_suite, preset_names
+from aff.verify.certificates.certificate import certify
+from aff.verify.figures import (plot_ice_case_study, plot_scalar_example, plot_suite,
+                                plot_vessel_runs)
+from aff.verify.reports import suite_report
+from aff.verify.result_files import atomic_path, read_json, write_json
+from aff.verify.simulation.scenario_file import step_and_impulse_scenario
+from aff.verify.simulation.software_in_loop import CStepComputer, compare_runs, export_and_build
+from aff.verify.simulation.vessel import run_metrics, simulate_design
+from aff.verify.studies.ice_case_study import run_case_study
+from aff.verify.studies.ice_scenario import IceScenario
+from aff.verify.studies.scalar_example import run_example, summarize
 
 DEMO_ICE_SEGMENTS = ((0.0, 1.0), (5.0, 1.0), (10.0, 1.0))
 """The demo's ice run: the Table 5 headings, 1 m of ice each (about 64 s)."""

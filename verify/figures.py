@@ -7,8 +7,8 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 from matplotlib import patches, pyplot  # noqa: E402
 
-from models.disturbances import SEVERITY_EVENTS  # noqa: E402
-from verify.metrics import max_abs  # noqa: E402
+from aff.models.scalar.disturbances import SEVERITY_EVENTS  # noqa: E402
+from aff.verify.simulation.metrics import max_abs  # noqa: E402
 
 _LOAD_COLOUR = "lightskyblue"
 _STYLES = {"direct": "-", "filtered": "--", "pid": ":"}
@@ -37,7 +37,7 @@ def plot_scalar_example(run, path):
 
     Parameters
     ----------
-    run : verify.scalar_example.ExampleRun
+    run : aff.verify.studies.scalar_example.ExampleRun
     path : str or Path
         Where to write the PNG.
     """
@@ -113,7 +113,7 @@ def plot_suite(report, path):
     Parameters
     ----------
     report : dict
-        A :func:`verify.reports.suite_report` document.
+        A :func:`aff.verify.reports.suite_report` document.
     path : str or Path
         Where to write the PNG.
     """
@@ -152,7 +152,7 @@ def plot_vessel_runs(runs, path, title):
     Parameters
     ----------
     runs : dict
-        Label -> verify.vessel_simulation.VesselRun, sharing a time grid.
+        Label -> aff.verify.simulation.vessel.VesselRun, sharing a time grid.
     path : str or Path
         Where to write the PNG.
     title : str
@@ -181,7 +181,7 @@ def plot_placement(report, regions, path):
     Parameters
     ----------
     report : dict
-        A :func:`verify.reports.placement_report` document.
+        A :func:`aff.verify.reports.placement_report` document.
     regions : (lower, upper)
         The (N, 3) region corners of the problem [m]; each distinct box is drawn.
     path : str or Path
@@ -219,7 +219,7 @@ def plot_load_estimate(series, title, path):
     Parameters
     ----------
     series : dict
-        From :func:`verify.load_estimate.estimate_report`: ``t``, ``delta``,
+        From :func:`aff.verify.studies.log_estimate.estimate_report`: ``t``, ``delta``,
         ``thrust``, and optionally ``position`` (x, y, psi) and ``truth``.
     title : str
     path : str or Path
@@ -283,7 +283,7 @@ def plot_ice_case_study(report, path, title):
     Parameters
     ----------
     report : dict
-        From ``verify.ice_case_study.run_case_study``; its ``series``.
+        From ``aff.verify.studies.ice_case_study.run_case_study``; its ``series``.
     path : str or Path
     title : str
     """

@@ -2,15 +2,15 @@
 
 import numpy as np
 
-from design.closed_loop import closed_loop_poles
-from design.placement import is_feasible, objective_value, random_placements
-from design.sensor_geometry import UNIT_NOTE, assess_suite
-from design.vessel_laws import iss_constants
-from models.accelerometers import QUANTITIES, QUANTITY_UNITS
+from aff.design.sensing.geometry import UNIT_NOTE, assess_suite
+from aff.design.sensing.placement import is_feasible, objective_value, random_placements
+from aff.design.vessel.closed_loop import closed_loop_poles
+from aff.design.vessel.laws import iss_constants
+from aff.models.sensors.accelerometers import QUANTITIES, QUANTITY_UNITS
 
 
 def suite_report(suite):
-    """The ``aff sensors check`` document for a :class:`models.sensor_suites.SensorSuite`."""
+    """The ``aff sensors check`` document for a :class:`aff.models.sensors.suites.SensorSuite`."""
     assessment = assess_suite(suite.levers)
     finite = not assessment.singular
     return {
@@ -336,10 +336,10 @@ def placement_report(placement, result, baseline=None):
 
     Parameters
     ----------
-    placement : design.placement_file.PlacementFile
+    placement : aff.design.sensing.placement_file.PlacementFile
     result : dict
-        From ``design.placement.optimise_placement``.
-    baseline : models.sensor_suites.SensorSuite, optional
+        From ``aff.design.sensing.placement.optimise_placement``.
+    baseline : aff.models.sensors.suites.SensorSuite, optional
     """
     problem = placement.problem
     rng = np.random.default_rng(problem.seed + 1)

@@ -1,0 +1,305 @@
+"""The DP computer: once per sample, from sensor readings to thruster commands.
+
+This is the Python reference of the exported C step (``aff.design.export.c_code``):
+the motion front end (the observer of Section III-C on the accelerometer
+suite, or the measured eta of the nPID), the controller of
+``aff.design.vessel.controllers`` (Gamma - Delta, or the nPID with its passive
+observer) and the thrust allocation of ``aff.models.vessel.thrusters``.
+
+Lost signals. Any input may be NaN or infinite (a dead sensor, a dropped
+message), or absurd (beyond ``RANGES``: a corrupted message). Such a value
+never reaches the arithmetic; per signal group:
+
+- accelerometers (any entry): the last good reading is used again for the
+  observer's prediction, and this sample's acceleration is not given to the
+  rejection filter, so Delta keeps its last value;
+- position (x or y): no position update (the observer predicts). A fix
+  more than ``POSITION_GATE`` from the estimate (a jump of the position
+  reference) is treated as lost too, unless ``REACQUIRE_FIXES`` fixes in a
+  row have jumped: then the observer takes the next one as a new first fix
+  (its local origin moves there);
+- heading: the last good heading is used;
+- gyro (any entry, or a rate beyond ``GYRO_RANGE`` radians per sample, where
+  the step's series for the rotation would lose accuracy): the last good rate
+  is used, and no rate update;
+- reference (any entry): the last good reference is used;
+- thrust feedback (any entry): the last commanded tau stands in for it;
+- nPID position or heading: the last good value is used.
+
+Each group sets its bit of the status (``STATUS``); a status of 0 means
+every input was good. Should the command itself come out non-finite (an
+overflow), the last good command is repeated and the ``output`` bit is set;
+a command beyond ``TAU_LIMIT`` is scaled down to it. Should the observer's
+state or covariance hold a non-finite value, or its innovation covariance
+not be positive definite (rounding after extreme inputs), it restarts from
+its initial state or covariance and the ``observer`` bit is set. Before the
+first good position fix the observer dead-reckons from a local origin at
+(0, 0); the first fix moves the origin there and zeroes p_v.
+
+Engaging. While DP is not engaged only the front end runs. The controller
+keeps Delta, but not the sample it would pair the next acceleration with;
+the nPID starts afresh at each engagement (its observer at the measured eta,
+velocity, bias and integral at zero).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from aff.design.sensing.motion_source import MotionEstimate
+from aff.design.sensing.observer import AccelerationObserver
+from aff.design.vessel.controllers import make_controller
+from aff.models.sensors.accelerometers import GRAVITY
+from aff.models.vessel.thrusters import allocate_pseudo_inverse
+
+STATUS = {"accelerometers": 1, "position": 2, "heading": 4, "gyro": 8, "reference": 16,
+          "thrust_feedback": 32, "output": 64, "observer": 128}
+"""Status bits of a DP computer step: which inputs were replaced, and why the output was held."""
+
+GYRO_RANGE = 1.0
+"""Largest |omega| h [rad] a gyro reading may show (50 rad/s at 50 Hz); beyond it, it is lost."""
+
+REBASE_DISTANCE = 1.0
+"""How far [m] the vessel may move from the observer's local origin before it moves too."""
+
+
+RANGES = {"accelerations": 1e3, "position": 1e7, "heading": 1e6, "reference": 1e7,
+          "thrust_feedback": 1e12}
+"""Largest |value| of a good input, per group [SI units: m/s^2, m, rad, m and /s, N and N m].
+
+Generous bounds (100 g; 10 000 km; an unwrapped heading of 160 000 turns):
+they only keep a corrupted value from overflowing the arithmetic.
+"""
+
+POSITION_GATE = 10.0
+"""Largest jump [m] of a position fix from the observer's estimate (per body axis)."""
+
+REACQUIRE_FIXES = 250
+"""Jumping fixes in a row (5 s at 50 Hz) after which the next one restarts the observer's position.
+
+Lost (NaN) fixes in between neither count nor break the row."""
+
+TAU_LIMIT = 1e12
+"""Largest |tau| entry [N, N m] of a command; a larger one is scaled down to it."""
+
+
+def _finite(values):
+    return bool(np.all(np.isfinite(values)))
+
+
+def _good(values, group):
+    """Whether every entry is finite and within RANGES[group] (NaN fails the test)."""
+    return bool(np.all(np.abs(np.asarray(values, dtype=float)) <= RANGES[group]))
+
+
+@dataclass(frozen=True)
+class ThrusterCommand:
+    """What the DP computer sends at one sample."""
+
+    tau: np.ndarray      # commanded generalized force [N, N, N m]
+    thrust: np.ndarray   # (n,) thruster forces [N] (empty for a vessel without thrusters)
+    angle: np.ndarray    # (n,) thruster angles [rad]
+    status: int          # bits of STATUS
+
+
+class ObserverFrontEnd:
+    """eta, nu and nu' from a ``aff.models.sensors.dp_sensors.DpMeasurement``, through the observer.
+
+    The LTV Kalman filter (``aff.design.sensing.observer``) sees the readings, the
+    position in the body frame and the gyro; eta's heading is the compass
+    reading, nu's yaw rate the gyro's, and nu' = (u', v', r') is handed over
+    one sample late, as the AFF controller pairs it with that sample's thrust.
+
+    Positions are taken from a local origin near the vessel, not from the NED
+    origin: p_v = R(psi)^T p rotates with the measured heading, so compass
+    noise would enter as |p| times itself, and gyro noise through S(p_v) as
+    well. The origin is the first position fix, and moves to the estimated
+    position whenever the vessel is more than ``REBASE_DISTANCE`` from it
+    (the state's p_v shifts with it), so |p| stays within a metre.
+
+    Parameters
+    ----------
+    levers : (N, 3) array_like
+        The suite's accelerometer positions [m].
+    sample_time : float
+        h [s].
+    noise : aff.design.sensing.observer.ObserverNoise
+        What the filter is tuned for.
+    """
+
+    def __init__(self, levers, sample_time, noise):
+        levers = np.asarray(levers, dtype=float).reshape(-1, 3)
+        state = np.zeros(18)
+        state[9:12] = (0.0, 0.0, -GRAVITY)
+        self.observer = AccelerationObserver(levers, sample_time, noise, state=state)
+        self.origin, self.started, self.jumps = np.zeros(2), False, 0
+        self.readings = np.tile((0.0, 0.0, -GRAVITY), len(levers))   # level and at rest
+        self.heading, self.gyro = 0.0, np.zeros(3)
+        self.previous_nu_dot = np.full(3, np.nan)
+
+    def estimate(self, measurement):
+        """Return (MotionEstimate, status bits) of this sample's measurement."""
+        status = 0
+        if _good(measurement.accelerations, "accelerations"):
+            self.readings = np.array(measurement.accelerations, dtype=float)
+        else:
+            status |= STATUS["accelerometers"]
+        if _good(measurement.heading, "heading"):
+            self.heading = float(measurement.heading)
+        else:
+            status |= STATUS["heading"]
+        gyro_good = (_finite(measurement.gyro)
+                     and np.linalg.norm(measurement.gyro) * self.observer.h <= GYRO_RANGE)
+        if gyro_good:
+            self.gyro = np.array(measurement.gyro, dtype=float)
+        else:
+            status |= STATUS["gyro"]
+        c, s = np.cos(self.heading), np.sin(self.heading)
+        rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        position_good = self._accept_fix(measurement.position, rotation)
+        if not position_good:
+            status |= STATUS["position"]
+        local = (np.append(np.asarray(measurement.position) - self.origin, 0.0) if position_good
+                 else np.zeros(3))
+        estimate = self.observer.step(self.readings, rotation.T @ local, self.gyro,
+                                      measured=(position_good, gyro_good))
+        if self.observer.reset:
+            status |= STATUS["observer"]
+        position = (rotation @ estimate.p_v)[:2]
+        if np.linalg.norm(position) > REBASE_DISTANCE:      # p_v moved on by Phi_pp = Q
+            shift = rotation.T @ np.append(position, 0.0)
+            self.observer.x[0:3] -= self.observer.transition[0:3, 0:3] @ shift
+            self.origin = self.origin + position
+            position = np.zeros(2)
+        position = self.origin + position
+        motion = MotionEstimate(np.array([position[0], position[1], self.heading]),
+                                np.array([estimate.v[0], estimate.v[1], self.gyro[2]]),
+                                self.previous_nu_dot)
+        self.previous_nu_dot = (np.array([estimate.v_dot[0], estimate.v_dot[1],
+                                          estimate.alpha[2]])
+                                if not status & STATUS["accelerometers"] else np.full(3, np.nan))
+        return motion, status
+
+    def _accept_fix(self, fix, rotation):
+        """Whether a position fix is used; the first fix and a reacquired one restart p_v.
+
+        The jump is the horizontal distance in NED between the fix and the
+        estimate before this sample's update.
+        """
+        if not _good(fix, "position"):
+            return False
+        fix = np.array(fix, dtype=float)
+        jump = fix - self.origin - (rotation @ self.observer.x[0:3])[:2]
+        if self.started and np.max(np.abs(jump)) <= POSITION_GATE:
+            self.jumps = 0
+            return True
+        if self.started and self.jumps < REACQUIRE_FIXES:
+            self.jumps += 1
+            return False
+        self.origin, self.started, self.jumps = fix, True, 0      # a (new) first fix
+        self.observer.x[0:3] = 0.0
+        return True
+
+
+class PositionFrontEnd:
+    """The nPID's measurement: eta from the position reference and compass, held when lost."""
+
+    def __init__(self):
+        self.eta = np.zeros(3)
+
+    def estimate(self, measurement):
+        """Return (MotionEstimate with eta only, status bits) of a measured eta."""
+        status = 0
+        eta = np.asarray(measurement.eta, dtype=float)
+        if _good(eta[:2], "position"):
+            self.eta[:2] = eta[:2]
+        else:
+            status |= STATUS["position"]
+        if _good(eta[2], "heading"):
+            self.eta[2] = eta[2]
+        else:
+            status |= STATUS["heading"]
+        return MotionEstimate(self.eta.copy(), np.full(3, np.nan), np.full(3, np.nan)), status
+
+
+class DpComputer:
+    """Front end, controller and allocation of one design, stepped once per sample.
+
+    Parameters
+    ----------
+    design : aff.design.design_file.Design
+    sample_time : float
+        h [s].
+    front_end : ObserverFrontEnd or PositionFrontEnd, optional
+        Without one, each measurement is already a ``MotionEstimate`` (the
+        idealised source of ``aff.design.sensing.motion_source``).
+    """
+
+    def __init__(self, design, sample_time, front_end=None):
+        self.design, self.front_end = design, front_end
+        self.controller = make_controller(design, sample_time)
+        self.thrusters = design.vessel.thrusters
+        self.angle = np.array([t.angle for t in self.thrusters], dtype=float)
+        self.reference = np.zeros((3, 3))
+        self.tau = np.zeros(3)
+
+    @property
+    def delta(self):
+        """The controller's disturbance estimate [N, N, N m]."""
+        return self.controller.delta
+
+    def step(self, measurement, reference, thrust_feedback, engaged=True):
+        """One sample: estimate, command tau, allocate it.
+
+        Parameters
+        ----------
+        measurement : aff.models.sensors.dp_sensors.DpMeasurement or MotionEstimate
+        reference : (eta_d, eta_d', eta_d'') at this sample
+        thrust_feedback : (3,) array_like
+            tau_o, the generalized force the thrusters produce now [N, N, N m].
+        engaged : bool
+            Whether DP is engaged. If not, only the front end runs (the
+            observer settles before DP starts) and the command is zero.
+
+        Returns
+        -------
+        ThrusterCommand
+        """
+        estimate, status = (self.front_end.estimate(measurement) if self.front_end
+                            else (measurement, 0))
+        if not engaged:
+            self.tau = np.zeros(3)
+            self._disengage()
+            return self._allocate(status)
+        reference = np.asarray(reference, dtype=float)
+        if _good(reference, "reference"):
+            self.reference = reference.copy()
+        else:
+            status |= STATUS["reference"]
+        feedback = np.asarray(thrust_feedback, dtype=float)
+        if not _good(feedback, "thrust_feedback"):
+            feedback, status = self.tau, status | STATUS["thrust_feedback"]
+        tau = self.controller.step(0.0, estimate, tuple(self.reference), feedback)
+        if _finite(tau):
+            largest = np.max(np.abs(tau))
+            self.tau = np.asarray(tau, dtype=float) * (TAU_LIMIT / largest if largest > TAU_LIMIT
+                                                       else 1.0)
+        else:
+            status |= STATUS["output"]
+        return self._allocate(status)
+
+    def _disengage(self):
+        """Forget what pairs with the next sample; the nPID will start afresh."""
+        controller = self.controller
+        if self.design.law == "npid":
+            controller.eta_hat = None
+            controller.nu_hat, controller.b_hat = np.zeros(3), np.zeros(3)
+            controller.integral, controller.delta = np.zeros(3), np.zeros(3)
+        else:
+            controller._previous = None
+
+    def _allocate(self, status):
+        if not self.thrusters:
+            return ThrusterCommand(self.tau.copy(), np.zeros(0), np.zeros(0), status)
+        thrust, self.angle = allocate_pseudo_inverse(self.thrusters, self.tau, self.angle)
+        return ThrusterCommand(self.tau.copy(), thrust, self.angle.copy(), status)

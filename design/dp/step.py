@@ -1,0 +1,647 @@
+"""The DP computer's step as one CasADi function: what ``aff export`` turns into C.
+
+One call is one sample of ``aff.design.dp.computer.DpComputer``: the front end
+(the observer of eqs. (30)-(32) with its local origin, or the nPID's held
+eta), the controller (Gamma - Delta with the filter (58), (61) or (65), or
+the nPID with its passive observer), the weighted pseudo-inverse allocation
+with saturation, and the lost-signal policy, with every state passed in and
+out as one vector whose layout :func:`state_layout` gives.
+
+The function is built from scalar expressions (CasADi SX), so the generated
+code is straight-line arithmetic on the nonzeros that matter:
+
+- the observer's transition matrix is never a general matrix exponential.
+  With omega held over the sample, the (p_v, v, g) part of A(omega) in
+  eq. (31) is I (x) (-S(omega)) + N (x) I with N nilpotent (N^3 = 0), and the
+  two commute, so its exponential is e^{N h} (x) Q with the rotation
+  Q = e^{-S(omega) h}. The body-fixed bias b_l does not rotate; it enters v
+  and p as a held input does, through Q_1 = int_0^h Q(s) ds and
+  Q_2 = int_0^h s Q(s) ds. These, and the Q_3 = int_0^h s^2/2 Q(s) ds of the
+  gyro noise, are c_0 I + c_1 S + c_2 S^2 (as S^3 = -|omega|^2 S) with c_1,
+  c_2 power series in (|omega| h)^2, summed to ``SERIES_TERMS`` terms:
+  rounding-exact for |omega| h <= ``GYRO_RANGE``;
+- the transition is applied as Phi = T L: T = diag(Q, Q, I, Q, I, I) turns
+  the rotating blocks, and L shears them with the numbers h, -h, -h^2/2 and
+  the b_l blocks Q^T Q_2 = h Q_1^T - Q_2^T and Q^T Q_1 = Q_1^T, so Phi P Phi^T
+  costs two sparse products and three 3 x 3 rotations per block;
+- the covariance is symmetric: it travels as its 171 lower-triangle entries,
+  and only those are computed;
+- the output matrix of eq. (32) selects six states, so C P is six rows of P.
+  With the Cholesky factor S = F F^T of the innovation covariance and
+  U = P C^T F^-T, the gain is K = U F^-1 and the update P - K C P is
+  P - U U^T (``aff.design.sensing.observer`` computes P - K C P with a solve);
+- a lost position or rate drops its rows from the update by zeroing them
+  (a mask), which leaves the other rows' update exactly as if they alone
+  were measured.
+
+Branches (a lost signal, a rebase of the origin, the allocation's saturation
+steps) are selections between values that are all finite, so a NaN input
+never reaches the arithmetic.
+"""
+
+import functools
+import math
+import sys
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from aff.design.dp.computer import (GYRO_RANGE, POSITION_GATE, RANGES, REACQUIRE_FIXES,
+                                    REBASE_DISTANCE, STATUS, TAU_LIMIT, DpComputer,
+                                    ObserverFrontEnd, PositionFrontEnd)
+from aff.design.sensing.observer import OUTPUT_MATRIX
+from aff.design.vessel.closed_loop import disturbance_model
+from aff.design.vessel.controllers import _aff_law_function, _npid_function
+from aff.models.kinematics import rotation_yaw
+from aff.models.vessel.thrusters import SPAN_TOLERANCE, allocation_scale, configuration_matrix
+
+SERIES_TERMS = 8
+"""Terms of the power series in (|omega| h)^2 of the rotation integrals."""
+
+INPUTS = ("state", "accelerations", "position", "heading", "gyro", "reference",
+          "thrust_feedback", "engaged")
+OUTPUTS = ("state_next", "tau", "thrust", "angle", "status", "estimate")
+
+COVARIANCE_ENTRIES = 18 * 19 // 2
+_MEASURED_STATES = [int(i) for i in np.flatnonzero(OUTPUT_MATRIX.any(axis=0))]
+
+
+@dataclass(frozen=True)
+class Field:
+    """One named block of a vector of the step: where it sits, its size and unit."""
+
+    name: str
+    size: int
+    unit: str
+    description: str
+
+
+class Layout:
+    """The blocks of a vector, in order."""
+
+    def __init__(self, fields):
+        self.fields = tuple(f for f in fields if f.size > 0)
+        self.offsets, offset = {}, 0
+        for f in self.fields:
+            self.offsets[f.name] = offset
+            offset += f.size
+        self.size = offset
+
+    def slice(self, name):
+        """The entries of block ``name``."""
+        size = next(f.size for f in self.fields if f.name == name)
+        return slice(self.offsets[name], self.offsets[name] + size)
+
+    def as_json(self):
+        """[{name, offset, size, unit, description}, ...]."""
+        return [{"name": f.name, "offset": self.offsets[f.name], "size": f.size, "unit": f.unit,
+                 "description": f.description} for f in self.fields]
+
+
+def _thruster_count(design):
+    return len(design.vessel.thrusters)
+
+
+def state_layout(design):
+    """The layout of the step's state vector for a design."""
+    n = _thruster_count(design)
+    common = [Field("reference", 9, "m, rad; m/s, rad/s; m/s^2, rad/s^2",
+                    "last good (eta_d, eta_d', eta_d'')"),
+              Field("tau", 3, "N, N, N m", "last command (stands in for lost thrust feedback)"),
+              Field("angle", n, "rad", "last commanded thruster angles")]
+    if design.law == "npid":
+        return Layout([Field("eta", 3, "m, m, rad", "last good measured eta"),
+                       Field("started", 1, "-", "1 once the nPID observer is initialised"),
+                       Field("eta_hat", 3, "m, m, rad", "passive observer position"),
+                       Field("nu_hat", 3, "m/s, m/s, rad/s", "passive observer velocity"),
+                       Field("b_hat", 3, "N, N, N m", "passive observer bias (NED)"),
+                       Field("integral", 3, "m s, m s, rad s", "integral of eta_hat - eta_d"),
+                       *common])
+    sensors = design.suite.levers.size
+    filter_state = (Field("xi", disturbance_model(design).order, "-",
+                          "state of the disturbance model filter (65)")
+                    if design.rejection == "model" else
+                    Field("delta", 3, "N, N, N m", "Delta of the filter (58)/(61)"))
+    return Layout([
+        Field("x", 18, "m, m/s, m/s^2, m/s^2, rad/s, rad/s^2",
+              "observer state (p_v, v, b_l, g, omega, b_omega) of eq. (30)"),
+        Field("P", COVARIANCE_ENTRIES, "(units of x)^2",
+              "observer covariance, lower triangle by columns"),
+        Field("origin", 2, "m", "local position origin in NED"),
+        Field("started", 1, "-", "1 once a position fix set the origin"),
+        Field("jumps", 1, "-", "position fixes rejected in a row as jumps"),
+        Field("readings", sensors, "m/s^2", "last good accelerometer readings"),
+        Field("heading", 1, "rad", "last good heading"),
+        Field("gyro", 3, "rad/s", "last good angular rate"),
+        Field("nu_dot", 3, "m/s^2, m/s^2, rad/s^2", "acceleration of the previous sample"),
+        Field("nu_dot_valid", 1, "-", "1 if the previous sample's readings were good"),
+        filter_state,
+        Field("rho", 3, "N, N, N m", "rho of the previous sample"),
+        Field("z2", 3, "m/s, m/s, rad/s", "z_2 of the previous sample"),
+        Field("thrust_previous", 3, "N, N, N m", "thrust feedback of the previous sample"),
+        Field("has_previous", 1, "-", "1 once a sample has been controlled"),
+        *common])
+
+
+def input_layout(design):
+    """The step's inputs other than the state, with sizes and units."""
+    sensors = design.suite.levers.size if design.law != "npid" else 0
+    n_x = state_layout(design).size
+    return Layout([
+        Field("state", n_x, "see state_layout", "the state after the last call"),
+        Field("accelerations", sensors, "m/s^2", "stacked accelerometer readings a_mc"),
+        Field("position", 2, "m", "(x, y) in NED from the position reference"),
+        Field("heading", 1, "rad", "psi from the compass"),
+        Field("gyro", 3, "rad/s", "angular rate (p, q, r); unused by the nPID"),
+        Field("reference", 9, "m, rad; m/s, rad/s; m/s^2, rad/s^2", "(eta_d, eta_d', eta_d'')"),
+        Field("thrust_feedback", 3, "N, N, N m", "tau_o the thrusters produce now"),
+        Field("engaged", 1, "-", "> 0.5: DP engaged; else only the front end runs"),
+    ])
+
+
+def output_layout(design):
+    """The step's outputs, with sizes and units."""
+    n = _thruster_count(design)
+    return Layout([
+        Field("state_next", state_layout(design).size, "see state_layout", "the new state"),
+        Field("tau", 3, "N, N, N m", "commanded generalized force"),
+        Field("thrust", n, "N", "thruster forces"),
+        Field("angle", n, "rad", "thruster angles"),
+        Field("status", 1, "-", "sum of the STATUS bits of replaced inputs"),
+        Field("estimate", 9, "m, m, rad; m/s, m/s, rad/s; N, N, N m", "eta, nu and Delta"),
+    ])
+
+
+# ---------------------------------------------------------------- small blocks
+
+def _all_within(vector, bound):
+    """1 if every entry of ``vector`` has |entry| <= bound, else 0 (NaN compares false)."""
+    result = ca.SX(1)
+    for i in range(vector.numel()):
+        result = ca.logic_and(result, ca.fabs(vector[i]) <= bound)
+    return result
+
+
+def _all_finite(vector):
+    """1 if every entry of ``vector`` is finite, else 0."""
+    return _all_within(vector, sys.float_info.max)
+
+
+def _good(vector, group):
+    """1 if ``vector`` is a good input of its group (finite, within RANGES[group])."""
+    return _all_within(vector, RANGES[group])
+
+
+def _select(condition, if_true, if_false):
+    """Entry-wise condition ? if_true : if_false, never mixing the unselected value in."""
+    return ca.if_else(condition, if_true, if_false)
+
+
+def _skew(w):
+    return ca.vertcat(ca.horzcat(0, -w[2], w[1]), ca.horzcat(w[2], 0, -w[0]),
+                      ca.horzcat(-w[1], w[0], 0))
+
+
+def _rotation_integral(omega, h, order):
+    """int_0^h s^m / m! e^{-S(omega) s} ds for m = ``order`` (m = -1: e^{-S h} itself).
+
+    Returns c_0 I + c_1 S + c_2 S^2, the c_i power series in x = |omega|^2 h^2:
+    the terms n = 2j + 1 and 2j + 2 of e^{-S s} = sum (-s S)^n / n! give
+    S^n = (-|omega|^2)^j S and (-|omega|^2)^j S^2.
+    """
+    skew = _skew(omega)
+    x = ca.dot(omega, omega) * h ** 2
+
+    def series(first):                # sum_j (-x)^j a_j, Horner
+        total = ca.SX(0)
+        for j in reversed(range(SERIES_TERMS)):
+            n = first + 2 * j
+            if order < 0:
+                coefficient = 1.0 / math.factorial(n)
+            else:
+                coefficient = 1.0 / ((order + n + 1) * math.factorial(order) * math.factorial(n))
+            total = total * (-x) + coefficient
+        return total
+
+    power = 0 if order < 0 else order + 1
+    c0 = h ** power / (1.0 if order < 0 else math.factorial(order + 1))
+    c1 = -h ** (power + 1) * series(1)
+    c2 = h ** (power + 2) * series(2)
+    return c0 * ca.SX.eye(3) + c1 * skew + c2 * (skew @ skew)
+
+
+def _cholesky(matrix):
+    """(F, definite): the lower-triangular F with F F^T = matrix (small), and 1 if it exists.
+
+    ``definite`` is 1 when every pivot is positive and finite (NaN is not);
+    otherwise F holds garbage and must not be used.
+    """
+    n = matrix.shape[0]
+    factor = [[ca.SX(0)] * n for _ in range(n)]
+    definite = ca.SX(1)
+    for j in range(n):
+        pivot = matrix[j, j] - sum(factor[j][k] ** 2 for k in range(j))
+        usable = ca.logic_and(pivot > 0, pivot <= sys.float_info.max)
+        definite = ca.logic_and(definite, usable)
+        factor[j][j] = ca.sqrt(_select(usable, pivot, 1))
+        for i in range(j + 1, n):
+            factor[i][j] = (matrix[i, j] - sum(factor[i][k] * factor[j][k]
+                                               for k in range(j))) / factor[j][j]
+    return factor, definite
+
+
+def _forward_substitution(factor, right):
+    """X with X F^T = right (each row of ``right`` solved against the lower-triangular F)."""
+    n = len(factor)
+    rows = []
+    for r in range(right.shape[0]):
+        solved = []
+        for i in range(n):
+            solved.append((right[r, i] - sum(factor[i][k] * solved[k] for k in range(i)))
+                          / factor[i][i])
+        rows.append(ca.horzcat(*solved))
+    return ca.vertcat(*rows)
+
+
+def _symmetric(packed, n=18):
+    """The symmetric matrix whose lower triangle, by columns, is ``packed``."""
+    lower = ca.SX(ca.Sparsity.lower(n), packed)
+    return ca.tril2symm(lower)
+
+
+def _lower_entries(matrix):
+    n = matrix.shape[0]
+    return ca.vertcat(*[matrix[i, j] for j in range(n) for i in range(j, n)])
+
+
+def _solve3(matrix, right):
+    """matrix^-1 right for a 3 x 3 matrix, by the adjugate."""
+    a = matrix
+    cofactor = ca.vertcat(
+        ca.horzcat(a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1], a[0, 2] * a[2, 1] - a[0, 1] * a[2, 2],
+                   a[0, 1] * a[1, 2] - a[0, 2] * a[1, 1]),
+        ca.horzcat(a[1, 2] * a[2, 0] - a[1, 0] * a[2, 2], a[0, 0] * a[2, 2] - a[0, 2] * a[2, 0],
+                   a[0, 2] * a[1, 0] - a[0, 0] * a[1, 2]),
+        ca.horzcat(a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0], a[0, 1] * a[2, 0] - a[0, 0] * a[2, 1],
+                   a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]))
+    determinant = a[0, 0] * cofactor[0, 0] + a[0, 1] * cofactor[1, 0] + a[0, 2] * cofactor[2, 0]
+    return (cofactor @ right) / determinant
+
+
+# ---------------------------------------------------------------- the pieces
+
+def _observer_step(front, x, p, readings, position_body, omega, measured_position,
+                   measured_rate):
+    """Measurement update, the estimate, and the exact prediction of one sample.
+
+    Returns (x_updated, v_dot, alpha, x_next, P_next, Q, reset): P_next as a
+    full matrix, Q = e^{-S h} (the p_v block of Phi), and reset = 1 when x or
+    P held a non-finite value (both restart from their initial values) or
+    the innovation covariance was not positive definite (the update is
+    skipped and P restarts from the initial covariance).
+    """
+    observer, h = front.observer, front.observer.h
+    healthy = ca.logic_and(_all_finite(x), _all_finite(_lower_entries(p)))
+    x = _select(healthy, x, ca.DM(observer.initial_state))
+    p = _symmetric(_select(healthy, _lower_entries(p),
+                           _lower_entries(ca.DM(observer.initial_covariance))))
+    mask = ca.vertcat(*([measured_position] * 3 + [measured_rate] * 3))
+    output = ca.sparsify(ca.DM(OUTPUT_MATRIX))
+    noise = ca.DM(np.diag(observer._r))
+    rows = p[_MEASURED_STATES, :]                                     # C P
+    innovation_covariance = (rows[:, _MEASURED_STATES] * (mask @ mask.T)
+                             + ca.diag(mask * noise + (1 - mask)))
+    factor, definite = _cholesky(innovation_covariance)               # S = F F^T
+    reset = ca.logic_or(ca.logic_not(healthy), ca.logic_not(definite))
+    factor = [[_select(definite, entry, float(i == j)) for j, entry in enumerate(row)]
+              for i, row in enumerate(factor)]
+    mask = _select(definite, mask, 0)
+    scaled = _forward_substitution(factor, rows.T * ca.repmat(mask.T, 18, 1))   # U = P C^T F^-T
+    measurement = ca.vertcat(position_body, omega)
+    innovation = mask * (measurement - output @ x)
+    x = x + scaled @ _forward_substitution(factor, innovation.T).T   # K = U F^-1
+    p = _symmetric(_select(definite, _lower_entries(p - scaled @ scaled.T),   # P - K C P
+                           _lower_entries(ca.DM(observer.initial_covariance))))
+
+    u = ca.DM(observer._estimation) @ readings
+    v, b_l, g, b_omega = x[3:6], x[6:9], x[9:12], x[15:18]
+    v_dot = u[:3] - b_l - g - _skew(omega) @ v
+    alpha = u[3:] + b_omega
+
+    rotation = _rotation_integral(omega, h, -1)
+    first, second, third = (_rotation_integral(omega, h, m) for m in (0, 1, 2))
+    nilpotent = {(0, 0): 1.0, (0, 1): h, (0, 3): -h ** 2 / 2, (1, 1): 1.0, (1, 3): -h,
+                 (3, 3): 1.0}                                         # blocks p, v, -, g
+    shear, turn = ca.SX(18, 18), ca.SX(18, 18)          # Phi = turn @ shear
+    for (i, j), value in nilpotent.items():
+        shear[3 * i:3 * i + 3, 3 * j:3 * j + 3] = value * ca.SX.eye(3)
+    shear[0:3, 6:9] = second.T - h * first.T      # -Q^T Q_2, as Q^T Q_2 = h Q_1^T - Q_2^T
+    shear[3:6, 6:9] = -first.T                    # -Q^T Q_1 = -Q_1^T
+    for block in (2, 4, 5):
+        shear[3 * block:3 * block + 3, 3 * block:3 * block + 3] = ca.SX.eye(3)
+    shear[12:15, 15:18] = h * ca.SX.eye(3)
+    for block in range(6):
+        turn[3 * block:3 * block + 3, 3 * block:3 * block + 3] = (
+            rotation if block in (0, 1, 3) else ca.SX.eye(3))
+    input_gain = ca.SX(18, 6)
+    input_gain[0:3, 0:3], input_gain[3:6, 0:3] = second, first
+    input_gain[12:15, 3:6] = h * ca.SX.eye(3)
+    skew_p, skew_v, skew_g = _skew(x[0:3]), _skew(x[3:6]), _skew(x[9:12])
+    gyro_gain = ca.SX(18, 3)
+    gyro_gain[0:3, :] = first @ skew_p + second @ skew_v - third @ skew_g
+    gyro_gain[3:6, :] = first @ skew_v - second @ skew_g
+    gyro_gain[9:12, :] = first @ skew_g
+    x_next = turn @ (shear @ x) + input_gain @ u
+    sheared = _symmetric(_lower_entries(shear @ p @ shear.T))
+    p_next = (turn @ sheared @ turn.T
+              + input_gain @ ca.DM(observer._input_covariance) @ input_gain.T
+              + observer.noise.gyro ** 2 * (gyro_gain @ gyro_gain.T)
+              + ca.diag(ca.DM(observer._bias_walk)))
+    return x, v_dot, alpha, x_next, p_next, rotation, reset
+
+
+def _allocation(thrusters, tau, previous_angle):
+    """``allocate_pseudo_inverse`` of ``aff.models.vessel.thrusters`` as expressions.
+
+    Returns (thrust, angle).
+    """
+    b, owners = configuration_matrix(thrusters)
+    owners = np.array(owners)
+    n, columns = len(thrusters), b.shape[1]
+    weights = np.array([t.max_thrust ** 2 for t in thrusters])       # W^-1 per thruster
+    limits = np.array([t.max_thrust for t in thrusters])
+    scale = allocation_scale(thrusters)
+    b_sx = ca.DM(b)
+    forces, remaining = ca.SX.zeros(columns), tau
+    tolerance = 1e-12 * (1.0 + ca.mmax(ca.fabs(tau)))
+    free = [ca.SX(1)] * n
+    done = ca.SX(0)
+    root = np.sqrt(scale)
+    for _ in range(n):
+        column_gain = ca.vertcat(*[free[i] * weights[i] for i in owners])    # W^-1 diag(free)
+        weighted = b_sx * ca.repmat(column_gain.T, 3, 1)
+        matrix = weighted @ b_sx.T
+        scaled = matrix / ca.DM(np.outer(root, root))
+        spans = ca.det(scaled) >= SPAN_TOLERANCE * (ca.trace(scaled) / 3.0) ** 3
+        go = ca.logic_and(ca.logic_not(done), spans)
+        direction = weighted.T @ _solve3(_select(go, matrix, ca.DM.eye(3)), remaining)
+        step = ca.SX(1)
+        for i in range(n):
+            own = np.flatnonzero(owners == i)
+            start, move = forces[own], direction[own]
+            a, half_b = ca.dot(move, move), ca.dot(start, move)
+            c = ca.dot(start, start) - limits[i] ** 2
+            root_ = (-2 * half_b + ca.sqrt(ca.fmax(4 * half_b ** 2 - 4 * a * c, 0))) \
+                / _select(a <= 0, 1, 2 * a)
+            largest = _select(a <= 0, 1, ca.fmin(1, ca.fmax(0, root_)))
+            step = _select(free[i], ca.fmin(step, largest), step)
+        forces = _select(go, forces + step * direction, forces)
+        remaining = _select(go, remaining - step * (b_sx @ direction), remaining)
+        finished = ca.logic_or(step >= 1, ca.mmax(ca.fabs(remaining)) <= tolerance)
+        freezing = ca.logic_and(go, ca.logic_not(finished))
+        for i in range(n):
+            own = np.flatnonzero(owners == i)
+            saturated = ca.norm_2(forces[own]) >= limits[i] * (1 - 1e-9)
+            free[i] = _select(ca.logic_and(freezing, saturated), 0, free[i])
+        nothing_free = ca.logic_not(functools.reduce(ca.logic_or, free))
+        done = ca.logic_or(ca.logic_or(done, ca.logic_not(spans)),
+                           ca.logic_or(ca.logic_and(go, finished), nothing_free))
+    thrust, angle, position = [], [], 0
+    for i, thruster in enumerate(thrusters):
+        if thruster.azimuth:
+            fx, fy = forces[position], forces[position + 1]
+            magnitude = ca.sqrt(fx ** 2 + fy ** 2)
+            thrust.append(magnitude)
+            angle.append(_select(magnitude > 1e-9 * thruster.max_thrust, ca.atan2(fy, fx),
+                                 previous_angle[i]))
+            position += 2
+        else:
+            thrust.append(forces[position])
+            angle.append(ca.SX(thruster.angle))
+            position += 1
+    return ca.vertcat(*thrust), ca.vertcat(*angle)
+
+
+def _rotation(heading):
+    return ca.SX(rotation_yaw(heading))
+
+
+def _aff_front_end(computer, state, accelerations, position, heading, gyro):
+    """The observer front end: (state updates, eta, nu, nu_dot, nu_dot valid, status)."""
+    front, new, status = computer.front_end, {}, ca.SX(0)
+    h = front.observer.h
+    readings_good = _good(accelerations, "accelerations")
+    new["readings"] = _select(readings_good, accelerations, state["readings"])
+    heading_good = _good(heading, "heading")
+    new["heading"] = _select(heading_good, heading, state["heading"])
+    gyro_good = ca.logic_and(_all_finite(gyro),
+                             ca.norm_2(_select(_all_finite(gyro), gyro, 0)) * h <= GYRO_RANGE)
+    new["gyro"] = _select(gyro_good, gyro, state["gyro"])
+    rotation = _rotation(new["heading"])
+    position_good, origin, x = _accept_fix(state, position, rotation, new)
+    x_updated, v_dot, alpha, x_next, p_next, turn, reset = _observer_step(
+        front, x, _symmetric(state["P"]), new["readings"],
+        rotation.T @ ca.vertcat(_select(position_good, position - origin, 0), 0),
+        new["gyro"], position_good, gyro_good)
+    status += (STATUS["accelerometers"] * (1 - readings_good) + STATUS["heading"] * (
+        1 - heading_good) + STATUS["gyro"] * (1 - gyro_good) + STATUS["position"] * (
+        1 - position_good) + STATUS["observer"] * reset)
+    planar = (rotation @ x_updated[0:3])[0:2]
+    rebase = ca.norm_2(planar) > REBASE_DISTANCE                    # p_v moved on by Q
+    x_next[0:3] = x_next[0:3] - _select(rebase, turn @ rotation.T @ ca.vertcat(planar, 0), 0)
+    new["origin"] = _select(rebase, origin + planar, origin)
+    here = new["origin"] + _select(rebase, 0, planar)
+    new["x"], new["P"] = x_next, _lower_entries(p_next)
+    eta = ca.vertcat(here, new["heading"])
+    nu = ca.vertcat(x_updated[3:5], new["gyro"][2])
+    new["nu_dot"] = _select(readings_good, ca.vertcat(v_dot[0:2], alpha[2]), 0)
+    new["nu_dot_valid"] = readings_good
+    return new, eta, nu, state["nu_dot"], state["nu_dot_valid"], status
+
+
+def _accept_fix(state, position, rotation, new):
+    """ObserverFrontEnd._accept_fix: (fix used, origin, observer state before the update)."""
+    in_range = _good(position, "position")
+    fix = _select(in_range, position, 0)
+    started = ca.logic_and(in_range, state["started"])
+    jump = fix - state["origin"] - (rotation @ state["x"][0:3])[0:2]
+    close = ca.mmax(ca.fabs(jump)) <= POSITION_GATE
+    rejected = ca.logic_and(started, ca.logic_and(ca.logic_not(close),
+                                                  state["jumps"] < REACQUIRE_FIXES))
+    restart = ca.logic_and(in_range, ca.logic_not(ca.logic_or(
+        ca.logic_and(started, close), rejected)))                  # a (new) first fix
+    new["started"] = ca.logic_or(state["started"], in_range)
+    new["jumps"] = _select(rejected, state["jumps"] + 1, _select(in_range, 0, state["jumps"]))
+    origin = _select(restart, fix, state["origin"])
+    x = ca.vertcat(_select(restart, 0, state["x"][0:3]), state["x"][3:])
+    return ca.logic_and(in_range, ca.logic_not(rejected)), origin, x
+
+
+def _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid, reference, feedback,
+                    engaged):
+    """Gamma - Delta and the filter update: (state updates, tau before the output guard)."""
+    design, controller, new = computer.design, computer.controller, {}
+    dt, mu = controller.dt, design.mu
+    mass = ca.DM(controller.mass)
+    law = _aff_law_function(design)
+    if design.rejection == "model":
+        model = controller.model
+        xi = state["xi"]
+        delta = ca.DM(model.c_d) @ xi
+    else:
+        delta = state["delta"]
+    update = ca.logic_and(engaged, ca.logic_and(state["has_previous"], nu_dot_valid))
+    eps = mass @ _select(update, nu_dot, 0) - state["thrust_previous"] - state["rho"] - delta
+    if design.rejection == "model":
+        new["xi"] = _select(update, xi + dt * (ca.DM(model.a_d) @ xi + ca.DM(model.l_d) @ eps),
+                            xi)
+        delta = ca.DM(model.c_d) @ new["xi"]
+    else:
+        drive = eps if design.rejection == "direct" else eps + state["z2"]
+        delta = _select(update, delta + dt * mu * drive, delta)
+        new["delta"] = delta
+    gamma, rho, z2 = law(eta, nu, reference[0:3], reference[3:6], reference[6:9])
+    new["rho"], new["z2"] = _select(engaged, rho, 0), _select(engaged, z2, 0)
+    new["thrust_previous"] = _select(engaged, feedback, 0)
+    new["has_previous"] = engaged               # a pause forgets the sample to pair with
+    return new, gamma - delta, delta
+
+
+def _npid_controller(computer, state, position, heading, reference, feedback, engaged):
+    """The nPID front end and controller: (state updates, tau, status, estimate)."""
+    design, controller, new = computer.design, computer.controller, {}
+    position_good, heading_good = _good(position, "position"), _good(heading, "heading")
+    eta = ca.vertcat(_select(position_good, position, state["eta"][0:2]),
+                     _select(heading_good, heading, state["eta"][2]))
+    status = STATUS["position"] * (1 - position_good) + STATUS["heading"] * (1 - heading_good)
+    new["eta"] = eta
+    eta_hat = _select(state["started"], state["eta_hat"], eta)
+    step = _npid_function(design, controller.dt)
+    tau, eta_hat_next, nu_hat_next, b_hat_next, integral_next = step(
+        eta_hat, state["nu_hat"], state["b_hat"], eta, feedback, reference[0:3], reference[3:6],
+        state["integral"])
+    for name, value in (("eta_hat", eta_hat_next), ("nu_hat", nu_hat_next),
+                        ("b_hat", b_hat_next), ("integral", integral_next)):
+        new[name] = _select(engaged, value, 0)          # afresh at the next engagement
+    new["started"] = engaged
+    delta = _rotation(new["eta_hat"][2]).T @ new["b_hat"]
+    estimate = ca.vertcat(new["eta_hat"], new["nu_hat"], delta)
+    return new, tau, status, estimate
+
+
+def step_function(design, sample_time, name="dp_step"):
+    """One sample of the design's DP computer as a CasADi function (SX).
+
+    Parameters
+    ----------
+    design : aff.design.design_file.Design
+        A prop1/prop2 design with a [sensors] suite, or an npid design.
+    sample_time : float
+        h [s].
+    name : str
+        The function's name (the C entry point).
+
+    Returns
+    -------
+    casadi.Function
+        Inputs ``INPUTS`` and outputs ``OUTPUTS`` with the layouts of
+        :func:`input_layout` and :func:`output_layout`.
+
+    Raises
+    ------
+    ValueError
+        If an AFF design names no accelerometer suite.
+    """
+    computer = reference_computer(design, sample_time)
+    layout, inputs = state_layout(design), input_layout(design)
+    sizes = {f.name: f.size for f in inputs.fields}      # the nPID reads no accelerometers
+    symbols = {key: ca.SX.sym(key, sizes.get(key, 0)) for key in INPUTS}
+    state = {f.name: symbols["state"][layout.slice(f.name)] for f in layout.fields}
+    engaged = symbols["engaged"] > 0.5
+    reference_good = _good(symbols["reference"], "reference")
+    reference = _select(reference_good, symbols["reference"], state["reference"])
+    feedback_good = _good(symbols["thrust_feedback"], "thrust_feedback")
+    feedback = _select(feedback_good, symbols["thrust_feedback"], state["tau"])
+    guards = engaged * (STATUS["reference"] * (1 - reference_good)
+                        + STATUS["thrust_feedback"] * (1 - feedback_good))
+    if design.law == "npid":
+        new, tau, status, estimate = _npid_controller(
+            computer, state, symbols["position"], symbols["heading"], reference, feedback,
+            engaged)
+    else:
+        new, eta, nu, nu_dot, nu_dot_valid, status = _aff_front_end(
+            computer, state, symbols["accelerations"], symbols["position"],
+            symbols["heading"], symbols["gyro"])
+        control, tau, delta = _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid,
+                                              reference, feedback, engaged)
+        new.update(control)
+        estimate = ca.vertcat(eta, nu, delta)
+    tau_good = _all_finite(tau)
+    status += guards + engaged * STATUS["output"] * (1 - tau_good)
+    largest = ca.mmax(ca.fabs(_select(tau_good, tau, 0)))
+    tau = tau * _select(largest > TAU_LIMIT, TAU_LIMIT / _select(largest > 0, largest, 1), 1)
+    tau = _select(engaged, _select(tau_good, tau, state["tau"]), 0)
+    new["reference"] = _select(engaged, reference, state["reference"])
+    new["tau"] = tau
+    thrusters = design.vessel.thrusters
+    if thrusters:
+        thrust, angle = _allocation(thrusters, tau, state["angle"])
+        new["angle"] = angle
+    else:
+        thrust, angle = ca.SX(0, 1), ca.SX(0, 1)
+    state_next = ca.vertcat(*[new[f.name] for f in layout.fields])
+    arguments = [symbols[n] for n in INPUTS]
+    return ca.Function(name, arguments, [state_next, tau, thrust, angle, status, estimate],
+                       list(INPUTS), list(OUTPUTS))
+
+
+def reference_computer(design, sample_time):
+    """The Python DP computer the step reproduces (``aff.design.dp.computer``).
+
+    Raises
+    ------
+    ValueError
+        If an AFF design names no accelerometer suite.
+    """
+    if design.law == "npid":
+        return DpComputer(design, sample_time, PositionFrontEnd())
+    if design.suite is None:
+        raise ValueError(f"{design.name}: the exported step needs the design's accelerometer "
+                         "suite ([sensors] suite = ...)")
+    return DpComputer(design, sample_time,
+                      ObserverFrontEnd(design.suite.levers, sample_time, design.observer_noise))
+
+
+def pack_state(computer):
+    """The state vector of :func:`step_function` that a Python DP computer is in."""
+    design = computer.design
+    layout = state_layout(design)
+    values = {"reference": computer.reference.ravel(), "tau": computer.tau,
+              "angle": computer.angle}
+    controller = computer.controller
+    if design.law == "npid":
+        started = controller.eta_hat is not None
+        values.update(eta=computer.front_end.eta, started=[float(started)],
+                      eta_hat=controller.eta_hat if started else np.zeros(3),
+                      nu_hat=controller.nu_hat, b_hat=controller.b_hat,
+                      integral=controller.integral)
+    else:
+        front = computer.front_end
+        valid = bool(np.all(np.isfinite(front.previous_nu_dot)))
+        previous = controller._previous
+        values.update(
+            x=front.observer.x, P=front.observer.p[np.triu_indices(18)], origin=front.origin,
+            started=[float(front.started)], jumps=[float(front.jumps)],
+            readings=front.readings, heading=[front.heading], gyro=front.gyro,
+            nu_dot=front.previous_nu_dot if valid else np.zeros(3), nu_dot_valid=[float(valid)],
+            rho=previous[0] if previous else np.zeros(3),
+            z2=previous[1] if previous else np.zeros(3),
+            thrust_previous=previous[2] if previous else np.zeros(3),
+            has_previous=[float(previous is not None)])
+        if design.rejection == "model":
+            values["xi"] = controller.xi
+        else:
+            values["delta"] = controller.delta
+    return np.concatenate([np.asarray(values[f.name], dtype=float).ravel()
+                           for f in layout.fields])

@@ -1,0 +1,242 @@
+"""The accelerometer-based state observer of Section III-C: an LTV Kalman filter, eqs. (30)-(32).
+
+State x = (p_v, v, b_l, g, omega, b_omega), 18 entries, all in the body frame:
+p_v = R(Theta)^T p the position rotated into the body frame [m], v the body
+velocity of CO [m/s], b_l the collective accelerometer bias of the a_co
+estimate [m/s^2], g the gravity term of the readings [m/s^2], omega the
+angular rate [rad/s] and b_omega the bias of the alpha estimate [rad/s^2].
+
+Gravity sign. An accelerometer measures specific force, so the g of eq. (22)
+is g = -R(Theta)^T (0, 0, g0): a level vessel at rest reads (0, 0, -9.81) in
+NED axes (z down). With u = (a_co,m, alpha_m) = (B_1, B_2) G^+ a_mc, eq. (29),
+the readings give u_a = v' + omega x v + g + b_l, where v' is the derivative
+of the body-frame velocity (the nu' of the 3-DOF model). Eq. (30) follows:
+
+    p_v' = -S(omega) p_v + v                            (30a)
+    v'   = -S(omega) v - b_l - g + u_a                  (30b)
+    g'   = -S(omega) g,   b_l' = 0                      (30c), (30d)
+    omega' = b_omega + u_alpha,   b_omega' = 0           (30e), (30f)
+
+with the output y = (p_v, omega), eq. (32). Taking the measured omega(t) as
+a known signal in S(omega) makes the model linear time-varying, eq. (31):
+x' = A(omega(t)) x + B u. Each sample it is discretised exactly with omega
+and u held, Phi = e^{A h} and Gamma = int_0^h e^{A s} ds B, and the Kalman
+filter runs on (Phi, Gamma). The accelerometer noise enters through u, so
+its covariance Gamma Sigma_u Gamma^T (Sigma_u the covariance of the first
+six entries of G^+ a_mc) is process noise. So is the gyro noise d_omega in
+S(omega): -S(omega + d_omega) x = -S(omega) x + S(x) d_omega drives p_v, v
+and, with |g| = 9.81 m/s^2, above all g; it is held over the sample like u,
+with input matrix (S(p_v); S(v); 0; S(g); 0; 0) at the current estimate.
+Small random walks on the two biases complete the process noise.
+
+What the AFF laws need is the dynamic acceleration, from the updated
+estimate and the same reading: v'_hat = u_a - b_l_hat - g_hat - S(omega) v_hat
+and alpha_hat = u_alpha + b_omega_hat.
+
+b_l and g are separately observable only when omega varies enough; their sum,
+which is all that v' needs, is observable regardless (the remark at the end
+of Section III-C).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+
+from aff.models.sensors.accelerometers import GRAVITY, estimation_matrix
+
+STATES = ("p_v", "v", "b_l", "g", "omega", "b_omega")
+"""The 3-vectors of the observer state, in order."""
+
+
+def _block(name):
+    index = STATES.index(name)
+    return slice(3 * index, 3 * index + 3)
+
+
+def _skew(w):
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def system_matrix(omega):
+    """A(omega) of eq. (31), 18 x 18."""
+    a = np.zeros((18, 18))
+    rotation = -_skew(omega)
+    identity = np.eye(3)
+    p, v, b_l, g, w, b_w = (_block(name) for name in STATES)
+    a[p, p], a[p, v] = rotation, identity
+    a[v, v], a[v, b_l], a[v, g] = rotation, -identity, -identity
+    a[g, g] = rotation
+    a[w, b_w] = identity
+    return a
+
+
+def input_matrix():
+    """B of eq. (31), 18 x 6: u = (a_co,m, alpha_m) drives v' and omega'."""
+    b = np.zeros((18, 6))
+    b[_block("v"), 0:3] = np.eye(3)
+    b[_block("omega"), 3:6] = np.eye(3)
+    return b
+
+
+OUTPUT_MATRIX = np.vstack([np.eye(18)[_block("p_v")], np.eye(18)[_block("omega")]])
+"""C of eq. (32): y = (p_v, omega)."""
+
+
+@dataclass(frozen=True)
+class ObserverNoise:
+    """Noise levels the filter is tuned for (standard deviations)."""
+
+    accelerometer: float = 0.01       # white noise per sensor axis [m/s^2]
+    position: float = 0.002           # p_v measurement [m]
+    gyro: float = 0.001               # omega measurement [rad/s]
+    bias_walk: float = 1e-4           # random walk of b_l and b_omega [per sqrt(s)]
+
+
+@dataclass(frozen=True)
+class ObserverEstimate:
+    """The observer's output at one sample (body frame)."""
+
+    p_v: np.ndarray
+    v: np.ndarray            # [m/s]
+    v_dot: np.ndarray        # body-frame derivative of v [m/s^2]
+    alpha: np.ndarray        # angular acceleration [rad/s^2]
+    omega: np.ndarray        # [rad/s]
+    collective_bias: np.ndarray  # b_l + g [m/s^2]
+    covariance: np.ndarray   # 18 x 18, after the measurement update
+
+
+class AccelerationObserver:
+    """The LTV Kalman filter of eqs. (30)-(32) on one accelerometer suite.
+
+    Parameters
+    ----------
+    levers : (N, 3) array_like
+        Accelerometer positions relative to CO [m].
+    sample_time : float
+        h [s].
+    noise : ObserverNoise
+    state : (18,) array_like, optional
+        Initial estimate; default: at rest, level (g = (0, 0, -g0)), no bias.
+    covariance : (18, 18) array_like, optional
+        Initial covariance; default: broad (1 m, 1 m/s, 0.5 m/s^2 on the
+        biases and on g, 0.1 rad/s, 0.05 rad/s^2).
+    """
+
+    def __init__(self, levers, sample_time, noise=ObserverNoise(), state=None,
+                 covariance=None):
+        self.h, self.noise = float(sample_time), noise
+        estimation = estimation_matrix(levers)[:6]
+        self._estimation = estimation                      # (B_1; B_2) G^+
+        self._input_covariance = noise.accelerometer ** 2 * estimation @ estimation.T
+        self._b = input_matrix()
+        self._r = np.diag([noise.position ** 2] * 3 + [noise.gyro ** 2] * 3)
+        self.x = np.zeros(18) if state is None else np.asarray(state, dtype=float).copy()
+        if state is None:
+            self.x[_block("g")] = (0.0, 0.0, -GRAVITY)
+        self.initial_state = self.x.copy()
+        spread = np.repeat([1.0, 1.0, 0.5, 0.5, 0.1, 0.05], 3)
+        self.initial_covariance = (np.diag(spread ** 2) if covariance is None
+                                   else np.asarray(covariance, dtype=float).copy())
+        self.p = self.initial_covariance.copy()
+        self.transition = np.eye(18)       # Phi of the last prediction
+        self.reset = False                 # whether the last step restarted x or P
+        self._bias_walk = np.zeros(18)
+        self._bias_walk[_block("b_l")] = self._bias_walk[_block("b_omega")] = \
+            noise.bias_walk ** 2 * self.h
+
+    def discretise(self, omega, gyro_input=None):
+        """(Phi, Gamma) of one sample with omega and the inputs held [rad/s].
+
+        With ``gyro_input`` (18 x 3) its discrete counterpart is appended to Gamma.
+        """
+        inputs = self._b if gyro_input is None else np.hstack([self._b, gyro_input])
+        n = 18 + inputs.shape[1]
+        augmented = np.zeros((n, n))
+        augmented[:18, :18], augmented[:18, 18:] = system_matrix(omega), inputs
+        step = expm(augmented * self.h)
+        return step[:18, :18], step[:18, 18:]
+
+    def _gyro_input(self):
+        """How gyro noise in S(omega) drives the state: S(x_i) for p_v, v and g."""
+        coupling = np.zeros((18, 3))
+        for name in ("p_v", "v", "g"):
+            coupling[_block(name)] = _skew(self.x[_block(name)])
+        return coupling
+
+    def step(self, a_mc, position_body, omega, measured=(True, True)):
+        """One sample: update with y = (p_v, omega), output, then predict with the reading.
+
+        Parameters
+        ----------
+        a_mc : (3N,) array_like
+            The stacked accelerometer reading of this sample [m/s^2].
+        position_body : (3,) array_like
+            Measured p_v = R(Theta)^T p [m].
+        omega : (3,) array_like
+            Measured angular rate [rad/s].
+        measured : (bool, bool)
+            Whether p_v and omega were measured this sample; the update uses
+            only the rows of eq. (32) that were (none: prediction only).
+
+        Returns
+        -------
+        ObserverEstimate
+            At this sample, after the measurement update.
+        """
+        omega = np.asarray(omega, dtype=float)
+        rows = np.repeat(np.asarray(measured, dtype=bool), 3)
+        self.reset = not (np.all(np.isfinite(self.x)) and np.all(np.isfinite(self.p)))
+        if self.reset:                     # a corrupted state: start again
+            self.x, self.p = self.initial_state.copy(), self.initial_covariance.copy()
+        if rows.any():
+            self._update(np.concatenate([position_body, omega])[rows], rows)
+        u = self._estimation @ np.asarray(a_mc, dtype=float)
+        estimate = self._estimate(u, omega)
+        phi, gamma = self.discretise(omega, self._gyro_input())
+        gamma, gyro_gamma = gamma[:, :6], gamma[:, 6:]
+        self.transition = phi
+        self.x = phi @ self.x + gamma @ u
+        self.p = (phi @ self.p @ phi.T + gamma @ self._input_covariance @ gamma.T
+                  + self.noise.gyro ** 2 * gyro_gamma @ gyro_gamma.T
+                  + np.diag(self._bias_walk))
+        return estimate
+
+    def _update(self, measurement, rows):
+        """Kalman measurement update with the chosen rows of y = C x, eq. (32).
+
+        P+ = P - K C P with K = P C^T (C P C^T + R)^-1, kept exactly symmetric
+        by mirroring its lower triangle (C P is just rows of P, so this costs
+        a sixth of the Joseph form; the exported C step computes the same).
+
+        Should C P C^T + R not be positive definite and finite (rounding after
+        extreme inputs), the update is skipped and P restarts from the
+        initial covariance; ``reset`` tells. (A state or covariance that is
+        not finite at all restarts at the start of :meth:`step`.)
+        """
+        output = OUTPUT_MATRIX[rows]
+        noise = self._r[np.ix_(rows, rows)]
+        innovation = measurement - output @ self.x
+        measured = output @ self.p
+        innovation_covariance = measured @ output.T + noise
+        try:
+            definite = (np.all(np.isfinite(innovation_covariance))
+                        and np.all(np.isfinite(np.linalg.cholesky(innovation_covariance))))
+        except np.linalg.LinAlgError:
+            definite = False
+        if not definite:
+            self.p, self.reset = self.initial_covariance.copy(), True
+            return
+        gain = np.linalg.solve(innovation_covariance, measured).T
+        self.x = self.x + gain @ innovation
+        updated = self.p - gain @ measured
+        self.p = np.tril(updated) + np.tril(updated, -1).T
+
+    def _estimate(self, u, omega):
+        x = self.x
+        v, collective = x[_block("v")], x[_block("b_l")] + x[_block("g")]
+        return ObserverEstimate(
+            p_v=x[_block("p_v")].copy(), v=v.copy(),
+            v_dot=u[:3] - collective - _skew(omega) @ v,
+            alpha=u[3:] + x[_block("b_omega")], omega=x[_block("omega")].copy(),
+            collective_bias=collective, covariance=self.p.copy())

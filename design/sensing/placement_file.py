@@ -1,0 +1,129 @@
+"""A placement problem for ``aff sensors place``, from TOML.
+
+A problem file reads::
+
+    name = "my-hull"                  # optional
+    sensors = 4                       # N >= 4 triaxial accelerometers
+    criterion = "a-optimal"           # "a-optimal" | "d-optimal" | "condition"
+    min_spacing = 0.5                 # [m]
+    noise_std = 0.01                  # [m/s^2], per axis
+    weights = [1, 1, 0.01, ...]       # optional, a-optimal: 12 weights on z (QUANTITIES)
+    fault_tolerant = false            # optional, N > 4: the worst over one sensor lost
+    starts = 12                       # optional: random starts of IPOPT
+    seed = 0                          # optional
+    baseline = "ads"                  # optional: a suite preset or file to compare with
+
+    [[region]]                        # one box for all sensors, or one per sensor
+    lower = [-3.0, -0.6, -0.3]        # [m], body frame relative to CO
+    upper = [3.0, 0.6, 0.4]
+
+Shipped problems live in ``design/sensing/placements/``.
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from aff.design.sensing.placement import CRITERIA, DP_WEIGHTS, PlacementProblem
+from aff.models.config import (ConfigError, check_keys, finite_float, finite_vector,
+                               load_named_or_file, positive_float)
+from aff.models.sensors.accelerometers import QUANTITIES
+
+PLACEMENT_DIR = Path(__file__).parent / "placements"
+
+_KEYS = ("name", "sensors", "criterion", "min_spacing", "noise_std", "weights", "fault_tolerant",
+         "starts", "seed", "baseline", "region")
+
+
+@dataclass(frozen=True)
+class PlacementFile:
+    """A parsed problem: its name, the :class:`PlacementProblem` and the baseline named in it."""
+
+    name: str
+    problem: PlacementProblem
+    baseline: str = None
+
+
+def _whole(value, where, low, high):
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise ConfigError(f"{where}: expected a whole number from {low} to {high}, got {value!r}")
+    return value
+
+
+def _regions(tables, sensors, source):
+    if not isinstance(tables, list) or not tables:
+        raise ConfigError(f"{source}: [[region]]: expected at least one box")
+    if len(tables) not in (1, sensors):
+        raise ConfigError(f"{source}: [[region]]: expected one box for all sensors or one per "
+                          f"sensor ({sensors}), got {len(tables)}")
+    lower, upper = [], []
+    for index, table in enumerate(tables):
+        where = f"{source}: [[region]] {index + 1}"
+        if not isinstance(table, dict):
+            raise ConfigError(f"{where}: expected a table with lower and upper")
+        check_keys(table, ("lower", "upper"), where, required=("lower", "upper"))
+        low = np.asarray(finite_vector(table["lower"], 3, f"{where} lower", "x, y, z in m"))
+        high = np.asarray(finite_vector(table["upper"], 3, f"{where} upper", "x, y, z in m"))
+        if np.any(high <= low):
+            raise ConfigError(f"{where}: expected upper > lower in every axis, got lower "
+                              f"{low.tolist()} and upper {high.tolist()}")
+        lower.append(low)
+        upper.append(high)
+    if len(tables) == 1:
+        lower, upper = lower * sensors, upper * sensors
+    return np.array(lower), np.array(upper)
+
+
+def placement_from_dict(document, source):
+    """Validate a parsed problem document.
+
+    Raises
+    ------
+    ConfigError
+        Naming the field and the reason.
+    """
+    check_keys(document, _KEYS, source, required=("sensors", "criterion", "min_spacing",
+                                                  "noise_std", "region"))
+    sensors = _whole(document["sensors"], f"{source}: sensors", 4, 32)
+    criterion = document["criterion"]
+    if criterion not in CRITERIA:
+        raise ConfigError(f"{source}: criterion: unknown {criterion!r}; allowed: "
+                          f"{', '.join(CRITERIA)}")
+    spacing = finite_float(document["min_spacing"], f"{source}: min_spacing")
+    if spacing < 0.0:
+        raise ConfigError(f"{source}: min_spacing: expected >= 0 m, got {spacing:g}")
+    weights = DP_WEIGHTS
+    if "weights" in document:
+        if criterion != "a-optimal":
+            raise ConfigError(f"{source}: weights: only for the a-optimal criterion")
+        weights = finite_vector(document["weights"], 12, f"{source}: weights",
+                                ", ".join(QUANTITIES))
+        if min(weights) < 0.0 or max(weights) <= 0.0:
+            raise ConfigError(f"{source}: weights: expected entries >= 0, not all zero")
+    fault_tolerant = document.get("fault_tolerant", False)
+    if not isinstance(fault_tolerant, bool):
+        raise ConfigError(f"{source}: fault_tolerant: expected true or false")
+    if fault_tolerant and sensors < 5:
+        raise ConfigError(f"{source}: fault_tolerant: needs at least 5 sensors (4 remain after "
+                          f"one is lost), got {sensors}")
+    baseline = document.get("baseline")
+    if baseline is not None and not isinstance(baseline, str):
+        raise ConfigError(f"{source}: baseline: expected a suite name or file")
+    lower, upper = _regions(document["region"], sensors, source)
+    problem = PlacementProblem(
+        sensors, lower, upper, spacing,
+        positive_float(document["noise_std"], f"{source}: noise_std", "m/s^2"), criterion,
+        tuple(weights), fault_tolerant,
+        _whole(document.get("starts", 12), f"{source}: starts", 1, 200),
+        _whole(document.get("seed", 0), f"{source}: seed", 0, 2 ** 31 - 1))
+    name = document.get("name", Path(source).stem)
+    if not isinstance(name, str):
+        raise ConfigError(f"{source}: name must be a string")
+    return PlacementFile(name, problem, baseline)
+
+
+def load_placement(spec):
+    """Load a shipped placement problem by name or a problem TOML file."""
+    return load_named_or_file(spec, PLACEMENT_DIR, "placement problem", "problems",
+                              placement_from_dict)

@@ -1,0 +1,232 @@
+"""Closed-loop error systems of a design, by symbolic Jacobians of the derived dynamics.
+
+For an AFF design the error state is x~ = (eta~_v, nu~) of eqs. (33)-(34),
+with the rejection error eps = d - Delta (direct and CLF filters) or the
+observer error xi~ = xi - xi_hat (model filter) appended. The closed loop is
+assembled from the pieces the controller really uses — the vessel model (18),
+the error map of ``aff.design.vessel.error_dynamics``, the law of Proposition 1 or 2,
+and the filter — and differentiated with CasADi at the origin of the errors,
+along a reference that turns at the yaw rate r. Since Gamma cancels rho and
+the remaining terms are linear in the errors once r is frozen, these
+Jacobians are the exact frozen-r matrices of (53) with (59), (63) or (66):
+
+    d/dt (x~, eps) = A(r) (x~, eps) + E d'
+
+They are affine in r (r enters only through S(r)), so for a time-varying
+r(t) with |r| <= r_max the closed loop is a convex combination of the two
+vertex systems A(-r_max) and A(+r_max) at every instant, and one quadratic
+Lyapunov function that works at both vertices works for every such r(t).
+
+For the nPID baseline the matrix is the plant linearised at rest under the
+PID law (states eta, nu, int e) together with the observer error.
+"""
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from aff.design.vessel.error_dynamics import error_dynamics
+from aff.design.vessel.laws import backstepping_state, prop1_law, prop2_law
+from aff.design.vessel.rejection import (clf_filter_rate, direct_filter_rate, injection,
+                                         ramp_disturbance_model)
+from aff.models.kinematics import rotation_yaw
+from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
+
+
+def disturbance_model(design):
+    """The disturbance model of a ``model`` rejection: the ramp model at w_n = mu."""
+    return ramp_disturbance_model(design.mu)
+
+
+@dataclass(frozen=True)
+class ErrorSystem:
+    """Frozen-r matrices of an AFF design's closed loop, as CasADi functions of r.
+
+    ``nominal(r) -> (A, B)``: x~' = A x~ + B eps, eq. (53) in x~ coordinates.
+    ``full(r) -> (A, E)``: the loop with its filter, input d' (direct, CLF)
+    or the disturbance-model noise w (model filter).
+    In both the first six states are x~ = (eta~_v, nu~).
+    """
+
+    nominal: ca.Function
+    full: ca.Function
+
+
+@dataclass(frozen=True)
+class TrackingLoop:
+    """Symbolic pieces of an AFF loop along a reference turning at the yaw rate r.
+
+    Everything is expressed in the tracking error x~ = (eta~_v, nu~) of
+    eqs. (33)-(34), the reference heading psi_d and r; the vessel's own
+    (eta, nu) are recovered from them by inverting (33) and (34a).
+    """
+
+    tracking: ca.SX        # x~ (6,)
+    yaw_rate: ca.SX        # r [rad/s]
+    heading_d: ca.SX       # psi_d [rad]
+    eta: ca.SX             # (3,) in terms of x~, psi_d
+    nu: ca.SX              # (3,) in terms of x~, r, psi_d
+    gamma: ca.SX           # the nominal law Gamma(x~) [N, N, N m]
+    rho: ca.SX             # rho(eta, nu) [N, N, N m]
+    z2: ca.SX              # nu~ + K_1 eta~_v of the backstepping
+    tracking_rates: object  # (applied thrust, load) -> x~'
+
+
+def tracking_loop(design):
+    """Build the :class:`TrackingLoop` of a ``prop1`` or ``prop2`` design."""
+    if design.law not in ("prop1", "prop2"):
+        raise ValueError(f"error systems exist for the AFF laws, not {design.law!r}")
+    vessel = design.vessel
+    mass = ca.DM(vessel.mass)
+    system = error_dynamics(vessel)
+    law = prop1_law if design.law == "prop1" else prop2_law
+
+    position_error, velocity_error = ca.SX.sym("eta_v_err", 3), ca.SX.sym("nu_err", 3)
+    yaw_rate, heading_d = ca.SX.sym("r"), ca.SX.sym("psi_d")
+    eta_d = ca.vertcat(0, 0, heading_d)
+    eta_d_dot, eta_d_ddot = ca.vertcat(0, 0, yaw_rate), ca.DM.zeros(3)
+    heading = heading_d + position_error[2]
+    eta = eta_d + rotation_yaw(heading) @ position_error            # inverts (33)
+    nu = velocity_error + rotation_yaw(heading).T @ eta_d_dot       # inverts (34a)
+    errors = system["errors"](eta, nu, eta_d, eta_d_dot)
+    a_d = system["reference_acceleration"](eta, nu, eta_d_dot, eta_d_ddot)
+    rho = hydrodynamic_terms(vessel)(eta, nu)
+    gamma = law(vessel.mass, design.k1, design.k2, errors[0], errors[1], nu[2], rho, a_d)
+    _, z2 = backstepping_state(design.k1, errors[0], errors[1])
+
+    def tracking_rates(tau, load):
+        position_rate, momentum_rate = system["rates"](eta, nu, tau, load, eta_d, eta_d_dot,
+                                                       eta_d_ddot)
+        return ca.vertcat(position_rate, ca.solve(mass, momentum_rate))
+
+    return TrackingLoop(ca.vertcat(position_error, velocity_error), yaw_rate, heading_d,
+                        eta, nu, gamma, rho, z2, tracking_rates)
+
+
+def at_origin(expressions, symbols):
+    """The expressions with every symbol in ``symbols`` set to zero."""
+    return ca.substitute(expressions, symbols, [ca.DM.zeros(p.shape) for p in symbols])
+
+
+def error_system(design, thrust_lag=None):
+    """Build the :class:`ErrorSystem` of a ``prop1`` or ``prop2`` design.
+
+    Parameters
+    ----------
+    design : aff.design.design_file.Design
+    thrust_lag : float, optional
+        With a time constant T [s], the loop gets first-order thrusters,
+        tau_o' = (Gamma - Delta - tau_o) / T, and the thrust error
+        tau~ = tau_o - (Gamma(0) - d) against the thrust that holds the
+        origin under the load d is appended to the state (so a constant load
+        leaves the origin an equilibrium, and d' drives tau~ too). The filters
+        then inject eps = M a - tau_o - rho - Delta, as the sampled controller
+        does. Gamma no longer cancels rho at once, so the matrices are the
+        linearisation along the turning reference, and they depend on |r| as
+        well as r: use r = -r_max, 0, r_max as vertices.
+    """
+    loop = tracking_loop(design)
+    vessel = design.vessel
+    dynamics = vessel_dynamics(vessel)
+    tracking, gamma, rho = loop.tracking, loop.gamma, loop.rho
+    eta, nu, yaw_rate, heading_d = loop.eta, loop.nu, loop.yaw_rate, loop.heading_d
+    tracking_rates = loop.tracking_rates
+
+    def actuation(delta, load, load_rate):
+        """(applied thrust, extra states, their rates) for a given Delta."""
+        if thrust_lag is None:
+            return gamma - delta, ca.SX(0, 1), ca.SX(0, 1)
+        lag_error = ca.SX.sym("tau_err", 3)
+        applied = ca.substitute(gamma, tracking, ca.DM.zeros(6)) - load + lag_error
+        return applied, lag_error, (gamma - delta - applied) / thrust_lag + load_rate
+
+    load, eps = ca.SX.sym("d", 3), ca.SX.sym("eps", 3)
+    applied, lag_state, lag_rate = actuation(load - eps, load, ca.DM.zeros(3))
+    nominal_state = ca.vertcat(tracking, lag_state)
+    nominal_rate = ca.vertcat(tracking_rates(applied, load), lag_rate)
+    nominal_point = [nominal_state, eps, load, heading_d]
+
+    if design.rejection in ("direct", "clf"):
+        load_rate = ca.SX.sym("d_dot", 3)
+        delta = load - eps
+        applied, lag_state, lag_rate = actuation(delta, load, load_rate)
+        _, acceleration = dynamics(eta, nu, applied, load)
+        measured = applied + delta     # Gamma when tau_o = Gamma - Delta: eq. (57)
+        if design.rejection == "direct":
+            delta_rate = direct_filter_rate(design.mu, vessel.mass, acceleration, measured, rho)
+        else:
+            delta_rate = clf_filter_rate(design.mu, vessel.mass, acceleration, measured, rho,
+                                         loop.z2)
+        state = ca.vertcat(tracking, eps, lag_state)
+        rate = ca.vertcat(tracking_rates(applied, load), load_rate - delta_rate, lag_rate)
+        point = [tracking, eps, lag_state, load, heading_d]
+        exogenous = load_rate
+    else:
+        model = disturbance_model(design)
+        xi, xi_err = ca.SX.sym("xi", model.order), ca.SX.sym("xi_err", model.order)
+        noise = ca.SX.sym("w", 3)
+        e_d = np.vstack([np.zeros((model.order - 3, 3)), np.eye(3)])   # w drives d''
+        load_of_xi = model.output(xi)
+        delta = model.output(xi - xi_err)
+        xi_rate = ca.DM(model.a_d) @ xi + ca.DM(e_d) @ noise
+        applied, lag_state, lag_rate = actuation(delta, load_of_xi,
+                                                 ca.jtimes(load_of_xi, xi, xi_rate))
+        _, acceleration = dynamics(eta, nu, applied, load_of_xi)
+        observer_rate = model.state_rate(xi - xi_err, injection(vessel.mass, acceleration,
+                                                                 applied + delta, rho))
+        state = ca.vertcat(tracking, xi_err, lag_state)
+        rate = ca.vertcat(tracking_rates(applied, load_of_xi), xi_rate - observer_rate, lag_rate)
+        point = [tracking, xi_err, lag_state, xi, heading_d]
+        exogenous = noise
+
+    nominal = ca.Function("nominal_error_system", [yaw_rate],
+                          at_origin([ca.jacobian(nominal_rate, nominal_state),
+                                     ca.jacobian(nominal_rate, eps)], nominal_point),
+                          ["r"], ["A", "B"])
+    full = ca.Function("closed_loop_error_system", [yaw_rate],
+                       at_origin([ca.jacobian(rate, state), ca.jacobian(rate, exogenous)], point),
+                       ["r"], ["A", "E"])
+    return ErrorSystem(nominal, full)
+
+
+def nominal_matrices(design, yaw_rate=0.0):
+    """A(r) and B of eq. (53), in x~ = (eta~_v, nu~) coordinates, as ndarrays."""
+    a, b = error_system(design).nominal(yaw_rate)
+    return np.asarray(a), np.asarray(b)
+
+
+def closed_loop_matrix(design, yaw_rate=0.0):
+    """The autonomous closed-loop error matrix (d' = 0, w = 0) of a design at yaw rate r.
+
+    Returns
+    -------
+    ndarray
+        (x~, eps) for the direct and CLF filters (9 x 9), (x~, xi~) for the
+        model filter, and (eta, nu, int e, observer error) for the nPID.
+    """
+    if design.law == "npid":
+        return _npid_matrix(design)
+    return np.asarray(error_system(design).full(yaw_rate)[0])
+
+
+def _npid_matrix(design):
+    gains, vessel = design.npid, design.vessel
+    mass_inverse = np.linalg.inv(vessel.mass)
+    zero, identity = np.zeros((3, 3)), np.eye(3)
+    plant = np.block([
+        [zero, identity, zero],
+        [-mass_inverse @ gains.kp, -mass_inverse @ (vessel.linear_damping + gains.kd),
+         -mass_inverse @ gains.ki],
+        [identity, zero, zero]])
+    observer = np.block([
+        [-gains.k1, identity, zero],
+        [-mass_inverse @ gains.k4, -mass_inverse @ vessel.linear_damping, mass_inverse],
+        [-gains.k3, zero, zero]])
+    return np.block([[plant, np.zeros((9, 9))], [np.zeros((9, 9)), observer]])
+
+
+def closed_loop_poles(design, yaw_rate=0.0):
+    """Eigenvalues of :func:`closed_loop_matrix`, slowest first [1/s]."""
+    poles = np.linalg.eigvals(closed_loop_matrix(design, yaw_rate))
+    return poles[np.argsort(-poles.real)]

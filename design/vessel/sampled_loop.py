@@ -1,0 +1,172 @@
+"""The sampled-data AFF loop: one controller sample h as an exact linear map.
+
+The controller of ``aff.design.vessel.controllers`` runs every h seconds. At
+sample k it holds the command tau_c,k = Gamma(x~_k) - Delta_k until k + 1,
+and it advances the direct or CLF filter with the acceleration of sample
+k - 1, paired with the thrust and rho of that sample:
+
+    Delta_k = Delta_{k-1} + h mu (eps_{k-1} [+ z2_{k-1}]),  eps_{k-1} = d_{k-1} - Delta_{k-1},
+
+the forward-Euler form of (58a) and (61a). With the load a ramp within each
+sample, d(t_k + s) = d_k + s d'_k, the rejection error eps_k = d_k - Delta_k
+obeys, exactly,
+
+    eps_{k+1} = (1 - h mu) eps_k [- h mu Z x~_k] + h d'_k,                  (a)
+
+and the plant between samples is driven by the thrust deficit
+
+    v(t) = tau_c + d(t) - Gamma(0) = K x~_k + eps_k + s d'_k,               (b)
+
+where K = dGamma/dx~ and Z = dz_2/dx~ are Jacobians at the origin of the
+errors. The continuous plant x_p' = A_p x_p + B_v v + B_w d' (x_p = x~, or
+(x~, tau^) with first-order thrusters, tau^ = tau_o + d - Gamma(0)) is
+integrated over the sample with v ramping as in (b): one matrix exponential
+of the augmented system (x_p, v, d') gives Phi, G_v and G_d in
+
+    x_p,k+1 = Phi x_p,k + G_v (K x~_k + eps_k) + G_d d'_k.                   (c)
+
+(a) and (c) are the discrete loop; with eps_k as input instead of (a) they
+are the sampled nominal loop, the counterpart of (53).
+
+Measurement noise: the controller sees x~_k + n_x,k (white noise on eta and
+nu; at the origin of the errors x~ moves one to one with the measured eta
+and nu, as R(psi_d) = I and eta_d' = (0, 0, r) is unchanged by a rotation
+about z) and a_k + n_a,k. Then K n_x joins the command, and the injection
+M a - tau_o - rho(measured) gains M n_a - R n_x, R = drho/dx~, so that
+
+    eps_{k+1} gets - h mu (M n_a,k + (Z - R) n_x,k)
+
+(see :meth:`SampledLoop.measurement_noise`).
+
+The model filter (65) is not covered: Euler-discretised, its estimation
+error is driven by the disturbance state itself (the true xi evolves by
+e^{A_d h}, the observer by I + h A_d), so its sampled loop has no input of
+the form d' or w alone.
+
+Dependence on r: the matrices are exponentials of matrices affine in r, so
+they are not affine in r themselves. The certificate (``verify``) is stated
+at a grid of yaw rates and reports how far the curve leaves its chords.
+"""
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from scipy.linalg import expm
+
+from aff.design.vessel.closed_loop import at_origin, tracking_loop
+
+
+@dataclass(frozen=True)
+class SampledSystem:
+    """x_{k+1} = A x_k + B w_k for one yaw rate; the first six states are x~."""
+
+    a: np.ndarray
+    b: np.ndarray
+
+
+class SampledLoop:
+    """The sampled nominal and filtered loops of a design at a sample time h.
+
+    Parameters
+    ----------
+    design : aff.design.design_file.Design
+        A ``prop1`` or ``prop2`` design with the direct or CLF filter.
+    sample_time : float
+        Controller sample time h [s].
+    thrust_lag : float, optional
+        First-order thrust time constant T [s]; None for thrust as commanded.
+
+    Raises
+    ------
+    ValueError
+        For the nPID or a model-filter design (see the module docstring).
+    """
+
+    def __init__(self, design, sample_time, thrust_lag=None):
+        if design.law not in ("prop1", "prop2"):
+            raise ValueError(f"sampled error systems exist for the AFF laws, not {design.law!r}")
+        if design.rejection not in ("direct", "clf"):
+            raise ValueError("the sampled loop is derived for the direct and CLF filters; "
+                             f"{design.rejection!r} is not covered")
+        self.design, self.h, self.lag = design, float(sample_time), thrust_lag
+        loop = tracking_loop(design)
+        tracking = loop.tracking
+        thrust_deficit = ca.SX.sym("v", 3)
+        gamma_at_origin = ca.substitute(loop.gamma, tracking, ca.DM.zeros(6))
+        if thrust_lag is None:
+            state = tracking
+            rate = loop.tracking_rates(gamma_at_origin + thrust_deficit, ca.DM.zeros(3))
+            load_rate_input = ca.DM.zeros(6, 3)
+        else:
+            lag_state = ca.SX.sym("tau_hat", 3)
+            state = ca.vertcat(tracking, lag_state)
+            rate = ca.vertcat(loop.tracking_rates(gamma_at_origin + lag_state, ca.DM.zeros(3)),
+                              (thrust_deficit - lag_state) / thrust_lag)
+            load_rate_input = ca.vertcat(ca.DM.zeros(6, 3), ca.DM.eye(3))
+        point = [state, thrust_deficit, loop.heading_d]
+        z2_gain = (ca.jacobian(loop.z2, tracking) if design.rejection == "clf"
+                   else ca.DM.zeros(3, 6))
+        self._jacobians = ca.Function(
+            "sampled_plant", [loop.yaw_rate],
+            at_origin([ca.jacobian(rate, state), ca.jacobian(rate, thrust_deficit),
+                       ca.jacobian(loop.gamma, tracking), z2_gain], point) + [load_rate_input],
+            ["r"], ["A_p", "B_v", "K", "Z", "B_w"])
+        self._rho_gain = ca.Function("rho_gain", [loop.yaw_rate],
+                                     at_origin([ca.jacobian(loop.rho, tracking)], point))
+        self.mass = np.asarray(design.vessel.mass)
+
+    def plant_step(self, yaw_rate):
+        """(Phi, G_v, G_d, K, Z) of eq. (c) at a frozen yaw rate r [rad/s]."""
+        a_p, b_v, k, z, b_w = (np.asarray(m) for m in self._jacobians(yaw_rate))
+        n = a_p.shape[0]
+        augmented = np.zeros((n + 6, n + 6))
+        augmented[:n, :n], augmented[:n, n:n + 3], augmented[:n, n + 3:] = a_p, b_v, b_w
+        augmented[n:n + 3, n + 3:] = np.eye(3)                 # v' = d' within the sample
+        step = expm(augmented * self.h)
+        return step[:n, :n], step[:n, n:n + 3], step[:n, n + 3:], k, z
+
+    def nominal(self, yaw_rate):
+        """The sampled counterpart of (53): x_p,k+1 = (Phi + G_v K S) x_p,k + G_v eps_k."""
+        phi, g_v, _, k, _ = self.plant_step(yaw_rate)
+        return SampledSystem(phi + g_v @ k @ self._tracking_selection(phi), g_v)
+
+    def full(self, yaw_rate):
+        """The loop with its filter: state (x~, eps[, tau^]), input d'_k [N/s, N/s, N m/s]."""
+        phi, g_v, g_d, k, z = self.plant_step(yaw_rate)
+        n, mu_h = phi.shape[0], self.design.mu * self.h
+        selection = self._tracking_selection(phi)
+        a = np.block([[phi + g_v @ k @ selection, g_v],
+                      [-mu_h * z @ selection, (1.0 - mu_h) * np.eye(3)]])
+        b = np.vstack([g_d, self.h * np.eye(3)])
+        order = list(range(6)) + list(range(n, n + 3)) + list(range(6, n))   # (x~, eps, tau^)
+        return SampledSystem(a[np.ix_(order, order)], b[order])
+
+    def measurement_noise(self, yaw_rate):
+        """How white measurement noise enters the loop of :meth:`full`.
+
+        The noise of sample k is n_k = (n_eta, n_nu, n_a) [m, m, rad; m/s,
+        m/s, rad/s; m/s^2, m/s^2, rad/s^2]: on the measured eta and nu, and
+        on the acceleration that the filter uses at the next sample.
+
+        Returns
+        -------
+        n : ndarray
+            N in X_{k+1} = A X_k + B d'_k + N n_k.
+        c_thrust, d_thrust : ndarray
+            The commanded thrust less the load-holding one,
+            tau_c - (Gamma(0) - d) = c_thrust X_k + d_thrust n_k [N, N, N m].
+        """
+        _, g_v, _, k, z = self.plant_step(yaw_rate)
+        rho_gain = np.asarray(self._rho_gain(yaw_rate)[0])
+        n_plant, mu_h = g_v.shape[0], self.design.mu * self.h
+        noise = np.block([[g_v @ k, np.zeros((n_plant, 3))],
+                          [-mu_h * (z - rho_gain), -mu_h * self.mass]])
+        order = list(range(6)) + list(range(n_plant, n_plant + 3)) + list(range(6, n_plant))
+        c_thrust = np.hstack([k, np.eye(3), np.zeros((3, n_plant - 6))])
+        d_thrust = np.hstack([k, np.zeros((3, 3))])
+        return noise[order], c_thrust, d_thrust
+
+    @staticmethod
+    def _tracking_selection(phi):
+        return np.eye(6, phi.shape[0])

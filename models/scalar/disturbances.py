@@ -1,0 +1,132 @@
+"""Disturbance signals d(t): the default profile of increasing severity, and user data.
+
+The analysis of Section I-A assumes d bounded and absolutely continuous with
+|d'(t)| <= d_m; both signals here satisfy that (the default is built from
+raised-cosine ramps and sine bursts that start at zero; a CSV is interpolated
+linearly).
+"""
+
+import csv
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from aff.models.config import ConfigError, read_text
+
+
+@dataclass(frozen=True)
+class Event:
+    """One episode of the default profile."""
+
+    start: float      # onset [s]
+    level: float      # change of the mean load [N], reached over `ramp`
+    ramp: float       # duration of the raised-cosine ramp to the new level [s], > 0
+    amplitude: float  # amplitude of the oscillation that starts with the episode [N]
+    frequency: float  # frequency of that oscillation [Hz]
+
+
+SEVERITY_EVENTS = (
+    Event(start=5.0, level=0.5, ramp=4.0, amplitude=0.0, frequency=0.0),
+    Event(start=20.0, level=-1.0, ramp=2.0, amplitude=0.05, frequency=0.1),
+    Event(start=35.0, level=1.5, ramp=0.5, amplitude=0.1, frequency=0.2),
+    Event(start=50.0, level=-2.0, ramp=0.2, amplitude=0.15, frequency=0.4),
+)
+"""The default episodes: each one a larger, faster load change than the last."""
+
+SEVERITY_DURATION = 65.0
+"""Length of the default scenario [s]."""
+
+
+def _raised_cosine(t, start, duration):
+    """0 before ``start``, 1 after ``start + duration``, C^1 in between."""
+    s = np.clip((t - start) / duration, 0.0, 1.0)
+    return 0.5 - 0.5 * np.cos(math.pi * s)
+
+
+def increasing_severity(t, events=SEVERITY_EVENTS):
+    """The default disturbance of the motivating example [N].
+
+    A sum of episodes (:data:`SEVERITY_EVENTS`): at each onset the mean load
+    moves by ``level`` along a raised-cosine ramp and a sine oscillation of
+    growing amplitude and frequency sets in, so ramps get steeper and the
+    load livelier from one episode to the next, as in Figure 2.
+
+    Parameters
+    ----------
+    t : float or ndarray
+        Time [s].
+    """
+    t = np.asarray(t, dtype=float)
+    d = np.zeros_like(t)
+    for event in events:
+        d = d + event.level * _raised_cosine(t, event.start, event.ramp)
+        active = t >= event.start
+        d = d + np.where(active, event.amplitude
+                         * np.sin(2.0 * math.pi * event.frequency * (t - event.start)), 0.0)
+    return d
+
+
+def describe_profile(events=SEVERITY_EVENTS):
+    """One sentence that states the default profile's episodes, for reports and --help."""
+    parts = [f"at {e.start:g} s the mean load moves by {e.level:+g} N over a {e.ramp:g} s ramp"
+             + (f" and a {e.amplitude:g} N sine at {e.frequency:g} Hz sets in"
+                if e.amplitude else "")
+             for e in events]
+    return "; ".join(parts)
+
+
+class SampledDisturbance:
+    """A disturbance given as samples (t_i, d_i), linearly interpolated.
+
+    Parameters
+    ----------
+    times, values : (n,) array_like
+        Strictly increasing times [s] and loads [N], n >= 2, all finite.
+    """
+
+    def __init__(self, times, values):
+        self.times = np.asarray(times, dtype=float)
+        self.values = np.asarray(values, dtype=float)
+        if self.times.size < 2:
+            raise ConfigError(f"disturbance: {self.times.size} sample(s); expected at least 2")
+        if not (np.all(np.isfinite(self.times)) and np.all(np.isfinite(self.values))):
+            raise ConfigError("disturbance: times and values must be finite numbers")
+        if np.any(np.diff(self.times) <= 0.0):
+            row = int(np.argmax(np.diff(self.times) <= 0.0)) + 2
+            raise ConfigError(f"disturbance: t must increase strictly (sample {row})")
+
+    def __call__(self, t):
+        """d(t) [N], held at the end values outside the sampled span."""
+        return np.interp(t, self.times, self.values)
+
+
+def read_disturbance_csv(path):
+    """Read a ``t,d`` CSV file (header optional; t in s, d in N).
+
+    Raises
+    ------
+    ConfigError
+        Naming the line of a malformed row, or the file if it cannot be read.
+    """
+    rows = list(csv.reader(read_text(path).splitlines()))
+    times, values = [], []
+    for number, row in enumerate(rows, start=1):
+        if not row or all(not cell.strip() for cell in row):
+            continue
+        if len(row) != 2:
+            raise ConfigError(f"{path}: line {number}: expected 2 columns (t, d), got {len(row)}")
+        try:
+            t, d = float(row[0]), float(row[1])
+        except ValueError:
+            if number == 1 and not times:
+                continue  # a header such as "t,d"
+            raise ConfigError(f"{path}: line {number}: expected numbers, got {row}") from None
+        if not (math.isfinite(t) and math.isfinite(d)):
+            raise ConfigError(f"{path}: line {number}: t and d must be finite, got {row}")
+        times.append(t)
+        values.append(d)
+    try:
+        return SampledDisturbance(times, values)
+    except ConfigError as error:
+        raise ConfigError(f"{path}: {error}") from None

@@ -1,0 +1,64 @@
+"""The sensors of a DP computer: accelerometer suite, position reference, compass and rate gyro.
+
+The 3-DOF motion is read as a level 6-DOF one (no heave, roll or pitch): the
+accelerometers of the suite (``aff.models.sensors.accelerometers``: gravity, a constant
+bias per sensor, white noise) see v' = (u', v', 0), omega = (0, 0, r) and
+alpha = (0, 0, r'); the position reference gives (x, y) and the compass psi
+with white noise, the gyro omega = (0, 0, r) with white noise on r.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from aff.models.sensors.accelerometers import AccelerometerArray
+
+
+@dataclass(frozen=True)
+class DpMeasurement:
+    """What the DP computer receives at one sample; any entry may be NaN (a lost signal)."""
+
+    accelerations: np.ndarray   # (3N,) stacked accelerometer readings a_mc [m/s^2]
+    position: np.ndarray        # (x, y) in NED from the position reference [m]
+    heading: float              # psi from the compass [rad]
+    gyro: np.ndarray            # (p, q, r) [rad/s]
+
+
+class DpSensors:
+    """Simulated sensors of a DP computer on a vessel moving in 3 DOF.
+
+    Parameters
+    ----------
+    levers : (N, 3) array_like
+        The suite's accelerometer positions relative to CO [m].
+    accelerometer_noise, accelerometer_bias : float
+        Standard deviations of the white noise per axis and of each sensor's
+        constant bias [m/s^2].
+    eta_noise : (3,) array_like
+        Position reference and compass noise [m, m, rad].
+    gyro_noise : float
+        Rate-gyro noise on r [rad/s].
+    seed : int
+    """
+
+    def __init__(self, levers, accelerometer_noise, accelerometer_bias, eta_noise, gyro_noise,
+                 seed=0):
+        self._rng = np.random.default_rng(seed)
+        levers = np.asarray(levers, dtype=float).reshape(-1, 3)
+        bias = self._rng.normal(0.0, accelerometer_bias, levers.shape)
+        self.accelerometers = AccelerometerArray(levers, bias=bias,
+                                                 noise_std=accelerometer_noise, seed=seed + 1)
+        self.eta_noise = np.asarray(eta_noise, dtype=float)
+        self.gyro_noise = float(gyro_noise)
+
+    def measure(self, eta, nu, nu_dot):
+        """Take one sample of the true (eta, nu, nu') [m, rad; m/s, rad/s; m/s^2, rad/s^2]."""
+        eta, nu, nu_dot = (np.asarray(value, dtype=float) for value in (eta, nu, nu_dot))
+        reading = self.accelerometers.read(np.array([nu_dot[0], nu_dot[1], 0.0]),
+                                           np.array([0.0, 0.0, nu_dot[2]]),
+                                           np.array([0.0, 0.0, nu[2]]),
+                                           np.array([nu[0], nu[1], 0.0]),
+                                           np.array([0.0, 0.0, eta[2]]))
+        measured = eta + self._rng.normal(0.0, 1.0, 3) * self.eta_noise
+        rate = nu[2] + self._rng.normal(0.0, self.gyro_noise)
+        return DpMeasurement(reading, measured[:2], float(measured[2]), np.array([0.0, 0.0, rate]))

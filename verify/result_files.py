@@ -1,0 +1,101 @@
+"""Writing results so that a file is either complete or absent."""
+
+import contextlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import tomli_w
+
+from aff.models.config import ConfigError, read_text
+
+
+def prepare_folder(path):
+    """Create the output folder ``path`` if needed; refuse one that cannot be.
+
+    Raises
+    ------
+    ConfigError
+        If ``path`` is an existing file or cannot be created.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"{path}: exists and is not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ConfigError(f"{path}: cannot create the folder ({error.strerror})") from None
+    if not os.access(path, os.W_OK):
+        raise ConfigError(f"{path}: folder is not writable")
+    return path
+
+
+def prepare_output(path, suffix):
+    """Check, before any work is done, that a result can be written to ``path``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to be written.
+    suffix : str
+        The suffix its format needs, e.g. ``".png"``.
+
+    Raises
+    ------
+    ConfigError
+        For a wrong suffix, a path that is a folder, or a folder that cannot
+        be created or written.
+    """
+    path = Path(path)
+    if path.suffix.lower() != suffix:
+        raise ConfigError(f"{path}: expected a {suffix} file name (the figure is written as "
+                          f"{suffix[1:].upper()})")
+    if path.is_dir():
+        raise ConfigError(f"{path}: is a folder; expected a file name")
+    prepare_folder(path.parent)
+    return path
+
+
+@contextlib.contextmanager
+def atomic_path(path):
+    """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
+
+    If the body raises, the temporary file is removed and ``path`` is left as
+    it was, so a reader never sees a half-written result.
+    """
+    path = Path(path)
+    prepare_folder(path.parent)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    os.close(handle)
+    try:
+        yield temporary
+        os.chmod(temporary, 0o644)
+        os.replace(temporary, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(temporary)
+        raise
+
+
+def write_json(path, document):
+    """Write ``document`` as indented JSON to ``path``, atomically."""
+    with atomic_path(path) as temporary:
+        text = json.dumps(document, indent=2, allow_nan=False) + "\n"
+        Path(temporary).write_text(text, encoding="utf-8")
+
+
+def write_toml(path, document, comment=""):
+    """Write ``document`` as TOML to ``path``, atomically, after ``comment`` lines (``# ...``)."""
+    header = "".join(f"# {line}\n" if line else "#\n" for line in comment.splitlines())
+    with atomic_path(path) as temporary:
+        Path(temporary).write_text(header + tomli_w.dumps(document), encoding="utf-8")
+
+
+def read_json(path):
+    """Parse a JSON file; a missing or malformed file is a :class:`ConfigError`."""
+    text = read_text(path)
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as error:
+        raise ConfigError(f"{path}: malformed JSON: {error}") from None

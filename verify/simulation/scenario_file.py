@@ -1,0 +1,246 @@
+"""Closed-loop scenarios from TOML, and the built-in ones.
+
+A scenario file reads (every key optional; the defaults are
+``aff.verify.simulation.vessel.Scenario``'s)::
+
+    duration = 200.0              # s
+    seed = 0                      # load and measurement noise
+    sample_time = 0.02            # s (controller rate 50 Hz)
+    substeps = 5                  # RK4 steps per sample
+    motion_source = "observer"    # AFF designs: "observer" (Section III-C) | "truth"
+
+    [reference]
+    bandwidth = 0.2               # rad/s, reference filter
+    drift_velocity = [0.0, 0.0]   # m/s, moving positioning frame (NED x, y)
+
+    [[setpoint]]                  # from `time` on; the first is the start
+    time = 0.0                    # s
+    position = [0.0, 0.0]         # m (NED x, y)
+    heading = 0.0                 # deg
+
+    [[load]]                      # loads add up; none: the default ice-like load
+    kind = "step"                 # "step" | "ramp" | "ice"
+    start = 20.0                  # s
+    value = [-40.0, 15.0, 10.0]   # N, N, N m (body frame)
+
+    [noise]                       # standard deviations
+    eta = [0.002, 0.002, 0.1]     # m, m, deg: position reference and compass
+    accelerometer = 0.01          # m/s^2 per axis ("observer")
+    accelerometer_bias = 0.02     # m/s^2, each sensor's constant bias ("observer")
+    gyro = 0.05                   # deg/s ("observer")
+    nu = [0.002, 0.002, 0.05]     # m/s, m/s, deg/s ("truth")
+    nu_dot = [0.01, 0.01, 0.2]    # m/s^2, m/s^2, deg/s^2 ("truth")
+
+    [thrusters]
+    time_constant = 0.3           # s
+    slew_rate = 60.0              # deg/s
+
+A ramp load takes ``start``, ``duration`` and ``value``; an ice load takes any
+of ``mean`` (N, N, N m), ``mean_variation``, ``period`` (s), ``impact_rate``
+(1/s), ``impact_duration`` ([min, max] s), ``impact_force`` ([min, max] N),
+``sway_share`` (see ``aff.models.vessel.loads.IceLoad``).
+"""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from aff.models.config import (ConfigError, check_keys, finite_float, finite_vector, load_toml,
+                               positive_float)
+from aff.models.vessel.loads import IceLoad, LoadSum, RampLoad, StepLoad
+from aff.models.vessel.thrusters import ThrusterDynamics
+from aff.verify.simulation.vessel import Scenario
+
+MOTION_SOURCES = ("observer", "truth")
+
+MAX_DURATION = 3600.0
+"""Longest scenario accepted [s]."""
+
+_ICE_KEYS = ("mean", "mean_variation", "period", "impact_rate", "impact_duration",
+             "impact_force", "sway_share")
+
+
+def _degrees3(value, where, units):
+    """(a, b, c) with the third entry given in degrees, returned in radians."""
+    first, second, third = finite_vector(value, 3, where, units)
+    return first, second, math.radians(third)
+
+
+def _interval(value, where, unit, positive=False):
+    low, high = finite_vector(value, 2, where, f"[min, max] in {unit}")
+    if not 0.0 <= low <= high or (positive and low <= 0.0):
+        relation = "0 < min <= max" if positive else "0 <= min <= max"
+        raise ConfigError(f"{where}: expected {relation}, got [{low:g}, {high:g}]")
+    return low, high
+
+
+def _tables(value, where, name):
+    """An array of tables ([[name]]), non-empty."""
+    if not isinstance(value, list) or not value or not all(isinstance(v, dict) for v in value):
+        raise ConfigError(f"{where}: '{name}' must be a non-empty array of tables ([[{name}]])")
+    return value
+
+
+def _load_vector(value, where, limit):
+    vector = finite_vector(value, 3, where, "X N, Y N, N N m")
+    if max(abs(v) for v in vector) > limit:
+        raise ConfigError(f"{where}: |value| exceeds {limit:g}, beyond any load the vessel "
+                          "could hold (1000 x its total thrust)")
+    return vector
+
+
+def _load(table, where, duration, vessel, seed):
+    kind = table.get("kind")
+    # a thousand times the thrust available (or, without thrusters, 1000 m/s^2 on the hull)
+    limit = 1000.0 * (sum(t.max_thrust for t in vessel.thrusters)
+                      or float(np.max(np.diag(vessel.mass))))
+    if kind == "step":
+        check_keys(table, ("kind", "start", "value"), where, required=("start", "value"))
+        return StepLoad(finite_float(table["start"], f"{where}: start"),
+                        _load_vector(table["value"], f"{where}: value", limit))
+    if kind == "ramp":
+        check_keys(table, ("kind", "start", "duration", "value"), where,
+                   required=("start", "duration", "value"))
+        return RampLoad(finite_float(table["start"], f"{where}: start"),
+                        positive_float(table["duration"], f"{where}: duration", "s"),
+                        _load_vector(table["value"], f"{where}: value", limit))
+    if kind == "ice":
+        check_keys(table, ("kind",) + _ICE_KEYS, where)
+        options = {}
+        for key in _ICE_KEYS:
+            if key not in table:
+                continue
+            if key == "mean":
+                options[key] = _load_vector(table[key], f"{where}: mean", limit)
+            elif key == "impact_duration":
+                options[key] = _interval(table[key], f"{where}: {key}", "s", positive=True)
+            elif key == "impact_force":
+                options[key] = _interval(table[key], f"{where}: {key}", "N")
+                if options[key][1] > limit:
+                    raise ConfigError(f"{where}: impact_force exceeds {limit:g} N")
+            else:
+                options[key] = finite_float(table[key], f"{where}: {key}")
+                if options[key] < 0.0 or (key == "period" and options[key] == 0.0):
+                    raise ConfigError(f"{where}: {key}: expected a value >= 0"
+                                      + (" and > 0" if key == "period" else ""))
+        return IceLoad(duration, vessel.length, seed=seed, **options)
+    raise ConfigError(f"{where}: kind: unknown load {kind!r}; allowed: step, ramp, ice")
+
+
+def scenario_from_dict(document, source, vessel):
+    """Validate a parsed scenario document for a vessel (its length places ice impacts).
+
+    Raises
+    ------
+    ConfigError
+        Naming the field and the reason.
+    """
+    check_keys(document, ("duration", "seed", "sample_time", "substeps", "motion_source",
+                          "reference", "setpoint", "load", "noise", "thrusters"), source)
+    defaults = Scenario()
+    fields = {}
+    duration = positive_float(document.get("duration", defaults.duration), f"{source}: duration",
+                              "s")
+    if duration > MAX_DURATION:
+        raise ConfigError(f"{source}: duration: {duration:g} s; expected at most "
+                          f"{MAX_DURATION:g} s")
+    fields["duration"] = duration
+    seed = document.get("seed", defaults.seed)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f"{source}: seed: expected a whole number >= 0, got {seed!r}")
+    fields["seed"] = seed
+    sample_time = positive_float(document.get("sample_time", defaults.sample_time),
+                                 f"{source}: sample_time", "s")
+    if not 1e-4 <= sample_time <= 1.0:
+        raise ConfigError(f"{source}: sample_time: expected 1e-4 s to 1 s, got {sample_time:g}")
+    fields["sample_time"] = sample_time
+    if duration < 10.0 * sample_time:
+        raise ConfigError(f"{source}: duration: {duration:g} s is under ten samples of "
+                          f"{sample_time:g} s")
+    substeps = document.get("substeps", defaults.substeps)
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or not 1 <= substeps <= 100:
+        raise ConfigError(f"{source}: substeps: expected a whole number from 1 to 100, "
+                          f"got {substeps!r}")
+    fields["substeps"] = substeps
+    if "motion_source" in document:
+        if document["motion_source"] not in MOTION_SOURCES:
+            raise ConfigError(f"{source}: motion_source: expected one of "
+                              f"{', '.join(MOTION_SOURCES)}, got {document['motion_source']!r}")
+        fields["motion_source"] = document["motion_source"]
+
+    reference = document.get("reference", {})
+    check_keys(reference, ("bandwidth", "drift_velocity"), f"{source}: [reference]")
+    if "bandwidth" in reference:
+        fields["reference_bandwidth"] = positive_float(
+            reference["bandwidth"], f"{source}: [reference] bandwidth", "rad/s")
+    if "drift_velocity" in reference:
+        fields["drift_velocity"] = finite_vector(reference["drift_velocity"], 2,
+                                                 f"{source}: [reference] drift_velocity",
+                                                 "NED x, y in m/s")
+    if "setpoint" in document:
+        setpoints = []
+        for index, entry in enumerate(_tables(document["setpoint"], source, "setpoint"),
+                                      start=1):
+            where = f"{source}: setpoint {index}"
+            check_keys(entry, ("time", "position", "heading"), where, required=("time",))
+            x, y = finite_vector(entry.get("position", [0.0, 0.0]), 2, f"{where}: position",
+                                 "NED x, y in m")
+            heading = math.radians(finite_float(entry.get("heading", 0.0), f"{where}: heading"))
+            setpoints.append((finite_float(entry["time"], f"{where}: time"), (x, y, heading)))
+        if setpoints[0][0] != 0.0:
+            raise ConfigError(f"{source}: setpoint 1: time must be 0 (it is the start); "
+                              f"got {setpoints[0][0]:g}")
+        if any(b[0] <= a[0] for a, b in zip(setpoints, setpoints[1:])):
+            raise ConfigError(f"{source}: setpoint times must increase strictly")
+        fields["setpoints"] = tuple(setpoints)
+    if "load" in document:
+        entries = _tables(document["load"], source, "load")
+        fields["load"] = LoadSum(_load(entry, f"{source}: load {i}", duration, vessel, seed)
+                                 for i, entry in enumerate(entries, start=1))
+    noise = document.get("noise", {})
+    check_keys(noise, ("eta", "nu", "nu_dot", "accelerometer", "accelerometer_bias", "gyro"),
+               f"{source}: [noise]")
+    for key, unit, scale in (("accelerometer", "m/s^2", 1.0),
+                             ("accelerometer_bias", "m/s^2", 1.0),
+                             ("gyro", "deg/s", math.pi / 180.0)):
+        if key in noise:
+            value = finite_float(noise[key], f"{source}: [noise] {key}")
+            if value < 0.0:
+                raise ConfigError(f"{source}: [noise] {key}: expected >= 0 {unit}, got {value:g}")
+            fields[f"{key}_noise" if key != "accelerometer_bias" else key] = value * scale
+    for key, units in (("eta", "m, m, deg"), ("nu", "m/s, m/s, deg/s"),
+                       ("nu_dot", "m/s^2, m/s^2, deg/s^2")):
+        if key in noise:
+            values = _degrees3(noise[key], f"{source}: [noise] {key}", units)
+            if min(values) < 0.0:
+                raise ConfigError(f"{source}: [noise] {key}: expected values >= 0")
+            fields[f"{key}_noise"] = values
+    thrusters = document.get("thrusters", {})
+    check_keys(thrusters, ("time_constant", "slew_rate"), f"{source}: [thrusters]")
+    if thrusters:
+        fields["thrusters"] = ThrusterDynamics(
+            positive_float(thrusters.get("time_constant", defaults.thrusters.time_constant),
+                           f"{source}: [thrusters] time_constant", "s"),
+            math.radians(positive_float(
+                thrusters.get("slew_rate", math.degrees(defaults.thrusters.slew_rate)),
+                f"{source}: [thrusters] slew_rate", "deg/s")))
+    return replace(defaults, **fields)
+
+
+def load_scenario(path, vessel):
+    """Read and validate a scenario file (see the module docstring)."""
+    return scenario_from_dict(load_toml(path), str(path), vessel)
+
+
+def step_and_impulse_scenario(vessel, duration=120.0, seed=0):
+    """The demo's comparison: a step load at 20 s on top of ice impacts with no mean.
+
+    The step (-40 N, 15 N, 10 N m) is scaled by F_total / 270 N to the vessel's
+    thrusters, so the ADS sees the model-scale numbers.
+    """
+    scale = sum(t.max_thrust for t in vessel.thrusters) / 270.0
+    step = StepLoad(20.0, tuple(scale * np.array([-40.0, 15.0, 10.0])))
+    impacts = IceLoad(duration, vessel.length, seed=seed, mean=(0.0, 0.0, 0.0),
+                      impact_force=(10.0 * scale, 60.0 * scale))
+    return replace(Scenario(), duration=duration, seed=seed, load=LoadSum([step, impacts]))

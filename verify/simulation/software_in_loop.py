@@ -1,0 +1,284 @@
+"""Software in the loop: the exported C step, compiled and loaded with ctypes, runs the plant.
+
+``build_export`` compiles an export directory (``aff.design.export.c_code``) with
+the flags its Makefile uses, into a shared library; :class:`CStepComputer`
+calls that library's ``NAME_update`` through ctypes, with the interface of
+``aff.design.dp.computer.DpComputer``, so ``aff.verify.simulation.vessel`` runs the
+very code a DP computer would run. :func:`compare_runs` puts a C run beside
+the Python reference's.
+"""
+
+import ctypes
+import json
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+from aff.design.dp.computer import ThrusterCommand
+from aff.design.export.c_code import (FLOATING_POINT, GENERATED_EXCEPTION, OPTIMISE, WARNINGS,
+                                      check_target, export_design, move_into_place, staging_folder,
+                                      validate_export)
+
+SANITIZERS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g", "-O1",
+              "-fno-omit-frame-pointer")
+"""Flags of a sanitized build (AddressSanitizer and UndefinedBehaviorSanitizer)."""
+
+
+class BuildError(RuntimeError):
+    """The C compiler is missing or refused the exported code."""
+
+
+def compiler():
+    """The C compiler on PATH (cc, gcc or clang)."""
+    for candidate in ("cc", "gcc", "clang"):
+        path = shutil.which(candidate)
+        if path:
+            return path
+    raise BuildError("no C compiler (cc, gcc or clang) on PATH")
+
+
+def _run(command, cwd):
+    result = subprocess.run(command, cwd=cwd, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise BuildError(f"{' '.join(command)}: exit {result.returncode}\n{result.stderr}")
+
+
+def build_export(directory, extra_flags=(), programs=()):
+    """Compile an export into ``lib<NAME>.so`` (and ``programs``: "example", "selftest").
+
+    Parameters
+    ----------
+    directory : path-like
+        A directory written by ``aff.design.export.c_code.export_design``.
+    extra_flags : sequence of str
+        Added to every compile and link (``SANITIZERS``, say); they replace -O2.
+    programs : sequence of str
+        Which executables to link besides the library.
+
+    Returns
+    -------
+    Path
+        The shared library.
+
+    Raises
+    ------
+    BuildError
+    """
+    directory = Path(directory)
+    name = json.loads((directory / "manifest.json").read_text())["name"]
+    cc = compiler()
+    flags = list(WARNINGS + FLOATING_POINT) + (list(extra_flags) or list(OPTIMISE))
+    _run([cc, *flags, *GENERATED_EXCEPTION, "-fPIC", "-c", f"{name}.c", "-o", f"{name}.o"],
+         directory)
+    _run([cc, *flags, "-fPIC", "-c", f"{name}_controller.c", "-o", f"{name}_controller.o"],
+         directory)
+    objects = [f"{name}.o", f"{name}_controller.o"]
+    library = directory / f"lib{name}.so"
+    _run([cc, *flags, "-shared", "-o", library.name, *objects, "-lm"], directory)
+    sources = {"example": "main.c", "selftest": "selftest.c"}
+    for program in programs:
+        _run([cc, *flags, "-o", f"{name}_{program}", sources[program], *objects, "-lm"],
+             directory)
+    return library
+
+
+class CStepComputer:
+    """A DP computer backed by the exported C step (``NAME_update`` via ctypes).
+
+    Parameters
+    ----------
+    library : path-like
+        ``lib<NAME>.so`` from :func:`build_export`.
+    manifest : dict
+        The export's manifest.json.
+    """
+
+    def __init__(self, library, manifest):
+        self.manifest = manifest
+        name = manifest["name"]
+        self._library = ctypes.CDLL(str(Path(library).resolve()))
+        sizes = {f["name"]: f["size"] for f in manifest["inputs"]}
+        outputs = {f["name"]: f["size"] for f in manifest["outputs"]}
+        self.thrusters = outputs.get("thrust", 0)
+        slots = max(self.thrusters, 1)
+
+        class Input(ctypes.Structure):
+            _fields_ = [("accelerations", ctypes.c_double * max(sizes.get("accelerations", 0), 1)),
+                        ("position", ctypes.c_double * 2), ("heading", ctypes.c_double),
+                        ("gyro", ctypes.c_double * 3), ("reference", ctypes.c_double * 9),
+                        ("thrust_feedback", ctypes.c_double * 3), ("engaged", ctypes.c_int)]
+
+        class Controller(ctypes.Structure):        # the leading members of NAME_controller
+            _fields_ = [("state", ctypes.c_double * sizes["state"]),
+                        ("tau", ctypes.c_double * 3), ("thrust", ctypes.c_double * slots),
+                        ("angle", ctypes.c_double * slots), ("estimate", ctypes.c_double * 9),
+                        ("status", ctypes.c_int)]
+
+        size = getattr(self._library, f"{name}_controller_size")
+        size.restype = ctypes.c_ulong
+        self._memory = (ctypes.c_double * (size() // 8 + 1))()       # 8-byte aligned
+        self._controller = ctypes.cast(self._memory, ctypes.POINTER(Controller)).contents
+        self._input = Input()
+        self._update = getattr(self._library, f"{name}_update")
+        self._update.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+        self._update.restype = ctypes.c_int
+        getattr(self._library, f"{name}_init")(ctypes.byref(self._memory))
+        view = np.ctypeslib.as_array
+        self._views = {key: view(getattr(self._input, key)) for key in
+                       ("accelerations", "position", "gyro", "reference", "thrust_feedback")}
+        self._outputs = {key: view(getattr(self._controller, key)) for key in
+                         ("state", "tau", "thrust", "angle", "estimate")}
+        self._has_accelerations = sizes.get("accelerations", 0) > 0
+
+    @property
+    def state(self):
+        """The C state vector now (a copy)."""
+        return self._outputs["state"].copy()
+
+    @property
+    def delta(self):
+        """The controller's disturbance estimate [N, N, N m]."""
+        return self._outputs["estimate"][6:9].copy()
+
+    def step(self, measurement, reference, thrust_feedback, engaged=True):
+        """One sample through the C step; the interface of ``DpComputer.step``."""
+        views = self._views
+        if hasattr(measurement, "accelerations"):
+            if self._has_accelerations:
+                views["accelerations"][:] = measurement.accelerations
+            views["position"][:] = measurement.position
+            self._input.heading = measurement.heading
+            views["gyro"][:] = measurement.gyro
+        else:                                       # the nPID's measured eta
+            views["position"][:] = measurement.eta[:2]
+            self._input.heading = measurement.eta[2]
+        views["reference"][:] = np.asarray(reference, dtype=float).ravel()
+        views["thrust_feedback"][:] = thrust_feedback
+        self._input.engaged = int(bool(engaged))
+        status = self._update(ctypes.byref(self._memory), ctypes.byref(self._input))
+        if status < 0:
+            raise RuntimeError(f"{self.manifest['name']}_update failed")
+        n, out = self.thrusters, self._outputs
+        return ThrusterCommand(out["tau"].copy(), out["thrust"][:n].copy(),
+                               out["angle"][:n].copy(), status)
+
+
+RUN_SIGNALS = ("eta", "nu", "tau_command", "tau_applied", "delta")
+"""The trajectories of a run that :func:`compare_runs` compares."""
+
+
+def compare_runs(run, reference):
+    """How far a run is from the reference run, signal by signal.
+
+    For each signal of ``RUN_SIGNALS`` and each of its columns, the largest
+    difference over the run divided by the largest magnitude of the
+    reference's column (so a value crossing zero does not blow the ratio up).
+
+    Returns
+    -------
+    dict
+        ``max_rel_difference`` (the largest of all) and ``by_signal``.
+    """
+    by_signal = {}
+    for signal in RUN_SIGNALS:
+        ours, theirs = getattr(run, signal), getattr(reference, signal)
+        scale = np.maximum(np.max(np.abs(theirs), axis=0), np.finfo(float).tiny)
+        by_signal[signal] = float(np.max(np.max(np.abs(ours - theirs), axis=0) / scale))
+    return {"max_rel_difference": max(by_signal.values()), "by_signal": by_signal}
+
+
+def export_and_build(design, sample_time, directory, name=None, certificate=None, build=True):
+    """Export a design, compile it and run its self test; report what was made and how fast.
+
+    Everything happens in a staging folder beside ``directory``, which is
+    moved into place only when complete: with ``build``, only when the
+    export compiled and passed its self test.
+
+    Returns
+    -------
+    dict
+        ``directory``, ``name``, ``files``, ``export_s`` and the manifest's
+        ``operations``; with ``build``, also ``compile_s`` (library, example
+        and self test, at -O2), ``library`` and the self test's last line.
+
+    Raises
+    ------
+    aff.design.export.c_code.ExportError, BuildError
+    """
+    validate_export(design, sample_time, name, certificate)
+    check_target(directory)
+    staging = staging_folder(directory)
+    try:
+        started = time.perf_counter()
+        manifest = export_design(design, sample_time, staging / "export", name, certificate)
+        report = {"directory": str(directory), "name": manifest["name"],
+                  "export_s": time.perf_counter() - started,
+                  "operations": manifest["operations"], "sample_time": manifest["sample_time"],
+                  "certificate": manifest["certificate"]}
+        if build:
+            started = time.perf_counter()
+            library = build_export(staging / "export", programs=("example", "selftest"))
+            report["compile_s"] = time.perf_counter() - started
+            result = subprocess.run([str(staging / "export" / f"{manifest['name']}_selftest")],
+                                    capture_output=True, text=True)
+            if result.returncode != 0:
+                raise BuildError(f"the self test failed: {result.stderr.strip()}")
+            report["selftest"] = result.stdout.strip()
+            report["library"] = str(Path(directory) / library.name)
+        report["files"] = sorted(p.name for p in (staging / "export").iterdir()
+                                 if p.is_file() and p.suffix not in (".o", ".so")
+                                 and not p.name.endswith(("_example", "_selftest")))
+        move_into_place(staging / "export", directory)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return report
+
+
+def loop_timer_source(name, inputs, steps):
+    """C source that times ``steps`` calls of NAME_update on fixed inputs; prints us per step.
+
+    ``inputs`` maps the fields of NAME_input to their values (lists of floats;
+    ``engaged`` an int). The state evolves from call to call as in a run.
+    """
+    fields = ", ".join(
+        f".{key} = {{{', '.join(repr(float(v)) for v in np.ravel(value))}}}"
+        if np.ndim(value) else f".{key} = {value!r}" for key, value in inputs.items())
+    return f"""#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <time.h>
+
+#include "{name}_controller.h"
+
+static {name}_controller controller;
+
+int main(void) {{
+  const {name}_input input = {{{fields}}};
+  struct timespec start, stop;
+  long k;
+  double seconds;
+  {name}_init(&controller);
+  for (k = 0; k < {steps} / 10; ++k) {name}_update(&controller, &input);
+  clock_gettime(CLOCK_MONOTONIC, &start);
+  for (k = 0; k < {steps}; ++k) {name}_update(&controller, &input);
+  clock_gettime(CLOCK_MONOTONIC, &stop);
+  seconds = (double) (stop.tv_sec - start.tv_sec) + 1e-9 * (double) (stop.tv_nsec - start.tv_nsec);
+  printf("%.6f\\n", 1e6 * seconds / {steps});
+  return controller.status < 0;
+}}
+"""
+
+
+def time_c_loop(directory, inputs, steps=50000):
+    """Microseconds per step of the built export called from a C loop (same flags, -O2)."""
+    directory = Path(directory)
+    name = json.loads((directory / "manifest.json").read_text())["name"]
+    (directory / "loop_timer.c").write_text(loop_timer_source(name, inputs, steps))
+    cc = compiler()
+    _run([cc, *WARNINGS, *FLOATING_POINT, *OPTIMISE, "-o", "loop_timer", "loop_timer.c",
+          f"{name}.o", f"{name}_controller.o", "-lm"], directory)
+    result = subprocess.run([str(directory / "loop_timer")], capture_output=True, text=True,
+                            check=True)
+    return float(result.stdout)

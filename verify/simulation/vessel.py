@@ -1,0 +1,282 @@
+"""Closed-loop simulation of a DP design on the 3-DOF vessel with thrusters.
+
+Per control sample h (50 Hz, as in Section V): the sensors measure the
+plant, the DP computer (``aff.design.dp.computer``: observer, controller and
+allocation) commands thrust and azimuth angles, and over the sample interval
+the thrusters (first-order lag, saturation, slew limits) and the vessel (RK4,
+``substeps`` steps) advance together, a load d(t) evaluated at every RK4
+stage (or, in the ice tank, returned by the contact engine step by step).
+A vessel given by matrices alone has no thrusters; it gets tau as
+commanded (the paper's assumption). With the observer, the DP computer runs
+``OBSERVER_WARMUP`` seconds on the vessel at rest in its first pose before DP
+is engaged, as it would before a DP operation starts, so that the collective
+bias b_l + g has settled.
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from aff.design.dp.computer import DpComputer, ObserverFrontEnd, PositionFrontEnd
+from aff.design.sensing.motion_source import NoisyDelayedTruth
+from aff.models.buffered_function import BufferedFunction
+from aff.models.config import ConfigError
+from aff.models.sensors.dp_sensors import DpSensors
+from aff.models.vessel.dynamics import vessel_dynamics, vessel_interval
+from aff.models.vessel.loads import IceLoad
+from aff.models.vessel.references import SetpointReference
+from aff.models.vessel.thrusters import ThrusterBank, ThrusterDynamics
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """What a closed-loop run faces. Defaults: model-scale DP in ice-like loads."""
+
+    duration: float = 200.0                      # [s]
+    sample_time: float = 0.02                    # controller h [s] (50 Hz)
+    substeps: int = 5                            # RK4 steps per sample
+    load: object = None                          # d(t); None: IceLoad(seed) over the duration
+    seed: int = 0                                # seeds the load and the measurement noise
+    setpoints: tuple = ((0.0, (0.0, 0.0, 0.0)),)  # (t [s], (x [m], y [m], psi [rad]))
+    reference_bandwidth: float = 0.2             # [rad/s]
+    drift_velocity: tuple = (0.0, 0.0)           # positioning frame [m/s]
+    motion_source: str = "observer"              # AFF designs: "observer" | "truth"
+    eta_noise: tuple = (0.002, 0.002, math.radians(0.1))     # Qualisys-grade position reference
+    accelerometer_noise: float = 0.01            # [m/s^2] per axis ("observer")
+    accelerometer_bias: float = 0.02             # [m/s^2] std of each sensor's bias ("observer")
+    gyro_noise: float = math.radians(0.05)       # [rad/s] ("observer")
+    nu_noise: tuple = (0.002, 0.002, math.radians(0.05))     # "truth" only
+    nu_dot_noise: tuple = (0.01, 0.01, math.radians(0.2))    # "truth" only
+    thrusters: ThrusterDynamics = field(
+        default_factory=lambda: ThrusterDynamics(time_constant=0.3, slew_rate=math.radians(60)))
+
+
+@dataclass(frozen=True)
+class VesselRun:
+    """A closed-loop run on the control sample grid."""
+
+    t: np.ndarray           # (n + 1,) [s]
+    eta: np.ndarray         # (n + 1, 3) true position and heading
+    nu: np.ndarray          # (n + 1, 3)
+    eta_d: np.ndarray       # (n + 1, 3) reference
+    tau_command: np.ndarray  # (n, 3) commanded
+    tau_applied: np.ndarray  # (n + 1, 3) produced by the thrusters at t_k
+    d: np.ndarray           # (n + 1, 3) load at t_k
+    delta: np.ndarray       # (n, 3) the controller's disturbance estimate after sample k
+    design: object
+
+
+class SimulationError(RuntimeError):
+    """A run that produced no usable result."""
+
+
+class ThrusterActuators:
+    """The thruster dynamics, driven by the DP computer's thrust and angle commands."""
+
+    def __init__(self, thrusters, dynamics):
+        self.thrusters = thrusters
+        self.bank = ThrusterBank(thrusters, dynamics)
+        self._thrust, self._angle = self.bank.thrust.copy(), self.bank.angle.copy()
+
+    def command(self, command):
+        self._thrust, self._angle = command.thrust, command.angle
+
+    def advance(self, dt):
+        self.bank.advance(self._thrust, self._angle, dt)
+
+    def force(self):
+        return self.bank.force()
+
+
+class IdealActuators:
+    """The paper's assumption for a vessel without thrusters: tau is applied at once."""
+
+    def __init__(self):
+        self._tau = np.zeros(3)
+
+    def command(self, command):
+        self._tau = np.asarray(command.tau, dtype=float).copy()
+
+    def advance(self, dt):
+        """Nothing lags."""
+
+    def force(self):
+        return self._tau
+
+
+class PrescribedLoadPlant:
+    """The vessel under a load given as a function of time, d(t).
+
+    The load is evaluated at every RK4 stage of every sample, all at once.
+
+    Parameters
+    ----------
+    vessel : aff.models.vessel.dynamics.Vessel
+    load : callable
+        times (any shape) -> loads (..., 3) [N, N, N m], body frame.
+    times : (n + 1,) ndarray
+        The sample instants [s].
+    substeps : int
+    """
+
+    def __init__(self, vessel, load, times, substeps):
+        h, m = times[1] - times[0], substeps
+        self.load, self.times, self.h = load, times, h
+        self.stage_loads = load(times[:-1, None] + h * np.arange(2 * m + 1) / (2 * m))
+        self.interval = BufferedFunction(vessel_interval(vessel, m))
+
+    def load_now(self, k):
+        """d(t_k) [N, N, N m]."""
+        return self.stage_loads[k, 0]
+
+    def advance(self, k, eta, nu, tau_stages):
+        """(eta, nu) at t_{k+1} from t_k, with tau at the RK4 stages."""
+        return self.interval(eta, nu, tau_stages, self.stage_loads[k].T, self.h)
+
+    def loads(self):
+        """(n + 1, 3) d at the sample instants."""
+        return self.load(self.times)
+
+
+OBSERVER_WARMUP = 30.0
+"""How long [s] the observer runs at rest before DP is engaged."""
+
+
+def dp_computer(design, scenario):
+    """The sensors and the Python DP computer a design meets in a scenario.
+
+    AFF designs measure through the observer on their [sensors] suite, or
+    through the idealised source (``motion_source = "truth"``); the nPID
+    baseline, which uses eta alone, always gets the noisy truth.
+
+    Returns
+    -------
+    sensors : aff.models.sensors.dp_sensors.DpSensors
+        or aff.design.sensing.motion_source.NoisyDelayedTruth
+    computer : aff.design.dp.computer.DpComputer
+
+    Raises
+    ------
+    ConfigError
+        If the observer is asked for and the design names no [sensors] suite.
+    """
+    h = scenario.sample_time
+    if design.law != "npid" and scenario.motion_source == "observer":
+        if design.suite is None:
+            raise ConfigError(f"{design.name}: the observer needs the design's accelerometer "
+                              "suite ([sensors] suite = ...), or use motion_source = \"truth\"")
+        sensors = DpSensors(design.suite.levers, scenario.accelerometer_noise,
+                            scenario.accelerometer_bias, scenario.eta_noise,
+                            scenario.gyro_noise, seed=scenario.seed + 1)
+        return sensors, DpComputer(design, h, ObserverFrontEnd(design.suite.levers, h,
+                                                               design.observer_noise))
+    sensors = NoisyDelayedTruth(scenario.eta_noise, scenario.nu_noise, scenario.nu_dot_noise,
+                                seed=scenario.seed + 1)
+    front_end = PositionFrontEnd() if design.law == "npid" else None
+    return sensors, DpComputer(design, h, front_end)
+
+
+def simulate_design(design, scenario=Scenario(), progress=None, computer=None, plant=None):
+    """Run a design's controller in closed loop over a scenario.
+
+    Parameters
+    ----------
+    design : aff.design.design_file.Design
+    scenario : Scenario
+    progress : callable, optional
+        Called with the fraction done, about every 5 % of the run.
+    computer : object, optional
+        A DP computer with the ``step`` and ``delta`` of
+        ``aff.design.dp.computer.DpComputer`` (the generated C step of
+        ``aff.verify.simulation.software_in_loop``, say); default: the design's Python DP computer.
+    plant : object, optional
+        The vessel and what loads it, with the ``load_now``, ``advance`` and
+        ``loads`` of ``PrescribedLoadPlant`` (the ice tank of
+        ``aff.models.ice.tank.IceTankPlant``, say); default: the vessel under
+        ``scenario.load``.
+
+    Returns
+    -------
+    VesselRun
+    """
+    vessel, h, m = design.vessel, scenario.sample_time, scenario.substeps
+    samples = int(round(scenario.duration / h))
+    t = h * np.arange(samples + 1)
+    reference = SetpointReference(scenario.setpoints, scenario.reference_bandwidth,
+                                  drift_velocity=scenario.drift_velocity)
+    eta_d, eta_d_dot, eta_d_ddot = reference.sample(t)
+
+    def reference_at(k):
+        return np.array([eta_d[k], eta_d_dot[k], eta_d_ddot[k]])
+
+    if plant is None:
+        load = scenario.load or IceLoad(scenario.duration, vessel.length, seed=scenario.seed)
+        plant = PrescribedLoadPlant(vessel, load, t, m)
+    dynamics = BufferedFunction(vessel_dynamics(vessel))
+    sensors, python_computer = dp_computer(design, scenario)
+    computer = computer or python_computer
+    actuators = (ThrusterActuators(vessel.thrusters, scenario.thrusters) if vessel.thrusters
+                 else IdealActuators())
+
+    eta = np.zeros((samples + 1, 3))
+    nu = np.zeros((samples + 1, 3))
+    eta[0] = eta_d[0]
+    applied = np.zeros((samples + 1, 3))
+    command = np.zeros((samples, 3))
+    delta = np.zeros((samples, 3))
+    tau_stages = np.zeros((3, 2 * m + 1))
+    report_every = max(1, samples // 20)
+    if isinstance(sensors, DpSensors):
+        at_rest = np.zeros(3)
+        for _ in range(int(round(OBSERVER_WARMUP / h))):
+            computer.step(sensors.measure(eta[0], at_rest, at_rest), reference_at(0), at_rest,
+                          engaged=False)
+    for k in range(samples):
+        applied[k] = actuators.force()
+        nu_dot = dynamics(eta[k], nu[k], applied[k], plant.load_now(k))[1]
+        measurement = sensors.measure(eta[k], nu[k], nu_dot)
+        order = computer.step(measurement, reference_at(k), applied[k])
+        command[k], delta[k] = order.tau, computer.delta
+        actuators.command(order)
+        tau_stages[:, 0] = actuators.force()   # just after the sample instant
+        for j in range(1, 2 * m + 1):
+            actuators.advance(h / (2 * m))
+            tau_stages[:, j] = actuators.force()
+        eta[k + 1], nu[k + 1] = plant.advance(k, eta[k], nu[k], tau_stages)
+        if progress and k % report_every == 0:
+            progress(k / samples)
+    applied[samples] = actuators.force()
+    if not (np.all(np.isfinite(eta)) and np.all(np.isfinite(nu))):
+        raise SimulationError(f"{design.name}: the closed loop diverged (non-finite state)")
+    return VesselRun(t, eta, nu, eta_d, command, applied, plant.loads(), delta, design)
+
+
+def run_metrics(run):
+    """Figures of merit of a run (JSON-ready).
+
+    Position errors are NED distances to the reference [m]; heading error in
+    deg; thrust usage from the applied generalized force; the disturbance
+    estimation error compares the controller's Delta with the true d.
+    """
+    error = run.eta - run.eta_d
+    heading = np.degrees(np.angle(np.exp(1j * error[:, 2])))
+    distance = np.hypot(error[:, 0], error[:, 1])
+    tau = run.tau_applied
+    duration = run.t[-1] - run.t[0]
+    estimation = run.delta - run.d[:-1]
+    return {
+        "rms_position_error": float(np.sqrt(np.mean(distance ** 2))),
+        "max_position_error": float(np.max(distance)),
+        "rms_x_error": float(np.sqrt(np.mean(error[:, 0] ** 2))),
+        "rms_y_error": float(np.sqrt(np.mean(error[:, 1] ** 2))),
+        "max_abs_x_error": float(np.max(np.abs(error[:, 0]))),
+        "max_abs_y_error": float(np.max(np.abs(error[:, 1]))),
+        "rms_heading_error": float(np.sqrt(np.mean(heading ** 2))),
+        "max_heading_error": float(np.max(np.abs(heading))),
+        "mean_abs_thrust": [float(v) for v in np.mean(np.abs(tau), axis=0)],
+        "thrust_variation_per_s": [float(v) for v in
+                                   np.sum(np.abs(np.diff(tau, axis=0)), axis=0) / duration],
+        "rms_disturbance_estimation_error": [float(v) for v in
+                                             np.sqrt(np.mean(estimation ** 2, axis=0))],
+    }
