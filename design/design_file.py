@@ -51,10 +51,11 @@ from pathlib import Path
 import numpy as np
 
 from aff.design.sensing.observer import ObserverNoise
-from aff.design.vessel.laws import prop2_gains
-from aff.design.vessel.npid import tuned_gains
-from aff.models.config import (ConfigError, check_keys, finite_vector, load_named_or_file, matrix3,
+from aff.design.vessel.law_families import LAW_FAMILIES
+from aff.design.vessel.rejection import REJECTION_FILTERS
+from aff.models.config import (check_keys, finite_vector, load_named_or_file, matrix3,
                                positive_float, symmetric_positive_definite)
+from aff.models.errors import ConfigError
 from aff.models.sensors.suites import load_suite
 from aff.models.vessel.dynamics import Vessel
 from aff.models.vessel.presets import PRESETS
@@ -70,11 +71,7 @@ DEFAULT_OBSERVER_NOISE = ObserverNoise(accelerometer=0.01, position=0.002,
 OBSERVER_NOISE_KEYS = {"accelerometer_noise": ("accelerometer", "m/s^2"),
                        "position_noise": ("position", "m"), "gyro_noise": ("gyro", "rad/s")}
 
-LAWS = ("prop1", "prop2", "npid")
-REJECTIONS = ("direct", "clf", "model")
 LIMIT_KEYS = ("bandwidth", "noise_thrust", "error_range", "thrust")
-_LAW_KEYS = {"prop1": ("kind", "K1", "K2"), "prop2": ("kind", "C1", "C2", "kappa1"),
-             "npid": ("kind", "bandwidth", "damping_ratio", "observer_bandwidth")}
 
 
 @dataclass(frozen=True)
@@ -84,7 +81,7 @@ class Design:
     name: str
     description: str
     vessel: Vessel
-    law: str                 # "prop1" | "prop2" | "npid"
+    law: str                 # a kind of LAW_FAMILIES: "prop1" | "prop2" | "npid"
     k1: np.ndarray = None    # K_1 [1/s] (prop1, prop2)
     k2: np.ndarray = None    # K_2 (prop1, prop2)
     c1: np.ndarray = None    # C_1 (prop2)
@@ -92,7 +89,7 @@ class Design:
     kappa1: float = None     # kappa_1 [1/s] (prop2)
     npid: object = None      # aff.design.vessel.npid.NpidGains (npid)
     npid_tuning: dict = field(default_factory=dict)
-    rejection: str = None    # "direct" | "clf" | "model" (prop1, prop2)
+    rejection: str = None    # a kind of REJECTION_FILTERS: "direct" | "clf" | "model" (AFF laws)
     mu: float = None         # filter gain [1/s]
     r_max: float = 0.0       # yaw-rate envelope [rad/s]
     thrust_time_constant: float = DEFAULT_THRUST_TIME_CONSTANT  # T_t [s]
@@ -100,6 +97,16 @@ class Design:
     suite: object = None     # aff.models.sensors.suites.SensorSuite of [sensors], or None
     observer_noise: ObserverNoise = DEFAULT_OBSERVER_NOISE  # the observer's tuning ([sensors])
     document: dict = field(default_factory=dict)  # the parsed file, for hashing
+
+    @property
+    def law_family(self):
+        """The :class:`aff.design.vessel.law_families.LawFamily` of ``law``."""
+        return LAW_FAMILIES[self.law]()
+
+    @property
+    def rejection_filter(self):
+        """The :class:`aff.design.vessel.rejection.RejectionFilter` at gain mu, or None."""
+        return REJECTION_FILTERS[self.rejection](self.mu) if self.rejection else None
 
     @property
     def digest(self):
@@ -157,47 +164,30 @@ def design_from_dict(document, source):
                required=("vessel", "law"))
     vessel = _vessel(document["vessel"], f"{source}: [vessel]")
     law_table = document["law"]
-    check_keys(law_table, ("kind",) + tuple(k for keys in _LAW_KEYS.values() for k in keys),
+    check_keys(law_table, ("kind",) + tuple(key for family in LAW_FAMILIES.values()
+                                            for key in family.keys),
                f"{source}: [law]", required=("kind",))
     law = law_table["kind"]
-    if law not in LAWS:
-        raise ConfigError(f"{source}: [law] kind: unknown law {law!r}; allowed: {', '.join(LAWS)}")
+    if not isinstance(law, str) or law not in LAW_FAMILIES:
+        raise ConfigError(f"{source}: [law] kind: unknown law {law!r}; allowed: "
+                          f"{', '.join(LAW_FAMILIES)}")
+    family = LAW_FAMILIES[law]()
     where = f"{source}: [law] ({law})"
-    check_keys(law_table, _LAW_KEYS[law], where, required=_LAW_KEYS[law])
+    check_keys(law_table, ("kind",) + family.keys, where, required=("kind",) + family.keys)
     fields = {"name": document.get("name", Path(source).stem), "law": law,
               "description": document.get("description", ""), "vessel": vessel,
-              "document": document}
-    if law == "prop1":
-        fields["k1"] = symmetric_positive_definite(law_table["K1"], f"{where}: K1")
-        fields["k2"] = symmetric_positive_definite(law_table["K2"], f"{where}: K2")
-    elif law == "prop2":
-        fields["c1"] = symmetric_positive_definite(law_table["C1"], f"{where}: C1")
-        fields["c2"] = symmetric_positive_definite(law_table["C2"], f"{where}: C2")
-        fields["kappa1"] = positive_float(law_table["kappa1"], f"{where}: kappa1", "1/s")
-        if not 1e-6 <= fields["kappa1"] <= 1e6:
-            raise ConfigError(f"{where}: kappa1: expected 1e-6 to 1e6 1/s, got "
-                              f"{fields['kappa1']:g} (K2 holds I / (4 kappa1))")
-        fields["k1"], fields["k2"] = prop2_gains(fields["c1"], fields["c2"], fields["kappa1"])
-    else:
-        tuning = {key: positive_float(law_table[key], f"{where}: {key}",
-                                      "" if key == "damping_ratio" else "rad/s")
-                  for key in _LAW_KEYS["npid"][1:]}
-        try:
-            fields["npid"] = tuned_gains(vessel.mass, vessel.linear_damping, **tuning)
-        except ValueError as error:
-            raise ConfigError(f"{where}: {error}") from None
-        fields["npid_tuning"] = tuning
-    if law == "npid":
+              "document": document, **family.gains(law_table, vessel, where)}
+    if not family.feedforward:
         if "rejection" in document:
-            raise ConfigError(f"{source}: [rejection]: the npid law has no AFF rejection filter")
+            raise ConfigError(f"{source}: [rejection]: the {law} law has no AFF rejection filter")
     else:
         if "rejection" not in document:
             raise ConfigError(f"{source}: missing table [rejection] (kind, mu)")
         table = document["rejection"]
         check_keys(table, ("kind", "mu"), f"{source}: [rejection]", required=("kind", "mu"))
-        if table["kind"] not in REJECTIONS:
+        if not isinstance(table["kind"], str) or table["kind"] not in REJECTION_FILTERS:
             raise ConfigError(f"{source}: [rejection] kind: unknown filter {table['kind']!r}; "
-                              f"allowed: {', '.join(REJECTIONS)}")
+                              f"allowed: {', '.join(REJECTION_FILTERS)}")
         fields["rejection"] = table["kind"]
         fields["mu"] = positive_float(table["mu"], f"{source}: [rejection] mu", "1/s")
         if fields["mu"] > 1e6:
@@ -218,8 +208,8 @@ def design_from_dict(document, source):
     check_keys(sensors, ("suite", *OBSERVER_NOISE_KEYS), f"{source}: [sensors]",
                required=("suite",) if sensors else ())
     if sensors:
-        if law == "npid":
-            raise ConfigError(f"{source}: [sensors]: the npid law uses no accelerometers")
+        if not family.feedforward:
+            raise ConfigError(f"{source}: [sensors]: the {law} law uses no accelerometers")
         try:
             fields["suite"] = load_suite(sensors["suite"])
         except ConfigError as error:

@@ -11,9 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-
-class ConfigError(ValueError):
-    """Invalid user input; the message names the field and the reason."""
+from aff.models.errors import ConfigError
 
 
 def read_text(path):
@@ -134,6 +132,21 @@ def finite_vector(value, length, where, meaning):
     if len(value) != length:
         raise ConfigError(f"{where} has {len(value)} entries; expected {length} ({meaning})")
     return tuple(finite_float(item, f"{where}[{i}]") for i, item in enumerate(value))
+
+
+def whole_number(value, where, low=0, high=None):
+    """``value`` if it is an integer (not a bool) from ``low`` to ``high`` (no bound: None).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``where``, the range and the value.
+    """
+    if isinstance(value, bool) or not isinstance(value, int) or value < low or (
+            high is not None and value > high):
+        expected = f">= {low}" if high is None else f"from {low} to {high}"
+        raise ConfigError(f"{where}: expected a whole number {expected}, got {value!r}")
+    return value
 
 
 def positive_float(value, where, unit):

@@ -2,6 +2,8 @@
 
 from collections import deque
 
+from aff.models.config import whole_number
+
 
 class DelayLine:
     """Delay a sampled signal by a fixed number of samples.
@@ -19,9 +21,7 @@ class DelayLine:
     """
 
     def __init__(self, samples, initial):
-        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 0:
-            raise ValueError(f"delay: expected a whole number of samples >= 0, got {samples!r}")
-        self.samples = samples
+        self.samples = whole_number(samples, "delay: samples")
         self._queue = deque([initial] * samples)
 
     def push(self, value):

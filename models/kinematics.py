@@ -1,11 +1,15 @@
-"""Rotation matrices and skew-symmetric matrices, as CasADi functions.
+"""Rotation matrices and skew-symmetric matrices, for symbols and numbers.
 
-Each is a :class:`casadi.Function`, so one definition serves symbolic work
-(call it with ``SX`` or ``MX`` and get an expression back) and numbers (call it
-with floats and get a ``DM``; ``numpy.asarray`` turns that into an array).
+The rotations and S(r) are :class:`casadi.Function` objects, so one definition
+serves symbolic work (call it with ``SX`` or ``MX`` and get an expression
+back) and numbers (call it with floats and get a ``DM``; ``numpy.asarray``
+turns that into an array). :func:`skew`, which observers call every sample,
+is a plain function that returns an expression for symbols and an ndarray
+for numbers.
 """
 
 import casadi as ca
+import numpy as np
 
 
 def _yaw_rotation():
@@ -21,12 +25,26 @@ def _yaw_skew():
     return ca.Function("yaw_skew", [r], [matrix], ["r"], ["S"])
 
 
-def _skew():
-    l = ca.SX.sym("l", 3)
-    matrix = ca.vertcat(ca.horzcat(0, -l[2], l[1]),
-                        ca.horzcat(l[2], 0, -l[0]),
-                        ca.horzcat(-l[1], l[0], 0))
-    return ca.Function("skew", [l], [matrix], ["l"], ["S"])
+def skew(l):
+    """S(l), the 3-D cross-product matrix: ``skew(l) @ x == cross(l, x)``.
+
+    This is the S(l) that eq. (24a) needs: the full 3-D skew matrix, not the
+    yaw-only S(r) of eq. (21), which the paper's notation suggests there.
+
+    Parameters
+    ----------
+    l : (3,) array_like or casadi SX/MX
+        A lever arm [m] or an angular rate [rad/s].
+
+    Returns
+    -------
+    (3, 3) ndarray, or a CasADi expression for a symbolic ``l``
+    """
+    if isinstance(l, (ca.SX, ca.MX)):
+        return ca.vertcat(ca.horzcat(0, -l[2], l[1]), ca.horzcat(l[2], 0, -l[0]),
+                          ca.horzcat(-l[1], l[0], 0))
+    x, y, z = np.asarray(l, dtype=float).ravel()
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
 def _rotation_zyx():
@@ -51,12 +69,6 @@ yaw_skew = _yaw_skew()
 """S(r) of eq. (21): the skew matrix with dR/dt = R(psi) S(r), eq. (20).
 
 Input ``r`` is the yaw rate [rad/s].
-"""
-
-skew = _skew()
-"""The 3-D cross-product matrix: ``skew(l) @ x == cross(l, x)``.
-
-This is the S(l) that eq. (24a) needs (see ERRATA: not the yaw-only S(r)).
 """
 
 rotation_zyx = _rotation_zyx()

@@ -7,10 +7,11 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from aff.design.sensing.geometry import assess_suite, enclosed_volume
+from aff.models.errors import GeometryError
 from aff.models.kinematics import rotation_zyx
-from aff.models.sensors.accelerometers import (GRAVITY, AccelerometerArray, GeometryError,
-                                               config_matrix, estimation_matrix, omega_bar,
-                                               sensor_matrix, specific_force)
+from aff.models.sensors.accelerometers import (GRAVITY, AccelerometerArray, config_matrix,
+                                               estimation_matrix, omega_bar, sensor_matrix,
+                                               specific_force)
 from aff.models.sensors.suites import load_suite
 
 finite = st.floats(-20.0, 20.0, allow_nan=False)

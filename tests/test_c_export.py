@@ -12,7 +12,8 @@ from numpy.testing import assert_allclose
 
 from aff.design.design_file import load_design
 from aff.design.dp.step import reference_computer
-from aff.design.export.c_code import ExportError, export_design
+from aff.design.export.c_code import export_design
+from aff.models.errors import ExportError
 from aff.models.sensors.dp_sensors import DpMeasurement
 from aff.verify.cli import main
 from aff.verify.simulation.software_in_loop import (SANITIZERS, CStepComputer, build_export,
@@ -23,15 +24,9 @@ H = 0.02
 
 
 @pytest.fixture(scope="module")
-def exports(tmp_path_factory):
-    """ads-aff and ads-npid exported and built once: name -> (directory, library, manifest)."""
-    built = {}
-    for design_name in ("ads-aff", "ads-npid"):
-        directory = tmp_path_factory.mktemp("export") / design_name
-        manifest = export_design(load_design(design_name), H, directory)
-        library = build_export(directory, programs=("example", "selftest"))
-        built[design_name] = (directory, library, manifest)
-    return built
+def exports(built_export):
+    """ads-aff and ads-npid exported and built: name -> (directory, library, manifest)."""
+    return {name: built_export(load_design(name), H) for name in ("ads-aff", "ads-npid")}
 
 
 def _symbols(path):

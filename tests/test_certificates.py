@@ -16,15 +16,24 @@ from aff.design.design_file import design_from_dict, load_design
 from aff.design.vessel.closed_loop import error_system
 from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.laws import prop2_law
+from aff.models.errors import CertificationError
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
-from aff.verify.certificates.certificate import certify, check, vertex_systems
-from aff.verify.certificates.lmi import NotCertified, decay_rate, l2_gain
+from aff.verify.certificates.certificate import certify, check_certificate, vertex_systems
+from aff.verify.certificates.lmi import decay_rate, l2_gain
 
 
 def random_matrix(seed, n, shift):
-    """A random real matrix with spectral abscissa -shift (moderately non-normal)."""
+    """A random real matrix with spectral abscissa -shift (moderately non-normal).
+
+    The eigenvector basis keeps a condition number below 100: near-parallel
+    eigenvectors (a random basis reaches 1e3 now and then) need a Lyapunov
+    matrix of condition number near its square, which no interior-point
+    solver resolves to the 1 % the test asks for.
+    """
     rng = np.random.default_rng(seed)
     basis = rng.normal(size=(n, n)) + 2.0 * np.eye(n)
+    while np.linalg.cond(basis) > 100.0:
+        basis = rng.normal(size=(n, n)) + 2.0 * np.eye(n)
     diagonal = -shift - rng.uniform(0.0, 3.0, n)
     diagonal[0] = -shift
     return basis @ np.diag(diagonal) @ np.linalg.inv(basis)
@@ -43,7 +52,7 @@ def test_single_hurwitz_vertex_gets_its_spectral_abscissa(seed, n, shift):
 @settings(max_examples=8, deadline=None)
 @given(st.integers(0, 10_000), st.integers(2, 5), st.floats(0.01, 1.0))
 def test_unstable_systems_are_refused(seed, n, growth):
-    with pytest.raises(NotCertified):
+    with pytest.raises(CertificationError):
         decay_rate([random_matrix(seed, n, -growth)])
 
 
@@ -57,7 +66,8 @@ def test_shipped_design_is_certified_and_rechecks(certificate):
     for key in ("decay_rate", "iss_gain", "l2_gain", "analytic", "solver", "min_eig_margin",
                 "A_vertices", "B", "P"):
         assert key in certificate
-    valid, reasons, margins = check(json.loads(json.dumps(certificate)), load_design("ads-aff"))
+    valid, reasons, margins = check_certificate(json.loads(json.dumps(certificate)),
+                                                load_design("ads-aff"))
     assert valid, reasons
     assert margins["P"] > 0.0 and margins["lmi"] > 0.0
 
@@ -101,7 +111,7 @@ def test_tampered_certificates_fail(certificate, tamper):
         forged["iss_gain"] *= 0.5
     else:
         forged["design_digest"] = "0" * 64
-    valid, reasons, _ = check(forged, load_design("ads-aff"))
+    valid, reasons, _ = check_certificate(forged, load_design("ads-aff"))
     assert not valid and reasons
 
 
@@ -163,7 +173,7 @@ def test_shipped_design_certifies_with_its_thrusters():
     design = load_design("ads-aff")
     document = certify(design, with_actuators=True)
     assert document["certified"] and document["yaw_rates"] == [-0.05, 0.0, 0.05]
-    valid, reasons, _ = check(json.loads(json.dumps(document)), design)
+    valid, reasons, _ = check_certificate(json.loads(json.dumps(document)), design)
     assert valid, reasons
 
 
@@ -186,5 +196,5 @@ def test_gains_too_fast_for_the_thrusters_are_refused_with_the_scaling_that_work
                                        "lmis": [{"kind": "decay", "system": "full",
                                                  "P": [[float("nan")]], "rate": 0.5}]}])
 def test_malformed_certificates_are_invalid_not_crashes(document):
-    valid, reasons, _ = check(document)
+    valid, reasons, _ = check_certificate(document)
     assert not valid and reasons

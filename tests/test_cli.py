@@ -330,7 +330,7 @@ def test_certify_sampled_rechecks_and_refuses_what_it_does_not_cover(tmp_path):
     design.write_text((ROOT / "design" / "designs" / "ads-aff.toml").read_text()
                       .replace('kind = "direct"', 'kind = "model"'))
     assert_bad_input(aff_here("certify", design, "--sampled"),
-                     "--sampled covers the direct and CLF")
+                     "the sampled loop covers the filters of a constant-load model")
     assert_bad_input(aff_here("certify", "ads-aff", "--sampled", "--sample-time", "2"),
                      "--sample-time: expected 1e-4 s to 1 s")
 
@@ -351,7 +351,7 @@ def test_readme_design_script_runs(tmp_path):
     script = tmp_path / "design_script.py"
     script.write_text(scripts[0])
     result = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
-                            cwd=tmp_path, timeout=600, env={**os.environ, "PYTHONPATH": str(ROOT)})
+                            cwd=tmp_path, timeout=600)
     assert result.returncode == 0, result.stderr
     assert "decay rate" in result.stdout and "rank 12" in result.stdout
 

@@ -8,12 +8,11 @@ import pytest
 from numpy.testing import assert_allclose
 
 from aff.design.design_file import design_names, load_design
-from aff.design.vessel.closed_loop import (closed_loop_matrix, closed_loop_poles, disturbance_model,
-                                           nominal_matrices)
+from aff.design.vessel.closed_loop import closed_loop_matrix, closed_loop_poles, nominal_matrices
 from aff.design.vessel.laws import backstepping_state, prop1_law, prop2_law
 from aff.design.vessel.npid import npid_law, observer_rates
-from aff.design.vessel.rejection import clf_filter_rate, direct_filter_rate
-from aff.models.config import ConfigError
+from aff.design.vessel.rejection import injection
+from aff.models.errors import ConfigError
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
 
 AFF = """
@@ -107,10 +106,10 @@ def linearised_loop(design):
                 ca.DM.zeros(3))
     eta_dot, nu_dot = vessel_dynamics(vessel)(eta, nu, gamma - delta, ca.DM.zeros(3))
     if design.rejection == "direct":
-        delta_dot = direct_filter_rate(design.mu, vessel.mass, nu_dot, gamma, rho)
+        delta_dot = design.mu * injection(vessel.mass, nu_dot, gamma, rho)          # (58a)
     else:
         _, z2 = backstepping_state(design.k1, position_error, velocity_error)
-        delta_dot = clf_filter_rate(design.mu, vessel.mass, nu_dot, gamma, rho, z2)
+        delta_dot = design.mu * (injection(vessel.mass, nu_dot, gamma, rho) + z2)   # (61a)
     state = ca.vertcat(eta, nu, delta)
     jacobian = ca.Function("J", [state], [ca.jacobian(ca.vertcat(eta_dot, nu_dot, delta_dot),
                                                       state)])
@@ -190,7 +189,7 @@ def test_model_filter_loop_is_the_cascade_eq66():
     design = replace(load_design("ads-aff"), rejection="model")
     full = closed_loop_matrix(design, 0.03)
     a, b = nominal_matrices(design, 0.03)
-    model = disturbance_model(design)
+    model = design.rejection_filter
     assert_allclose(full[:6, :6], a, atol=1e-12)
     assert_allclose(full[:6, 6:], b @ model.c_d, atol=1e-12)
     assert_allclose(full[6:, :6], 0.0, atol=1e-9)

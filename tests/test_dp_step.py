@@ -12,9 +12,9 @@ from scipy.linalg import expm
 
 from aff.design.design_file import load_design
 from aff.design.dp.computer import REACQUIRE_FIXES, STATUS
-from aff.design.dp.step import (_allocation, _lower_entries, _observer_step, _rotation_integral,
-                                _symmetric, pack_state, reference_computer, state_layout,
-                                step_function)
+from aff.design.dp.step import (allocation_expressions, lower_entries, observer_step, pack_state,
+                                reference_computer, rotation_integral, state_layout, step_function,
+                                symmetric_from_lower)
 from aff.design.sensing.motion_source import MotionEstimate
 from aff.models.sensors.dp_sensors import DpMeasurement, DpSensors
 from aff.models.vessel.presets import ads, supply
@@ -34,7 +34,7 @@ def test_rotation_integrals_are_the_integrals_of_the_matrix_exponential(rate):
     omega = rate * direction / np.linalg.norm(direction)
     symbol = ca.SX.sym("omega", 3)
     for order in (-1, 0, 1, 2):
-        series = ca.Function("q", [symbol], [_rotation_integral(symbol, H, order)])
+        series = ca.Function("q", [symbol], [rotation_integral(symbol, H, order)])
         got = np.asarray(series(omega))
         if order < 0:
             expected = expm(-_skew(omega) * H)
@@ -59,11 +59,11 @@ def test_observer_expressions_match_the_observer_with_scipy_expm(measured):
     x, p = ca.SX.sym("x", 18), ca.SX.sym("P", 171)
     readings = ca.SX.sym("a", design.suite.levers.size)
     position, omega = ca.SX.sym("y", 3), ca.SX.sym("w", 3)
-    updated, v_dot, alpha, x_next, p_next, _, reset = _observer_step(
-        front, x, _symmetric(p), readings, position, omega, ca.SX(float(measured[0])),
+    updated, v_dot, alpha, x_next, p_next, _, reset = observer_step(
+        front, x, symmetric_from_lower(p), readings, position, omega, ca.SX(float(measured[0])),
         ca.SX(float(measured[1])))
     function = ca.Function("f", [x, p, readings, position, omega],
-                           [updated, v_dot, alpha, x_next, _lower_entries(p_next), reset])
+                           [updated, v_dot, alpha, x_next, lower_entries(p_next), reset])
     reading = rng.normal(0.0, 1.0, design.suite.levers.size)
     fix, rate = rng.normal(0.0, 0.1, 3), np.array([0.01, -0.02, 0.05])
     got = [np.asarray(v).ravel() for v in
@@ -103,7 +103,7 @@ def test_allocation_expressions_match_the_pseudo_inverse_allocation(vessel):
     thrusters = vessel().thrusters
     tau, previous = ca.SX.sym("tau", 3), ca.SX.sym("angle", len(thrusters))
     function = ca.Function("allocate", [tau, previous],
-                           list(_allocation(thrusters, tau, previous)))
+                           list(allocation_expressions(thrusters, tau, previous)))
     scale = max(t.max_thrust for t in thrusters)
     rng = np.random.default_rng(8)
     for size in (0.1, 1.0, 3.0, 10.0):

@@ -10,7 +10,7 @@ import pytest
 from cli_helpers import aff_here, assert_bad_input
 
 from aff.design.design_file import load_design
-from aff.models.config import ConfigError
+from aff.models.errors import ConfigError
 from aff.models.vessel.presets import ads
 from aff.verify.studies.ice_case_study import compare, disturbance_tracking, low_pass, summarise
 from aff.verify.studies.ice_scenario import IceScenario, ice_scenario_from_dict

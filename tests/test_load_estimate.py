@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from aff.design.sensing.load_estimator import open_loop_estimate, planar_bias_corrected_acceleration
-from aff.models.config import ConfigError
+from aff.models.errors import ConfigError
 from aff.models.sensors.motion_log import motion_log_text, read_motion_log
 from aff.models.vessel.presets import ads
 from aff.verify.studies.log_estimate import estimate_report, synthetic_log

@@ -63,7 +63,7 @@ def test_errors_settle_to_what_the_noise_explains(rolling):
     v_error = np.array([e.v for e in estimates]) - truth["v"]
     v_dot_error = np.array([e.v_dot for e in estimates]) - truth["v_dot"]
     alpha_error = np.array([e.alpha for e in estimates]) - truth["alpha"]
-    covariance = observer._input_covariance          # of (a_co, alpha) from the readings
+    covariance = observer.input_covariance          # of (a_co, alpha) from the readings
     # v'_hat = u_a - (b_l + g)_hat - S(omega) v_hat: reading noise plus collective-bias error
     p, b_l, g = estimates[-1].covariance, _block("b_l"), _block("g")
     bias_variance = np.diag(p[b_l, b_l] + p[g, g] + 2.0 * p[b_l, g])

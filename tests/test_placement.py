@@ -4,12 +4,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from aff.design.sensing.placement import (CONDITION_POWERS, PlacementProblem, _condition_bound,
+from aff.design.sensing.placement import (CONDITION_POWERS, PlacementProblem, condition_bound,
                                           criterion_value, information_matrix, is_feasible,
                                           objective_value, optimise_placement, random_placements,
                                           symbolic_criterion)
 from aff.design.sensing.placement_file import load_placement, placement_from_dict
-from aff.models.config import ConfigError
+from aff.models.errors import ConfigError
 from aff.models.sensors.accelerometers import config_matrix
 
 BOX = (np.array([-3.0, -0.6, -0.3]), np.array([3.0, 0.6, 0.4]))
@@ -33,7 +33,7 @@ def test_symbolic_criteria_equal_the_numpy_ones(criterion):
 def test_the_smooth_condition_bound_brackets_the_condition_number(power):
     chosen = problem("condition")
     for levers in random_placements(chosen, 20, np.random.default_rng(4)):
-        bound = np.exp(float(_condition_bound(ca.DM(information_matrix(levers)), power)))
+        bound = np.exp(float(condition_bound(ca.DM(information_matrix(levers)), power)))
         exact = np.linalg.cond(config_matrix(levers))
         assert exact * (1.0 - 1e-9) <= bound <= 12.0 ** (1.0 / power) * exact * (1.0 + 1e-9)
 

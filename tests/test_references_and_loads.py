@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from aff.models.config import ConfigError
+from aff.models.errors import ConfigError
 from aff.models.vessel.loads import IceLoad, LoadSum, RampLoad, StepLoad
 from aff.models.vessel.references import SetpointReference
 

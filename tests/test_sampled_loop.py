@@ -14,9 +14,10 @@ import aff.verify.simulation.vessel as vessel_simulation
 from aff.design.design_file import load_design
 from aff.design.vessel.closed_loop import error_system
 from aff.design.vessel.sampled_loop import SampledLoop
+from aff.models.errors import CertificationError
 from aff.models.vessel.loads import RampLoad
-from aff.verify.certificates.certificate import certify, check
-from aff.verify.certificates.lmi import NotCertified, decay_rate, l2_gain
+from aff.verify.certificates.certificate import certify, check_certificate
+from aff.verify.certificates.lmi import decay_rate, l2_gain
 from aff.verify.simulation.vessel import Scenario, simulate_design
 
 
@@ -114,7 +115,7 @@ def test_single_schur_vertex_gets_its_spectral_radius(seed, n, rate):
 @settings(max_examples=6, deadline=None)
 @given(st.integers(0, 10_000), st.integers(2, 5), st.floats(1.001, 1.2))
 def test_unstable_discrete_systems_are_refused(seed, n, radius):
-    with pytest.raises(NotCertified):
+    with pytest.raises(CertificationError):
         decay_rate([_schur_matrix(seed, n, radius)], sample_time=0.02)
 
 
@@ -137,7 +138,7 @@ def test_shipped_design_certifies_sampled_and_rechecks(design, sampled_certifica
     assert document["certified"] and document["sample_time"] == 0.02
     assert document["yaw_rates"] == [-0.05, 0.0, 0.05]
     assert document["dense_check"]["largest_scaled_eigenvalue"] < 0.0
-    valid, reasons, _ = check(document, design)
+    valid, reasons, _ = check_certificate(document, design)
     assert valid, reasons
     continuous = certify(design)
     assert np.isclose(document["decay_rate"], continuous["decay_rate"], rtol=0.02)
@@ -146,9 +147,9 @@ def test_shipped_design_certifies_sampled_and_rechecks(design, sampled_certifica
 def test_a_sampled_certificate_checked_as_continuous_fails(sampled_certificate):
     forged = json.loads(json.dumps(sampled_certificate))
     forged["sample_time"] = None
-    assert not check(forged)[0]
+    assert not check_certificate(forged)[0]
     forged["sample_time"] = 0.04
-    assert not check(forged)[0]
+    assert not check_certificate(forged)[0]
 
 
 def test_sampling_too_slow_for_the_gains_is_refused_with_the_scaling_that_works(design):
@@ -189,5 +190,5 @@ def test_a_sampled_certificate_with_a_vertex_removed_fails(design, sampled_certi
     for kind in ("nominal", "full"):
         for key in ("A_vertices", "B_vertices"):
             del forged["systems"][kind][key][1]
-    valid, reasons, _ = check(forged, design)
+    valid, reasons, _ = check_certificate(forged, design)
     assert not valid and any("equally spaced vertex yaw rates" in r for r in reasons)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from aff.models.config import ConfigError
+from aff.models.errors import ConfigError
 from aff.models.sensors.suites import load_suite, preset_names
 
 TABLE_1 = [[0.358, 0.804, -4.321], [14.978, 0.039, 0.568],

@@ -8,11 +8,10 @@ import pytest
 
 from aff.design.design_file import design_from_dict, load_design
 from aff.design.vessel.closed_loop import nominal_matrices
-from aff.design.vessel.controllers import _aff_law_function
+from aff.design.vessel.controllers import aff_law_function
 from aff.design.vessel.sampled_loop import SampledLoop
-from aff.models.config import ConfigError
+from aff.models.errors import CertificationError, ConfigError
 from aff.verify.certificates.certificate import certify
-from aff.verify.certificates.lmi import NotCertified
 from aff.verify.simulation.vessel import Scenario
 from aff.verify.studies.tuning import SEARCH_FACTOR, parameters, tune
 
@@ -57,7 +56,7 @@ def test_tuning_lowers_the_certified_gain_within_the_limits(tuned):
 
 def _position_gain_by_differences(design, step=1e-5):
     """dGamma/deta at rest on the setpoint, by central differences of the controller's law."""
-    law = _aff_law_function(design)
+    law = aff_law_function(design)
     zero = np.zeros(3)
     columns = []
     for axis in range(3):
@@ -101,5 +100,5 @@ def test_an_uncertified_start_is_refused_before_any_search():
                                                        "C2": [8500.0, 14000.0, 36000.0],
                                                        "kappa1": 0.1}), "fast")
     slow_sampling = replace(SCENARIO, sample_time=0.3)
-    with pytest.raises(NotCertified, match="the starting design is not certified"):
+    with pytest.raises(CertificationError, match="the starting design is not certified"):
         tune(fast, slow_sampling, max_evaluations=5)

@@ -8,9 +8,8 @@ from numpy.testing import assert_allclose
 from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.laws import (backstepping_state, iss_constants, prop1_law, prop2_gains,
                                     prop2_law)
-from aff.design.vessel.rejection import (clf_filter_rate, constant_disturbance_model,
-                                         direct_filter_rate, injection, open_loop_rate,
-                                         ramp_disturbance_model)
+from aff.design.vessel.rejection import (REJECTION_FILTERS, ClfFilter, DirectFilter, ModelFilter,
+                                         injection, open_loop_rate)
 from aff.models.kinematics import rotation_yaw, yaw_skew
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
 from aff.models.vessel.presets import ads
@@ -119,23 +118,32 @@ def test_filters_give_the_error_dynamics_eq59_eq63():
         eps = p["d"] - delta
         assert_allclose(np.asarray(injection(MASS, acceleration, gamma, rho)).ravel(), eps,
                         atol=1e-9)
-        assert_allclose(np.asarray(direct_filter_rate(mu, MASS, acceleration, gamma, rho)).ravel(),
-                        mu * eps, atol=1e-9)
+        measured = np.asarray(injection(MASS, acceleration, gamma, rho)).ravel()
         _, z2 = backstepping_state(k1, position_error, velocity_error)
-        assert_allclose(np.asarray(clf_filter_rate(mu, MASS, acceleration, gamma, rho, z2)).ravel(),
-                        mu * (eps + np.asarray(z2).ravel()), atol=1e-9)
+        z2 = np.asarray(z2).ravel()
+        assert_allclose(DirectFilter(mu).rate(delta, measured, z2), mu * eps, atol=1e-9)
+        assert_allclose(ClfFilter(mu).rate(delta, measured, z2), mu * (eps + z2), atol=1e-9)
 
 
-def test_constant_model_observer_is_the_direct_filter_eq67():
-    model = constant_disturbance_model(0.7)
-    xi, eps = np.array([1.0, -2.0, 3.0]), np.array([0.5, 0.1, -0.4])
-    assert_allclose(np.asarray(model.state_rate(xi, eps)).ravel(), 0.7 * eps)
-    assert_allclose(np.asarray(model.output(xi)).ravel(), xi)
+def test_direct_and_clf_filters_are_the_model_filter_of_a_constant_load_eq67():
+    """(65) with A_d = 0, C_d = I, L_d = mu I: xi' = A_d xi + L_d eps is (58), in numbers
+    and in CasADi expressions alike."""
+    xi, eps, z2 = np.array([1.0, -2.0, 3.0]), np.array([0.5, 0.1, -0.4]), np.array([2.0, 0, 1])
+    for kind, drive in (("direct", eps), ("clf", eps + z2)):
+        rejection = REJECTION_FILTERS[kind](0.7)
+        general = rejection.a_d @ xi + rejection.l_d @ drive
+        assert_allclose(general, 0.7 * drive)
+        assert_allclose(rejection.rate(xi, eps, z2), general)
+        assert_allclose(rejection.delta(xi), xi)
+        symbols = [ca.SX.sym(name, 3) for name in ("xi", "eps", "z2")]
+        step = ca.Function("step", symbols, [rejection.step(*symbols, 0.02)])
+        assert_allclose(np.asarray(step(xi, eps, z2)).ravel(), rejection.step(xi, eps, z2, 0.02))
+        assert_allclose(rejection.step(xi, eps, z2, 0.02), xi + 0.02 * 0.7 * drive)
 
 
 def test_ramp_model_observer_tracks_a_ramp_without_lag():
     """On d = d0 + s t the observer error xi~ obeys (66b) and dies out: Delta -> d exactly."""
-    model = ramp_disturbance_model(2.0)
+    model = ModelFilter(2.0)
     poles = np.linalg.eigvals(model.a_d - model.l_d @ model.c_d)
     assert_allclose(np.sort_complex(poles)[:2], [-np.sqrt(2) - 1j * np.sqrt(2)] * 2, atol=1e-6)
     dt, slope = 1e-3, np.array([1.0, -0.5, 0.2])
@@ -143,7 +151,7 @@ def test_ramp_model_observer_tracks_a_ramp_without_lag():
     for k in range(10000):
         d = 2.0 + slope * k * dt
         eps = d - model.c_d @ xi_hat
-        xi_hat = xi_hat + dt * np.asarray(model.state_rate(xi_hat, eps)).ravel()
+        xi_hat = model.step(xi_hat, eps, None, dt)
     assert_allclose(model.c_d @ xi_hat, 2.0 + slope * 10000 * dt, atol=1e-3)
 
 

@@ -12,8 +12,8 @@ from scipy.integrate import solve_ivp
 from aff.design.design_file import design_from_dict, load_design
 from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.laws import iss_constants, prop1_law, prop2_law
-from aff.design.vessel.rejection import direct_filter_rate
-from aff.models.config import ConfigError
+from aff.design.vessel.rejection import injection
+from aff.models.errors import ConfigError
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
 from aff.models.vessel.loads import RampLoad, StepLoad
 from aff.models.vessel.presets import ads
@@ -43,7 +43,7 @@ def ideal_loop(design, load):
     law = prop1_law if design.law == "prop1" else prop2_law
     gamma = law(vessel.mass, design.k1, design.k2, position_error, velocity_error, nu[2], rho, a_d)
     eta_dot, nu_dot = vessel_dynamics(vessel)(eta, nu, gamma - delta, d)
-    delta_dot = direct_filter_rate(design.mu, vessel.mass, nu_dot, gamma, rho)
+    delta_dot = design.mu * injection(vessel.mass, nu_dot, gamma, rho)                # (58a)
     loop = ca.Function("loop", [t, eta, nu, delta, d],
                        [ca.vertcat(eta_dot, nu_dot, delta_dot),
                         ca.vertcat(position_error, velocity_error)])

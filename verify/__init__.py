@@ -1,0 +1,26 @@
+"""What we check: simulations, certificates and the paper's case studies, and the command line.
+
+Subpackages: ``simulation`` (sampled-data simulators, the vessel closed
+loop, scenarios, metrics, software in the loop), ``certificates`` (LMIs and
+the certificates anyone can re-check), ``studies`` (the motivating example,
+DP in ice, gain tuning, the load estimate on a log). The shell around them:
+``cli`` (the ``aff`` command), ``demo``, ``bench``, ``reports``,
+``figures``, ``progress``, ``result_files``.
+"""
+
+from aff.models.public_api import lazy_names
+
+_LOCATIONS = {
+    "certify": "aff.verify.certificates.certificate",
+    "check_certificate": "aff.verify.certificates.certificate",
+    "Scenario": "aff.verify.simulation.vessel",
+    "simulate_design": "aff.verify.simulation.vessel",
+    "run_metrics": "aff.verify.simulation.vessel",
+    "export_and_build": "aff.verify.simulation.software_in_loop",
+    "CStepComputer": "aff.verify.simulation.software_in_loop",
+    "IceScenario": "aff.verify.studies.ice_scenario",
+    "run_case_study": "aff.verify.studies.ice_case_study",
+    "tune": "aff.verify.studies.tuning",
+}
+__all__ = sorted(_LOCATIONS)
+__getattr__, __dir__ = lazy_names(__name__, _LOCATIONS)

@@ -16,11 +16,12 @@ from aff.design.dp.step import pack_state, reference_computer, step_function
 from aff.design.sensing.observer import AccelerationObserver
 from aff.design.sensing.placement import optimise_placement
 from aff.design.sensing.placement_file import load_placement
+from aff.models.errors import CertificationError
 from aff.models.sensors.dp_sensors import DpMeasurement
 from aff.models.sensors.suites import load_suite
 from aff.models.vessel.loads import LoadSum
 from aff.verify.certificates.certificate import scaled_eigenvalues, vertex_systems
-from aff.verify.certificates.lmi import NotCertified, decay_feasible, decay_rate, solvers_tried
+from aff.verify.certificates.lmi import decay_feasible, decay_rate, solvers_tried
 from aff.verify.result_files import read_json
 from aff.verify.simulation.software_in_loop import CStepComputer, export_and_build, time_c_loop
 from aff.verify.simulation.vessel import Scenario, simulate_design
@@ -190,7 +191,7 @@ def _certificate_timing(solver):
         started = time.perf_counter()
         try:
             rate, p, _, _ = decay_rate(vertices)
-        except NotCertified as refusal:
+        except CertificationError as refusal:
             return {"certified": False, "reason": str(refusal), "single_solve_s": single}
         bisection = time.perf_counter() - started
     margin = min(-scaled_eigenvalues(a.T @ p + p @ a + 2.0 * rate * p)[-1] for a in vertices)

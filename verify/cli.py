@@ -1,8 +1,9 @@
 """The ``aff`` command line: parses arguments and hands each command to its module.
 
 Exit status: 0 success, 1 a result that fails its purpose (a singular sensor
-suite), 2 bad input or an output that cannot be written
-(one line on stderr, no traceback).
+suite, no certificate, a failed build or run), 2 bad input or an output that
+cannot be written (one line on stderr, no traceback). The library's errors
+(``aff.models.errors``) carry their status; :func:`main` alone maps them.
 """
 
 import argparse
@@ -14,37 +15,33 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
 from aff.design.design_file import design_names, load_design
-from aff.design.export.c_code import ExportError
-from aff.design.sensing.placement import PlacementError, optimise_placement
+from aff.design.sensing.placement import optimise_placement
 from aff.design.sensing.placement_file import load_placement
 from aff.design.vessel.controllers import check_filter_step
-from aff.models.config import ConfigError
+from aff.models.config import whole_number
+from aff.models.errors import AffError, ConfigError
 from aff.models.scalar.disturbances import SEVERITY_DURATION, describe_profile, read_disturbance_csv
 from aff.models.sensors.motion_log import HEADER, motion_log_text, read_motion_log
 from aff.models.sensors.suites import load_suite, preset_names
 from aff.models.vessel.presets import PRESETS
 from aff.verify.bench import run_bench
-from aff.verify.certificates.certificate import certify, check
-from aff.verify.certificates.lmi import NotCertified
+from aff.verify.certificates.certificate import certify, check_certificate
 from aff.verify.demo import run_demo
 from aff.verify.figures import (plot_ice_case_study, plot_load_estimate, plot_placement,
                                 plot_scalar_example, plot_suite, plot_vessel_runs)
 from aff.verify.progress import ProgressBar
-from aff.verify.reports import (design_report, format_certificate, format_comparison,
-                                format_design_report, format_example_summary, format_export_report,
-                                format_ice_case_study, format_placement_report, format_run_report,
-                                format_suite_report, format_tuning_report, placement_report,
-                                suite_report, tuning_report)
+from aff.verify.reports import (design_report, format_bench_report, format_certificate,
+                                format_certificate_check, format_demo_summary, format_design_report,
+                                format_example_summary, format_export_report, format_ice_case_study,
+                                format_placement_report, format_run_report, format_suite_report,
+                                format_tuning_report, placement_report, suite_report, tuning_report)
 from aff.verify.result_files import (atomic_path, prepare_folder, prepare_output, read_json,
                                      write_json, write_toml)
 from aff.verify.simulation.scenario_file import load_scenario
-from aff.verify.simulation.software_in_loop import (BuildError, CStepComputer, compare_runs,
-                                                    export_and_build)
-from aff.verify.simulation.vessel import Scenario, SimulationError, run_metrics, simulate_design
-from aff.verify.studies.ice_case_study import run_case_study
+from aff.verify.simulation.software_in_loop import CStepComputer, compare_runs, export_and_build
+from aff.verify.simulation.vessel import Scenario, run_metrics, simulate_design
+from aff.verify.studies.ice_case_study import check_case_study_designs, run_case_study
 from aff.verify.studies.ice_scenario import IceScenario, check_fits, load_ice_scenario
 from aff.verify.studies.log_estimate import estimate_report, format_estimate_report, synthetic_log
 from aff.verify.studies.scalar_example import run_example, summarize
@@ -79,11 +76,7 @@ def sensors_place(args):
     _progress(f"placing {problem.sensors} accelerometers ({problem.criterion}"
               f"{', fault tolerant' if problem.fault_tolerant else ''}) with IPOPT from "
               f"{problem.starts} starts ...")
-    try:
-        result = optimise_placement(problem, progress=_progress)
-    except PlacementError as error:
-        print(f"aff: failed: {error}", file=sys.stderr)
-        return 1
+    result = optimise_placement(problem, progress=_progress)
     report = placement_report(placement, result, baseline)
     if args.plot:
         with atomic_path(args.plot) as temporary:
@@ -168,17 +161,10 @@ def design(args):
     seeds = _whole_number(args.seeds)
     scenario = load_scenario(args.scenario, chosen.vessel) if args.scenario else Scenario()
     h = scenario.sample_time
-    try:
-        check_tunable(chosen)
-    except ValueError as error:
-        raise ConfigError(f"{args.design}: {error}") from None
+    check_tunable(chosen)
     _progress(f"tuning {chosen.name}: minimising the certified l2 gain d' -> eta~ of the loop "
               f"sampled at h = {h:g} s with thrust lag {chosen.thrust_time_constant:g} s ...")
-    try:
-        result = tune(chosen, scenario, progress=_progress)
-    except NotCertified as refusal:
-        print(f"aff: not tuned: {refusal}", file=sys.stderr)
-        return 1
+    result = tune(chosen, scenario, progress=_progress)
     tuned = result["design"]
     _progress(f"certifying {tuned.name} (sampled, with thrust lag) ...")
     certificate = certify(tuned, with_actuators=True, sample_time=h)
@@ -211,11 +197,8 @@ def simulate(args):
                 else Scenario())
     if args.duration is not None:
         scenario = replace(scenario, duration=_duration(args.duration))
-    if chosen.law != "npid":
-        try:
-            check_filter_step(chosen, scenario.sample_time)
-        except ValueError as error:
-            raise ConfigError(f"{chosen.name}: {error}") from None
+    if chosen.law_family.feedforward:
+        check_filter_step(chosen, scenario.sample_time)
     backend = {"backend": args.backend}
     computer = None
     if args.backend == "c":
@@ -247,17 +230,6 @@ def simulate(args):
 def case_study_ice(args):
     """``aff case-study ice``: AFF against the ice-adapted nPID on the same ice fields."""
     designs = {"aff": load_design(args.aff), "npid": load_design(args.npid)}
-    if designs["aff"].law == "npid" or designs["aff"].suite is None:
-        raise ConfigError(f"--aff: {designs['aff'].name} is not an AFF design measuring through "
-                          "its accelerometer observer ([sensors] suite = ...)")
-    if designs["npid"].law != "npid":
-        raise ConfigError(f"--npid: {designs['npid'].name} is a {designs['npid'].law} design; "
-                          "expected the nPID baseline (law kind = \"npid\")")
-    aff_vessel, npid_vessel = designs["aff"].vessel, designs["npid"].vessel
-    if not (aff_vessel.name == npid_vessel.name and aff_vessel.thrusters == npid_vessel.thrusters
-            and np.array_equal(aff_vessel.mass, npid_vessel.mass)):
-        raise ConfigError(f"--npid: {designs['npid'].name} is for another vessel than "
-                          f"{designs['aff'].name}; both must drive the same hull")
     scenario = (load_ice_scenario(args.scenario, designs["aff"].vessel) if args.scenario
                 else IceScenario())
     if args.segment_length is not None:
@@ -265,10 +237,7 @@ def case_study_ice(args):
         scenario = replace(scenario, segments=tuple((heading, length)
                                                     for heading, _ in scenario.segments))
         check_fits(scenario, "--segment-length")
-    try:
-        check_filter_step(designs["aff"], scenario.loop.sample_time)
-    except ValueError as error:
-        raise ConfigError(f"{designs['aff'].name}: {error}") from None
+    check_case_study_designs(designs, scenario.loop.sample_time)
     seeds = _whole_number(args.seeds, "--seeds", largest=1000)
     if seeds == 0:
         raise ConfigError("--seeds: expected at least 1")
@@ -296,17 +265,14 @@ def case_study_ice(args):
 
 def _c_computer(design, scenario, build_dir):
     """Export and build the design's C step for the scenario's sample time; load it."""
-    if design.law != "npid" and scenario.motion_source != "observer":
+    if design.law_family.feedforward and scenario.motion_source != "observer":
         raise ConfigError(f"{design.name}: --backend c runs the exported DP computer, which "
                           "measures through the observer; the scenario's motion_source is "
                           f"{scenario.motion_source!r}")
     with tempfile.TemporaryDirectory(prefix="aff-sil-") as scratch:
         directory = Path(build_dir) if build_dir else Path(scratch) / "export"
         _progress(f"exporting and compiling {design.name} (C, h = {scenario.sample_time:g} s) ...")
-        try:
-            report = export_and_build(design, scenario.sample_time, directory)
-        except ExportError as error:
-            raise ConfigError(str(error)) from None
+        report = export_and_build(design, scenario.sample_time, directory)
         computer = CStepComputer(report["library"], read_json(directory / "manifest.json"))
     return computer, {"backend": "c", "export_s": report["export_s"],
                       "compile_s": report["compile_s"], "operations": report["operations"]}
@@ -319,21 +285,15 @@ def export_command(args):
     certificate = None
     if args.certificate:
         certificate = read_json(args.certificate)
-        valid, reasons, _ = check(certificate, chosen)
+        valid, reasons, _ = check_certificate(certificate, chosen)
         if not valid or not certificate.get("certified"):
             raise ConfigError(f"--certificate: {args.certificate} is not a valid certificate "
                               f"of {chosen.name}: {'; '.join(reasons) or 'not certified'}")
-    if chosen.law != "npid":
-        try:
-            check_filter_step(chosen, sample_time)
-        except ValueError as error:
-            raise ConfigError(f"{chosen.name}: {error}") from None
+    if chosen.law_family.feedforward:
+        check_filter_step(chosen, sample_time)
     _progress(f"exporting {chosen.name} to {args.out} ...")
-    try:
-        report = export_and_build(chosen, sample_time, Path(args.out), args.name, certificate,
-                                  build=not args.no_build)
-    except ExportError as error:
-        raise ConfigError(str(error)) from None
+    report = export_and_build(chosen, sample_time, Path(args.out), args.name, certificate,
+                              build=not args.no_build)
     report["design"] = chosen.name
     _emit(args, report, format_export_report)
     return 0
@@ -344,20 +304,9 @@ def certify_command(args):
     chosen = load_design(args.design)
     if args.out:
         prepare_output(args.out, ".json")
-    if chosen.law == "npid":
-        document = {"certified": False, "design": chosen.name, "law": chosen.law,
-                    "reason": "certificates cover the AFF laws of Propositions 1-2; the nPID "
-                              "baseline has no LMI certificate here"}
-    else:
-        sample_time = _sample_time(args.sample_time) if args.sampled else None
-        if sample_time is not None and chosen.rejection not in ("direct", "clf"):
-            raise ConfigError(f"{args.design}: --sampled covers the direct and CLF filters, "
-                              f"not the {chosen.rejection!r} filter (its Euler observer is "
-                              "driven by the disturbance state itself)")
-        loop = "sampled at h = {:g} s, ".format(sample_time) if sample_time else ""
-        _progress(f"certifying {chosen.name}: decay rate, ISS and L2 gains, {loop}over "
-                  f"|r| <= {chosen.r_max:g} rad/s ...")
-        document = certify(chosen, with_actuators=args.with_actuators, sample_time=sample_time)
+    sample_time = _sample_time(args.sample_time) if args.sampled else None
+    document = certify(chosen, with_actuators=args.with_actuators, sample_time=sample_time,
+                       progress=_progress)
     document["design_source"] = args.design
     if args.out and document["certified"]:
         write_json(args.out, document)
@@ -377,50 +326,17 @@ def check_certificate_command(args):
         except ConfigError as error:
             _progress(f"note: the certified design is not available ({error}); "
                       "checking the stored matrices only")
-    valid, reasons, margins = check(document, design_to_compare)
+    valid, reasons, margins = check_certificate(document, design_to_compare)
     report = {"valid": valid, "reasons": reasons, "margins": margins,
               "design_compared": design_to_compare is not None}
-    if args.json:
-        _print_json(report)
-    else:
-        print(f"certificate {args.certificate}: {'VALID' if valid else 'INVALID'}")
-        for reason in reasons:
-            print(f"  {reason}")
-        if margins:
-            print(f"  smallest scaled margins: P {margins['P']:.3g}, "
-                  f"LMI blocks {margins['lmi']:.3g}")
+    _emit(args, report, lambda checked: format_certificate_check(checked, args.certificate))
     return 0 if valid else 1
 
 
 def bench(args):
     """``aff bench``."""
     report = run_bench(_progress)
-    if args.json:
-        _print_json(report)
-    else:
-        for name, factor in report["simulate_real_time_factor"].items():
-            print(f"aff simulate {name}: {factor:.3g} simulated s per wall s")
-        print(f"AFF run / nPID run wall time: {report['aff_over_npid_cost']:.3g}")
-        for solver, figures in report["certificate"].items():
-            if figures["certified"]:
-                print(f"certificate with {solver}: one solve {figures['single_solve_s']:.3g} s, "
-                      f"bisection {figures['bisection_s']:.3g} s, decay rate "
-                      f"{figures['decay_rate']:.5g} 1/s, margin {figures['margin']:.2g}")
-            else:
-                print(f"certificate with {solver}: refused ({figures['reason']})")
-        for sensors, figures in report["placement"].items():
-            print(f"placement ads-hull, N = {sensors}: {figures['per_start_s']:.3g} s per IPOPT "
-                  f"start, {figures['total_s']:.3g} s for {figures['starts']} starts")
-        print(f"placement N = 6 over N = 4: {report['placement_6_over_4']:.3g} x per start")
-        print(f"observer update: {report['observer_step_us']:.3g} us per step, "
-              f"{100.0 * report['observer_share_of_sample']:.2g} % of the sample time")
-        print(f"exported C step (observer + law + filter + allocation): "
-              f"{report['c_loop_us']:.3g} us from a C loop ({report['step_flops']} flops, "
-              f"{report['step_gflops_per_s']:.3g} GFLOP/s), {report['ctypes_us']:.3g} us via "
-              f"ctypes, {report['casadi_python_us']:.3g} us as a CasADi Function from Python "
-              f"({report['casadi_python_over_c_loop']:.3g} x the C loop), "
-              f"{report['numpy_us']:.3g} us in numpy ({report['numpy_over_c_loop']:.3g} x)")
-        print(f"export {report['export_s']:.2g} s, compile {report['compile_s']:.2g} s")
+    _emit(args, report, format_bench_report)
     return 0
 
 
@@ -431,22 +347,7 @@ def demo(args):
     if args.json:
         _print_json(summary)
     else:
-        for name, report in summary["sensors"].items():
-            state = "SINGULAR" if report["singular"] else (
-                f"usable, condition number {report['condition_number']:.3g}")
-            print(f"sensor suite {name}: {state}")
-        print(format_example_summary(summary["scalar_example"]))
-        print(format_comparison(summary["vessel_comparison"]))
-        for kind, figures in summary["certificate"].items():
-            state = (f"certified, decay rate {figures['decay_rate']:.3g} 1/s, ISS gain "
-                     f"{figures['iss_gain']:.3g}" if figures["certified"]
-                     else f"not certified: {figures['reason']}")
-            print(f"certificate of ads-aff ({kind.replace('_', ' ')}): {state}")
-        sil = summary["software_in_the_loop"]
-        print(f"C export {sil['name']}: {sil['operations']['floating_point']} flops per step, "
-              f"compiled in {sil['compile_s']:.2g} s; {sil['selftest']}")
-        print(f"software in the loop: C step against the Python run, max_rel_difference "
-              f"{sil['max_rel_difference']:.3g}")
+        print(format_demo_summary(summary))
     print(f"results written to {args.out}/", file=sys.stderr if args.json else sys.stdout)
     return 0
 
@@ -476,9 +377,7 @@ def _whole_number(text, option="--seeds", largest=100):
         value = int(text)
     except ValueError:
         raise ConfigError(f"{option}: expected a whole number, got {text!r}") from None
-    if not 0 <= value <= largest:
-        raise ConfigError(f"{option}: expected 0 to {largest}, got {value}")
-    return value
+    return whole_number(value, option, 0, largest)
 
 
 def _positive_number(text, option, unit):
@@ -763,12 +662,9 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
-    except ConfigError as error:
-        print(f"aff: error: {error}", file=sys.stderr)
-        return 2
-    except (SimulationError, BuildError) as error:
-        print(f"aff: failed: {error}", file=sys.stderr)
-        return 1
+    except AffError as error:            # bad input: exit 2; a failed result: exit 1
+        print(f"aff: {error.verdict}: {error}", file=sys.stderr)
+        return error.exit_status
     except OSError as error:
         print(f"aff: error: {error.filename or ''}: {error.strerror or error}", file=sys.stderr)
         return 2

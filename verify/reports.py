@@ -5,7 +5,6 @@ import numpy as np
 from aff.design.sensing.geometry import UNIT_NOTE, assess_suite
 from aff.design.sensing.placement import is_feasible, objective_value, random_placements
 from aff.design.vessel.closed_loop import closed_loop_poles
-from aff.design.vessel.laws import iss_constants
 from aff.models.sensors.accelerometers import QUANTITIES, QUANTITY_UNITS
 
 
@@ -98,22 +97,7 @@ def design_report(design):
         "poles_r0": [{"re": float(p.real), "im": float(p.imag)} for p in poles],
         "slowest_pole_r0": float(poles[0].real),
     }
-    if design.law == "prop2":
-        report.update(C1=_matrix(design.c1), C2=_matrix(design.c2), kappa1=design.kappa1)
-    if design.law == "npid":
-        gains = design.npid
-        report.update(Kp=_matrix(gains.kp), Kd=_matrix(gains.kd), Ki=_matrix(gains.ki),
-                      observer={"K1": _matrix(gains.k1), "K3": _matrix(gains.k3),
-                                "K4": _matrix(gains.k4)},
-                      tuning=design.npid_tuning, analytic=None)
-    else:
-        constants = iss_constants(design.vessel.mass, design.k1, design.k2, design.law,
-                                  design.c1, design.c2)
-        report["analytic"] = {"k": constants.k, "lambda": constants.lam,
-                              "lambda_with_input": constants.lam_with_input,
-                              "gamma": constants.gamma, "c1": constants.c1,
-                              "c2": constants.c2, "c3": constants.c3,
-                              "sigma1": constants.sigma1, "sigma2": constants.sigma2}
+    report.update(design.law_family.report(design))
     return report
 
 
@@ -438,4 +422,65 @@ def format_ice_case_study(report):
                      + " N, N, N m")
     lines.append(f"  wall time {report['wall_s']:.0f} s on {report['workers']} "
                  f"worker{'s' * (report['workers'] > 1)}")
+    return "\n".join(lines)
+
+
+def format_certificate_check(report, path):
+    """Text of ``aff check-certificate``: the verdict on the file at ``path``, reasons, margins."""
+    lines = [f"certificate {path}: {'VALID' if report['valid'] else 'INVALID'}"]
+    lines += [f"  {reason}" for reason in report["reasons"]]
+    margins = report["margins"]
+    if margins:
+        lines.append(f"  smallest scaled margins: P {margins['P']:.3g}, "
+                     f"LMI blocks {margins['lmi']:.3g}")
+    return "\n".join(lines)
+
+
+def format_bench_report(report):
+    """Text of ``aff bench``: one line per figure."""
+    lines = [f"aff simulate {name}: {factor:.3g} simulated s per wall s"
+             for name, factor in report["simulate_real_time_factor"].items()]
+    lines.append(f"AFF run / nPID run wall time: {report['aff_over_npid_cost']:.3g}")
+    for solver, figures in report["certificate"].items():
+        if figures["certified"]:
+            lines.append(f"certificate with {solver}: one solve {figures['single_solve_s']:.3g} "
+                         f"s, bisection {figures['bisection_s']:.3g} s, decay rate "
+                         f"{figures['decay_rate']:.5g} 1/s, margin {figures['margin']:.2g}")
+        else:
+            lines.append(f"certificate with {solver}: refused ({figures['reason']})")
+    for sensors, figures in report["placement"].items():
+        lines.append(f"placement ads-hull, N = {sensors}: {figures['per_start_s']:.3g} s per "
+                     f"IPOPT start, {figures['total_s']:.3g} s for {figures['starts']} starts")
+    lines.append(f"placement N = 6 over N = 4: {report['placement_6_over_4']:.3g} x per start")
+    lines.append(f"observer update: {report['observer_step_us']:.3g} us per step, "
+                 f"{100.0 * report['observer_share_of_sample']:.2g} % of the sample time")
+    lines.append(f"exported C step (observer + law + filter + allocation): "
+                 f"{report['c_loop_us']:.3g} us from a C loop ({report['step_flops']} flops, "
+                 f"{report['step_gflops_per_s']:.3g} GFLOP/s), {report['ctypes_us']:.3g} us via "
+                 f"ctypes, {report['casadi_python_us']:.3g} us as a CasADi Function from Python "
+                 f"({report['casadi_python_over_c_loop']:.3g} x the C loop), "
+                 f"{report['numpy_us']:.3g} us in numpy ({report['numpy_over_c_loop']:.3g} x)")
+    lines.append(f"export {report['export_s']:.2g} s, compile {report['compile_s']:.2g} s")
+    return "\n".join(lines)
+
+
+def format_demo_summary(summary):
+    """Text of ``aff demo``: what each stage of the pipeline found."""
+    lines = []
+    for name, report in summary["sensors"].items():
+        state = "SINGULAR" if report["singular"] else (
+            f"usable, condition number {report['condition_number']:.3g}")
+        lines.append(f"sensor suite {name}: {state}")
+    lines.append(format_example_summary(summary["scalar_example"]))
+    lines.append(format_comparison(summary["vessel_comparison"]))
+    for kind, figures in summary["certificate"].items():
+        state = (f"certified, decay rate {figures['decay_rate']:.3g} 1/s, ISS gain "
+                 f"{figures['iss_gain']:.3g}" if figures["certified"]
+                 else f"not certified: {figures['reason']}")
+        lines.append(f"certificate of ads-aff ({kind.replace('_', ' ')}): {state}")
+    sil = summary["software_in_the_loop"]
+    lines.append(f"C export {sil['name']}: {sil['operations']['floating_point']} flops per step, "
+                 f"compiled in {sil['compile_s']:.2g} s; {sil['selftest']}")
+    lines.append(f"software in the loop: C step against the Python run, max_rel_difference "
+                 f"{sil['max_rel_difference']:.3g}")
     return "\n".join(lines)

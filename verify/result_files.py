@@ -8,7 +8,8 @@ from pathlib import Path
 
 import tomli_w
 
-from aff.models.config import ConfigError, read_text
+from aff.models.config import read_text
+from aff.models.errors import ConfigError
 
 
 def prepare_folder(path):

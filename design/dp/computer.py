@@ -269,7 +269,7 @@ class DpComputer:
                             else (measurement, 0))
         if not engaged:
             self.tau = np.zeros(3)
-            self._disengage()
+            self.controller.disengage()    # the nPID starts afresh; AFF keeps Delta
             return self._allocate(status)
         reference = np.asarray(reference, dtype=float)
         if _good(reference, "reference"):
@@ -287,16 +287,6 @@ class DpComputer:
         else:
             status |= STATUS["output"]
         return self._allocate(status)
-
-    def _disengage(self):
-        """Forget what pairs with the next sample; the nPID will start afresh."""
-        controller = self.controller
-        if self.design.law == "npid":
-            controller.eta_hat = None
-            controller.nu_hat, controller.b_hat = np.zeros(3), np.zeros(3)
-            controller.integral, controller.delta = np.zeros(3), np.zeros(3)
-        else:
-            controller._previous = None
 
     def _allocate(self, status):
         if not self.thrusters:

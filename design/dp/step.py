@@ -51,9 +51,8 @@ from aff.design.dp.computer import (GYRO_RANGE, POSITION_GATE, RANGES, REACQUIRE
                                     REBASE_DISTANCE, STATUS, TAU_LIMIT, DpComputer,
                                     ObserverFrontEnd, PositionFrontEnd)
 from aff.design.sensing.observer import OUTPUT_MATRIX
-from aff.design.vessel.closed_loop import disturbance_model
-from aff.design.vessel.controllers import _aff_law_function, _npid_function
-from aff.models.kinematics import rotation_yaw
+from aff.design.vessel.controllers import aff_law_function, npid_function
+from aff.models.kinematics import rotation_yaw, skew
 from aff.models.vessel.thrusters import SPAN_TOLERANCE, allocation_scale, configuration_matrix
 
 SERIES_TERMS = 8
@@ -110,7 +109,7 @@ def state_layout(design):
                     "last good (eta_d, eta_d', eta_d'')"),
               Field("tau", 3, "N, N, N m", "last command (stands in for lost thrust feedback)"),
               Field("angle", n, "rad", "last commanded thruster angles")]
-    if design.law == "npid":
+    if not design.law_family.feedforward:
         return Layout([Field("eta", 3, "m, m, rad", "last good measured eta"),
                        Field("started", 1, "-", "1 once the nPID observer is initialised"),
                        Field("eta_hat", 3, "m, m, rad", "passive observer position"),
@@ -119,10 +118,9 @@ def state_layout(design):
                        Field("integral", 3, "m s, m s, rad s", "integral of eta_hat - eta_d"),
                        *common])
     sensors = design.suite.levers.size
-    filter_state = (Field("xi", disturbance_model(design).order, "-",
-                          "state of the disturbance model filter (65)")
-                    if design.rejection == "model" else
-                    Field("delta", 3, "N, N, N m", "Delta of the filter (58)/(61)"))
+    rejection = design.rejection_filter
+    filter_state = Field(rejection.state_name, rejection.order, rejection.state_unit,
+                         rejection.state_description)
     return Layout([
         Field("x", 18, "m, m/s, m/s^2, m/s^2, rad/s, rad/s^2",
               "observer state (p_v, v, b_l, g, omega, b_omega) of eq. (30)"),
@@ -146,7 +144,7 @@ def state_layout(design):
 
 def input_layout(design):
     """The step's inputs other than the state, with sizes and units."""
-    sensors = design.suite.levers.size if design.law != "npid" else 0
+    sensors = design.suite.levers.size if design.law_family.feedforward else 0
     n_x = state_layout(design).size
     return Layout([
         Field("state", n_x, "see state_layout", "the state after the last call"),
@@ -198,19 +196,14 @@ def _select(condition, if_true, if_false):
     return ca.if_else(condition, if_true, if_false)
 
 
-def _skew(w):
-    return ca.vertcat(ca.horzcat(0, -w[2], w[1]), ca.horzcat(w[2], 0, -w[0]),
-                      ca.horzcat(-w[1], w[0], 0))
-
-
-def _rotation_integral(omega, h, order):
+def rotation_integral(omega, h, order):
     """int_0^h s^m / m! e^{-S(omega) s} ds for m = ``order`` (m = -1: e^{-S h} itself).
 
     Returns c_0 I + c_1 S + c_2 S^2, the c_i power series in x = |omega|^2 h^2:
     the terms n = 2j + 1 and 2j + 2 of e^{-S s} = sum (-s S)^n / n! give
     S^n = (-|omega|^2)^j S and (-|omega|^2)^j S^2.
     """
-    skew = _skew(omega)
+    cross = skew(omega)
     x = ca.dot(omega, omega) * h ** 2
 
     def series(first):                # sum_j (-x)^j a_j, Horner
@@ -228,7 +221,7 @@ def _rotation_integral(omega, h, order):
     c0 = h ** power / (1.0 if order < 0 else math.factorial(order + 1))
     c1 = -h ** (power + 1) * series(1)
     c2 = h ** (power + 2) * series(2)
-    return c0 * ca.SX.eye(3) + c1 * skew + c2 * (skew @ skew)
+    return c0 * ca.SX.eye(3) + c1 * cross + c2 * (cross @ cross)
 
 
 def _cholesky(matrix):
@@ -264,13 +257,14 @@ def _forward_substitution(factor, right):
     return ca.vertcat(*rows)
 
 
-def _symmetric(packed, n=18):
+def symmetric_from_lower(packed, n=18):
     """The symmetric matrix whose lower triangle, by columns, is ``packed``."""
     lower = ca.SX(ca.Sparsity.lower(n), packed)
     return ca.tril2symm(lower)
 
 
-def _lower_entries(matrix):
+def lower_entries(matrix):
+    """The lower triangle of a square matrix, by columns (the packing of the state's P)."""
     n = matrix.shape[0]
     return ca.vertcat(*[matrix[i, j] for j in range(n) for i in range(j, n)])
 
@@ -291,7 +285,7 @@ def _solve3(matrix, right):
 
 # ---------------------------------------------------------------- the pieces
 
-def _observer_step(front, x, p, readings, position_body, omega, measured_position,
+def observer_step(front, x, p, readings, position_body, omega, measured_position,
                    measured_rate):
     """Measurement update, the estimate, and the exact prediction of one sample.
 
@@ -302,13 +296,13 @@ def _observer_step(front, x, p, readings, position_body, omega, measured_positio
     skipped and P restarts from the initial covariance).
     """
     observer, h = front.observer, front.observer.h
-    healthy = ca.logic_and(_all_finite(x), _all_finite(_lower_entries(p)))
+    healthy = ca.logic_and(_all_finite(x), _all_finite(lower_entries(p)))
     x = _select(healthy, x, ca.DM(observer.initial_state))
-    p = _symmetric(_select(healthy, _lower_entries(p),
-                           _lower_entries(ca.DM(observer.initial_covariance))))
+    p = symmetric_from_lower(_select(healthy, lower_entries(p),
+                           lower_entries(ca.DM(observer.initial_covariance))))
     mask = ca.vertcat(*([measured_position] * 3 + [measured_rate] * 3))
     output = ca.sparsify(ca.DM(OUTPUT_MATRIX))
-    noise = ca.DM(np.diag(observer._r))
+    noise = ca.DM(np.diag(observer.measurement_covariance))
     rows = p[_MEASURED_STATES, :]                                     # C P
     innovation_covariance = (rows[:, _MEASURED_STATES] * (mask @ mask.T)
                              + ca.diag(mask * noise + (1 - mask)))
@@ -321,16 +315,16 @@ def _observer_step(front, x, p, readings, position_body, omega, measured_positio
     measurement = ca.vertcat(position_body, omega)
     innovation = mask * (measurement - output @ x)
     x = x + scaled @ _forward_substitution(factor, innovation.T).T   # K = U F^-1
-    p = _symmetric(_select(definite, _lower_entries(p - scaled @ scaled.T),   # P - K C P
-                           _lower_entries(ca.DM(observer.initial_covariance))))
+    p = symmetric_from_lower(_select(definite, lower_entries(p - scaled @ scaled.T),   # P - K C P
+                           lower_entries(ca.DM(observer.initial_covariance))))
 
-    u = ca.DM(observer._estimation) @ readings
+    u = ca.DM(observer.estimation) @ readings
     v, b_l, g, b_omega = x[3:6], x[6:9], x[9:12], x[15:18]
-    v_dot = u[:3] - b_l - g - _skew(omega) @ v
+    v_dot = u[:3] - b_l - g - skew(omega) @ v
     alpha = u[3:] + b_omega
 
-    rotation = _rotation_integral(omega, h, -1)
-    first, second, third = (_rotation_integral(omega, h, m) for m in (0, 1, 2))
+    rotation = rotation_integral(omega, h, -1)
+    first, second, third = (rotation_integral(omega, h, m) for m in (0, 1, 2))
     nilpotent = {(0, 0): 1.0, (0, 1): h, (0, 3): -h ** 2 / 2, (1, 1): 1.0, (1, 3): -h,
                  (3, 3): 1.0}                                         # blocks p, v, -, g
     shear, turn = ca.SX(18, 18), ca.SX(18, 18)          # Phi = turn @ shear
@@ -347,21 +341,21 @@ def _observer_step(front, x, p, readings, position_body, omega, measured_positio
     input_gain = ca.SX(18, 6)
     input_gain[0:3, 0:3], input_gain[3:6, 0:3] = second, first
     input_gain[12:15, 3:6] = h * ca.SX.eye(3)
-    skew_p, skew_v, skew_g = _skew(x[0:3]), _skew(x[3:6]), _skew(x[9:12])
+    skew_p, skew_v, skew_g = skew(x[0:3]), skew(x[3:6]), skew(x[9:12])
     gyro_gain = ca.SX(18, 3)
     gyro_gain[0:3, :] = first @ skew_p + second @ skew_v - third @ skew_g
     gyro_gain[3:6, :] = first @ skew_v - second @ skew_g
     gyro_gain[9:12, :] = first @ skew_g
     x_next = turn @ (shear @ x) + input_gain @ u
-    sheared = _symmetric(_lower_entries(shear @ p @ shear.T))
+    sheared = symmetric_from_lower(lower_entries(shear @ p @ shear.T))
     p_next = (turn @ sheared @ turn.T
-              + input_gain @ ca.DM(observer._input_covariance) @ input_gain.T
+              + input_gain @ ca.DM(observer.input_covariance) @ input_gain.T
               + observer.noise.gyro ** 2 * (gyro_gain @ gyro_gain.T)
-              + ca.diag(ca.DM(observer._bias_walk)))
+              + ca.diag(ca.DM(observer.bias_walk)))
     return x, v_dot, alpha, x_next, p_next, rotation, reset
 
 
-def _allocation(thrusters, tau, previous_angle):
+def allocation_expressions(thrusters, tau, previous_angle):
     """``allocate_pseudo_inverse`` of ``aff.models.vessel.thrusters`` as expressions.
 
     Returns (thrust, angle).
@@ -440,8 +434,8 @@ def _aff_front_end(computer, state, accelerations, position, heading, gyro):
     new["gyro"] = _select(gyro_good, gyro, state["gyro"])
     rotation = _rotation(new["heading"])
     position_good, origin, x = _accept_fix(state, position, rotation, new)
-    x_updated, v_dot, alpha, x_next, p_next, turn, reset = _observer_step(
-        front, x, _symmetric(state["P"]), new["readings"],
+    x_updated, v_dot, alpha, x_next, p_next, turn, reset = observer_step(
+        front, x, symmetric_from_lower(state["P"]), new["readings"],
         rotation.T @ ca.vertcat(_select(position_good, position - origin, 0), 0),
         new["gyro"], position_good, gyro_good)
     status += (STATUS["accelerometers"] * (1 - readings_good) + STATUS["heading"] * (
@@ -452,7 +446,7 @@ def _aff_front_end(computer, state, accelerations, position, heading, gyro):
     x_next[0:3] = x_next[0:3] - _select(rebase, turn @ rotation.T @ ca.vertcat(planar, 0), 0)
     new["origin"] = _select(rebase, origin + planar, origin)
     here = new["origin"] + _select(rebase, 0, planar)
-    new["x"], new["P"] = x_next, _lower_entries(p_next)
+    new["x"], new["P"] = x_next, lower_entries(p_next)
     eta = ca.vertcat(here, new["heading"])
     nu = ca.vertcat(x_updated[3:5], new["gyro"][2])
     new["nu_dot"] = _select(readings_good, ca.vertcat(v_dot[0:2], alpha[2]), 0)
@@ -482,25 +476,16 @@ def _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid, reference, f
                     engaged):
     """Gamma - Delta and the filter update: (state updates, tau before the output guard)."""
     design, controller, new = computer.design, computer.controller, {}
-    dt, mu = controller.dt, design.mu
-    mass = ca.DM(controller.mass)
-    law = _aff_law_function(design)
-    if design.rejection == "model":
-        model = controller.model
-        xi = state["xi"]
-        delta = ca.DM(model.c_d) @ xi
-    else:
-        delta = state["delta"]
+    rejection = controller.rejection
+    law = aff_law_function(design)
+    filter_state = state[rejection.state_name]
+    delta = rejection.delta(filter_state)
     update = ca.logic_and(engaged, ca.logic_and(state["has_previous"], nu_dot_valid))
-    eps = mass @ _select(update, nu_dot, 0) - state["thrust_previous"] - state["rho"] - delta
-    if design.rejection == "model":
-        new["xi"] = _select(update, xi + dt * (ca.DM(model.a_d) @ xi + ca.DM(model.l_d) @ eps),
-                            xi)
-        delta = ca.DM(model.c_d) @ new["xi"]
-    else:
-        drive = eps if design.rejection == "direct" else eps + state["z2"]
-        delta = _select(update, delta + dt * mu * drive, delta)
-        new["delta"] = delta
+    eps = (ca.DM(controller.mass) @ _select(update, nu_dot, 0) - state["thrust_previous"]
+           - state["rho"] - delta)
+    new[rejection.state_name] = _select(
+        update, rejection.step(filter_state, eps, state["z2"], controller.dt), filter_state)
+    delta = rejection.delta(new[rejection.state_name])
     gamma, rho, z2 = law(eta, nu, reference[0:3], reference[3:6], reference[6:9])
     new["rho"], new["z2"] = _select(engaged, rho, 0), _select(engaged, z2, 0)
     new["thrust_previous"] = _select(engaged, feedback, 0)
@@ -517,7 +502,7 @@ def _npid_controller(computer, state, position, heading, reference, feedback, en
     status = STATUS["position"] * (1 - position_good) + STATUS["heading"] * (1 - heading_good)
     new["eta"] = eta
     eta_hat = _select(state["started"], state["eta_hat"], eta)
-    step = _npid_function(design, controller.dt)
+    step = npid_function(design, controller.dt)
     tau, eta_hat_next, nu_hat_next, b_hat_next, integral_next = step(
         eta_hat, state["nu_hat"], state["b_hat"], eta, feedback, reference[0:3], reference[3:6],
         state["integral"])
@@ -565,7 +550,7 @@ def step_function(design, sample_time, name="dp_step"):
     feedback = _select(feedback_good, symbols["thrust_feedback"], state["tau"])
     guards = engaged * (STATUS["reference"] * (1 - reference_good)
                         + STATUS["thrust_feedback"] * (1 - feedback_good))
-    if design.law == "npid":
+    if not design.law_family.feedforward:
         new, tau, status, estimate = _npid_controller(
             computer, state, symbols["position"], symbols["heading"], reference, feedback,
             engaged)
@@ -586,7 +571,7 @@ def step_function(design, sample_time, name="dp_step"):
     new["tau"] = tau
     thrusters = design.vessel.thrusters
     if thrusters:
-        thrust, angle = _allocation(thrusters, tau, state["angle"])
+        thrust, angle = allocation_expressions(thrusters, tau, state["angle"])
         new["angle"] = angle
     else:
         thrust, angle = ca.SX(0, 1), ca.SX(0, 1)
@@ -604,7 +589,7 @@ def reference_computer(design, sample_time):
     ValueError
         If an AFF design names no accelerometer suite.
     """
-    if design.law == "npid":
+    if not design.law_family.feedforward:
         return DpComputer(design, sample_time, PositionFrontEnd())
     if design.suite is None:
         raise ValueError(f"{design.name}: the exported step needs the design's accelerometer "
@@ -620,7 +605,7 @@ def pack_state(computer):
     values = {"reference": computer.reference.ravel(), "tau": computer.tau,
               "angle": computer.angle}
     controller = computer.controller
-    if design.law == "npid":
+    if not design.law_family.feedforward:
         started = controller.eta_hat is not None
         values.update(eta=computer.front_end.eta, started=[float(started)],
                       eta_hat=controller.eta_hat if started else np.zeros(3),
@@ -629,7 +614,7 @@ def pack_state(computer):
     else:
         front = computer.front_end
         valid = bool(np.all(np.isfinite(front.previous_nu_dot)))
-        previous = controller._previous
+        previous = controller.previous
         values.update(
             x=front.observer.x, P=front.observer.p[np.triu_indices(18)], origin=front.origin,
             started=[float(front.started)], jumps=[float(front.jumps)],
@@ -639,9 +624,6 @@ def pack_state(computer):
             z2=previous[1] if previous else np.zeros(3),
             thrust_previous=previous[2] if previous else np.zeros(3),
             has_previous=[float(previous is not None)])
-        if design.rejection == "model":
-            values["xi"] = controller.xi
-        else:
-            values["delta"] = controller.delta
+        values[controller.rejection.state_name] = controller.filter_state
     return np.concatenate([np.asarray(values[f.name], dtype=float).ravel()
                            for f in layout.fields])

@@ -34,6 +34,7 @@ from aff.design.dp.computer import (GYRO_RANGE, POSITION_GATE, RANGES, REACQUIRE
                                     TAU_LIMIT)
 from aff.design.dp.step import (input_layout, output_layout, pack_state, reference_computer,
                                 state_layout, step_function)
+from aff.models.errors import ExportError
 
 WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
 """Warning flags every file compiles with."""
@@ -52,10 +53,6 @@ FLOATING_OPERATIONS = ("OP_ADD", "OP_SUB", "OP_MUL", "OP_DIV", "OP_SQ", "OP_TWIC
 """CasADi operations counted as floating-point operations of the step."""
 
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
-
-
-class ExportError(ValueError):
-    """A design or name that cannot be exported."""
 
 
 def c_name(text):

@@ -18,6 +18,7 @@ import math
 from aff.design.scalar.laws import (direct_feedforward, direct_feedforward_model_free,
                                     filtered_feedforward_rate, filtered_feedforward_rate_model_free,
                                     lyapunov_matrix, nominal_term, nominal_term_model_free, pid_law)
+from aff.models.config import whole_number
 from aff.models.delay import DelayLine
 from aff.models.scalar.plant import ACCELERATION_INDEX
 
@@ -63,9 +64,7 @@ class DirectAFF(_TrackingController):
 
     def __init__(self, k, delay_samples, dt, model_free=False, reference=point_reference):
         super().__init__(k, dt, reference)
-        if isinstance(delay_samples, bool) or not isinstance(delay_samples, int) \
-                or delay_samples < 1:
-            raise ValueError(f"delay_samples: expected a whole number >= 1, got {delay_samples!r}")
+        whole_number(delay_samples, "delay_samples", low=1)
         self.model_free = model_free
         self.delta = 0.0
         self._line = DelayLine(delay_samples - 1, None)

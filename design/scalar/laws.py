@@ -19,7 +19,7 @@ def error_matrix(k):
 def lyapunov_matrix(k, q=1.0):
     """P = P^T > 0 solving P A + A^T P = -q I for the A of eq. (3).
 
-    The printed text under (3) has a slip (see ERRATA); this is the Lyapunov
+    The printed text under (3) has a slip (docs/errata.md); this is the Lyapunov
     equation the analysis (6) uses.
 
     Parameters
@@ -52,7 +52,7 @@ def nominal_term(k, e, velocity, reference_acceleration):
 def nominal_term_model_free(k, e, reference_acceleration):
     """Model-free nominal law of eq. (10a): -k e + x_d''(t) [N].
 
-    The paper prints x_d' here; the desired acceleration is meant (ERRATA).
+    The paper prints x_d' here; the desired acceleration is meant (docs/errata.md).
     The damping x'^3 is left to the feedforward as part of the extended
     disturbance d - x'^3.
     """
@@ -85,7 +85,7 @@ def filtered_feedforward_rate(lyapunov, mu, e, gamma, acceleration, velocity):
 
     Delta' = 2 b^T P e - mu (Gamma - a - x'^3), which equals 2 b^T P e + mu eps
     with eps = d - Delta (the second line of (13) has a sign slip, see
-    ERRATA); the closed loop is then eqs. (14)-(15).
+    docs/errata.md); the closed loop is then eqs. (14)-(15).
 
     Parameters
     ----------

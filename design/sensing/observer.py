@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
+from aff.models.kinematics import skew
 from aff.models.sensors.accelerometers import GRAVITY, estimation_matrix
 
 STATES = ("p_v", "v", "b_l", "g", "omega", "b_omega")
@@ -54,14 +55,10 @@ def _block(name):
     return slice(3 * index, 3 * index + 3)
 
 
-def _skew(w):
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-
-
 def system_matrix(omega):
     """A(omega) of eq. (31), 18 x 18."""
     a = np.zeros((18, 18))
-    rotation = -_skew(omega)
+    rotation = -skew(omega)
     identity = np.eye(3)
     p, v, b_l, g, w, b_w = (_block(name) for name in STATES)
     a[p, p], a[p, v] = rotation, identity
@@ -121,16 +118,27 @@ class AccelerationObserver:
     covariance : (18, 18) array_like, optional
         Initial covariance; default: broad (1 m, 1 m/s, 0.5 m/s^2 on the
         biases and on g, 0.1 rad/s, 0.05 rad/s^2).
+
+    Attributes
+    ----------
+    estimation : (6, 3N) ndarray
+        (B_1; B_2) G^+ of eq. (29): the stacked readings to u = (a_co, alpha).
+    input_covariance : (6, 6) ndarray
+        Sigma_u, the covariance of u from the accelerometer noise [m^2/s^4, ...].
+    measurement_covariance : (6, 6) ndarray
+        R of the output y = (p_v, omega) of eq. (32) [m^2, rad^2/s^2].
+    bias_walk : (18,) ndarray
+        Per-sample variance of the random walks of b_l and b_omega.
     """
 
     def __init__(self, levers, sample_time, noise=ObserverNoise(), state=None,
                  covariance=None):
         self.h, self.noise = float(sample_time), noise
         estimation = estimation_matrix(levers)[:6]
-        self._estimation = estimation                      # (B_1; B_2) G^+
-        self._input_covariance = noise.accelerometer ** 2 * estimation @ estimation.T
+        self.estimation = estimation                       # (B_1; B_2) G^+
+        self.input_covariance = noise.accelerometer ** 2 * estimation @ estimation.T
         self._b = input_matrix()
-        self._r = np.diag([noise.position ** 2] * 3 + [noise.gyro ** 2] * 3)
+        self.measurement_covariance = np.diag([noise.position ** 2] * 3 + [noise.gyro ** 2] * 3)
         self.x = np.zeros(18) if state is None else np.asarray(state, dtype=float).copy()
         if state is None:
             self.x[_block("g")] = (0.0, 0.0, -GRAVITY)
@@ -141,8 +149,8 @@ class AccelerationObserver:
         self.p = self.initial_covariance.copy()
         self.transition = np.eye(18)       # Phi of the last prediction
         self.reset = False                 # whether the last step restarted x or P
-        self._bias_walk = np.zeros(18)
-        self._bias_walk[_block("b_l")] = self._bias_walk[_block("b_omega")] = \
+        self.bias_walk = np.zeros(18)          # per-sample covariance of the bias random walks
+        self.bias_walk[_block("b_l")] = self.bias_walk[_block("b_omega")] = \
             noise.bias_walk ** 2 * self.h
 
     def discretise(self, omega, gyro_input=None):
@@ -161,7 +169,7 @@ class AccelerationObserver:
         """How gyro noise in S(omega) drives the state: S(x_i) for p_v, v and g."""
         coupling = np.zeros((18, 3))
         for name in ("p_v", "v", "g"):
-            coupling[_block(name)] = _skew(self.x[_block(name)])
+            coupling[_block(name)] = skew(self.x[_block(name)])
         return coupling
 
     def step(self, a_mc, position_body, omega, measured=(True, True)):
@@ -191,15 +199,15 @@ class AccelerationObserver:
             self.x, self.p = self.initial_state.copy(), self.initial_covariance.copy()
         if rows.any():
             self._update(np.concatenate([position_body, omega])[rows], rows)
-        u = self._estimation @ np.asarray(a_mc, dtype=float)
+        u = self.estimation @ np.asarray(a_mc, dtype=float)
         estimate = self._estimate(u, omega)
         phi, gamma = self.discretise(omega, self._gyro_input())
         gamma, gyro_gamma = gamma[:, :6], gamma[:, 6:]
         self.transition = phi
         self.x = phi @ self.x + gamma @ u
-        self.p = (phi @ self.p @ phi.T + gamma @ self._input_covariance @ gamma.T
+        self.p = (phi @ self.p @ phi.T + gamma @ self.input_covariance @ gamma.T
                   + self.noise.gyro ** 2 * gyro_gamma @ gyro_gamma.T
-                  + np.diag(self._bias_walk))
+                  + np.diag(self.bias_walk))
         return estimate
 
     def _update(self, measurement, rows):
@@ -215,7 +223,7 @@ class AccelerationObserver:
         not finite at all restarts at the start of :meth:`step`.)
         """
         output = OUTPUT_MATRIX[rows]
-        noise = self._r[np.ix_(rows, rows)]
+        noise = self.measurement_covariance[np.ix_(rows, rows)]
         innovation = measurement - output @ self.x
         measured = output @ self.p
         innovation_covariance = measured @ output.T + noise
@@ -237,6 +245,6 @@ class AccelerationObserver:
         v, collective = x[_block("v")], x[_block("b_l")] + x[_block("g")]
         return ObserverEstimate(
             p_v=x[_block("p_v")].copy(), v=v.copy(),
-            v_dot=u[:3] - collective - _skew(omega) @ v,
+            v_dot=u[:3] - collective - skew(omega) @ v,
             alpha=u[3:] + x[_block("b_omega")], omega=x[_block("omega")].copy(),
             collective_bias=collective, covariance=self.p.copy())

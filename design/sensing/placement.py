@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from aff.models.config import ConfigError
+from aff.models.errors import ConfigError, PlacementError
 from aff.models.sensors.accelerometers import QUANTITIES, config_matrix, config_rank
 
 CRITERIA = ("a-optimal", "d-optimal", "condition")
@@ -47,10 +47,6 @@ CONDITION_POWERS = (4, 16)
 
 IPOPT_OPTIONS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
                  "ipopt.max_iter": 1000, "ipopt.tol": 1e-10}
-
-
-class PlacementError(RuntimeError):
-    """No placement: IPOPT reached no feasible full-rank placement from any start."""
 
 
 @dataclass(frozen=True)
@@ -79,7 +75,7 @@ def information_matrix(levers):
     return g.T @ g
 
 
-def _condition_bound(information, power):
+def condition_bound(information, power):
     """(tr F^p tr F^-p)^(1/(2p)) of a CasADi F: at least cond G, at most 12^(1/p) cond G."""
     scaled = information / (ca.trace(information) / 12.0)      # eigenvalues of order one
     inverse = ca.solve(scaled, ca.SX.eye(12))
@@ -98,7 +94,7 @@ def symbolic_criterion(problem, information, power=None):
     if problem.criterion == "d-optimal":
         factor = ca.chol(information)
         return 12.0 * np.log(variance) - 2.0 * ca.sum1(ca.log(ca.diag(factor)))
-    return _condition_bound(information, power)
+    return condition_bound(information, power)
 
 
 def criterion_value(problem, levers):

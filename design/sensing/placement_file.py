@@ -26,8 +26,9 @@ from pathlib import Path
 import numpy as np
 
 from aff.design.sensing.placement import CRITERIA, DP_WEIGHTS, PlacementProblem
-from aff.models.config import (ConfigError, check_keys, finite_float, finite_vector,
-                               load_named_or_file, positive_float)
+from aff.models.config import (check_keys, finite_float, finite_vector, load_named_or_file,
+                               positive_float, whole_number)
+from aff.models.errors import ConfigError
 from aff.models.sensors.accelerometers import QUANTITIES
 
 PLACEMENT_DIR = Path(__file__).parent / "placements"
@@ -43,12 +44,6 @@ class PlacementFile:
     name: str
     problem: PlacementProblem
     baseline: str = None
-
-
-def _whole(value, where, low, high):
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        raise ConfigError(f"{where}: expected a whole number from {low} to {high}, got {value!r}")
-    return value
 
 
 def _regions(tables, sensors, source):
@@ -85,7 +80,7 @@ def placement_from_dict(document, source):
     """
     check_keys(document, _KEYS, source, required=("sensors", "criterion", "min_spacing",
                                                   "noise_std", "region"))
-    sensors = _whole(document["sensors"], f"{source}: sensors", 4, 32)
+    sensors = whole_number(document["sensors"], f"{source}: sensors", 4, 32)
     criterion = document["criterion"]
     if criterion not in CRITERIA:
         raise ConfigError(f"{source}: criterion: unknown {criterion!r}; allowed: "
@@ -115,8 +110,8 @@ def placement_from_dict(document, source):
         sensors, lower, upper, spacing,
         positive_float(document["noise_std"], f"{source}: noise_std", "m/s^2"), criterion,
         tuple(weights), fault_tolerant,
-        _whole(document.get("starts", 12), f"{source}: starts", 1, 200),
-        _whole(document.get("seed", 0), f"{source}: seed", 0, 2 ** 31 - 1))
+        whole_number(document.get("starts", 12), f"{source}: starts", 1, 200),
+        whole_number(document.get("seed", 0), f"{source}: seed", 0, 2 ** 31 - 1))
     name = document.get("name", Path(source).stem)
     if not isinstance(name, str):
         raise ConfigError(f"{source}: name must be a string")

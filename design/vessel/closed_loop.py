@@ -1,8 +1,11 @@
 """Closed-loop error systems of a design, by symbolic Jacobians of the derived dynamics.
 
 For an AFF design the error state is x~ = (eta~_v, nu~) of eqs. (33)-(34),
-with the rejection error eps = d - Delta (direct and CLF filters) or the
-observer error xi~ = xi - xi_hat (model filter) appended. The closed loop is
+with the filter's estimation error xi~ = xi - s appended: the state of the
+disturbance model (64) that the filter assumes less the filter state (see
+``aff.design.vessel.rejection``). For the direct and CLF filters xi = d and
+s = Delta, so xi~ is the rejection error eps = d - Delta and the input is d';
+for the model filter xi = (d, d') and the input is the model's w. The closed loop is
 assembled from the pieces the controller really uses — the vessel model (18),
 the error map of ``aff.design.vessel.error_dynamics``, the law of Proposition 1 or 2,
 and the filter — and differentiated with CasADi at the origin of the errors,
@@ -10,7 +13,7 @@ along a reference that turns at the yaw rate r. Since Gamma cancels rho and
 the remaining terms are linear in the errors once r is frozen, these
 Jacobians are the exact frozen-r matrices of (53) with (59), (63) or (66):
 
-    d/dt (x~, eps) = A(r) (x~, eps) + E d'
+    d/dt (x~, xi~) = A(r) (x~, xi~) + E w,   w = d' for (58) and (61)
 
 They are affine in r (r enters only through S(r)), so for a time-varying
 r(t) with |r| <= r_max the closed loop is a convex combination of the two
@@ -27,16 +30,10 @@ import casadi as ca
 import numpy as np
 
 from aff.design.vessel.error_dynamics import error_dynamics
-from aff.design.vessel.laws import backstepping_state, prop1_law, prop2_law
-from aff.design.vessel.rejection import (clf_filter_rate, direct_filter_rate, injection,
-                                         ramp_disturbance_model)
+from aff.design.vessel.laws import backstepping_state
+from aff.design.vessel.rejection import injection
 from aff.models.kinematics import rotation_yaw
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
-
-
-def disturbance_model(design):
-    """The disturbance model of a ``model`` rejection: the ramp model at w_n = mu."""
-    return ramp_disturbance_model(design.mu)
 
 
 @dataclass(frozen=True)
@@ -44,8 +41,8 @@ class ErrorSystem:
     """Frozen-r matrices of an AFF design's closed loop, as CasADi functions of r.
 
     ``nominal(r) -> (A, B)``: x~' = A x~ + B eps, eq. (53) in x~ coordinates.
-    ``full(r) -> (A, E)``: the loop with its filter, input d' (direct, CLF)
-    or the disturbance-model noise w (model filter).
+    ``full(r) -> (A, E)``: the loop with its filter, input the disturbance
+    model's w (d' for the direct and CLF filters).
     In both the first six states are x~ = (eta~_v, nu~).
     """
 
@@ -75,12 +72,12 @@ class TrackingLoop:
 
 def tracking_loop(design):
     """Build the :class:`TrackingLoop` of a ``prop1`` or ``prop2`` design."""
-    if design.law not in ("prop1", "prop2"):
+    family = design.law_family
+    if not family.feedforward:
         raise ValueError(f"error systems exist for the AFF laws, not {design.law!r}")
     vessel = design.vessel
     mass = ca.DM(vessel.mass)
     system = error_dynamics(vessel)
-    law = prop1_law if design.law == "prop1" else prop2_law
 
     position_error, velocity_error = ca.SX.sym("eta_v_err", 3), ca.SX.sym("nu_err", 3)
     yaw_rate, heading_d = ca.SX.sym("r"), ca.SX.sym("psi_d")
@@ -92,7 +89,7 @@ def tracking_loop(design):
     errors = system["errors"](eta, nu, eta_d, eta_d_dot)
     a_d = system["reference_acceleration"](eta, nu, eta_d_dot, eta_d_ddot)
     rho = hydrodynamic_terms(vessel)(eta, nu)
-    gamma = law(vessel.mass, design.k1, design.k2, errors[0], errors[1], nu[2], rho, a_d)
+    gamma = family.nominal(design, errors[0], errors[1], nu[2], rho, a_d)
     _, z2 = backstepping_state(design.k1, errors[0], errors[1])
 
     def tracking_rates(tau, load):
@@ -147,45 +144,27 @@ def error_system(design, thrust_lag=None):
     nominal_rate = ca.vertcat(tracking_rates(applied, load), lag_rate)
     nominal_point = [nominal_state, eps, load, heading_d]
 
-    if design.rejection in ("direct", "clf"):
-        load_rate = ca.SX.sym("d_dot", 3)
-        delta = load - eps
-        applied, lag_state, lag_rate = actuation(delta, load, load_rate)
-        _, acceleration = dynamics(eta, nu, applied, load)
-        measured = applied + delta     # Gamma when tau_o = Gamma - Delta: eq. (57)
-        if design.rejection == "direct":
-            delta_rate = direct_filter_rate(design.mu, vessel.mass, acceleration, measured, rho)
-        else:
-            delta_rate = clf_filter_rate(design.mu, vessel.mass, acceleration, measured, rho,
-                                         loop.z2)
-        state = ca.vertcat(tracking, eps, lag_state)
-        rate = ca.vertcat(tracking_rates(applied, load), load_rate - delta_rate, lag_rate)
-        point = [tracking, eps, lag_state, load, heading_d]
-        exogenous = load_rate
-    else:
-        model = disturbance_model(design)
-        xi, xi_err = ca.SX.sym("xi", model.order), ca.SX.sym("xi_err", model.order)
-        noise = ca.SX.sym("w", 3)
-        e_d = np.vstack([np.zeros((model.order - 3, 3)), np.eye(3)])   # w drives d''
-        load_of_xi = model.output(xi)
-        delta = model.output(xi - xi_err)
-        xi_rate = ca.DM(model.a_d) @ xi + ca.DM(e_d) @ noise
-        applied, lag_state, lag_rate = actuation(delta, load_of_xi,
-                                                 ca.jtimes(load_of_xi, xi, xi_rate))
-        _, acceleration = dynamics(eta, nu, applied, load_of_xi)
-        observer_rate = model.state_rate(xi - xi_err, injection(vessel.mass, acceleration,
-                                                                 applied + delta, rho))
-        state = ca.vertcat(tracking, xi_err, lag_state)
-        rate = ca.vertcat(tracking_rates(applied, load_of_xi), xi_rate - observer_rate, lag_rate)
-        point = [tracking, xi_err, lag_state, xi, heading_d]
-        exogenous = noise
+    rejection = design.rejection_filter
+    xi, xi_err = ca.SX.sym("xi", rejection.order), ca.SX.sym("xi_err", rejection.order)
+    noise = ca.SX.sym("w", rejection.e_d.shape[1])
+    load_of_xi = ca.DM(rejection.c_d) @ xi                               # d = C_d xi, (64)
+    delta = rejection.delta(xi - xi_err)
+    xi_rate = ca.DM(rejection.a_d) @ xi + ca.DM(rejection.e_d) @ noise
+    applied, lag_state, lag_rate = actuation(delta, load_of_xi, ca.jtimes(load_of_xi, xi, xi_rate))
+    _, acceleration = dynamics(eta, nu, applied, load_of_xi)
+    # the filter's injection (57) uses the thrust it paired with: Gamma when tau_o = Gamma - Delta
+    filter_rate = rejection.rate(xi - xi_err, injection(vessel.mass, acceleration,
+                                                        applied + delta, rho), loop.z2)
+    state = ca.vertcat(tracking, xi_err, lag_state)
+    rate = ca.vertcat(tracking_rates(applied, load_of_xi), xi_rate - filter_rate, lag_rate)
+    point = [tracking, xi_err, lag_state, xi, heading_d]
 
     nominal = ca.Function("nominal_error_system", [yaw_rate],
                           at_origin([ca.jacobian(nominal_rate, nominal_state),
                                      ca.jacobian(nominal_rate, eps)], nominal_point),
                           ["r"], ["A", "B"])
     full = ca.Function("closed_loop_error_system", [yaw_rate],
-                       at_origin([ca.jacobian(rate, state), ca.jacobian(rate, exogenous)], point),
+                       at_origin([ca.jacobian(rate, state), ca.jacobian(rate, noise)], point),
                        ["r"], ["A", "E"])
     return ErrorSystem(nominal, full)
 
@@ -202,10 +181,10 @@ def closed_loop_matrix(design, yaw_rate=0.0):
     Returns
     -------
     ndarray
-        (x~, eps) for the direct and CLF filters (9 x 9), (x~, xi~) for the
-        model filter, and (eta, nu, int e, observer error) for the nPID.
+        (x~, xi~): (x~, eps) for the direct and CLF filters (9 x 9), and
+        (eta, nu, int e, observer error) for the nPID.
     """
-    if design.law == "npid":
+    if not design.law_family.feedforward:
         return _npid_matrix(design)
     return np.asarray(error_system(design).full(yaw_rate)[0])
 

@@ -9,22 +9,23 @@ tau_o,k (load-cell feedback). It returns the commanded tau_k [N, N, N m].
 The AFF injection uses the applied thrust: eps_{k-1} = M a_{k-1} - tau_o,{k-1}
 - rho_{k-1} - Delta_{k-1}, which is eq. (57) whenever the thrusters deliver
 tau = Gamma - Delta, and stays the true d - Delta when they lag or saturate.
-The filter states advance by forward Euler with step h.
+The filter state advances by forward Euler with step h
+(``RejectionFilter.step`` of ``aff.design.vessel.rejection``).
 """
 
 import casadi as ca
 import numpy as np
 
-from aff.design.vessel.closed_loop import disturbance_model
 from aff.design.vessel.error_dynamics import error_dynamics
-from aff.design.vessel.laws import backstepping_state, prop1_law, prop2_law
+from aff.design.vessel.laws import backstepping_state
 from aff.design.vessel.npid import npid_law, observer_rates
+from aff.models.errors import DesignError
 from aff.models.kinematics import rotation_yaw, wrap_heading
 from aff.models.vessel.dynamics import hydrodynamic_terms
 
 
-def _aff_law_function(design):
-    """(eta, nu, eta_d, eta_d', eta_d'') -> (Gamma, rho, z_2) of the design's law."""
+def aff_law_function(design):
+    """(eta, nu, eta_d, eta_d', eta_d'') -> (Gamma, rho, z_2) of an AFF design's law."""
     vessel = design.vessel
     system = error_dynamics(vessel)
     eta, nu = ca.SX.sym("eta", 3), ca.SX.sym("nu", 3)
@@ -33,35 +34,42 @@ def _aff_law_function(design):
     position_error = wrap_heading(position_error)
     a_d = system["reference_acceleration"](eta, nu, eta_d_dot, eta_d_ddot)
     rho = hydrodynamic_terms(vessel)(eta, nu)
-    law = prop1_law if design.law == "prop1" else prop2_law
-    gamma = law(vessel.mass, design.k1, design.k2, position_error, velocity_error, nu[2], rho, a_d)
+    gamma = design.law_family.nominal(design, position_error, velocity_error, nu[2], rho, a_d)
     _, z2 = backstepping_state(design.k1, position_error, velocity_error)
     return ca.Function("aff_law", [eta, nu, eta_d, eta_d_dot, eta_d_ddot], [gamma, rho, z2],
                        ["eta", "nu", "eta_d", "eta_d_dot", "eta_d_ddot"], ["Gamma", "rho", "z2"])
 
 
 class AFFController:
-    """tau = Gamma - Delta: Proposition 1 or 2 with the direct, CLF or model-based filter.
+    """tau = Gamma - Delta: an AFF law (Proposition 1 or 2) with its rejection filter.
 
     Parameters
     ----------
     design : aff.design.design_file.Design
-        A ``prop1`` or ``prop2`` design.
+        A design of an AFF law (``law_family.feedforward``).
     dt : float
         Sample time h [s].
+
+    Attributes
+    ----------
+    filter_state : ndarray
+        The state s of the design's rejection filter (``aff.design.vessel.rejection``).
+    previous : tuple or None
+        (rho, z_2, thrust feedback) of the last sample, which the next
+        sample's acceleration pairs with; None after a pause.
     """
 
     def __init__(self, design, dt):
-        if design.law not in ("prop1", "prop2"):
-            raise ValueError(f"AFFController needs a prop1 or prop2 design, got {design.law}")
+        if not design.law_family.feedforward:
+            raise ValueError(f"AFFController needs an AFF design, got {design.law}")
         self.design, self.dt = design, float(dt)
         self.mass = np.asarray(design.vessel.mass)
-        self._law = _aff_law_function(design)
-        self.model = disturbance_model(design) if design.rejection == "model" else None
-        self.xi = np.zeros(self.model.order) if self.model else None
+        self.law = aff_law_function(design)
+        self.rejection = design.rejection_filter
         check_filter_step(design, dt)
+        self.filter_state = self.rejection.initial_state()
         self.delta = np.zeros(3)
-        self._previous = None   # (rho, z2) of the last sample
+        self.previous = None
 
     def step(self, t, estimate, reference, thrust):
         """Return tau_k; advance Delta with the acceleration of the previous sample.
@@ -69,51 +77,41 @@ class AFFController:
         The acceleration nu'_{k-1} is paired with the thrust and rho of sample
         k - 1, which the controller kept from its last call.
         """
-        if self._previous is not None and np.all(np.isfinite(estimate.nu_dot)):
-            rho, z2, previous_thrust = self._previous
+        if self.previous is not None and np.all(np.isfinite(estimate.nu_dot)):
+            rho, z2, previous_thrust = self.previous
             eps = self.mass @ estimate.nu_dot - previous_thrust - rho - self.delta
-            self._advance_filter(eps, z2)
+            self.filter_state = self.rejection.step(self.filter_state, eps, z2, self.dt)
+            self.delta = self.rejection.delta(self.filter_state)
         gamma, rho, z2 = (np.asarray(v).ravel() for v in
-                          self._law(estimate.eta, estimate.nu, *reference))
-        self._previous = (rho, z2, np.asarray(thrust, dtype=float))
+                          self.law(estimate.eta, estimate.nu, *reference))
+        self.previous = (rho, z2, np.asarray(thrust, dtype=float))
         return gamma - self.delta
 
-    def _advance_filter(self, eps, z2):
-        mu, kind = self.design.mu, self.design.rejection
-        if kind == "direct":                                   # (58)
-            self.delta = self.delta + self.dt * mu * eps
-        elif kind == "clf":                                    # (61)
-            self.delta = self.delta + self.dt * mu * (eps + z2)
-        else:                                                  # (65)
-            model = self.model
-            self.xi = self.xi + self.dt * (model.a_d @ self.xi + model.l_d @ eps)
-            self.delta = model.c_d @ self.xi
+    def disengage(self):
+        """Forget the sample the next acceleration would pair with; keep Delta."""
+        self.previous = None
 
 
 def check_filter_step(design, dt):
     """Refuse a filter too fast for forward Euler at the sample time.
 
-    The filter's own dynamics (-mu I for (58), F_d for (65); (61) adds the
-    slower z_2 coupling) must satisfy |1 + h lambda| < 1 with room to spare:
-    this asks h max|lambda| <= 1.
+    The filter's own dynamics (``RejectionFilter.fastest_pole``) must satisfy
+    |1 + h lambda| < 1 with room to spare: this asks h max|lambda| <= 1.
 
     Raises
     ------
-    ValueError
-        Naming the fastest filter pole and the sample time.
+    DesignError
+        Naming the design, the fastest filter pole and the sample time.
     """
-    if design.rejection == "model":
-        model = disturbance_model(design)
-        fastest = np.max(np.abs(np.linalg.eigvals(model.a_d - model.l_d @ model.c_d)))
-    else:
-        fastest = design.mu
+    fastest = design.rejection_filter.fastest_pole()
     if fastest * dt > 1.0:
-        raise ValueError(f"rejection filter too fast for the sample time: its fastest pole "
-                         f"{fastest:.3g} 1/s times h = {dt:g} s is {fastest * dt:.3g} > 1; "
-                         f"lower mu to at most {design.mu / (fastest * dt):.3g} 1/s")
+        raise DesignError(f"{design.name}: rejection filter too fast for the sample time: its "
+                          f"fastest pole {fastest:.3g} 1/s times h = {dt:g} s is "
+                          f"{fastest * dt:.3g} > 1; lower mu to at most "
+                          f"{design.mu / (fastest * dt):.3g} 1/s")
 
 
-def _npid_function(design, dt):
+def npid_function(design, dt):
     """One sample of the nPID and its observer, Euler-discretised, as a CasADi function."""
     vessel, gains = design.vessel, design.npid
     eta_hat, nu_hat, b_hat = (ca.SX.sym(n, 3) for n in ("eta_hat", "nu_hat", "b_hat"))
@@ -143,7 +141,11 @@ class NpidController:
         if design.law != "npid":
             raise ValueError(f"NpidController needs an npid design, got {design.law}")
         self.design, self.dt = design, float(dt)
-        self._step = _npid_function(design, dt)
+        self._step = npid_function(design, dt)
+        self.disengage()
+
+    def disengage(self):
+        """Start afresh at the next engagement: the observer at the measured eta, the rest 0."""
         self.eta_hat = None
         self.nu_hat, self.b_hat, self.integral = np.zeros(3), np.zeros(3), np.zeros(3)
         self.delta = np.zeros(3)   # the observer's bias in the body frame, for comparison with d
@@ -163,5 +165,7 @@ class NpidController:
 
 
 def make_controller(design, dt):
-    """The sampled controller a design calls for."""
-    return NpidController(design, dt) if design.law == "npid" else AFFController(design, dt)
+    """The sampled controller a design calls for: AFF for an AFF law, else the nPID."""
+    if design.law_family.feedforward:
+        return AFFController(design, dt)
+    return NpidController(design, dt)

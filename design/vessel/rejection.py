@@ -1,45 +1,50 @@
-"""Disturbance rejection Delta for the vessel: eqs. (57)-(68).
+"""Disturbance rejection filters Delta for the vessel: eqs. (57)-(67), one class per filter.
 
-All filters feed on the acceleration-based injection of eq. (57),
+Every filter feeds on the acceleration-based injection of eq. (57),
 
     eps = d - Delta = M a(t) - Gamma - rho(eta, nu),
 
-available because a = nu' is measured (tau = Gamma - Delta is applied). The
-expressions take CasADi matrices (symbols or numbers).
+available because a = nu' is measured (tau = Gamma - Delta is applied). All
+three filters of the paper are instances of one linear form, the observer
+(65) of a disturbance model (64),
+
+    d = C_d xi,   xi' = A_d xi + E_d w                                    (64)
+    s' = A_d s + L_d (eps + Z z_2),   Delta = C_d s                        (65)
+
+with the filter state s estimating xi: the direct filter (58) is the
+constant-load model A_d = 0, C_d = E_d = I, L_d = mu I (eq. (67)); the CLF
+filter (61) adds the backstepping state z_2 = nu~ + K_1 eta~_v to the
+injection (Z = I). As printed, (61c) drops the factor mu on z_2; (61a), (61b)
+and (63) agree with Delta' = mu (eps + z_2), which is what is implemented.
+
+A :class:`RejectionFilter` holds the matrices of one filter and is the one
+place that knows it: its continuous rate (the paper's equation), its sampled
+(forward Euler) step in numbers and in CasADi expressions, its state (size,
+name, unit), the disturbance model whose error it drives to zero (the
+closed-loop block of ``aff.design.vessel.closed_loop``) and its fastest pole.
+A new filter is one subclass and one entry in :data:`REJECTION_FILTERS`
+(:func:`register_filter`); the design file, the controllers, the DP step,
+the certificates and the export find it there by its ``kind``.
 """
+
+from abc import ABC, abstractmethod
 
 import casadi as ca
 import numpy as np
 
+REJECTION_FILTERS = {}
+"""The filters a design's ``[rejection] kind`` may name: kind -> :class:`RejectionFilter` class."""
+
+
+def register_filter(cls):
+    """Add a :class:`RejectionFilter` subclass to :data:`REJECTION_FILTERS` under its ``kind``."""
+    REJECTION_FILTERS[cls.kind] = cls
+    return cls
+
 
 def injection(mass, acceleration, gamma, rho):
-    """eps = M a - Gamma - rho of eq. (57) [N, N, N m]."""
+    """eps = M a - Gamma - rho of eq. (57) [N, N, N m]; CasADi or numbers."""
     return ca.DM(mass) @ acceleration - gamma - rho
-
-
-def direct_filter_rate(mu, mass, acceleration, gamma, rho):
-    """Delta' of the direct filter, eq. (58a): mu (M a - Gamma - rho) = mu eps.
-
-    Parameters
-    ----------
-    mu : float
-        Filter gain [1/s] > 0.
-    mass : (3, 3) array_like
-    acceleration : casadi (3,)
-        The measured dynamic acceleration a = nu'.
-    gamma, rho : casadi (3,)
-        The applied nominal law and rho(eta, nu).
-    """
-    return mu * injection(mass, acceleration, gamma, rho)
-
-
-def clf_filter_rate(mu, mass, acceleration, gamma, rho, z2):
-    """Delta' of the CLF filter, eq. (61a): mu (M a - Gamma - rho + z_2).
-
-    (61c) as printed drops a factor mu on z_2; (61a), (61b) and (63) agree
-    with this form (see ERRATA). ``z2`` is nu~ + K_1 eta~_v.
-    """
-    return mu * (injection(mass, acceleration, gamma, rho) + z2)
 
 
 def open_loop_rate(mu, mass, acceleration, measured_thrust, delta):
@@ -51,63 +56,154 @@ def open_loop_rate(mu, mass, acceleration, measured_thrust, delta):
     return mu * (ca.DM(mass) @ acceleration - measured_thrust - delta)
 
 
-class DisturbanceModel:
-    """A linear disturbance model (64) and its observer gain for eq. (65).
+def _product(matrix, vector):
+    """matrix @ vector: a CasADi expression for a CasADi vector (structural zeros dropped),
+    else an ndarray."""
+    if isinstance(vector, (ca.SX, ca.MX, ca.DM)):
+        return ca.sparsify(ca.DM(matrix)) @ vector
+    return matrix @ np.asarray(vector, dtype=float)
+
+
+class RejectionFilter(ABC):
+    """A rejection filter of the form (65): s' = A_d s + L_d (eps + Z z_2), Delta = C_d s.
+
+    Subclasses set the class attributes and :meth:`matrices`.
 
     Parameters
     ----------
-    a_d, c_d, l_d : array_like
-        A_d (q x q), C_d (3 x q), L_d (q x 3), with F_d = A_d - L_d C_d Hurwitz.
-    name : str
+    mu : float
+        The filter gain of the design's ``[rejection]`` table [1/s], > 0.
+
+    Attributes
+    ----------
+    a_d, l_d, c_d : ndarray
+        A_d (q x q), L_d (q x 3) and C_d (3 x q); F_d = A_d - L_d C_d is Hurwitz.
+    e_d : ndarray
+        E_d (q x 3): how the disturbance model's input w drives xi, eq. (64).
     """
 
-    def __init__(self, a_d, c_d, l_d, name):
-        self.a_d = np.asarray(a_d, dtype=float)
-        self.c_d = np.asarray(c_d, dtype=float)
-        self.l_d = np.asarray(l_d, dtype=float)
-        self.name = name
+    kind = None
+    """The ``[rejection] kind`` of a design file."""
+    equation = None
+    """The paper's equation, for messages and reports."""
+    couples_z2 = False
+    """Whether z_2 joins the injection (the CLF filter)."""
+    state_name = "delta"
+    """The name of the filter state in the DP step's state layout."""
+    state_unit = "N, N, N m"
+    state_description = "Delta of the filter"
+    sampled_loop = True
+    """Whether ``aff.design.vessel.sampled_loop`` derives the filter's sampled loop: it does
+    for a constant-load model (A_d = 0, C_d = I), where eps = d - Delta is the state error."""
+
+    def __init__(self, mu):
+        self.mu = float(mu)
+        self.a_d, self.l_d, self.c_d, self.e_d = (np.asarray(m, dtype=float)
+                                                  for m in self.matrices())
         poles = np.linalg.eigvals(self.a_d - self.l_d @ self.c_d)
         if not np.all(poles.real < 0.0):
-            raise ValueError(f"{name}: F_d = A_d - L_d C_d is not Hurwitz (poles {poles})")
+            raise ValueError(f"{self.kind} filter: F_d = A_d - L_d C_d is not Hurwitz "
+                             f"(poles {poles})")
+
+    @abstractmethod
+    def matrices(self):
+        """(A_d, L_d, C_d, E_d) of the filter at gain ``self.mu``."""
 
     @property
     def order(self):
-        """q, the dimension of the disturbance state xi."""
+        """q, the size of the filter state s."""
         return self.a_d.shape[0]
 
-    def state_rate(self, xi_hat, eps):
-        """xi_hat' = A_d xi_hat + L_d eps, eq. (65a)."""
-        return ca.DM(self.a_d) @ xi_hat + ca.DM(self.l_d) @ eps
+    def initial_state(self):
+        """s at rest: zeros (Delta = 0)."""
+        return np.zeros(self.order)
 
-    def output(self, xi_hat):
-        """Delta = C_d xi_hat, eq. (65b)."""
-        return ca.DM(self.c_d) @ xi_hat
+    def delta(self, state):
+        """Delta = C_d s, eq. (65b) [N, N, N m]."""
+        return _product(self.c_d, state)
+
+    def rate(self, state, eps, z2):
+        """s' = A_d s + L_d (eps + Z z_2): (58a), (61a) or (65a).
+
+        Parameters
+        ----------
+        state : (q,) ndarray or casadi
+            s.
+        eps : (3,) ndarray or casadi
+            The injection M a - tau_o - rho - Delta of eq. (57) [N, N, N m].
+        z2 : (3,) ndarray or casadi
+            nu~ + K_1 eta~_v; used by the CLF filter only.
+        """
+        drive = eps + z2 if self.couples_z2 else eps
+        rate = _product(self.l_d, drive)
+        if np.any(self.a_d):
+            rate = rate + _product(self.a_d, state)
+        return rate
+
+    def step(self, state, eps, z2, sample_time):
+        """s after one sample h [s] by forward Euler, as the sampled controller runs it."""
+        return state + sample_time * self.rate(state, eps, z2)
+
+    def fastest_pole(self):
+        """The largest |eigenvalue| of the filter's own dynamics [1/s].
+
+        -mu for (58) and (61) (the CLF filter adds the slower z_2 coupling),
+        F_d = A_d - L_d C_d for (65).
+        """
+        return float(np.max(np.abs(np.linalg.eigvals(self.a_d - self.l_d @ self.c_d))))
 
 
-def constant_disturbance_model(mu):
-    """A_d = 0, C_d = I, L_d = mu I: the model that makes (65) the direct filter (58), eq. (67)."""
-    return DisturbanceModel(np.zeros((3, 3)), np.eye(3), mu * np.eye(3), "constant")
+class _ConstantLoadFilter(RejectionFilter):
+    """A_d = 0, C_d = E_d = I, L_d = mu I: the constant-load model of eq. (67)."""
+
+    def matrices(self):
+        zero, identity = np.zeros((3, 3)), np.eye(3)
+        return zero, self.mu * identity, identity, identity
 
 
-def ramp_disturbance_model(bandwidth, damping=1.0 / np.sqrt(2.0)):
-    """The integrated (constant-rate) disturbance model: d'' = w, per axis.
+@register_filter
+class DirectFilter(_ConstantLoadFilter):
+    """The direct filter (58): Delta' = mu eps = mu (M a - Gamma - rho)."""
 
-    xi = (d, d'), A_d = [[0, I], [0, 0]], C_d = [I, 0]; observable. The gain
-    L_d = [2 zeta w_n I; w_n^2 I] places each axis of F_d at
-    s^2 + 2 zeta w_n s + w_n^2. A ramp-like load (ice compaction, a turning
-    current) is then tracked without lag, which the direct filter cannot do.
+    kind = "direct"
+    equation = "(58)"
+    state_description = "Delta of the filter (58)"
 
-    Parameters
-    ----------
-    bandwidth : float
-        w_n [rad/s] > 0.
-    damping : float
-        zeta > 0.
+
+@register_filter
+class ClfFilter(_ConstantLoadFilter):
+    """The CLF-based filter (61): Delta' = mu (eps + z_2), z_2 = nu~ + K_1 eta~_v."""
+
+    kind = "clf"
+    equation = "(61)"
+    couples_z2 = True
+    state_description = "Delta of the filter (61)"
+
+
+@register_filter
+class ModelFilter(RejectionFilter):
+    """The disturbance-model filter (65) on the integrated (constant-rate) model d'' = w.
+
+    xi = (d, d'), A_d = [[0, I], [0, 0]], C_d = [I, 0], E_d = [0; I]; the gain
+    L_d = [2 zeta w_n I; w_n^2 I] with w_n = mu and zeta = 1/sqrt(2) places
+    each axis of F_d at s^2 + 2 zeta w_n s + w_n^2. A ramp-like load (ice
+    compaction, a turning current) is then tracked without lag, which the
+    direct filter cannot do. Its Euler-sampled loop is not derived (see
+    ``aff.design.vessel.sampled_loop``).
     """
-    if not bandwidth > 0.0 or not damping > 0.0:
-        raise ValueError(f"expected bandwidth > 0 and damping > 0, got {bandwidth}, {damping}")
-    identity, zero = np.eye(3), np.zeros((3, 3))
-    a_d = np.block([[zero, identity], [zero, zero]])
-    c_d = np.hstack([identity, zero])
-    l_d = np.vstack([2.0 * damping * bandwidth * identity, bandwidth ** 2 * identity])
-    return DisturbanceModel(a_d, c_d, l_d, "ramp")
+
+    kind = "model"
+    equation = "(65)"
+    state_name = "xi"
+    state_unit = "-"
+    state_description = "state of the disturbance model filter (65)"
+    sampled_loop = False
+    damping = 1.0 / np.sqrt(2.0)
+
+    def matrices(self):
+        identity, zero = np.eye(3), np.zeros((3, 3))
+        bandwidth = self.mu
+        a_d = np.block([[zero, identity], [zero, zero]])
+        c_d = np.hstack([identity, zero])
+        l_d = np.vstack([2.0 * self.damping * bandwidth * identity, bandwidth ** 2 * identity])
+        return a_d, l_d, c_d, np.vstack([zero, identity])

@@ -13,6 +13,9 @@ obeys, exactly,
 
     eps_{k+1} = (1 - h mu) eps_k [- h mu Z x~_k] + h d'_k,                  (a)
 
+(with L_d = mu I; the code uses the filter's L_d, so a filter of the same
+constant-load model with other gains per axis is covered as well)
+
 and the plant between samples is driven by the thrust deficit
 
     v(t) = tau_c + d(t) - Gamma(0) = K x~_k + eps_k + s d'_k,               (b)
@@ -55,6 +58,27 @@ import numpy as np
 from scipy.linalg import expm
 
 from aff.design.vessel.closed_loop import at_origin, tracking_loop
+from aff.models.errors import DesignError
+
+
+def check_sampled(design):
+    """Refuse a design whose sampled loop is not derived here.
+
+    Raises
+    ------
+    DesignError
+        For a law without AFF (the nPID) or a filter with ``sampled_loop``
+        False (the model filter (65)), naming it.
+    """
+    if not design.law_family.feedforward:
+        raise DesignError(f"{design.name}: sampled error systems exist for the AFF laws, not "
+                          f"{design.law!r}")
+    rejection = design.rejection_filter
+    if not rejection.sampled_loop:
+        raise DesignError(f"{design.name}: the sampled loop covers the filters of a "
+                          f"constant-load model (direct, CLF), not the {rejection.kind!r} filter "
+                          f"{rejection.equation} (its Euler observer is driven by the "
+                          "disturbance state itself)")
 
 
 @dataclass(frozen=True)
@@ -79,17 +103,15 @@ class SampledLoop:
 
     Raises
     ------
-    ValueError
-        For the nPID or a model-filter design (see the module docstring).
+    DesignError
+        For a law without AFF or a filter whose sampled loop is not derived
+        (``RejectionFilter.sampled_loop``; see the module docstring).
     """
 
     def __init__(self, design, sample_time, thrust_lag=None):
-        if design.law not in ("prop1", "prop2"):
-            raise ValueError(f"sampled error systems exist for the AFF laws, not {design.law!r}")
-        if design.rejection not in ("direct", "clf"):
-            raise ValueError("the sampled loop is derived for the direct and CLF filters; "
-                             f"{design.rejection!r} is not covered")
+        check_sampled(design)
         self.design, self.h, self.lag = design, float(sample_time), thrust_lag
+        self.gain = design.rejection_filter.l_d              # L_d = mu I for (58) and (61)
         loop = tracking_loop(design)
         tracking = loop.tracking
         thrust_deficit = ca.SX.sym("v", 3)
@@ -105,7 +127,7 @@ class SampledLoop:
                               (thrust_deficit - lag_state) / thrust_lag)
             load_rate_input = ca.vertcat(ca.DM.zeros(6, 3), ca.DM.eye(3))
         point = [state, thrust_deficit, loop.heading_d]
-        z2_gain = (ca.jacobian(loop.z2, tracking) if design.rejection == "clf"
+        z2_gain = (ca.jacobian(loop.z2, tracking) if design.rejection_filter.couples_z2
                    else ca.DM.zeros(3, 6))
         self._jacobians = ca.Function(
             "sampled_plant", [loop.yaw_rate],
@@ -134,10 +156,10 @@ class SampledLoop:
     def full(self, yaw_rate):
         """The loop with its filter: state (x~, eps[, tau^]), input d'_k [N/s, N/s, N m/s]."""
         phi, g_v, g_d, k, z = self.plant_step(yaw_rate)
-        n, mu_h = phi.shape[0], self.design.mu * self.h
+        n, gain_h = phi.shape[0], self.gain * self.h
         selection = self._tracking_selection(phi)
         a = np.block([[phi + g_v @ k @ selection, g_v],
-                      [-mu_h * z @ selection, (1.0 - mu_h) * np.eye(3)]])
+                      [-gain_h @ z @ selection, np.eye(3) - gain_h]])
         b = np.vstack([g_d, self.h * np.eye(3)])
         order = list(range(6)) + list(range(n, n + 3)) + list(range(6, n))   # (x~, eps, tau^)
         return SampledSystem(a[np.ix_(order, order)], b[order])
@@ -159,9 +181,9 @@ class SampledLoop:
         """
         _, g_v, _, k, z = self.plant_step(yaw_rate)
         rho_gain = np.asarray(self._rho_gain(yaw_rate)[0])
-        n_plant, mu_h = g_v.shape[0], self.design.mu * self.h
+        n_plant, gain_h = g_v.shape[0], self.gain * self.h
         noise = np.block([[g_v @ k, np.zeros((n_plant, 3))],
-                          [-mu_h * (z - rho_gain), -mu_h * self.mass]])
+                          [-gain_h @ (z - rho_gain), -gain_h @ self.mass]])
         order = list(range(6)) + list(range(n_plant, n_plant + 3)) + list(range(6, n_plant))
         c_thrust = np.hstack([k, np.eye(3), np.zeros((3, n_plant - 6))])
         d_thrust = np.hstack([k, np.zeros((3, 3))])

@@ -433,7 +433,6 @@ def _no_velocity_update(body, gravity, damping, dt):
     """The hull's velocity is the vessel model's: no drag or gravity from the engine."""
 
 
-
 class IceTankPlant:
     """The 3-DOF vessel of eq. (18) moving through an ice tank.
 

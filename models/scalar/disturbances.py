@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aff.models.config import ConfigError, read_text
+from aff.models.config import read_text
+from aff.models.errors import ConfigError
 
 
 @dataclass(frozen=True)

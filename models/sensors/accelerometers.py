@@ -20,6 +20,7 @@ import numpy as np
 
 from aff.models.buffered_function import BufferedFunction
 from aff.models.delay import DelayLine
+from aff.models.errors import GeometryError
 from aff.models.kinematics import rotation_zyx, skew
 
 GRAVITY = 9.81
@@ -34,10 +35,6 @@ QUANTITY_UNITS = (("m/s^2",) * 3 + ("rad/s^2",) * 3 + ("rad^2/s^2",) * 6)
 
 RANK_TOLERANCE = 1e-10
 """Relative singular-value threshold below which G(l_c) counts as rank deficient."""
-
-
-class GeometryError(ValueError):
-    """A sensor arrangement that cannot resolve z (rank of G(l_c) below 12)."""
 
 
 def _omega_bar():

@@ -25,7 +25,8 @@ import re
 
 import numpy as np
 
-from aff.models.config import ConfigError, read_text
+from aff.models.config import read_text
+from aff.models.errors import ConfigError
 
 UNITS = {
     "t": {"s": 1.0},

@@ -19,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from aff.models.config import ConfigError, check_keys, finite_vector, load_named_or_file
+from aff.models.config import check_keys, finite_vector, load_named_or_file
+from aff.models.errors import ConfigError
 
 PRESET_DIR = Path(__file__).parent / "suites"
 

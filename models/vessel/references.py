@@ -15,7 +15,7 @@ frame that travels through the ice.
 import numpy as np
 from scipy.linalg import expm
 
-from aff.models.config import ConfigError
+from aff.models.errors import ConfigError
 
 
 class SetpointReference:

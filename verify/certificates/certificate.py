@@ -38,10 +38,10 @@ from dataclasses import replace
 import numpy as np
 
 from aff.design.vessel.closed_loop import error_system
-from aff.design.vessel.laws import iss_constants
-from aff.design.vessel.sampled_loop import SampledLoop
-from aff.verify.certificates.lmi import (NotCertified, decay_feasible, decay_rate, delta_form,
-                                         l2_gain, lmi_matrix, spectral_decay, ultimate_bound_gain)
+from aff.design.vessel.sampled_loop import SampledLoop, check_sampled
+from aff.models.errors import CertificationError
+from aff.verify.certificates.lmi import (decay_feasible, decay_rate, delta_form, l2_gain,
+                                         lmi_matrix, spectral_decay, ultimate_bound_gain)
 
 MARGIN = 1e-9
 """Eigenvalue margin a certificate's inequalities must keep, after unit-diagonal scaling."""
@@ -53,6 +53,7 @@ def scaled_eigenvalues(matrix):
     diagonal = np.abs(np.diag(matrix))
     scale = 1.0 / np.sqrt(np.where(diagonal > 0.0, diagonal, 1.0))
     return np.linalg.eigvalsh(matrix * scale[:, None] * scale[None, :])
+
 
 FORMAT = "aff-certificate/1"
 
@@ -118,21 +119,41 @@ def _as_lists(matrix):
     return np.asarray(matrix, dtype=float).tolist()
 
 
-def certify(design, with_actuators=False, sample_time=None):
-    """Certify a ``prop1``/``prop2`` design; return the certificate document.
+def certify(design, with_actuators=False, sample_time=None, progress=None):
+    """Certify an AFF design; return the certificate document.
 
     ``certified`` is False, with ``reason``, when any LMI is infeasible, a
-    solver does not report optimal, or the independent re-check fails. With
-    ``with_actuators`` the loop includes the design's thrust lag T_t, with
-    ``sample_time`` h [s] it is the sampled loop; a refusal of either also
-    reports ``max_gain_scale``: the largest s such that the gains s K_1,
-    s K_2 still certify.
+    solver does not report optimal, or the independent re-check fails, and
+    for a law without AFF (the nPID baseline, which has no LMI certificate
+    here). With ``with_actuators`` the loop includes the design's thrust lag
+    T_t, with ``sample_time`` h [s] it is the sampled loop; a refusal of
+    either also reports ``max_gain_scale``: the largest s such that the gains
+    s K_1, s K_2 still certify.
+
+    Parameters
+    ----------
+    design : aff.design.design_file.Design
+    with_actuators : bool
+    sample_time : float, optional
+    progress : callable, optional
+        Called with one line saying what is certified, once the design is
+        known to be covered.
 
     Raises
     ------
-    ValueError
-        If the sampled loop is asked for a design it does not cover.
+    DesignError
+        If the sampled loop is asked for a filter it does not cover.
     """
+    if not design.law_family.feedforward:
+        return {"certified": False, "design": design.name, "law": design.law,
+                "reason": "certificates cover the AFF laws of Propositions 1-2; the "
+                          f"{design.law} baseline has no LMI certificate here"}
+    if sample_time is not None:
+        check_sampled(design)
+    if progress is not None:
+        loop = f"sampled at h = {sample_time:g} s, " if sample_time else ""
+        progress(f"certifying {design.name}: decay rate, ISS and L2 gains, {loop}over "
+                 f"|r| <= {design.r_max:g} rad/s ...")
     lag = design.thrust_time_constant if with_actuators else None
     counts = SAMPLED_VERTEX_COUNTS if sample_time is not None and design.r_max > 0.0 else (None,)
     for count in counts:
@@ -146,8 +167,7 @@ def _certify_on(design, lag, sample_time, count):
     """The certificate on ``count`` vertices; True with it if it fails between them only."""
     with_actuators = lag is not None
     vertices = vertex_systems(design, lag, sample_time, count)
-    constants = iss_constants(design.vessel.mass, design.k1, design.k2, design.law,
-                              design.c1, design.c2)
+    constants = design.law_family.iss_constants(design)
     document = {
         "format": FORMAT, "design": design.name, "design_digest": design.digest,
         "design_source": design.name,   # how to load it again; aff certify stores the path
@@ -162,7 +182,7 @@ def _certify_on(design, lag, sample_time, count):
     }
     try:
         lmis, figures, solvers = _solve_all(vertices, sample_time)
-    except NotCertified as refusal:
+    except CertificationError as refusal:
         document.update(reason=str(refusal), status="not certified")
         if with_actuators or sample_time is not None:
             scale = largest_gain_scale(design, lag, sample_time)
@@ -182,7 +202,7 @@ def _certify_on(design, lag, sample_time, count):
     document["A_vertices"] = document["systems"]["full"]["A_vertices"]
     document["B"] = document["systems"]["full"]["B_vertices"][0]
     document["P"] = lmis[1]["P"]
-    valid, reasons, margins = check(document)
+    valid, reasons, margins = check_certificate(document)
     document["min_eig_margin"] = margins
     between = False
     if valid and count is not None:
@@ -283,7 +303,7 @@ def dense_check(document, frozen, count=DENSE_RATES):
     return {"yaw_rates": count, "largest_scaled_eigenvalue": float(largest)}
 
 
-def check(document, design=None):
+def check_certificate(document, design=None):
     """Re-check a certificate with numpy alone.
 
     Parameters

@@ -28,7 +28,7 @@ themselves, for the independent re-check.
 Only a solver status of ``optimal`` counts. Clarabel is tried first; SCS
 after it when Clarabel fails or is inaccurate (not when it proves the LMIs
 infeasible). If no solver reports optimal the figure is refused with the
-reason (:class:`NotCertified`), never returned. Every figure handed back is a little
+reason (:class:`CertificationError`), never returned. Every figure handed back is a little
 worse than the solver's optimum (by ``SLACK``), so that its LMIs hold with a
 margin that the independent check (``aff.verify.certificates.certificate``) can see.
 
@@ -44,6 +44,8 @@ import warnings
 import cvxpy as cp
 import numpy as np
 from scipy.linalg import matrix_balance, solve_continuous_lyapunov
+
+from aff.models.errors import CertificationError
 
 SOLVERS = ("CLARABEL", "SCS")
 """Solvers in the order they are tried (see :func:`solvers_tried`)."""
@@ -65,15 +67,12 @@ def solvers_tried(names):
     finally:
         _order[:] = saved
 
+
 SLACK = 1e-3
 """Relative amount by which a reported figure backs off the solver's optimum."""
 
 STRICT = 1e-6
 """Strictness of the gain LMIs in scaled coordinates: block <= -STRICT I, Q or P >= STRICT I."""
-
-
-class NotCertified(RuntimeError):
-    """No certificate: the LMIs are infeasible, or no solver reported an optimal solution."""
 
 
 def _solve(problem):
@@ -92,7 +91,7 @@ def _solve(problem):
         statuses.append(f"{solver}: {problem.status}")
         if problem.status in (cp.INFEASIBLE, cp.UNBOUNDED):
             break          # a definite answer: the fallback is for failures and inaccuracy
-    raise NotCertified("no solver reported an optimal solution (" + "; ".join(statuses) + ")")
+    raise CertificationError("no solver reported an optimal solution (" + "; ".join(statuses) + ")")
 
 
 class Scaling:
@@ -221,7 +220,7 @@ def decay_feasible(vertices, rate, sample_time=None):
     problem = cp.Problem(cp.Minimize(0), constraints)
     try:
         solver, status = _solve(problem)
-    except NotCertified:
+    except CertificationError:
         return None
     return scaling.lyapunov_back(0.5 * (p.value + p.value.T)), solver, status
 
@@ -256,18 +255,18 @@ def decay_rate(vertices, tolerance=1e-3, sample_time=None):
 
     Raises
     ------
-    NotCertified
+    CertificationError
         If not even lambda = 0 is feasible (some vertex is unstable, or no
         common P exists).
     """
     upper = min(spectral_decay(a, sample_time) for a in vertices)
     if upper <= 0.0:
         kind = "Hurwitz" if sample_time is None else "Schur stable"
-        raise NotCertified(f"a vertex is not {kind} (its decay rate {upper:.3g} 1/s <= 0)")
+        raise CertificationError(f"a vertex is not {kind} (its decay rate {upper:.3g} 1/s <= 0)")
     low, high = 0.0, upper
     best = decay_feasible(vertices, low, sample_time)
     if best is None:
-        raise NotCertified("no common quadratic Lyapunov function at lambda = 0")
+        raise CertificationError("no common quadratic Lyapunov function at lambda = 0")
     while high - low > tolerance * upper:
         middle = 0.5 * (low + high)
         found = decay_feasible(vertices, middle, sample_time)
@@ -298,7 +297,7 @@ def _ellipsoid_bound(vertices, b, c, alpha, scaling, sample_time):
     problem = cp.Problem(cp.Minimize(t), constraints)
     solver, status = _solve(problem)
     if not t.value > 0.0:
-        raise NotCertified(f"alpha = {alpha:.3g}: the solver returned a bound t = {t.value}")
+        raise CertificationError(f"alpha = {alpha:.3g}: the solver returned a bound t = {t.value}")
     return float(t.value), 0.5 * (q.value + q.value.T), solver, status
 
 
@@ -336,7 +335,7 @@ def ultimate_bound_gain(vertices, b, c, decay, evaluations=14, sample_time=None)
 
     Raises
     ------
-    NotCertified
+    CertificationError
         If no alpha gives an optimal solve.
     """
     vertices, b = delta_form(vertices, b, sample_time)
@@ -349,7 +348,7 @@ def ultimate_bound_gain(vertices, b, c, decay, evaluations=14, sample_time=None)
             results[log_alpha] = _ellipsoid_bound(vertices, b, c, alpha, scaling,
                                                   sample_time) + (alpha,)
             return results[log_alpha][0]
-        except NotCertified:
+        except CertificationError:
             return math.inf
 
     largest = decay_weight(decay, sample_time)
@@ -368,7 +367,7 @@ def ultimate_bound_gain(vertices, b, c, decay, evaluations=14, sample_time=None)
             f2 = bound(x2)
     finite = {k: v for k, v in results.items() if math.isfinite(v[0])}
     if not finite:
-        raise NotCertified("no invariant ellipsoid found for any admissible alpha")
+        raise CertificationError("no invariant ellipsoid found for any admissible alpha")
     t_bar, q_bar, solver, status, alpha = min(finite.values(), key=lambda item: item[0])
     p = scaling.lyapunov_back(np.linalg.inv(q_bar))
     rho = 1.0 / scaling.input ** 2
@@ -397,7 +396,7 @@ def l2_gain(vertices, b, c, sample_time=None):
 
     Raises
     ------
-    NotCertified
+    CertificationError
     """
     vertices, b = delta_form(vertices, b, sample_time)
     scaling = Scaling(vertices, b, c)

@@ -46,8 +46,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from aff.models.config import (ConfigError, check_keys, finite_float, finite_vector, load_toml,
-                               positive_float)
+from aff.models.config import (check_keys, finite_float, finite_vector, load_toml, positive_float,
+                               whole_number)
+from aff.models.errors import ConfigError
 from aff.models.vessel.loads import IceLoad, LoadSum, RampLoad, StepLoad
 from aff.models.vessel.thrusters import ThrusterDynamics
 from aff.verify.simulation.vessel import Scenario
@@ -146,10 +147,7 @@ def scenario_from_dict(document, source, vessel):
         raise ConfigError(f"{source}: duration: {duration:g} s; expected at most "
                           f"{MAX_DURATION:g} s")
     fields["duration"] = duration
-    seed = document.get("seed", defaults.seed)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(f"{source}: seed: expected a whole number >= 0, got {seed!r}")
-    fields["seed"] = seed
+    fields["seed"] = whole_number(document.get("seed", defaults.seed), f"{source}: seed")
     sample_time = positive_float(document.get("sample_time", defaults.sample_time),
                                  f"{source}: sample_time", "s")
     if not 1e-4 <= sample_time <= 1.0:
@@ -158,11 +156,8 @@ def scenario_from_dict(document, source, vessel):
     if duration < 10.0 * sample_time:
         raise ConfigError(f"{source}: duration: {duration:g} s is under ten samples of "
                           f"{sample_time:g} s")
-    substeps = document.get("substeps", defaults.substeps)
-    if isinstance(substeps, bool) or not isinstance(substeps, int) or not 1 <= substeps <= 100:
-        raise ConfigError(f"{source}: substeps: expected a whole number from 1 to 100, "
-                          f"got {substeps!r}")
-    fields["substeps"] = substeps
+    fields["substeps"] = whole_number(document.get("substeps", defaults.substeps),
+                                      f"{source}: substeps", 1, 100)
     if "motion_source" in document:
         if document["motion_source"] not in MOTION_SOURCES:
             raise ConfigError(f"{source}: motion_source: expected one of "
@@ -196,7 +191,8 @@ def scenario_from_dict(document, source, vessel):
         fields["setpoints"] = tuple(setpoints)
     if "load" in document:
         entries = _tables(document["load"], source, "load")
-        fields["load"] = LoadSum(_load(entry, f"{source}: load {i}", duration, vessel, seed)
+        fields["load"] = LoadSum(_load(entry, f"{source}: load {i}", duration, vessel,
+                                       fields["seed"])
                                  for i, entry in enumerate(entries, start=1))
     noise = document.get("noise", {})
     check_keys(noise, ("eta", "nu", "nu_dot", "accelerometer", "accelerometer_bias", "gyro"),

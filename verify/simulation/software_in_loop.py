@@ -21,14 +21,11 @@ from aff.design.dp.computer import ThrusterCommand
 from aff.design.export.c_code import (FLOATING_POINT, GENERATED_EXCEPTION, OPTIMISE, WARNINGS,
                                       check_target, export_design, move_into_place, staging_folder,
                                       validate_export)
+from aff.models.errors import BuildError
 
 SANITIZERS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g", "-O1",
               "-fno-omit-frame-pointer")
 """Flags of a sanitized build (AddressSanitizer and UndefinedBehaviorSanitizer)."""
-
-
-class BuildError(RuntimeError):
-    """The C compiler is missing or refused the exported code."""
 
 
 def compiler():

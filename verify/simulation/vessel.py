@@ -21,7 +21,7 @@ import numpy as np
 from aff.design.dp.computer import DpComputer, ObserverFrontEnd, PositionFrontEnd
 from aff.design.sensing.motion_source import NoisyDelayedTruth
 from aff.models.buffered_function import BufferedFunction
-from aff.models.config import ConfigError
+from aff.models.errors import ConfigError, SimulationError
 from aff.models.sensors.dp_sensors import DpSensors
 from aff.models.vessel.dynamics import vessel_dynamics, vessel_interval
 from aff.models.vessel.loads import IceLoad
@@ -65,10 +65,6 @@ class VesselRun:
     d: np.ndarray           # (n + 1, 3) load at t_k
     delta: np.ndarray       # (n, 3) the controller's disturbance estimate after sample k
     design: object
-
-
-class SimulationError(RuntimeError):
-    """A run that produced no usable result."""
 
 
 class ThrusterActuators:
@@ -162,7 +158,8 @@ def dp_computer(design, scenario):
         If the observer is asked for and the design names no [sensors] suite.
     """
     h = scenario.sample_time
-    if design.law != "npid" and scenario.motion_source == "observer":
+    feedforward = design.law_family.feedforward
+    if feedforward and scenario.motion_source == "observer":
         if design.suite is None:
             raise ConfigError(f"{design.name}: the observer needs the design's accelerometer "
                               "suite ([sensors] suite = ...), or use motion_source = \"truth\"")
@@ -173,7 +170,7 @@ def dp_computer(design, scenario):
                                                                design.observer_noise))
     sensors = NoisyDelayedTruth(scenario.eta_noise, scenario.nu_noise, scenario.nu_dot_noise,
                                 seed=scenario.seed + 1)
-    front_end = PositionFrontEnd() if design.law == "npid" else None
+    front_end = None if feedforward else PositionFrontEnd()
     return sensors, DpComputer(design, h, front_end)
 
 

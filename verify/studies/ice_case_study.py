@@ -29,10 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
-from aff.models.config import ConfigError
+from aff.design.vessel.controllers import check_filter_step
+from aff.models.errors import ConfigError, DesignError, SimulationError
 from aff.verify.result_files import read_json
 from aff.verify.simulation.software_in_loop import CStepComputer, export_and_build
-from aff.verify.simulation.vessel import SimulationError, run_metrics, simulate_design
+from aff.verify.simulation.vessel import run_metrics, simulate_design
 
 COMPARED = ("rms_position_error", "max_position_error", "max_heading_error")
 """Figures on which AFF should beat the nPID (Section V-C, Figure 10)."""
@@ -232,6 +233,38 @@ def build_exports(designs, sample_time, folder, progress=lambda line: None):
         return dict(pool.map(build, designs.items()))
 
 
+def check_case_study_designs(designs, sample_time):
+    """Refuse a pair of designs the case study cannot compare.
+
+    Parameters
+    ----------
+    designs : dict
+        ``{"aff": Design, "npid": Design}``.
+    sample_time : float
+        The scenario's controller sample time h [s].
+
+    Raises
+    ------
+    DesignError
+        If ``aff`` is not an AFF design measuring through its accelerometer
+        observer, ``npid`` is an AFF design, the two are for different hulls,
+        or the AFF filter is too fast for the sample time; the message starts
+        with the option that names the design (``--aff``, ``--npid``).
+    """
+    aff, npid = designs["aff"], designs["npid"]
+    if not aff.law_family.feedforward or aff.suite is None:
+        raise DesignError(f"--aff: {aff.name} is not an AFF design measuring through its "
+                          "accelerometer observer ([sensors] suite = ...)")
+    if npid.law_family.feedforward:
+        raise DesignError(f"--npid: {npid.name} is a {npid.law} design; expected the nPID "
+                          "baseline (law kind = \"npid\")")
+    if not (aff.vessel.name == npid.vessel.name and aff.vessel.thrusters == npid.vessel.thrusters
+            and np.array_equal(aff.vessel.mass, npid.vessel.mass)):
+        raise DesignError(f"--npid: {npid.name} is for another vessel than {aff.name}; both "
+                          "must drive the same hull")
+    check_filter_step(aff, sample_time)
+
+
 def run_case_study(designs, scenario, seeds, backend="c", workers=None,
                    progress=lambda line: None, on_run=lambda done, total, note: None,
                    builds=None):
@@ -261,7 +294,13 @@ def run_case_study(designs, scenario, seeds, backend="c", workers=None,
         ``{"aff": {...}, "npid": {...}, "comparison": {...}, ...}``; each design
         has ``design``, ``digest``, ``per_seed`` (metric dicts) and ``median``
         and ``spread``; ``series`` holds the first seed's time series per design.
+
+    Raises
+    ------
+    DesignError
+        For designs :func:`check_case_study_designs` refuses (checked first).
     """
+    check_case_study_designs(designs, scenario.loop.sample_time)
     seeds = list(seeds)
     bandwidth = designs["aff"].mu
     total = len(designs) * len(seeds)

@@ -52,7 +52,8 @@ lasts its length over the drift speed.
 import math
 from dataclasses import dataclass, field, replace
 
-from aff.models.config import ConfigError, check_keys, finite_float, finite_vector, load_toml
+from aff.models.config import check_keys, finite_float, finite_vector, load_toml
+from aff.models.errors import ConfigError
 from aff.models.ice.field import IceConditions, managed_ice_field
 from aff.models.ice.tank import (IceTank, IceTankPlant, TankMaterials, breaking_load,
                                  waterline_polygon)

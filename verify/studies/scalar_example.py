@@ -22,7 +22,7 @@ import numpy as np
 
 from aff.design.scalar.controllers import PID, DirectAFF, FilteredAFF, delay_in_samples
 from aff.design.scalar.laws import pid_integral_gain
-from aff.models.config import ConfigError
+from aff.models.errors import ConfigError
 from aff.models.scalar.disturbances import SEVERITY_DURATION, describe_profile, increasing_severity
 from aff.models.scalar.plant import scalar_plant
 from aff.verify.simulation.metrics import max_abs, rms, total_variation_per_second
@@ -52,6 +52,7 @@ MAX_DURATION = 1800.0
 MAX_LOAD = 1000.0
 """Largest |d| accepted [N]: beyond it x' ~ 10 m/s and the cubic damping makes RK4 at h
 stiff, and the comparison says nothing about AFF any more."""
+
 
 @dataclass(frozen=True)
 class Variant:

@@ -50,7 +50,8 @@ from scipy.optimize import minimize
 from aff.design.design_file import design_from_dict
 from aff.design.vessel.closed_loop import nominal_matrices
 from aff.design.vessel.sampled_loop import SampledLoop
-from aff.verify.certificates.lmi import NotCertified, l2_gain
+from aff.models.errors import CertificationError, DesignError
+from aff.verify.certificates.lmi import l2_gain
 from aff.verify.simulation.vessel import run_metrics, simulate_design
 
 SEARCH_FACTOR = 10.0
@@ -85,7 +86,7 @@ def loop_figures(design, sample_time, variances, error_range=None):
     try:
         gain = l2_gain([s.a for s in systems], [s.b for s in systems], position,
                        sample_time=sample_time)["gain"]
-    except NotCertified:
+    except CertificationError:
         gain = math.inf
     noise, c_thrust, d_thrust = loop.measurement_noise(0.0)
     covariance = np.diag(variances)
@@ -106,18 +107,24 @@ def loop_figures(design, sample_time, variances, error_range=None):
 
 
 def check_tunable(design):
-    """Raise ValueError, with the reason, for a design this tuning does not cover."""
-    if design.law not in ("prop1", "prop2") or design.rejection not in ("direct", "clf"):
-        raise ValueError("gain tuning covers Prop. 1-2 designs with the direct or CLF filter")
+    """Refuse, with the reason, a design this tuning does not cover.
+
+    Raises
+    ------
+    DesignError
+        For a law without AFF, a filter without a sampled loop, or full gains.
+    """
+    if not design.law_family.feedforward or not design.rejection_filter.sampled_loop:
+        raise DesignError(f"{design.name}: gain tuning covers Prop. 1-2 designs with the direct "
+                          "or CLF filter")
     parameters(design)
 
 
 def parameter_names(design):
     """Names of the tuned parameters, in the order of :func:`parameters`."""
-    axes = ("x", "y", "psi")
-    gains = ("C1", "C2") if design.law == "prop2" else ("K1", "K2")
-    names = [f"{gain}_{axis}" for gain in gains for axis in axes]
-    return names + (["kappa1"] if design.law == "prop2" else []) + ["mu"]
+    family = design.law_family
+    names = [f"{gain}_{axis}" for gain in family.tuned_gains for axis in ("x", "y", "psi")]
+    return names + list(family.tuned_scalars) + ["mu"]
 
 
 def parameters(design):
@@ -125,25 +132,28 @@ def parameters(design):
 
     Raises
     ------
-    ValueError
+    DesignError
         For non-diagonal gains, which this tuning does not cover.
     """
-    gains = (design.c1, design.c2) if design.law == "prop2" else (design.k1, design.k2)
+    family = design.law_family
+    gains = [getattr(design, name.lower()) for name in family.tuned_gains]
     for gain in gains:
         if np.any(np.abs(gain - np.diag(np.diag(gain))) > 0.0):
-            raise ValueError("gain tuning works on diagonal gains; the design's are full matrices")
+            raise DesignError(f"{design.name}: gain tuning works on diagonal gains; the design's "
+                              "are full matrices")
     values = [float(v) for gain in gains for v in np.diag(gain)]
-    return values + ([design.kappa1] if design.law == "prop2" else []) + [design.mu]
+    return values + [getattr(design, name) for name in family.tuned_scalars] + [design.mu]
 
 
 def design_with(design, values, name=None):
     """The design with the tuned parameters ``values`` (as :func:`parameters`), re-validated."""
+    family = design.law_family
     document = copy.deepcopy(design.document)
     values = [float(v) for v in values]
-    gains = ("C1", "C2") if design.law == "prop2" else ("K1", "K2")
-    document["law"][gains[0]], document["law"][gains[1]] = values[0:3], values[3:6]
-    if design.law == "prop2":
-        document["law"]["kappa1"] = values[6]
+    for index, gain in enumerate(family.tuned_gains):
+        document["law"][gain] = values[3 * index:3 * index + 3]
+    for index, scalar in enumerate(family.tuned_scalars):
+        document["law"][scalar] = values[3 * len(family.tuned_gains) + index]
     document["rejection"]["mu"] = values[-1]
     if name is not None:
         document["name"] = name
@@ -188,9 +198,9 @@ def tune(design, scenario, max_evaluations=150, progress=None):
 
     Raises
     ------
-    ValueError
+    DesignError
         For a design the tuning does not cover (nPID, model filter, full gains).
-    NotCertified
+    CertificationError
         If the start is not certified (tuning improves a certified design), or
         no evaluated point is certified within the limits.
     """
@@ -200,9 +210,9 @@ def tune(design, scenario, max_evaluations=150, progress=None):
     start_values = np.asarray(parameters(design))
     start = loop_figures(design, h, variances, error_range)
     if not (math.isfinite(start["l2_gain"]) and np.all(np.isfinite(start["noise_thrust"]))):
-        raise NotCertified("the starting design is not certified in the sampled loop with "
-                           "thrust lag (aff certify --sampled --with-actuators says why); tuning "
-                           "starts from a certified design")
+        raise CertificationError("the starting design is not certified in the sampled loop "
+                                 "with thrust lag (aff certify --sampled --with-actuators says "
+                                 "why); tuning starts from a certified design")
     limits = _limits(design, start)
     evaluated = {}
 
@@ -243,8 +253,8 @@ def tune(design, scenario, max_evaluations=150, progress=None):
                       tol=STEP_TOLERANCE, options={"maxiter": max_evaluations, "rhobeg": 0.5})
     best = _best(evaluated, limits, bounds)
     if best is None:
-        raise NotCertified("no parameters tried, the start included, are certified within the "
-                           "limits")
+        raise CertificationError("no parameters tried, the start included, are certified "
+                                 "within the limits")
     log_values, tuned = best
     names = parameter_names(design)
     return {"start": {"parameters": dict(zip(names, start_values.tolist())), **start},
