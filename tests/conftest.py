@@ -5,6 +5,10 @@ export, the software in the loop and new filters need the same builds. They
 are kept in one folder that every xdist worker of a run shares, keyed by the
 design digest, the sample time and the compiler flags, and built under a
 file lock by whichever worker asks first.
+
+The tests run BLAS single-threaded, as the ``aff`` command does
+(``aff.verify.runtime``): with two workers on two cores, spinning BLAS
+threads would take the other worker's core.
 """
 
 import fcntl
@@ -15,7 +19,10 @@ import shutil
 import pytest
 
 from aff.design.export.c_code import FLOATING_POINT, OPTIMISE, WARNINGS, export_design
+from aff.verify.runtime import single_threaded_blas
 from aff.verify.simulation.software_in_loop import build_export
+
+single_threaded_blas()
 
 
 @pytest.fixture(scope="session")

@@ -38,6 +38,7 @@ from aff.verify.reports import (design_report, format_bench_report, format_certi
                                 format_tuning_report, placement_report, suite_report, tuning_report)
 from aff.verify.result_files import (atomic_path, prepare_folder, prepare_output, read_json,
                                      write_json, write_toml)
+from aff.verify.runtime import single_threaded_blas
 from aff.verify.simulation.scenario_file import load_scenario
 from aff.verify.simulation.software_in_loop import CStepComputer, compare_runs, export_and_build
 from aff.verify.simulation.vessel import Scenario, run_metrics, simulate_design
@@ -659,6 +660,7 @@ def build_parser():
 
 def main(argv=None):
     """Entry point of the ``aff`` console script; returns the exit status."""
+    single_threaded_blas()
     args = build_parser().parse_args(argv)
     try:
         return args.handler(args)
