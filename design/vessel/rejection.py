@@ -57,8 +57,7 @@ def open_loop_rate(mu, mass, acceleration, measured_thrust, delta):
 
 
 def _product(matrix, vector):
-    """matrix @ vector: a CasADi expression for a CasADi vector (structural zeros dropped),
-    else an ndarray."""
+    """matrix @ vector, as CasADi for a CasADi vector (zeros dropped), else as an ndarray."""
     if isinstance(vector, (ca.SX, ca.MX, ca.DM)):
         return ca.sparsify(ca.DM(matrix)) @ vector
     return matrix @ np.asarray(vector, dtype=float)
