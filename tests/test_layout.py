@@ -90,6 +90,18 @@ def test_every_folder_of_code_is_a_package():
                 assert (folder / "__init__.py").exists(), f"{folder.relative_to(ROOT)}"
 
 
+def test_tests_mirror_the_layout():
+    """tests/models/vessel/ tests models/vessel/, and so on; the file names are unique."""
+    tests = [path for path in (ROOT / "tests").rglob("test_*.py")]
+    for path in tests:
+        folder = path.parent.relative_to(ROOT / "tests")
+        if folder.parts:
+            assert folder.parts[0] in LAYERS and (ROOT / folder).is_dir(), f"tests/{folder}"
+    names = [path.name for path in tests]
+    assert len(names) == len(set(names)), "two test files share a name"
+    assert {path.parent for path in tests} > {ROOT / "tests"}
+
+
 def test_the_scanners_see_what_they_look_for(tmp_path):
     source = tmp_path / "bad.py"
     source.write_text("import numpy\nfrom aff.verify.simulation import simulate\n"

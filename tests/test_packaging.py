@@ -25,7 +25,8 @@ def test_a_wheel_installs_aff_and_runs_the_readme_example_in_a_fresh_environment
     tops = {name.split("/")[0] for name in names} - {"aff"}
     assert len(tops) == 1 and tops.pop().endswith(".dist-info")      # no models/, design/, ...
     for data in ("aff/models/sensors/suites/ads.toml", "aff/design/designs/ads-aff.toml",
-                 "aff/design/sensing/placements/ads-hull.toml"):
+                 "aff/design/sensing/placements/ads-hull.toml",
+                 "aff/design/export/templates/c/controller.h.in"):
         assert data in names
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)

@@ -1,7 +1,7 @@
 """Software in the loop: the exported C step, compiled and loaded with ctypes, runs the plant.
 
-``build_export`` compiles an export directory (``aff.design.export.c_code``) with
-the flags its Makefile uses, into a shared library; :class:`CStepComputer`
+``build_export`` compiles an export directory (``aff.design.export.c_code``)
+into a shared library by running the export's own Makefile; :class:`CStepComputer`
 calls that library's ``NAME_update`` through ctypes, with the interface of
 ``aff.design.dp.computer.DpComputer``, so ``aff.verify.simulation.vessel`` runs the
 very code a DP computer would run. :func:`compare_runs` puts a C run beside
@@ -10,6 +10,7 @@ the Python reference's.
 
 import ctypes
 import json
+import os
 import shutil
 import subprocess
 import time
@@ -18,8 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from aff.design.dp.computer import ThrusterCommand
-from aff.design.export.c_code import (FLOATING_POINT, GENERATED_EXCEPTION, OPTIMISE, WARNINGS,
-                                      check_target, export_design, move_into_place, staging_folder,
+from aff.design.export.c_code import (check_target, export_design, move_into_place, staging_folder,
                                       validate_export)
 from aff.models.errors import BuildError
 
@@ -37,21 +37,53 @@ def compiler():
     raise BuildError("no C compiler (cc, gcc or clang) on PATH")
 
 
-def _run(command, cwd):
-    result = subprocess.run(command, cwd=cwd, capture_output=True, text=True)
-    if result.returncode != 0:
-        raise BuildError(f"{' '.join(command)}: exit {result.returncode}\n{result.stderr}")
-
-
-def build_export(directory, extra_flags=(), programs=()):
-    """Compile an export into ``lib<NAME>.so`` (and ``programs``: "example", "selftest").
+def make(directory, targets, flags=None, always=False):
+    """Run the export's own Makefile: ``make CC=... [CFLAGS=...] TARGETS`` in ``directory``.
 
     Parameters
     ----------
     directory : path-like
         A directory written by ``aff.design.export.c_code.export_design``.
-    extra_flags : sequence of str
-        Added to every compile and link (``SANITIZERS``, say); they replace -O2.
+    targets : sequence of str
+        Make targets (file names of the Makefile's rules, or PROGRAM for a PROGRAM.c).
+    flags : sequence of str, optional
+        Replace the Makefile's default CFLAGS (its optimisation level).
+    always : bool
+        Rebuild every target, even one Make thinks up to date (``make -B``).
+
+    Raises
+    ------
+    BuildError
+        If make or a compiler is missing, or the build fails (with make's output).
+    """
+    tool = shutil.which("make")
+    if tool is None:
+        raise BuildError("no make on PATH (the export builds with its Makefile)")
+    command = [tool, f"-j{len(os.sched_getaffinity(0))}", f"CC={compiler()}"]
+    if always:
+        command.append("-B")
+    if flags is not None:
+        command.append(f"CFLAGS={' '.join(flags)}")
+    result = subprocess.run(command + list(targets), cwd=directory, capture_output=True,
+                            text=True)
+    if result.returncode != 0:
+        raise BuildError(f"make {' '.join(targets)} in {directory}: exit {result.returncode}\n"
+                         f"{result.stdout}{result.stderr}")
+
+
+def build_export(directory, flags=None, programs=()):
+    """Compile an export into ``lib<NAME>.so`` (and ``programs``: "example", "selftest").
+
+    Everything is rebuilt by the export's own Makefile, so these are the
+    very objects an integrator's ``make`` produces.
+
+    Parameters
+    ----------
+    directory : path-like
+        A directory written by ``aff.design.export.c_code.export_design``.
+    flags : sequence of str, optional
+        CFLAGS replacing the Makefile's -O2 (``SANITIZERS``, say); the
+        warning flags always apply.
     programs : sequence of str
         Which executables to link besides the library.
 
@@ -66,19 +98,9 @@ def build_export(directory, extra_flags=(), programs=()):
     """
     directory = Path(directory)
     name = json.loads((directory / "manifest.json").read_text())["name"]
-    cc = compiler()
-    flags = list(WARNINGS + FLOATING_POINT) + (list(extra_flags) or list(OPTIMISE))
-    _run([cc, *flags, *GENERATED_EXCEPTION, "-fPIC", "-c", f"{name}.c", "-o", f"{name}.o"],
-         directory)
-    _run([cc, *flags, "-fPIC", "-c", f"{name}_controller.c", "-o", f"{name}_controller.o"],
-         directory)
-    objects = [f"{name}.o", f"{name}_controller.o"]
     library = directory / f"lib{name}.so"
-    _run([cc, *flags, "-shared", "-o", library.name, *objects, "-lm"], directory)
-    sources = {"example": "main.c", "selftest": "selftest.c"}
-    for program in programs:
-        _run([cc, *flags, "-o", f"{name}_{program}", sources[program], *objects, "-lm"],
-             directory)
+    make(directory, [library.name, *(f"{name}_{program}" for program in programs)], flags,
+         always=True)
     return library
 
 
@@ -269,13 +291,11 @@ int main(void) {{
 
 
 def time_c_loop(directory, inputs, steps=50000):
-    """Microseconds per step of the built export called from a C loop (same flags, -O2)."""
+    """Microseconds per step of the built export called from a C loop (its Makefile's -O2)."""
     directory = Path(directory)
     name = json.loads((directory / "manifest.json").read_text())["name"]
     (directory / "loop_timer.c").write_text(loop_timer_source(name, inputs, steps))
-    cc = compiler()
-    _run([cc, *WARNINGS, *FLOATING_POINT, *OPTIMISE, "-o", "loop_timer", "loop_timer.c",
-          f"{name}.o", f"{name}_controller.o", "-lm"], directory)
+    make(directory, ["loop_timer"])
     result = subprocess.run([str(directory / "loop_timer")], capture_output=True, text=True,
                             check=True)
     return float(result.stdout)

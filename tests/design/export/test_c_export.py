@@ -5,6 +5,7 @@ import re
 import shutil
 import subprocess
 from pathlib import Path
+from string import Template
 
 import numpy as np
 import pytest
@@ -12,12 +13,13 @@ from numpy.testing import assert_allclose
 
 from aff.design.design_file import load_design
 from aff.design.dp.step import reference_computer
-from aff.design.export.c_code import export_design
+from aff.design.export.c_code import C_TEMPLATES, export_design, template_fields
+from aff.design.export.rendering import template_text
 from aff.models.errors import ExportError
 from aff.models.sensors.dp_sensors import DpMeasurement
 from aff.verify.cli import main
 from aff.verify.simulation.software_in_loop import (SANITIZERS, CStepComputer, build_export,
-                                                    compare_runs, compiler)
+                                                    compare_runs, compiler, make)
 from aff.verify.simulation.vessel import Scenario, simulate_design
 
 H = 0.02
@@ -56,6 +58,36 @@ def test_header_and_manifest_agree_on_the_layout(exports):
         assert int(macro.group(1)) == block["offset"]
     assert manifest["design"]["digest"] == load_design("ads-aff").digest
     assert {f["name"] for f in manifest["inputs"]} >= {"state", "accelerations", "gyro"}
+
+
+def test_every_template_field_is_given_and_every_given_field_is_used(exports):
+    directory, _, manifest = exports["ads-aff"]
+    fields = template_fields(manifest, [0.0])
+    named = set()
+    for template, _ in C_TEMPLATES:
+        text = template_text("c", template)
+        named |= {m.group("named") or m.group("braced")
+                  for m in Template.pattern.finditer(text) if not m.group("escaped")}
+    assert named == set(fields)
+
+
+def test_a_program_of_ones_own_builds_with_the_export_makefile(exports, tmp_path):
+    """``make PROGRAM``: the manifest's controller size is the compiler's sizeof."""
+    directory = tmp_path / "own"
+    shutil.copytree(exports["ads-aff"][0], directory)
+    (directory / "probe.c").write_text("""#include <stdio.h>
+#include "ads_aff_controller.h"
+int main(void) {
+  printf("%lu %d\\n", ads_aff_controller_size(), ADS_AFF_STATE_SIZE);
+  return 0;
+}
+""")
+    make(directory, ["probe"])
+    size, state = subprocess.run([str(directory / "probe")], capture_output=True, text=True,
+                                 check=True).stdout.split()
+    manifest = exports["ads-aff"][2]
+    assert int(size) == manifest["controller_bytes"]
+    assert int(state) == sum(f["size"] for f in manifest["state"])
 
 
 def test_example_holds_a_vessel_at_rest_on_its_setpoint(exports):
@@ -100,7 +132,7 @@ def test_selftest_is_clean_under_address_and_undefined_behaviour_sanitizers(expo
     directory = tmp_path / "sanitized"
     shutil.copytree(source, directory, ignore=shutil.ignore_patterns("*.o", "*.so", "*_*test",
                                                                      "*_example"))
-    build_export(directory, extra_flags=SANITIZERS, programs=("selftest",))
+    build_export(directory, flags=SANITIZERS, programs=("selftest",))
     result = subprocess.run([str(directory / "ads_aff_selftest"), "4000"], capture_output=True,
                             text=True)
     assert result.returncode == 0, result.stderr
@@ -199,7 +231,7 @@ def test_cli_export_rejects_bad_names_foreign_folders_and_designs_without_sensor
     assert "holds no aff export" in capsys.readouterr().err
     assert (occupied / "notes.txt").read_text() == "keep me"
     blind = tmp_path / "blind.toml"
-    text = (Path(__file__).parents[1] / "design" / "designs" / "ads-aff.toml").read_text()
+    text = (Path(__file__).parents[3] / "design" / "designs" / "ads-aff.toml").read_text()
     blind.write_text(text[:text.index("[sensors]")])
     assert main(["export", str(blind), "--out", str(tmp_path / "b"), "--no-build"]) == 2
     assert "needs the design's accelerometer suite" in capsys.readouterr().err

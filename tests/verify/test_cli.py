@@ -15,7 +15,7 @@ from cli_helpers import aff_here, assert_bad_input
 from aff.models.scalar.disturbances import SEVERITY_DURATION, increasing_severity
 from aff.verify.cli import main
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def aff(*args, cwd=None):
