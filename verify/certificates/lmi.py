@@ -8,10 +8,11 @@ time h, for x_{k+1} = A_i x_k + B w_k (discrete time):
   (discrete: V_{k+1} <= e^{-2 lambda h} V_k), found by bisection, each step an
   SDP feasibility problem;
 - ultimate-bound (ISS) gain by an invariant ellipsoid: for a fixed alpha > 0,
-  Q = P^-1 > 0 with [[A_i Q + Q A_i^T + alpha Q, B], [B^T, -alpha I]] <= 0 gives
-  V' <= -alpha (V - |w|^2) (discrete: V_{k+1} <= (1 - alpha h) V_k + alpha h |w_k|^2),
-  so |C x| ends up below sqrt(lambda_max(C Q C^T)) sup|w|; the bound is
-  minimised over Q and then over alpha by a golden-section search;
+  P > 0 with [[A_i^T P + P A_i + alpha P, P B], [B^T P, -alpha rho I]] <= 0
+  gives V' <= -alpha (V - rho |w|^2) (discrete: V_{k+1} <= (1 - alpha h) V_k
+  + alpha h rho |w_k|^2), so |C x| ends up below sqrt(rho lambda_max(C P^-1 C^T))
+  sup|w|; the bound is minimised over Q = P^-1 (:class:`EllipsoidProblem`)
+  and then over alpha by a line search (SciPy's bounded Brent);
 - L2 gain by the bounded-real lemma: the least gamma with
   [[A_i^T P + P A_i + C^T C, P B], [B^T P, -gamma^2 I]] <= 0 (discrete: the
   l2 gain of the sample sequences).
@@ -20,10 +21,14 @@ Discrete time in delta form: with A = I + h F and B = h G, each discrete
 inequality divided by h is the continuous one in (F, G) plus h [F G]^T P [F G]
 (P scaled by h for the gains). Written so, a loop sampled fast, A close to I,
 is as well conditioned as its continuous limit, which it becomes as h -> 0.
-The solver sees the Schur complement of the extra term, [[X, Y^T], [Y, -P/h]]
-with Y = P [F G], which is affine in (F, G): the LMIs then hold on the whole
-convex hull of the vertices. :func:`lmi_matrix` builds the inequalities
-themselves, for the independent re-check.
+The extra term is linear in P, so the decay and L2 problems are LMIs of
+the size of the continuous ones (the ellipsoid's, in Q = P^-1, take it as a
+Schur complement); and since it is convex in (F, G) for P > 0, an
+inequality that holds at the vertices holds on their whole convex hull, as
+an affine one would. :func:`lmi_matrix` builds the very same matrices in numpy, for
+the independent re-check. The decay and ellipsoid problems are built once
+with the rate or alpha as a cvxpy ``Parameter`` and re-solved along their
+searches.
 
 Only a solver status of ``optimal`` counts. Clarabel is tried first; SCS
 after it when Clarabel fails or is inaccurate (not when it proves the LMIs
@@ -44,6 +49,7 @@ import warnings
 import cvxpy as cp
 import numpy as np
 from scipy.linalg import matrix_balance, solve_continuous_lyapunov
+from scipy.optimize import minimize_scalar
 
 from aff.models.errors import CertificationError
 
@@ -187,19 +193,45 @@ def lmi_matrix(kind, f, p, sample_time=None, g=None, c=None, rate=None, alpha=No
             + h * stacked.T @ p @ stacked)
 
 
-def _with_sampling(block, rows, p, sample_time):
-    """[[block, rows^T], [rows, -P/h]], the Schur form of block + h rows^T P^-1 rows.
-
-    ``block`` itself in continuous time (``sample_time`` None).
-    """
+def _sampling_term(stacked, p, sample_time):
+    """h [F G]^T P [F G] of the delta form (zero in continuous time): linear in P."""
     if sample_time is None:
-        return block
-    return cp.bmat([[block, rows.T], [rows, -p / sample_time]])
+        return 0.0
+    return sample_time * (stacked.T @ p @ stacked)
 
 
-def _decay_block(f_bar, p, rate, sample_time):
-    block = f_bar.T @ p + p @ f_bar + decay_weight(rate, sample_time) * p
-    return _with_sampling(block, p @ f_bar, p, sample_time)
+class DecayProblem:
+    """The decay LMIs of a set of vertices, built once and solved for any rate.
+
+    The rate enters through a cvxpy ``Parameter`` (the weight of P,
+    :func:`decay_weight`), so a bisection re-solves without rebuilding.
+    """
+
+    def __init__(self, vertices, sample_time=None):
+        self.sample_time = sample_time
+        vertices, _ = delta_form(vertices, None, sample_time)
+        self.scaling = Scaling(vertices)
+        n = vertices[0].shape[0]
+        self.p = _symmetric(n)
+        self.weight = cp.Parameter(nonneg=True)
+        constraints = [self.p >> np.eye(n)]
+        for a in vertices:
+            f_bar = self.scaling.system(a)
+            constraints.append(f_bar.T @ self.p + self.p @ f_bar + self.weight * self.p
+                               + _sampling_term(f_bar, self.p, sample_time) << 0)
+        # a pure feasibility problem: the solver returns a central point, which stays
+        # well conditioned closer to the largest rate than a minimal-trace P would
+        self.problem = cp.Problem(cp.Minimize(0), constraints)
+
+    def solve(self, rate):
+        """(P in user coordinates, solver, status) certifying ``rate`` [1/s], or None."""
+        self.weight.value = decay_weight(rate, self.sample_time)
+        try:
+            solver, status = _solve(self.problem)
+        except CertificationError:
+            return None
+        p = self.p.value
+        return self.scaling.lyapunov_back(0.5 * (p + p.T)), solver, status
 
 
 def decay_feasible(vertices, rate, sample_time=None):
@@ -208,21 +240,7 @@ def decay_feasible(vertices, rate, sample_time=None):
     Continuous: A_i^T P + P A_i + 2 rate P <= 0. Discrete (``sample_time`` h):
     A_i^T P A_i - e^{-2 rate h} P <= 0, i.e. V_{k+1} <= e^{-2 rate h} V_k.
     """
-    vertices, _ = delta_form(vertices, None, sample_time)
-    scaling = Scaling(vertices)
-    n = vertices[0].shape[0]
-    p = _symmetric(n)
-    constraints = [p >> np.eye(n)]
-    for a in vertices:
-        constraints.append(_decay_block(scaling.system(a), p, rate, sample_time) << 0)
-    # a pure feasibility problem: the solver returns a central point, which stays
-    # well conditioned closer to the largest rate than a minimal-trace P would
-    problem = cp.Problem(cp.Minimize(0), constraints)
-    try:
-        solver, status = _solve(problem)
-    except CertificationError:
-        return None
-    return scaling.lyapunov_back(0.5 * (p.value + p.value.T)), solver, status
+    return DecayProblem(vertices, sample_time).solve(rate)
 
 
 def spectral_decay(a, sample_time=None):
@@ -263,13 +281,14 @@ def decay_rate(vertices, tolerance=1e-3, sample_time=None):
     if upper <= 0.0:
         kind = "Hurwitz" if sample_time is None else "Schur stable"
         raise CertificationError(f"a vertex is not {kind} (its decay rate {upper:.3g} 1/s <= 0)")
+    problem = DecayProblem(vertices, sample_time)
     low, high = 0.0, upper
-    best = decay_feasible(vertices, low, sample_time)
+    best = problem.solve(low)
     if best is None:
         raise CertificationError("no common quadratic Lyapunov function at lambda = 0")
     while high - low > tolerance * upper:
         middle = 0.5 * (low + high)
-        found = decay_feasible(vertices, middle, sample_time)
+        found = problem.solve(middle)
         if found is None:
             high = middle
         else:
@@ -278,34 +297,67 @@ def decay_rate(vertices, tolerance=1e-3, sample_time=None):
     return low * (1.0 - SLACK), p, solver, status
 
 
-def _ellipsoid_block(f_bar, g_bar, q, alpha, sample_time):
-    """The invariant-ellipsoid LMI in Q = P^-1 (congruent to the P form by diag(Q, I))."""
-    block = cp.bmat([[f_bar @ q + q @ f_bar.T + alpha * q, g_bar],
-                     [g_bar.T, -alpha * np.eye(g_bar.shape[1])]])
-    return _with_sampling(block, cp.hstack([f_bar @ q, g_bar]), q, sample_time)
+class EllipsoidProblem:
+    """The invariant-ellipsoid LMIs in Q = P^-1, built once and solved for any alpha.
+
+    For a fixed alpha, minimise t subject to Q >= STRICT I, C Q C^T <= t I and,
+    at every vertex, [[F Q + Q F^T + alpha Q, G], [G^T, -alpha I]] < 0 (the
+    P-form LMI of the module docstring with rho = 1, by the congruence
+    diag(Q, I)); in discrete time its extra term h [F Q, G]^T Q^-1 [F Q, G]
+    enters as the Schur complement [[X, Y^T], [Y, -Q/h]], Y = [F Q, G].
+    In Q the bound is linear, and Clarabel settles these problems where the
+    equivalent P form (minimise rho with P >= C^T C) stalls on about one
+    alpha in ten. alpha is a cvxpy ``Parameter``, so the line search
+    re-solves without rebuilding.
+    """
+
+    def __init__(self, vertices, b, c, scaling, sample_time):
+        n = vertices[0].shape[0]
+        self.q, self.t = _symmetric(n), cp.Variable()
+        self.alpha = cp.Parameter(nonneg=True)
+        c_bar = scaling.output_matrix(c)
+        constraints = [self.q >> STRICT * np.eye(n),
+                       c_bar @ self.q @ c_bar.T << self.t * np.eye(c.shape[0])]
+        for a, b_i in zip(vertices, b):
+            f_bar, g_bar = scaling.system(a), scaling.input_matrix(b_i)
+            block = cp.bmat([[f_bar @ self.q + self.q @ f_bar.T + self.alpha * self.q, g_bar],
+                             [g_bar.T, -self.alpha * np.eye(g_bar.shape[1])]])
+            if sample_time is not None:
+                rows = cp.hstack([f_bar @ self.q, g_bar])
+                block = cp.bmat([[block, rows.T], [rows, -self.q / sample_time]])
+            constraints.append(block << -STRICT * np.eye(block.shape[0]))
+        self.problem = cp.Problem(cp.Minimize(self.t), constraints)
+
+    def solve(self, alpha):
+        """(t, Q, solver, status) for this alpha, in scaled coordinates.
+
+        Raises
+        ------
+        CertificationError
+            If no solver reports optimal, or the bound is not positive.
+        """
+        self.alpha.value = alpha
+        solver, status = _solve(self.problem)
+        if not self.t.value > 0.0:
+            raise CertificationError(f"alpha = {alpha:.3g}: the solver returned a bound "
+                                     f"t = {self.t.value}")
+        q = self.q.value
+        return float(self.t.value), 0.5 * (q + q.T), solver, status
 
 
-def _ellipsoid_bound(vertices, b, c, alpha, scaling, sample_time):
-    n = vertices[0].shape[0]
-    q, t = _symmetric(n), cp.Variable()
-    c_bar = scaling.output_matrix(c)
-    constraints = [q >> STRICT * np.eye(n), c_bar @ q @ c_bar.T << t * np.eye(c.shape[0])]
-    for a, b_i in zip(vertices, b):
-        block = _ellipsoid_block(scaling.system(a), scaling.input_matrix(b_i), q, alpha,
-                                 sample_time)
-        constraints.append(block << -STRICT * np.eye(block.shape[0]))
-    problem = cp.Problem(cp.Minimize(t), constraints)
-    solver, status = _solve(problem)
-    if not t.value > 0.0:
-        raise CertificationError(f"alpha = {alpha:.3g}: the solver returned a bound t = {t.value}")
-    return float(t.value), 0.5 * (q.value + q.value.T), solver, status
+ALPHA_TOLERANCE = 0.01
+"""Width in log(alpha) at which the line search of :func:`ultimate_bound_gain` stops."""
 
 
-def ultimate_bound_gain(vertices, b, c, decay, evaluations=14, sample_time=None):
+def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
     """The invariant-ellipsoid gain from sup|w| to the ultimate |C x|.
 
-    alpha [1/s] is searched by golden sections on log(alpha) in (0, w), w the
-    weight of P in the decay LMI (:func:`decay_weight`; 2 decay in continuous time).
+    alpha [1/s] is searched on log(alpha) in (w 1e-4, w), w the weight of P
+    in the decay LMI (:func:`decay_weight`; 2 decay in continuous time), by
+    SciPy's bounded Brent method (``minimize_scalar``), about ten solves.
+    Near w the LMIs approach infeasibility; an alpha whose solve fails
+    counts as worse the larger it is, which keeps the search on the
+    feasible side.
 
     Parameters
     ----------
@@ -318,8 +370,6 @@ def ultimate_bound_gain(vertices, b, c, decay, evaluations=14, sample_time=None)
         Output matrix C.
     decay : float
         A certified decay rate [1/s] of the vertices.
-    evaluations : int
-        Golden-section steps.
     sample_time : float, optional
         h [s] for a discrete-time system.
 
@@ -340,47 +390,30 @@ def ultimate_bound_gain(vertices, b, c, decay, evaluations=14, sample_time=None)
     """
     vertices, b = delta_form(vertices, b, sample_time)
     scaling = Scaling(vertices, b, c)
-    results = {}
+    problem = EllipsoidProblem(vertices, b, c, scaling, sample_time)
+    largest = decay_weight(decay, sample_time)
+    low, high = math.log(largest * 1e-4), math.log(largest * (1.0 - 1e-6))
+    results = []
 
     def bound(log_alpha):
         alpha = math.exp(log_alpha)
         try:
-            results[log_alpha] = _ellipsoid_bound(vertices, b, c, alpha, scaling,
-                                                  sample_time) + (alpha,)
-            return results[log_alpha][0]
+            results.append(problem.solve(alpha) + (alpha,))
         except CertificationError:
-            return math.inf
+            return 1e300 * (1.0 + log_alpha - low)
+        return results[-1][0]
 
-    largest = decay_weight(decay, sample_time)
-    low, high = math.log(largest * 1e-4), math.log(largest * (1.0 - 1e-6))
-    ratio = (math.sqrt(5.0) - 1.0) / 2.0
-    x1, x2 = high - ratio * (high - low), low + ratio * (high - low)
-    f1, f2 = bound(x1), bound(x2)
-    for _ in range(evaluations):
-        if f1 <= f2:
-            high, x2, f2 = x2, x1, f1
-            x1 = high - ratio * (high - low)
-            f1 = bound(x1)
-        else:
-            low, x1, f1 = x1, x2, f2
-            x2 = low + ratio * (high - low)
-            f2 = bound(x2)
-    finite = {k: v for k, v in results.items() if math.isfinite(v[0])}
-    if not finite:
+    minimize_scalar(bound, bounds=(low, high), method="bounded",
+                    options={"xatol": ALPHA_TOLERANCE})
+    if not results:
         raise CertificationError("no invariant ellipsoid found for any admissible alpha")
-    t_bar, q_bar, solver, status, alpha = min(finite.values(), key=lambda item: item[0])
+    t_bar, q_bar, solver, status, alpha = min(results, key=lambda item: item[0])
     p = scaling.lyapunov_back(np.linalg.inv(q_bar))
     rho = 1.0 / scaling.input ** 2
     # back off: a smaller alpha and a larger rho make both diagonal blocks strictly negative
     gain = math.sqrt(t_bar) / (scaling.input * scaling.output) * (1.0 + SLACK) ** 2
     return {"gain": gain, "alpha": alpha * (1.0 - SLACK), "P": p,
             "rho": rho * (1.0 + SLACK) ** 2, "solver": solver, "status": status}
-
-
-def _l2_block(f_bar, g_bar, c_bar, p, gamma_squared, sample_time):
-    block = cp.bmat([[f_bar.T @ p + p @ f_bar + c_bar.T @ c_bar, p @ g_bar],
-                     [g_bar.T @ p, -gamma_squared * np.eye(g_bar.shape[1])]])
-    return _with_sampling(block, p @ cp.hstack([f_bar, g_bar]), p, sample_time)
 
 
 def l2_gain(vertices, b, c, sample_time=None):
@@ -405,9 +438,12 @@ def l2_gain(vertices, b, c, sample_time=None):
     c_bar = scaling.output_matrix(c)
     constraints = [p >> STRICT * np.eye(n)]
     for a, b_i in zip(vertices, b):
-        block = _l2_block(scaling.system(a), scaling.input_matrix(b_i), c_bar, p, gamma_squared,
-                          sample_time)
-        constraints.append(block << -STRICT * np.eye(block.shape[0]))
+        f_bar, g_bar = scaling.system(a), scaling.input_matrix(b_i)
+        m = g_bar.shape[1]
+        block = (cp.bmat([[f_bar.T @ p + p @ f_bar + c_bar.T @ c_bar, p @ g_bar],
+                          [g_bar.T @ p, -gamma_squared * np.eye(m)]])
+                 + _sampling_term(np.hstack([f_bar, g_bar]), p, sample_time))
+        constraints.append(block << -STRICT * np.eye(n + m))
     problem = cp.Problem(cp.Minimize(gamma_squared), constraints)
     solver, status = _solve(problem)
     scale = scaling.input * scaling.output

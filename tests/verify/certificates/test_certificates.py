@@ -18,8 +18,10 @@ from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.laws import prop2_law
 from aff.models.errors import CertificationError
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
-from aff.verify.certificates.certificate import certify, check_certificate, vertex_systems
-from aff.verify.certificates.lmi import decay_rate, l2_gain
+from aff.verify.certificates.certificate import (certify, check_certificate, scaled_eigenvalues,
+                                                 vertex_systems)
+from aff.verify.certificates.lmi import (SLACK, decay_rate, delta_form, l2_gain, lmi_matrix,
+                                         ultimate_bound_gain)
 
 
 def random_matrix(seed, n, shift):
@@ -93,6 +95,40 @@ def test_l2_gain_at_zero_yaw_rate_is_the_hinf_norm():
     c = np.hstack([np.eye(3), np.zeros((3, 3))])        # eps -> position error, a square system
     reference = control.norm(control.ss(a, b, c, np.zeros((3, 3))), p="inf")
     assert np.isclose(l2_gain([a], b, c)["gain"], reference, rtol=2e-3)
+
+
+@pytest.mark.parametrize("rate", [0.05, 1.0, 20.0])
+def test_ellipsoid_gain_of_a_first_order_lag_is_its_exact_ultimate_bound(rate):
+    """x' = -a x + w: V = p x^2 gives |x| <= sup|w| / sqrt(alpha (2a - alpha)), least at alpha = a.
+
+    1 / a is also the exact ultimate bound (a constant w reaches it), so the
+    line search over alpha must find it, up to the certificate's back-off.
+    """
+    found = ultimate_bound_gain([np.array([[-rate]])], np.array([[1.0]]), np.array([[1.0]]),
+                                rate)
+    assert found["gain"] == pytest.approx((1.0 + SLACK) ** 2 / rate, rel=1e-4)
+    assert found["alpha"] == pytest.approx(rate * (1.0 - SLACK), rel=0.02)
+
+
+def test_sampled_inequalities_hold_between_the_vertices_they_were_solved_at():
+    """The delta-form term h [F G]^T P [F G] is convex in (F, G): the vertices' LMIs cover the hull."""
+    design = load_design("ads-aff")
+    document = certify(design, sample_time=0.02)
+    assert document["certified"]
+    rng = np.random.default_rng(3)
+    for lmi in document["lmis"]:
+        a = [np.asarray(m) for m in document["systems"][lmi["system"]]["A_vertices"]]
+        b = [np.asarray(m) for m in document["systems"][lmi["system"]]["B_vertices"]]
+        for _ in range(20):
+            weights = rng.dirichlet(np.ones(len(a)))
+            mixed_a = sum(w * m for w, m in zip(weights, a))
+            mixed_b = sum(w * m for w, m in zip(weights, b))
+            f, g = delta_form([mixed_a], [mixed_b], 0.02)
+            block = lmi_matrix(lmi["kind"], f[0], np.asarray(lmi["P"]), 0.02, g=g[0],
+                               c=np.asarray(lmi["C"]) if "C" in lmi else None,
+                               rate=lmi.get("rate"), alpha=lmi.get("alpha"),
+                               rho=lmi.get("rho"), gain=lmi.get("gain"))
+            assert scaled_eigenvalues(block)[-1] < 0.0
 
 
 @pytest.mark.parametrize("tamper", ["P", "rate", "A", "gain", "digest"])
