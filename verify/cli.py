@@ -4,6 +4,10 @@ Exit status: 0 success, 1 a result that fails its purpose (a singular sensor
 suite, no certificate, a failed build or run), 2 bad input or an output that
 cannot be written (one line on stderr, no traceback). The library's errors
 (``aff.models.errors``) carry their status; :func:`main` alone maps them.
+
+Each command imports the modules it runs when it runs, so that ``--help``
+and the light commands do not wait for the solvers, the simulators and
+matplotlib to load; only what the parser itself shows is imported here.
 """
 
 import argparse
@@ -16,37 +20,12 @@ from dataclasses import replace
 from pathlib import Path
 
 from aff.design.design_file import design_names, load_design
-from aff.design.sensing.placement import optimise_placement
-from aff.design.sensing.placement_file import load_placement
-from aff.design.vessel.controllers import check_filter_step
 from aff.models.config import whole_number
 from aff.models.errors import AffError, ConfigError
 from aff.models.scalar.disturbances import SEVERITY_DURATION, describe_profile, read_disturbance_csv
-from aff.models.sensors.motion_log import HEADER, motion_log_text, read_motion_log
 from aff.models.sensors.suites import load_suite, preset_names
 from aff.models.vessel.presets import PRESETS
-from aff.verify.bench import run_bench
-from aff.verify.certificates.certificate import certify, check_certificate
-from aff.verify.demo import run_demo
-from aff.verify.figures import (plot_ice_case_study, plot_load_estimate, plot_placement,
-                                plot_scalar_example, plot_suite, plot_vessel_runs)
-from aff.verify.progress import ProgressBar
-from aff.verify.reports import (design_report, format_bench_report, format_certificate,
-                                format_certificate_check, format_demo_summary, format_design_report,
-                                format_example_summary, format_export_report, format_ice_case_study,
-                                format_placement_report, format_run_report, format_suite_report,
-                                format_tuning_report, placement_report, suite_report, tuning_report)
-from aff.verify.result_files import (atomic_path, prepare_folder, prepare_output, read_json,
-                                     write_json, write_toml)
 from aff.verify.runtime import single_threaded_blas
-from aff.verify.simulation.scenario_file import load_scenario
-from aff.verify.simulation.software_in_loop import CStepComputer, compare_runs, export_and_build
-from aff.verify.simulation.vessel import Scenario, run_metrics, simulate_design
-from aff.verify.studies.ice_case_study import check_case_study_designs, run_case_study
-from aff.verify.studies.ice_scenario import IceScenario, check_fits, load_ice_scenario
-from aff.verify.studies.log_estimate import estimate_report, format_estimate_report, synthetic_log
-from aff.verify.studies.scalar_example import run_example, summarize
-from aff.verify.studies.tuning import check_tunable, compare_in_simulation, tune
 
 
 def _print_json(document):
@@ -69,6 +48,12 @@ def _progress(line):
 
 def sensors_place(args):
     """``aff sensors place PROBLEM``."""
+    from aff.design.sensing.placement import optimise_placement
+    from aff.design.sensing.placement_file import load_placement
+    from aff.verify.figures import plot_placement
+    from aff.verify.reports import format_placement_report, placement_report
+    from aff.verify.result_files import atomic_path, prepare_output
+
     placement = load_placement(args.problem)
     if args.plot:
         prepare_output(args.plot, ".png")
@@ -89,6 +74,11 @@ def sensors_place(args):
 
 def estimate(args):
     """``aff estimate LOG.csv``."""
+    from aff.models.sensors.motion_log import read_motion_log
+    from aff.verify.figures import plot_load_estimate
+    from aff.verify.result_files import atomic_path, prepare_output
+    from aff.verify.studies.log_estimate import estimate_report, format_estimate_report
+
     vessel = _vessel_preset(args.vessel)
     mu = _positive_number(args.mu, "--mu", "1/s")
     if args.plot:
@@ -106,6 +96,10 @@ def estimate(args):
 
 def make_log(args):
     """``aff make-log OUT.csv``."""
+    from aff.models.sensors.motion_log import HEADER, motion_log_text
+    from aff.verify.result_files import atomic_path, prepare_output
+    from aff.verify.studies.log_estimate import synthetic_log
+
     prepare_output(args.out, ".csv")
     duration = _duration(args.duration)
     seed = _whole_number(args.seed, "--seed", 2 ** 31 - 1)
@@ -119,6 +113,10 @@ def make_log(args):
 
 def sensors_check(args):
     """``aff sensors check SUITE``."""
+    from aff.verify.figures import plot_suite
+    from aff.verify.reports import format_suite_report, suite_report
+    from aff.verify.result_files import atomic_path, prepare_output
+
     if args.plot:
         prepare_output(args.plot, ".png")
     report = suite_report(load_suite(args.suite))
@@ -132,6 +130,11 @@ def sensors_check(args):
 
 def example_scalar(args):
     """``aff example scalar``."""
+    from aff.verify.figures import plot_scalar_example
+    from aff.verify.reports import format_example_summary
+    from aff.verify.result_files import atomic_path, prepare_output
+    from aff.verify.studies.scalar_example import run_example, summarize
+
     if args.disturbance:
         disturbance = read_disturbance_csv(args.disturbance)
         source = args.disturbance
@@ -151,6 +154,14 @@ def example_scalar(args):
 
 def design(args):
     """``aff design DESIGN [--optimise]``."""
+    from aff.verify.certificates.certificate import certify
+    from aff.verify.reports import (design_report, format_design_report, format_tuning_report,
+                                    tuning_report)
+    from aff.verify.result_files import prepare_output, write_toml
+    from aff.verify.simulation.scenario_file import load_scenario
+    from aff.verify.simulation.vessel import Scenario
+    from aff.verify.studies.tuning import check_tunable, compare_in_simulation, tune
+
     chosen = load_design(args.design)
     if not args.optimise:
         if args.out:
@@ -186,6 +197,14 @@ def design(args):
 
 def simulate(args):
     """``aff simulate DESIGN [--backend c [--compare-python]]``."""
+    from aff.design.vessel.controllers import check_filter_step
+    from aff.verify.figures import plot_vessel_runs
+    from aff.verify.reports import format_run_report
+    from aff.verify.result_files import atomic_path, prepare_output
+    from aff.verify.simulation.scenario_file import load_scenario
+    from aff.verify.simulation.software_in_loop import compare_runs
+    from aff.verify.simulation.vessel import Scenario, run_metrics, simulate_design
+
     chosen = load_design(args.design)
     if args.plot:
         prepare_output(args.plot, ".png")
@@ -230,6 +249,13 @@ def simulate(args):
 
 def case_study_ice(args):
     """``aff case-study ice``: AFF against the ice-adapted nPID on the same ice fields."""
+    from aff.verify.figures import plot_ice_case_study
+    from aff.verify.progress import ProgressBar
+    from aff.verify.reports import format_ice_case_study
+    from aff.verify.result_files import atomic_path, prepare_output
+    from aff.verify.studies.ice_case_study import check_case_study_designs, run_case_study
+    from aff.verify.studies.ice_scenario import IceScenario, check_fits, load_ice_scenario
+
     designs = {"aff": load_design(args.aff), "npid": load_design(args.npid)}
     scenario = (load_ice_scenario(args.scenario, designs["aff"].vessel) if args.scenario
                 else IceScenario())
@@ -266,6 +292,9 @@ def case_study_ice(args):
 
 def _c_computer(design, scenario, build_dir):
     """Export and build the design's C step for the scenario's sample time; load it."""
+    from aff.verify.result_files import read_json
+    from aff.verify.simulation.software_in_loop import CStepComputer, export_and_build
+
     if design.law_family.feedforward and scenario.motion_source != "observer":
         raise ConfigError(f"{design.name}: --backend c runs the exported DP computer, which "
                           "measures through the observer; the scenario's motion_source is "
@@ -281,6 +310,12 @@ def _c_computer(design, scenario, build_dir):
 
 def export_command(args):
     """``aff export DESIGN --out DIR``."""
+    from aff.design.vessel.controllers import check_filter_step
+    from aff.verify.certificates.certificate import check_certificate
+    from aff.verify.reports import format_export_report
+    from aff.verify.result_files import read_json
+    from aff.verify.simulation.software_in_loop import export_and_build
+
     chosen = load_design(args.design)
     sample_time = _sample_time(args.sample_time)
     certificate = None
@@ -302,6 +337,10 @@ def export_command(args):
 
 def certify_command(args):
     """``aff certify DESIGN``."""
+    from aff.verify.certificates.certificate import certify
+    from aff.verify.reports import format_certificate
+    from aff.verify.result_files import prepare_output, write_json
+
     chosen = load_design(args.design)
     if args.out:
         prepare_output(args.out, ".json")
@@ -318,6 +357,10 @@ def certify_command(args):
 
 def check_certificate_command(args):
     """``aff check-certificate FILE``."""
+    from aff.verify.certificates.certificate import check_certificate
+    from aff.verify.reports import format_certificate_check
+    from aff.verify.result_files import read_json
+
     document = read_json(args.certificate)
     source = document.get("design_source") if isinstance(document, dict) else None
     design_to_compare = None
@@ -336,6 +379,9 @@ def check_certificate_command(args):
 
 def bench(args):
     """``aff bench``."""
+    from aff.verify.bench import run_bench
+    from aff.verify.reports import format_bench_report
+
     report = run_bench(_progress)
     _emit(args, report, format_bench_report)
     return 0
@@ -343,6 +389,10 @@ def bench(args):
 
 def demo(args):
     """``aff demo``."""
+    from aff.verify.demo import run_demo
+    from aff.verify.reports import format_demo_summary
+    from aff.verify.result_files import prepare_folder
+
     prepare_folder(args.out)
     summary = run_demo(args.out, _progress)
     if args.json:
@@ -401,6 +451,8 @@ def _vessel_preset(name):
 
 
 def _add_sample_time_argument(sub, what):
+    from aff.verify.simulation.vessel import Scenario
+
     sub.add_argument("--sample-time", default=str(Scenario().sample_time), metavar="H",
                      help=f"{what} [s] (default: %(default)s, 50 Hz as in Section V)")
 

@@ -13,7 +13,6 @@ thruster (a tunnel) owns one column along its fixed direction.
 import math
 from dataclasses import dataclass
 
-import cvxpy as cp
 import numpy as np
 
 
@@ -191,6 +190,8 @@ def allocate_qp(thrusters, tau, slack_weight=1e6):
     RuntimeError
         If the solver does not report an optimal solution.
     """
+    import cvxpy as cp      # a reference for tests and studies: the DP loop never loads it
+
     b, owners = configuration_matrix(thrusters)
     owners = np.array(owners)
     f = cp.Variable(b.shape[1])
