@@ -5,8 +5,10 @@ serves symbolic work (call it with ``SX`` or ``MX`` and get an expression
 back) and numbers (call it with floats and get a ``DM``; ``numpy.asarray``
 turns that into an array). :func:`skew`, which observers call every sample,
 is a plain function that returns an expression for symbols and an ndarray
-for numbers.
+for numbers; so is :func:`yaw_matrix`, R(psi) for a number.
 """
+
+import math
 
 import casadi as ca
 import numpy as np
@@ -45,6 +47,16 @@ def skew(l):
                           ca.horzcat(-l[1], l[0], 0))
     x, y, z = np.asarray(l, dtype=float).ravel()
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def yaw_matrix(psi):
+    """R(psi) of eq. (18a) for a heading psi [rad], as a (3, 3) ndarray.
+
+    The same matrix as ``rotation_yaw``, without a CasADi call: what code run
+    once per sample uses.
+    """
+    c, s = math.cos(psi), math.sin(psi)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def _rotation_zyx():

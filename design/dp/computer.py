@@ -49,8 +49,9 @@ import numpy as np
 from aff.design.sensing.motion_source import MotionEstimate
 from aff.design.sensing.observer import AccelerationObserver
 from aff.design.vessel.controllers import make_controller
+from aff.models.kinematics import yaw_matrix
 from aff.models.sensors.accelerometers import GRAVITY
-from aff.models.vessel.thrusters import allocate_pseudo_inverse
+from aff.models.vessel.thrusters import PseudoInverseAllocation
 
 STATUS = {"accelerometers": 1, "position": 2, "heading": 4, "gyro": 8, "reference": 16,
           "thrust_feedback": 32, "output": 64, "observer": 128}
@@ -154,8 +155,7 @@ class ObserverFrontEnd:
             self.gyro = np.array(measurement.gyro, dtype=float)
         else:
             status |= STATUS["gyro"]
-        c, s = np.cos(self.heading), np.sin(self.heading)
-        rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        rotation = yaw_matrix(self.heading)
         position_good = self._accept_fix(measurement.position, rotation)
         if not position_good:
             status |= STATUS["position"]
@@ -239,6 +239,7 @@ class DpComputer:
         self.design, self.front_end = design, front_end
         self.controller = make_controller(design, sample_time)
         self.thrusters = design.vessel.thrusters
+        self.allocation = PseudoInverseAllocation(self.thrusters) if self.thrusters else None
         self.angle = np.array([t.angle for t in self.thrusters], dtype=float)
         self.reference = np.zeros((3, 3))
         self.tau = np.zeros(3)
@@ -291,5 +292,5 @@ class DpComputer:
     def _allocate(self, status):
         if not self.thrusters:
             return ThrusterCommand(self.tau.copy(), np.zeros(0), np.zeros(0), status)
-        thrust, self.angle = allocate_pseudo_inverse(self.thrusters, self.tau, self.angle)
+        thrust, self.angle = self.allocation(self.tau, self.angle)
         return ThrusterCommand(self.tau.copy(), thrust, self.angle.copy(), status)

@@ -55,29 +55,46 @@ def _block(name):
     return slice(3 * index, 3 * index + 3)
 
 
+_P_V, _V, _B_L, _G, _OMEGA, _B_OMEGA = (_block(name) for name in STATES)
+_ROTATING = (_P_V, _V, _G)
+"""The blocks that -S(omega) turns in A(omega), and that gyro noise drives."""
+
+
+def _constant_system_matrix():
+    """The part of A(omega) of eq. (31) that does not depend on omega."""
+    a = np.zeros((18, 18))
+    identity = np.eye(3)
+    a[_P_V, _V] = identity
+    a[_V, _B_L], a[_V, _G] = -identity, -identity
+    a[_OMEGA, _B_OMEGA] = identity
+    return a
+
+
+_CONSTANT_SYSTEM_MATRIX = _constant_system_matrix()
+
+
 def system_matrix(omega):
     """A(omega) of eq. (31), 18 x 18."""
-    a = np.zeros((18, 18))
+    a = _CONSTANT_SYSTEM_MATRIX.copy()
     rotation = -skew(omega)
-    identity = np.eye(3)
-    p, v, b_l, g, w, b_w = (_block(name) for name in STATES)
-    a[p, p], a[p, v] = rotation, identity
-    a[v, v], a[v, b_l], a[v, g] = rotation, -identity, -identity
-    a[g, g] = rotation
-    a[w, b_w] = identity
+    for block in _ROTATING:
+        a[block, block] = rotation
     return a
 
 
 def input_matrix():
     """B of eq. (31), 18 x 6: u = (a_co,m, alpha_m) drives v' and omega'."""
     b = np.zeros((18, 6))
-    b[_block("v"), 0:3] = np.eye(3)
-    b[_block("omega"), 3:6] = np.eye(3)
+    b[_V, 0:3] = np.eye(3)
+    b[_OMEGA, 3:6] = np.eye(3)
     return b
 
 
-OUTPUT_MATRIX = np.vstack([np.eye(18)[_block("p_v")], np.eye(18)[_block("omega")]])
+OUTPUT_MATRIX = np.vstack([np.eye(18)[_P_V], np.eye(18)[_OMEGA]])
 """C of eq. (32): y = (p_v, omega)."""
+
+_DIAGONAL = np.diag_indices(18)
+_UPPER = np.triu_indices(18, 1)
 
 
 @dataclass(frozen=True)
@@ -137,11 +154,10 @@ class AccelerationObserver:
         estimation = estimation_matrix(levers)[:6]
         self.estimation = estimation                       # (B_1; B_2) G^+
         self.input_covariance = noise.accelerometer ** 2 * estimation @ estimation.T
-        self._b = input_matrix()
         self.measurement_covariance = np.diag([noise.position ** 2] * 3 + [noise.gyro ** 2] * 3)
         self.x = np.zeros(18) if state is None else np.asarray(state, dtype=float).copy()
         if state is None:
-            self.x[_block("g")] = (0.0, 0.0, -GRAVITY)
+            self.x[_G] = (0.0, 0.0, -GRAVITY)
         self.initial_state = self.x.copy()
         spread = np.repeat([1.0, 1.0, 0.5, 0.5, 0.1, 0.05], 3)
         self.initial_covariance = (np.diag(spread ** 2) if covariance is None
@@ -150,27 +166,38 @@ class AccelerationObserver:
         self.transition = np.eye(18)       # Phi of the last prediction
         self.reset = False                 # whether the last step restarted x or P
         self.bias_walk = np.zeros(18)          # per-sample covariance of the bias random walks
-        self.bias_walk[_block("b_l")] = self.bias_walk[_block("b_omega")] = \
-            noise.bias_walk ** 2 * self.h
+        self.bias_walk[_B_L] = self.bias_walk[_B_OMEGA] = noise.bias_walk ** 2 * self.h
+        # [[A(omega), B, gyro input], [0, 0, 0]]: its exponential gives Phi and Gamma at once
+        self._augmented = np.zeros((27, 27))
+        self._augmented[:18, :18], self._augmented[:18, 18:24] = (_CONSTANT_SYSTEM_MATRIX,
+                                                                  input_matrix())
+        self._input_noise = np.zeros((9, 9))       # of (u, gyro noise), held over the sample
+        self._input_noise[:6, :6] = self.input_covariance
+        self._input_noise[6:, 6:] = noise.gyro ** 2 * np.eye(3)
+        self._outputs = {flags: self._output_rows(flags)
+                         for flags in ((True, True), (True, False), (False, True))}
 
-    def discretise(self, omega, gyro_input=None):
-        """(Phi, Gamma) of one sample with omega and the inputs held [rad/s].
+    def _output_rows(self, measured):
+        """(rows of y, the states they measure, R of those rows) for the flags ``measured``."""
+        rows = np.flatnonzero(np.repeat(np.asarray(measured, dtype=bool), 3))
+        states = np.argmax(OUTPUT_MATRIX[rows], axis=1)      # C selects one state per row
+        return rows, states, self.measurement_covariance[np.ix_(rows, rows)]
 
-        With ``gyro_input`` (18 x 3) its discrete counterpart is appended to Gamma.
+    def discretise(self, omega):
+        """(Phi, Gamma) of one sample with omega [rad/s] and the inputs held.
+
+        Gamma's first six columns take u = (a_co,m, alpha_m); its last three
+        the gyro noise, whose input matrix (S(p_v); S(v); 0; S(g); 0; 0) is
+        taken at the current estimate. Both come from one matrix exponential
+        of the augmented [[A(omega), B, gyro input], [0, 0, 0]] h.
         """
-        inputs = self._b if gyro_input is None else np.hstack([self._b, gyro_input])
-        n = 18 + inputs.shape[1]
-        augmented = np.zeros((n, n))
-        augmented[:18, :18], augmented[:18, 18:] = system_matrix(omega), inputs
+        augmented = self._augmented
+        rotation = -skew(omega)
+        for block in _ROTATING:
+            augmented[block, block] = rotation
+            augmented[block, 24:27] = skew(self.x[block])
         step = expm(augmented * self.h)
         return step[:18, :18], step[:18, 18:]
-
-    def _gyro_input(self):
-        """How gyro noise in S(omega) drives the state: S(x_i) for p_v, v and g."""
-        coupling = np.zeros((18, 3))
-        for name in ("p_v", "v", "g"):
-            coupling[_block(name)] = skew(self.x[_block(name)])
-        return coupling
 
     def step(self, a_mc, position_body, omega, measured=(True, True)):
         """One sample: update with y = (p_v, omega), output, then predict with the reading.
@@ -193,26 +220,26 @@ class AccelerationObserver:
             At this sample, after the measurement update.
         """
         omega = np.asarray(omega, dtype=float)
-        rows = np.repeat(np.asarray(measured, dtype=bool), 3)
-        self.reset = not (np.all(np.isfinite(self.x)) and np.all(np.isfinite(self.p)))
+        self.reset = not (np.isfinite(self.x).all() and np.isfinite(self.p).all())
         if self.reset:                     # a corrupted state: start again
             self.x, self.p = self.initial_state.copy(), self.initial_covariance.copy()
-        if rows.any():
-            self._update(np.concatenate([position_body, omega])[rows], rows)
+        flags = (bool(measured[0]), bool(measured[1]))
+        if flags in self._outputs:
+            rows, states, noise = self._outputs[flags]
+            self._update(np.concatenate([position_body, omega])[rows], states, noise)
         u = self.estimation @ np.asarray(a_mc, dtype=float)
         estimate = self._estimate(u, omega)
-        phi, gamma = self.discretise(omega, self._gyro_input())
-        gamma, gyro_gamma = gamma[:, :6], gamma[:, 6:]
+        phi, gamma = self.discretise(omega)
         self.transition = phi
-        self.x = phi @ self.x + gamma @ u
-        self.p = (phi @ self.p @ phi.T + gamma @ self.input_covariance @ gamma.T
-                  + self.noise.gyro ** 2 * gyro_gamma @ gyro_gamma.T
-                  + np.diag(self.bias_walk))
+        self.x = phi @ self.x + gamma[:, :6] @ u
+        self.p = phi @ self.p @ phi.T + gamma @ self._input_noise @ gamma.T
+        self.p[_DIAGONAL] += self.bias_walk
         return estimate
 
-    def _update(self, measurement, rows):
-        """Kalman measurement update with the chosen rows of y = C x, eq. (32).
+    def _update(self, measurement, states, noise):
+        """Kalman measurement update with the rows of y = C x, eq. (32), that were measured.
 
+        ``states`` are the states those rows of C select, ``noise`` their R.
         P+ = P - K C P with K = P C^T (C P C^T + R)^-1, kept exactly symmetric
         by mirroring its lower triangle (C P is just rows of P, so this costs
         a sixth of the Joseph form; the exported C step computes the same).
@@ -222,29 +249,27 @@ class AccelerationObserver:
         initial covariance; ``reset`` tells. (A state or covariance that is
         not finite at all restarts at the start of :meth:`step`.)
         """
-        output = OUTPUT_MATRIX[rows]
-        noise = self.measurement_covariance[np.ix_(rows, rows)]
-        innovation = measurement - output @ self.x
-        measured = output @ self.p
-        innovation_covariance = measured @ output.T + noise
+        measured = self.p[states]                                    # C P
+        innovation_covariance = measured[:, states] + noise
         try:
-            definite = (np.all(np.isfinite(innovation_covariance))
-                        and np.all(np.isfinite(np.linalg.cholesky(innovation_covariance))))
+            definite = (np.isfinite(innovation_covariance).all()
+                        and np.isfinite(np.linalg.cholesky(innovation_covariance)).all())
         except np.linalg.LinAlgError:
             definite = False
         if not definite:
             self.p, self.reset = self.initial_covariance.copy(), True
             return
         gain = np.linalg.solve(innovation_covariance, measured).T
-        self.x = self.x + gain @ innovation
+        self.x = self.x + gain @ (measurement - self.x[states])
         updated = self.p - gain @ measured
-        self.p = np.tril(updated) + np.tril(updated, -1).T
+        updated[_UPPER] = updated.T[_UPPER]
+        self.p = updated
 
     def _estimate(self, u, omega):
         x = self.x
-        v, collective = x[_block("v")], x[_block("b_l")] + x[_block("g")]
+        v, collective = x[_V], x[_B_L] + x[_G]
         return ObserverEstimate(
-            p_v=x[_block("p_v")].copy(), v=v.copy(),
+            p_v=x[_P_V].copy(), v=v.copy(),
             v_dot=u[:3] - collective - skew(omega) @ v,
-            alpha=u[3:] + x[_block("b_omega")], omega=x[_block("omega")].copy(),
+            alpha=u[3:] + x[_B_OMEGA], omega=x[_OMEGA].copy(),
             collective_bias=collective, covariance=self.p.copy())

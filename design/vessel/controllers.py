@@ -19,8 +19,9 @@ import numpy as np
 from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.laws import backstepping_state
 from aff.design.vessel.npid import npid_law, observer_rates
+from aff.models.buffered_function import BufferedFunction
 from aff.models.errors import DesignError
-from aff.models.kinematics import rotation_yaw, wrap_heading
+from aff.models.kinematics import rotation_yaw, wrap_heading, yaw_matrix
 from aff.models.vessel.dynamics import hydrodynamic_terms
 
 
@@ -64,7 +65,7 @@ class AFFController:
             raise ValueError(f"AFFController needs an AFF design, got {design.law}")
         self.design, self.dt = design, float(dt)
         self.mass = np.asarray(design.vessel.mass)
-        self.law = aff_law_function(design)
+        self.law = BufferedFunction(aff_law_function(design))
         self.rejection = design.rejection_filter
         check_filter_step(design, dt)
         self.filter_state = self.rejection.initial_state()
@@ -82,8 +83,7 @@ class AFFController:
             eps = self.mass @ estimate.nu_dot - previous_thrust - rho - self.delta
             self.filter_state = self.rejection.step(self.filter_state, eps, z2, self.dt)
             self.delta = self.rejection.delta(self.filter_state)
-        gamma, rho, z2 = (np.asarray(v).ravel() for v in
-                          self.law(estimate.eta, estimate.nu, *reference))
+        gamma, rho, z2 = self.law(estimate.eta, estimate.nu, *reference)
         self.previous = (rho, z2, np.asarray(thrust, dtype=float))
         return gamma - self.delta
 
@@ -141,7 +141,7 @@ class NpidController:
         if design.law != "npid":
             raise ValueError(f"NpidController needs an npid design, got {design.law}")
         self.design, self.dt = design, float(dt)
-        self._step = npid_function(design, dt)
+        self._step = BufferedFunction(npid_function(design, dt))
         self.disengage()
 
     def disengage(self):
@@ -155,12 +155,11 @@ class NpidController:
         if self.eta_hat is None:
             self.eta_hat = np.asarray(estimate.eta, dtype=float).copy()
         eta_d, eta_d_dot, _ = reference
-        tau, eta_hat, nu_hat, b_hat, integral = (
-            np.asarray(v).ravel() for v in self._step(self.eta_hat, self.nu_hat, self.b_hat,
-                                                        estimate.eta, thrust, eta_d,
-                                                        eta_d_dot, self.integral))
+        tau, eta_hat, nu_hat, b_hat, integral = self._step(
+            self.eta_hat, self.nu_hat, self.b_hat, estimate.eta, thrust, eta_d, eta_d_dot,
+            self.integral)
         self.eta_hat, self.nu_hat, self.b_hat, self.integral = eta_hat, nu_hat, b_hat, integral
-        self.delta = np.asarray(rotation_yaw(eta_hat[2])).T @ b_hat
+        self.delta = yaw_matrix(eta_hat[2]).T @ b_hat
         return tau
 
 

@@ -59,7 +59,7 @@ def generalized_force(thrusters, thrust, angle):
     return tau
 
 
-def _thrust_and_angle(thrusters, owners, columns_force, previous_angle):
+def _thrust_and_angle(thrusters, columns_force, previous_angle):
     thrust, angle = np.zeros(len(thrusters)), np.array(previous_angle, dtype=float)
     position = 0
     for index, thruster in enumerate(thrusters):
@@ -74,15 +74,6 @@ def _thrust_and_angle(thrusters, owners, columns_force, previous_angle):
             angle[index] = thruster.angle
             position += 1
     return thrust, angle
-
-
-def _largest_step(start, step, limit):
-    """Largest s in [0, 1] with |start + s step| <= limit (start inside the limit)."""
-    a, b, c = step @ step, 2.0 * start @ step, start @ start - limit ** 2
-    if a <= 0.0:
-        return 1.0
-    root = (-b + math.sqrt(max(b * b - 4.0 * a * c, 0.0))) / (2.0 * a)
-    return min(1.0, max(0.0, root))
 
 
 SPAN_TOLERANCE = 1e-10
@@ -110,8 +101,8 @@ def spans_three_dof(matrix, scale):
     return bool(np.linalg.det(scaled) >= SPAN_TOLERANCE * (np.trace(scaled) / 3.0) ** 3)
 
 
-def allocate_pseudo_inverse(thrusters, tau, previous_angle=None, weights=None):
-    """Weighted pseudo-inverse allocation with saturation handling.
+class PseudoInverseAllocation:
+    """Weighted pseudo-inverse allocation with saturation handling, for one set of thrusters.
 
     Solves min f^T W f subject to B f = tau. If that asks more than F_max of
     some thruster, the allocation moves from zero towards it only as far as
@@ -121,56 +112,90 @@ def allocate_pseudo_inverse(thrusters, tau, previous_angle=None, weights=None):
     :func:`spans_three_dof`; at least one more has to saturate first). What
     is then missing of tau is unmet.
 
+    B, W and the limits are set up once; a call allocates one tau.
+
     Parameters
     ----------
     thrusters : sequence of aff.models.vessel.dynamics.Thruster
-    tau : (3,) array_like
-        Commanded generalized force [N, N, N m].
-    previous_angle : (n,) array_like, optional
-        Angles kept by thrusters whose commanded force is zero [rad].
     weights : (n,) array_like, optional
         Cost per thruster (default 1 / F_max^2: use thrusters in proportion).
+    """
+
+    def __init__(self, thrusters, weights=None):
+        self.thrusters = tuple(thrusters)
+        self.b, owners = configuration_matrix(self.thrusters)
+        self.owners = np.array(owners)
+        self.summation = (self.owners == np.arange(len(self.thrusters))[:, None]).astype(float)
+        if weights is None:
+            weights = [1.0 / t.max_thrust ** 2 for t in self.thrusters]
+        self.column_gain = np.array([1.0 / weights[i] for i in owners])     # W^-1 per column
+        self.limits = np.array([t.max_thrust for t in self.thrusters])
+        self.scale = allocation_scale(self.thrusters)
+        self.default_angle = [t.angle for t in self.thrusters]
+
+    def _largest_steps(self, start, step):
+        """Per thruster, the largest s in [0, 1] with |f_i + s d_i| <= F_max,i (f_i inside).
+
+        The positive root of |f_i + s d_i|^2 = F_max,i^2, a quadratic in s,
+        clipped to [0, 1]; 1 for a thruster the step does not move.
+        """
+        a = self.summation @ (step * step)
+        half_b = self.summation @ (start * step)
+        c = self.summation @ (start * start) - self.limits ** 2
+        moving = a > 0.0
+        root = ((-half_b + np.sqrt(np.maximum(half_b ** 2 - a * c, 0.0)))
+                / np.where(moving, a, 1.0))
+        return np.where(moving, np.minimum(1.0, np.maximum(0.0, root)), 1.0)
+
+    def __call__(self, tau, previous_angle=None):
+        """Allocate a commanded tau [N, N, N m].
+
+        Parameters
+        ----------
+        tau : (3,) array_like
+        previous_angle : (n,) array_like, optional
+            Angles kept by thrusters whose commanded force is zero [rad].
+
+        Returns
+        -------
+        thrust, angle : (n,) ndarray
+            Commanded thrust F_i >= 0 for azimuths (signed for fixed thrusters) and angles.
+        """
+        n = len(self.thrusters)
+        forces = np.zeros(self.b.shape[1])
+        free = np.ones(n, dtype=bool)
+        remaining = np.array(tau, dtype=float)
+        tolerance = 1e-12 * (1.0 + np.abs(remaining).max())
+        for _ in range(n):
+            columns = free[self.owners]
+            sub = self.b[:, columns]
+            weighted = sub * self.column_gain[columns]          # B W^-1 of the free columns
+            matrix = weighted @ sub.T
+            if not spans_three_dof(matrix, self.scale):
+                break
+            direction = np.zeros_like(forces)
+            direction[columns] = weighted.T @ np.linalg.solve(matrix, remaining)
+            step = float(np.min(self._largest_steps(forces, direction)[free]))
+            forces += step * direction
+            remaining = remaining - step * (self.b @ direction)
+            if step >= 1.0 or np.abs(remaining).max() <= tolerance:
+                break
+            magnitude = np.sqrt(self.summation @ forces ** 2)        # |f_i| per thruster
+            free &= magnitude < self.limits * (1.0 - 1e-9)
+            if not free.any():
+                break
+        return _thrust_and_angle(self.thrusters, forces,
+                                 self.default_angle if previous_angle is None else previous_angle)
+
+
+def allocate_pseudo_inverse(thrusters, tau, previous_angle=None, weights=None):
+    """Allocate one tau by :class:`PseudoInverseAllocation` (which see).
 
     Returns
     -------
     thrust, angle : (n,) ndarray
-        Commanded thrust F_i >= 0 for azimuths (signed for fixed thrusters) and angles.
     """
-    b, owners = configuration_matrix(thrusters)
-    owners = np.array(owners)
-    n = len(thrusters)
-    if previous_angle is None:
-        previous_angle = [t.angle for t in thrusters]
-    if weights is None:
-        weights = [1.0 / t.max_thrust ** 2 for t in thrusters]
-    column_weight = np.array([weights[i] for i in owners])
-    limits = np.array([t.max_thrust for t in thrusters])
-    scale = allocation_scale(thrusters)
-    forces = np.zeros(b.shape[1])
-    free = np.ones(n, dtype=bool)
-    remaining = np.asarray(tau, dtype=float).copy()
-    tolerance = 1e-12 * (1.0 + np.abs(remaining).max())
-    for _ in range(n):
-        columns = free[owners]
-        sub = b[:, columns]
-        w_inv = np.diag(1.0 / column_weight[columns])
-        direction = np.zeros_like(forces)
-        matrix = sub @ w_inv @ sub.T
-        if not spans_three_dof(matrix, scale):
-            break
-        direction[columns] = w_inv @ sub.T @ np.linalg.solve(matrix, remaining)
-        step = min(_largest_step(forces[owners == i], direction[owners == i], limits[i])
-                   for i in range(n) if free[i])
-        forces += step * direction
-        remaining = remaining - step * (b @ direction)
-        if step >= 1.0 or np.abs(remaining).max() <= tolerance:
-            break
-        for i in range(n):
-            if free[i] and np.linalg.norm(forces[owners == i]) >= limits[i] * (1.0 - 1e-9):
-                free[i] = False
-        if not free.any():
-            break
-    return _thrust_and_angle(thrusters, owners, forces, previous_angle)
+    return PseudoInverseAllocation(thrusters, weights)(tau, previous_angle)
 
 
 def allocate_qp(thrusters, tau, slack_weight=1e6):
@@ -190,7 +215,7 @@ def allocate_qp(thrusters, tau, slack_weight=1e6):
     RuntimeError
         If the solver does not report an optimal solution.
     """
-    import cvxpy as cp      # a reference for tests and studies: the DP loop never loads it
+    import cvxpy as cp  # a reference for tests and studies: the DP loop never loads it
 
     b, owners = configuration_matrix(thrusters)
     owners = np.array(owners)
@@ -206,7 +231,7 @@ def allocate_qp(thrusters, tau, slack_weight=1e6):
     problem.solve(solver=cp.CLARABEL)
     if problem.status != cp.OPTIMAL:
         raise RuntimeError(f"thrust allocation QP: solver status {problem.status}")
-    return _thrust_and_angle(thrusters, owners, f.value, [t.angle for t in thrusters])
+    return _thrust_and_angle(thrusters, f.value, [t.angle for t in thrusters])
 
 
 class ThrusterBank:
@@ -233,19 +258,39 @@ class ThrusterBank:
         The thrust follows the saturated command with the exact first-order
         step; each azimuth turns the short way round at no more than the slew rate.
         """
+        self.stage_forces(thrust_command, angle_command, dt, 1)
+
+    def stage_forces(self, thrust_command, angle_command, dt, stages):
+        """tau at t, t + dt, ..., t + stages dt with the commands held; the bank moves to the end.
+
+        With the command held, j steps of :meth:`advance` are one closed-form
+        step: the thrust error decays by e^{-j dt / T}, and an azimuth has
+        turned by its short-way error clipped to +-j dt times the slew rate.
+
+        Returns
+        -------
+        (3, stages + 1) ndarray
+            The generalized force [N, N, N m] at each of the instants.
+        """
         target = np.minimum(np.maximum(thrust_command, -self.max_thrust), self.max_thrust)
-        decay = math.exp(-dt / self.dynamics.time_constant)
-        self.thrust = target + (self.thrust - target) * decay
+        elapsed = dt * np.arange(stages + 1)[:, None]
+        thrust = target + (self.thrust - target) * np.exp(-elapsed / self.dynamics.time_constant)
         turning = np.asarray(angle_command) - self.angle
         error = np.remainder(turning + math.pi, 2 * math.pi) - math.pi      # the short way
-        turn = self.dynamics.slew_rate * dt
-        step = np.minimum(np.maximum(error, -turn), turn)
-        self.angle = np.where(self.azimuth, self.angle + step, self.angle)
+        turn = self.dynamics.slew_rate * elapsed
+        angle = np.where(self.azimuth, self.angle + np.minimum(np.maximum(error, -turn), turn),
+                         self.angle)
+        self.thrust, self.angle = thrust[-1], angle[-1]
+        return self._force(thrust, angle).T
 
     def force(self):
         """The generalized force tau [N, N, N m] the thrusters produce now.
 
         What :func:`generalized_force` gives, with the thrusters' sums as array operations.
         """
-        fx, fy = self.thrust * np.cos(self.angle), self.thrust * np.sin(self.angle)
-        return np.array([fx.sum(), fy.sum(), np.dot(self._x, fy) - np.dot(self._y, fx)])
+        return self._force(self.thrust, self.angle)
+
+    def _force(self, thrust, angle):
+        """tau of thrusts and angles (..., n): the last axis summed over the thrusters."""
+        fx, fy = thrust * np.cos(angle), thrust * np.sin(angle)
+        return np.stack([fx.sum(axis=-1), fy.sum(axis=-1), fy @ self._x - fx @ self._y], axis=-1)

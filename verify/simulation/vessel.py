@@ -78,8 +78,9 @@ class ThrusterActuators:
     def command(self, command):
         self._thrust, self._angle = command.thrust, command.angle
 
-    def advance(self, dt):
-        self.bank.advance(self._thrust, self._angle, dt)
+    def stage_forces(self, dt, stages):
+        """(3, stages + 1) tau at t, t + dt, ..., t + stages dt; the thrusters move on."""
+        return self.bank.stage_forces(self._thrust, self._angle, dt, stages)
 
     def force(self):
         return self.bank.force()
@@ -94,8 +95,9 @@ class IdealActuators:
     def command(self, command):
         self._tau = np.asarray(command.tau, dtype=float).copy()
 
-    def advance(self, dt):
-        """Nothing lags."""
+    def stage_forces(self, dt, stages):
+        """Nothing lags: tau as commanded at every instant."""
+        return np.repeat(self._tau[:, None], stages + 1, axis=1)
 
     def force(self):
         return self._tau
@@ -222,7 +224,6 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None, p
     applied = np.zeros((samples + 1, 3))
     command = np.zeros((samples, 3))
     delta = np.zeros((samples, 3))
-    tau_stages = np.zeros((3, 2 * m + 1))
     report_every = max(1, samples // 20)
     if isinstance(sensors, DpSensors):
         at_rest = np.zeros(3)
@@ -236,10 +237,7 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None, p
         order = computer.step(measurement, reference_at(k), applied[k])
         command[k], delta[k] = order.tau, computer.delta
         actuators.command(order)
-        tau_stages[:, 0] = actuators.force()   # just after the sample instant
-        for j in range(1, 2 * m + 1):
-            actuators.advance(h / (2 * m))
-            tau_stages[:, j] = actuators.force()
+        tau_stages = actuators.stage_forces(h / (2 * m), 2 * m)   # from just after t_k
         eta[k + 1], nu[k + 1] = plant.advance(k, eta[k], nu[k], tau_stages)
         if progress and k % report_every == 0:
             progress(k / samples)

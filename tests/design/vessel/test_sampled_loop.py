@@ -60,8 +60,11 @@ class _FirstOrderThrust:
     def command(self, command):
         self._command = np.asarray(command.tau, dtype=float)
 
-    def advance(self, dt):
-        self._tau = self._command + (self._tau - self._command) * np.exp(-dt / self.time_constant)
+    def stage_forces(self, dt, stages):
+        elapsed = dt * np.arange(stages + 1)[:, None]
+        forces = self._command + (self._tau - self._command) * np.exp(-elapsed / self.time_constant)
+        self._tau = forces[-1]
+        return forces.T
 
     def force(self):
         return self._tau

@@ -87,3 +87,24 @@ def test_bank_force_is_the_generalized_force_of_its_thrusts_and_angles(vessel):
                      rng.uniform(-math.pi, math.pi, len(limits)), 0.7)
         assert_allclose(bank.force(), generalized_force(vessel.thrusters, bank.thrust, bank.angle),
                         rtol=1e-12, atol=1e-9)
+
+
+@pytest.mark.parametrize("vessel", [ads(), supply()], ids=["ads", "supply"])
+def test_stage_forces_are_the_forces_of_single_steps(vessel):
+    """The closed form over j steps against j steps of one: thrusts, angles (some reach the
+    command half-way, some still turn) and tau at every instant."""
+    dynamics = ThrusterDynamics(0.3, math.radians(60.0))
+    closed, stepped = (ThrusterBank(vessel.thrusters, dynamics) for _ in range(2))
+    rng = np.random.default_rng(8)
+    limits = np.array([t.max_thrust for t in vessel.thrusters])
+    for _ in range(3):
+        thrust = rng.uniform(-1.2, 1.2, len(limits)) * limits
+        angle = closed.angle + rng.uniform(-1.5, 1.5, len(limits))
+        forces = closed.stage_forces(thrust, angle, 0.1, 8)     # 48 deg of slew
+        expected = [stepped.force()]
+        for _ in range(8):
+            stepped.advance(thrust, angle, 0.1)
+            expected.append(generalized_force(vessel.thrusters, stepped.thrust, stepped.angle))
+        assert_allclose(forces, np.array(expected).T, rtol=1e-12, atol=1e-9)
+        assert_allclose(closed.thrust, stepped.thrust, rtol=1e-12)
+        assert_allclose(closed.angle, stepped.angle, atol=1e-12)
