@@ -37,6 +37,8 @@ A design file reads::
     noise_thrust = [6.0, 9.0, 8.0]    # RMS thrust from measurement noise [N, N, N m]
     error_range = [0.05, 0.05, 0.05]  # expected |eta~| [m, m, rad] ...
     thrust = [60.0, 60.0, 60.0]       # ... and the feedback thrust available there [N, N, N m]
+    decay_rate = 0.2                  # smallest certified decay rate of the sampled loop [1/s]
+    max_heading_error = 2.0           # largest simulated peak heading error [deg]
 
 A gain written as a list of three numbers is a diagonal matrix; a list of three
 rows is a full matrix. Shipped designs live in ``design/designs/``.
@@ -50,7 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aff.design.sensing.observer import ObserverNoise
+from aff.design.sensing.observer_noise import ObserverNoise
 from aff.design.vessel.law_families import LAW_FAMILIES
 from aff.design.vessel.rejection import REJECTION_FILTERS
 from aff.models.config import (check_keys, finite_vector, load_named_or_file, matrix3,
@@ -71,7 +73,8 @@ DEFAULT_OBSERVER_NOISE = ObserverNoise(accelerometer=0.01, position=0.002,
 OBSERVER_NOISE_KEYS = {"accelerometer_noise": ("accelerometer", "m/s^2"),
                        "position_noise": ("position", "m"), "gyro_noise": ("gyro", "rad/s")}
 
-LIMIT_KEYS = ("bandwidth", "noise_thrust", "error_range", "thrust")
+LIMIT_KEYS = ("bandwidth", "noise_thrust", "error_range", "thrust", "decay_rate",
+              "max_heading_error")
 
 
 @dataclass(frozen=True)
@@ -224,14 +227,16 @@ def design_from_dict(document, source):
 
 
 def _limits(table, where):
-    """The [limits] table: a positive bandwidth, positive 3-vectors for the rest."""
+    """The [limits] table: positive numbers (bandwidth, decay rate, heading error), positive
+    3-vectors for the rest."""
     check_keys(table, LIMIT_KEYS, where)
     if ("error_range" in table) != ("thrust" in table):
         raise ConfigError(f"{where}: give error_range and thrust together (the thrust "
                           "available at that error)")
     limits = {}
-    if "bandwidth" in table:
-        limits["bandwidth"] = positive_float(table["bandwidth"], f"{where} bandwidth", "rad/s")
+    for key, unit in (("bandwidth", "rad/s"), ("decay_rate", "1/s"), ("max_heading_error", "deg")):
+        if key in table:
+            limits[key] = positive_float(table[key], f"{where} {key}", unit)
     units = {"noise_thrust": "N, N, N m", "error_range": "m, m, rad", "thrust": "N, N, N m"}
     for key, unit in units.items():
         if key in table:

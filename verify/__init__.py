@@ -12,7 +12,7 @@ from aff.models.public_api import lazy_names
 
 _LOCATIONS = {
     "certify": "aff.verify.certificates.certificate",
-    "check_certificate": "aff.verify.certificates.certificate",
+    "check_certificate": "aff.verify.certificates.recheck",
     "Scenario": "aff.verify.simulation.vessel",
     "simulate_design": "aff.verify.simulation.vessel",
     "run_metrics": "aff.verify.simulation.vessel",

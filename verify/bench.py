@@ -4,6 +4,8 @@ Absolute timings on a shared machine are noisy; what a change should be
 judged by is the ratio of two figures taken side by side in the same run.
 """
 
+import subprocess
+import sys
 import tempfile
 import time
 from dataclasses import replace
@@ -20,12 +22,15 @@ from aff.models.errors import CertificationError
 from aff.models.sensors.dp_sensors import DpMeasurement
 from aff.models.sensors.suites import load_suite
 from aff.models.vessel.loads import LoadSum
-from aff.verify.certificates.certificate import scaled_eigenvalues, vertex_systems
-from aff.verify.certificates.lmi import decay_feasible, decay_rate, solvers_tried
-from aff.verify.result_files import read_json
+from aff.verify.certificates.certificate import certify
+from aff.verify.certificates.inequalities import scaled_eigenvalues
+from aff.verify.certificates.lmi import counted_solves, decay_feasible, decay_rate, solvers_tried
+from aff.verify.certificates.recheck import vertex_systems
+from aff.verify.result_files import read_json, write_json
 from aff.verify.simulation.software_in_loop import CStepComputer, export_and_build, time_c_loop
 from aff.verify.simulation.vessel import Scenario, simulate_design
 from aff.verify.studies.ice_scenario import IceScenario
+from aff.verify.studies.tuning import tune
 
 BENCH_DURATION = 30.0
 """Simulated time of each closed-loop benchmark run [s]."""
@@ -40,55 +45,184 @@ def _real_time_factor(design, scenario):
     return scenario.duration / (time.perf_counter() - started)
 
 
-def run_bench(progress=lambda line: None):
-    """Simulated seconds per wall-clock second of ``aff simulate`` for the shipped designs.
+BENCH_SECTIONS = ("simulate", "certificates", "placement", "observer", "export", "startup",
+                  "optimise")
+"""What ``aff bench`` measures, in the order it measures it (``--only`` picks some)."""
+
+STARTUP_COMMANDS = {"--help": ["--help"], "sensors check": ["sensors", "check", "ads"],
+                    "check-certificate": ["check-certificate", "{certificate}"],
+                    "design": ["design", "ads-aff"]}
+"""The commands whose wall time is mostly start-up: no solver, no simulation."""
+
+STARTUP_REPEATS = 3
+"""Runs of each start-up command; the fastest counts (the others met a busier machine)."""
+
+
+def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS):
+    """Speed figures of the workbench, measured in one run so that their ratios mean something.
+
+    Parameters
+    ----------
+    progress : callable
+        Called with a line before each measurement.
+    sections : sequence of str
+        Which of ``BENCH_SECTIONS`` to measure.
 
     Returns
     -------
     dict
-        ``simulate_real_time_factor``: design -> factor; ``aff_over_npid_cost``:
-        how much longer an AFF run takes than an nPID run of the same scenario;
-        ``certificate``: per solver, the time of one LMI solve and of a full
-        decay-rate bisection, the rate and its margin; ``scs_over_clarabel_time``;
-        ``placement``: per N (4 and 6, the ``ads-hull`` problem), the IPOPT time
-        per start and for all starts, and ``placement_6_over_4``;
-        ``observer_step_us``: one update of the LTV Kalman observer (Table 6
-        suite), and ``observer_share_of_sample``: that over the 20 ms sample;
-        the figures of :func:`dp_step_timing` for ads-aff; and ``ice_tank``,
-        those of :func:`ice_tank_timing`.
+        ``sections`` measured, and per section: ``simulate``:
+        ``simulate_real_time_factor`` (design -> simulated seconds per wall
+        second of ``aff simulate``, the Python reference) and
+        ``aff_over_npid_cost``; ``certificates``: ``certificate`` (per solver,
+        one LMI solve and a decay-rate bisection of ads-aff, the rate and its
+        margin), ``scs_over_clarabel_time`` and ``certificate_variants`` (of
+        :func:`certificate_variant_timing`); ``placement``: per N (4 and 6, the
+        ``ads-hull`` problem) the IPOPT time per start and for all starts, and
+        ``placement_6_over_4``; ``observer``: ``observer_step_us`` (one update
+        of the LTV Kalman observer, Table 6 suite) and
+        ``observer_share_of_sample``; ``export``: the figures of
+        :func:`dp_step_timing` for ads-aff, ``simulate_real_time_factor_c``
+        (the same scenario as ``simulate`` through the generated C step) and
+        ``ice_tank`` (:func:`ice_tank_timing`); ``startup``: ``startup_s``
+        (:func:`startup_timing`); ``optimise``: ``optimise`` (:func:`optimise_timing`).
     """
     scenario = Scenario(duration=BENCH_DURATION)
-    factors = {}
-    for name in ("ads-aff", "ads-npid"):
-        progress(f"bench: aff simulate {name}, {BENCH_DURATION:g} s simulated ...")
-        factors[name] = _real_time_factor(load_design(name), scenario)
-    progress("bench: decay-rate certificate of ads-aff with Clarabel, then SCS ...")
-    solvers = {name: _certificate_timing(name) for name in ("CLARABEL", "SCS")}
-    clarabel, scs = solvers["CLARABEL"], solvers["SCS"]
-    progress("bench: aff sensors place ads-hull with N = 4 and N = 6 ...")
-    placement = {str(n): _placement_timing(n) for n in (4, 6)}
-    progress("bench: LTV Kalman observer update ...")
-    observer = _observer_step_seconds(scenario.sample_time)
+    report = {"sections": list(sections), "simulated_seconds": BENCH_DURATION,
+              "sample_rate_hz": 1.0 / scenario.sample_time}
+    if "simulate" in sections:
+        factors = {}
+        for name in ("ads-aff", "ads-npid"):
+            progress(f"bench: aff simulate {name}, {BENCH_DURATION:g} s simulated ...")
+            factors[name] = _real_time_factor(load_design(name), scenario)
+        report.update(simulate_real_time_factor=factors,
+                      aff_over_npid_cost=factors["ads-npid"] / factors["ads-aff"])
+    if "certificates" in sections:
+        progress("bench: decay-rate certificate of ads-aff with Clarabel, then SCS ...")
+        solvers = {name: _certificate_timing(name) for name in ("CLARABEL", "SCS")}
+        clarabel, scs = solvers["CLARABEL"], solvers["SCS"]
+        progress("bench: aff certify ads-aff, continuous and sampled, without and with the "
+                 "thrust lag ...")
+        report.update(certificate=solvers, certificate_variants=certificate_variant_timing(
+            load_design("ads-aff"), scenario.sample_time),
+            scs_over_clarabel_time=(scs["bisection_s"] / clarabel["bisection_s"]
+                                    if scs["certified"] and clarabel["certified"] else None))
+    if "placement" in sections:
+        progress("bench: aff sensors place ads-hull with N = 4 and N = 6 ...")
+        placement = {str(n): _placement_timing(n) for n in (4, 6)}
+        report.update(placement=placement, placement_6_over_4=(
+            placement["6"]["per_start_s"] / placement["4"]["per_start_s"]))
+    if "observer" in sections:
+        progress("bench: LTV Kalman observer update ...")
+        observer = _observer_step_seconds(scenario.sample_time)
+        report.update(observer_step_us=1e6 * observer,
+                      observer_share_of_sample=observer / scenario.sample_time)
+    if "export" in sections:
+        report.update(_export_timing(scenario, progress))
+    if "startup" in sections:
+        progress(f"bench: start-up of {', '.join(STARTUP_COMMANDS)} "
+                 f"(fastest of {STARTUP_REPEATS}) ...")
+        report["startup_s"] = startup_timing()
+    if "optimise" in sections:
+        progress("bench: aff design ads-aff --optimise --seeds 0 ...")
+        report["optimise"] = optimise_timing(load_design("ads-aff"), scenario)
+    return report
+
+
+def _export_timing(scenario, progress):
     progress("bench: exported C step of ads-aff: export, compile, C loop, ctypes, CasADi, "
              "numpy ...")
+    design = load_design("ads-aff")
     with tempfile.TemporaryDirectory(prefix="aff-bench-") as scratch:
         directory = Path(scratch) / "export"
-        built = export_and_build(load_design("ads-aff"), scenario.sample_time, directory)
-        step = dp_step_timing(load_design("ads-aff"), scenario.sample_time, directory, built)
+        built = export_and_build(design, scenario.sample_time, directory)
+        figures = dp_step_timing(design, scenario.sample_time, directory, built)
+        progress(f"bench: aff simulate ads-aff --backend c, {BENCH_DURATION:g} s simulated ...")
+        computer = CStepComputer(built["library"], read_json(directory / "manifest.json"))
+        started = time.perf_counter()
+        simulate_design(design, scenario, computer=computer)
+        figures["simulate_real_time_factor_c"] = {
+            "ads-aff": scenario.duration / (time.perf_counter() - started)}
         progress(f"bench: ads-aff (generated C) in the default ice tank, "
                  f"{ICE_BENCH_DURATION:g} s simulated, and in open water ...")
-        ice = ice_tank_timing(directory, built)
-    return {"ice_tank": ice,"simulate_real_time_factor": factors,
-            "aff_over_npid_cost": factors["ads-npid"] / factors["ads-aff"],
-            "simulated_seconds": BENCH_DURATION, "sample_rate_hz": 1.0 / scenario.sample_time,
-            "certificate": solvers,
-            "scs_over_clarabel_time": (scs["bisection_s"] / clarabel["bisection_s"]
-                                       if scs["certified"] and clarabel["certified"] else None),
-            "placement": placement,
-            "observer_step_us": 1e6 * observer,
-            "observer_share_of_sample": observer / scenario.sample_time,
-            "placement_6_over_4": placement["6"]["per_start_s"] / placement["4"]["per_start_s"],
-            **step}
+        figures["ice_tank"] = ice_tank_timing(directory, built)
+    return figures
+
+
+def certificate_variant_timing(design, sample_time):
+    """Wall time and solver calls of each certificate ``aff certify`` offers, in-process.
+
+    Returns
+    -------
+    dict
+        Per variant (``continuous``, ``with_actuators``, ``sampled``,
+        ``sampled_with_actuators``): ``seconds``, ``solves`` (solver calls,
+        failed ones included), ``certified`` and ``decay_rate`` [1/s].
+    """
+    variants = {"continuous": (False, None), "with_actuators": (True, None),
+                "sampled": (False, sample_time), "sampled_with_actuators": (True, sample_time)}
+    figures = {}
+    for name, (with_actuators, h) in variants.items():
+        with counted_solves() as calls:
+            started = time.perf_counter()
+            document = certify(design, with_actuators=with_actuators, sample_time=h)
+            elapsed = time.perf_counter() - started
+        figures[name] = {"seconds": elapsed, "solves": len(calls),
+                         "certified": document["certified"],
+                         "decay_rate": document.get("decay_rate")}
+    return figures
+
+
+def startup_timing():
+    """Wall seconds of each of ``STARTUP_COMMANDS`` as a user runs it (a new interpreter).
+
+    ``check-certificate`` re-checks a continuous certificate of ads-aff,
+    written beforehand. The fastest of ``STARTUP_REPEATS`` runs counts.
+
+    Raises
+    ------
+    RuntimeError
+        If a command fails (its wall time would mean nothing).
+    """
+    with tempfile.TemporaryDirectory(prefix="aff-bench-") as scratch:
+        certificate = Path(scratch) / "certificate.json"
+        document = certify(load_design("ads-aff"))
+        document["design_source"] = "ads-aff"
+        write_json(certificate, document)
+        seconds = {}
+        for name, arguments in STARTUP_COMMANDS.items():
+            command = [sys.executable, "-m", "aff.verify.cli",
+                       *(a.format(certificate=certificate) for a in arguments)]
+            runs = []
+            for _ in range(STARTUP_REPEATS):
+                started = time.perf_counter()
+                result = subprocess.run(command, capture_output=True, text=True, check=False)
+                runs.append(time.perf_counter() - started)
+                if result.returncode != 0:
+                    raise RuntimeError(f"aff {' '.join(arguments)} failed: {result.stderr}")
+            seconds[name] = min(runs)
+    return seconds
+
+
+def optimise_timing(design, scenario):
+    """``aff design DESIGN --optimise --seeds 0`` in-process: the tuning and its certificate.
+
+    Returns
+    -------
+    dict
+        ``seconds`` (tuning and certificate), ``tune_s``, ``certify_s``,
+        ``evaluations``, ``solves`` (solver calls of both) and ``certified``.
+    """
+    with counted_solves() as calls:
+        started = time.perf_counter()
+        result = tune(design, scenario)
+        tuned = time.perf_counter()
+        document = certify(result["design"], with_actuators=True,
+                           sample_time=scenario.sample_time)
+        done = time.perf_counter()
+    return {"seconds": done - started, "tune_s": tuned - started, "certify_s": done - tuned,
+            "evaluations": result["evaluations"], "solves": len(calls),
+            "certified": document["certified"]}
 
 
 def _fixed_inputs(design):
@@ -180,7 +314,7 @@ def _certificate_timing(solver):
     """One LMI solve and one full decay-rate bisection of ads-aff with one solver.
 
     The margin is the smallest scaled eigenvalue margin of the LMI blocks at
-    the rate found (``aff.verify.certificates.certificate.scaled_eigenvalues``): how cleanly the
+    the rate found (``aff.verify.certificates.inequalities.scaled_eigenvalues``): how cleanly the
     solver's P satisfies what it claims.
     """
     vertices = vertex_systems(load_design("ads-aff"))["full"]["A"]

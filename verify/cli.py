@@ -23,6 +23,7 @@ from aff.design.design_file import design_names, load_design
 from aff.models.config import whole_number
 from aff.models.errors import AffError, ConfigError
 from aff.models.scalar.disturbances import SEVERITY_DURATION, describe_profile, read_disturbance_csv
+from aff.models.sensors.dp_sensors import SAMPLE_TIME
 from aff.models.sensors.suites import load_suite, preset_names
 from aff.models.vessel.presets import PRESETS
 from aff.verify.runtime import single_threaded_blas
@@ -113,7 +114,6 @@ def make_log(args):
 
 def sensors_check(args):
     """``aff sensors check SUITE``."""
-    from aff.verify.figures import plot_suite
     from aff.verify.reports import format_suite_report, suite_report
     from aff.verify.result_files import atomic_path, prepare_output
 
@@ -121,6 +121,8 @@ def sensors_check(args):
         prepare_output(args.plot, ".png")
     report = suite_report(load_suite(args.suite))
     if args.plot:
+        from aff.verify.figures import plot_suite  # matplotlib only for a plot
+
         with atomic_path(args.plot) as temporary:
             plot_suite(report, temporary)
         report["plot"] = args.plot
@@ -154,13 +156,7 @@ def example_scalar(args):
 
 def design(args):
     """``aff design DESIGN [--optimise]``."""
-    from aff.verify.certificates.certificate import certify
-    from aff.verify.reports import (design_report, format_design_report, format_tuning_report,
-                                    tuning_report)
-    from aff.verify.result_files import prepare_output, write_toml
-    from aff.verify.simulation.scenario_file import load_scenario
-    from aff.verify.simulation.vessel import Scenario
-    from aff.verify.studies.tuning import check_tunable, compare_in_simulation, tune
+    from aff.verify.reports import design_report, format_design_report
 
     chosen = load_design(args.design)
     if not args.optimise:
@@ -168,6 +164,18 @@ def design(args):
             raise ConfigError("--out: only with --optimise (it writes the tuned design)")
         _emit(args, design_report(chosen), format_design_report)
         return 0
+    return _optimise(args, chosen)
+
+
+def _optimise(args, chosen):
+    """``aff design DESIGN --optimise``: tune, certify, compare in simulation."""
+    from aff.verify.certificates.certificate import certify
+    from aff.verify.reports import format_tuning_report, tuning_report
+    from aff.verify.result_files import prepare_output, write_toml
+    from aff.verify.simulation.scenario_file import load_scenario
+    from aff.verify.simulation.vessel import Scenario
+    from aff.verify.studies.tuning import check_tunable, compare_in_simulation, tune
+
     if args.out:
         prepare_output(args.out, ".toml")
     seeds = _whole_number(args.seeds)
@@ -180,10 +188,12 @@ def design(args):
     tuned = result["design"]
     _progress(f"certifying {tuned.name} (sampled, with thrust lag) ...")
     certificate = certify(tuned, with_actuators=True, sample_time=h)
-    simulation = (compare_in_simulation(chosen, tuned, scenario, seeds, _progress)
-                  if seeds else None)
+    simulation = (compare_in_simulation(chosen, tuned, scenario, seeds, _progress,
+                                        result["limits"]) if seeds else None)
     report = tuning_report(chosen, result, certificate, simulation, h)
-    if args.out and certificate["certified"]:
+    accepted = certificate["certified"] and (simulation is None or (
+        simulation["confirms"] and simulation["within_limits"]))
+    if args.out and accepted:
         write_toml(args.out, tuned.document, comment=(
             f"{tuned.name}: tuned by aff design --optimise from {args.design}\n"
             f"certified l2 gain d' -> eta~ (sampled at {h:g} s, thrust lag "
@@ -191,8 +201,7 @@ def design(args):
             f"{report['tuned']['l2_gain']:.4g}"))
         report["out"] = args.out
     _emit(args, report, format_tuning_report)
-    confirmed = simulation is None or simulation["confirms"]
-    return 0 if certificate["certified"] and confirmed else 1
+    return 0 if accepted else 1
 
 
 def simulate(args):
@@ -311,7 +320,7 @@ def _c_computer(design, scenario, build_dir):
 def export_command(args):
     """``aff export DESIGN --out DIR``."""
     from aff.design.vessel.controllers import check_filter_step
-    from aff.verify.certificates.certificate import check_certificate
+    from aff.verify.certificates.recheck import check_certificate
     from aff.verify.reports import format_export_report
     from aff.verify.result_files import read_json
     from aff.verify.simulation.software_in_loop import export_and_build
@@ -357,7 +366,7 @@ def certify_command(args):
 
 def check_certificate_command(args):
     """``aff check-certificate FILE``."""
-    from aff.verify.certificates.certificate import check_certificate
+    from aff.verify.certificates.recheck import check_certificate
     from aff.verify.reports import format_certificate_check
     from aff.verify.result_files import read_json
 
@@ -379,10 +388,17 @@ def check_certificate_command(args):
 
 def bench(args):
     """``aff bench``."""
-    from aff.verify.bench import run_bench
+    from aff.verify.bench import BENCH_SECTIONS, run_bench
     from aff.verify.reports import format_bench_report
 
-    report = run_bench(_progress)
+    sections = BENCH_SECTIONS
+    if args.only:
+        sections = [name.strip() for name in args.only.split(",")]
+        unknown = [name for name in sections if name not in BENCH_SECTIONS]
+        if unknown:
+            raise ConfigError(f"--only: unknown section {', '.join(map(repr, unknown))}; "
+                              f"sections: {', '.join(BENCH_SECTIONS)}")
+    report = run_bench(_progress, sections)
     _emit(args, report, format_bench_report)
     return 0
 
@@ -451,9 +467,7 @@ def _vessel_preset(name):
 
 
 def _add_sample_time_argument(sub, what):
-    from aff.verify.simulation.vessel import Scenario
-
-    sub.add_argument("--sample-time", default=str(Scenario().sample_time), metavar="H",
+    sub.add_argument("--sample-time", default=str(SAMPLE_TIME), metavar="H",
                      help=f"{what} [s] (default: %(default)s, 50 Hz as in Section V)")
 
 
@@ -487,8 +501,9 @@ def build_parser():
                     "1-2, or the nPID gains of the tuning rule), the analytic ISS constants "
                     "k, lambda, gamma of eqs. (38), (47)-(48), and the closed-loop poles at "
                     "r = 0. With --optimise, tune the design by COBYLA on its certified l2 "
-                    "gain (a few minutes). Exit 0 tuned, certified and (unless --seeds 0) "
-                    "better in simulation, 1 otherwise, 2 bad input.")
+                    "gain (a minute or two). Exit 0 tuned, certified and (unless --seeds 0) "
+                    "better in simulation within [limits] max_heading_error, 1 otherwise, 2 "
+                    "bad input.")
     _add_design_argument(sub)
     sub.add_argument("--json", action="store_true", help="print the report as JSON")
     sub.add_argument("--optimise", action="store_true",
@@ -497,7 +512,8 @@ def build_parser():
                           "[limits] (default: its own bandwidth and noise thrust); certify and "
                           "simulate the result against the start")
     sub.add_argument("--out", metavar="FILE.toml",
-                     help="with --optimise: write the tuned design (only when certified)")
+                     help="with --optimise: write the tuned design (only when it is accepted: "
+                          "certified and, with --seeds, better within the limits)")
     sub.add_argument("--scenario", metavar="FILE.toml",
                      help="with --optimise: sample time, noise and loads (default: the "
                           "simulate defaults)")
@@ -590,10 +606,17 @@ def build_parser():
     sub.set_defaults(handler=check_certificate_command)
 
     sub = commands.add_parser("bench", help="speed figures, as ratios within one run",
-                              description="Time the closed-loop simulation of the shipped "
-                                          "designs in one run and report simulated seconds per "
-                                          "wall-clock second and their ratio.")
+                              description="Time the workbench in one run, so that the ratios "
+                                          "of its figures mean something: simulation (Python "
+                                          "and generated C, open water and ice tank), each "
+                                          "certificate with its solver calls, placement, the "
+                                          "observer, the exported C step, the start-up of the "
+                                          "commands that need no solver, and the optimiser. "
+                                          "A few minutes.")
     sub.add_argument("--json", action="store_true", help="print the figures as JSON")
+    sub.add_argument("--only", metavar="SECTION[,SECTION...]",
+                     help="measure only these sections: simulate, certificates, placement, "
+                          "observer, export, startup, optimise (default: all)")
     sub.set_defaults(handler=bench)
 
     sensors = commands.add_parser("sensors", help="accelerometer suites",

@@ -248,6 +248,15 @@ def tuning_report(design, result, certificate, simulation, sample_time):
     })
 
 
+def _change(before, after, unit, lower=True):
+    """'before -> after unit (+x %, better)': a figure of merit that moved, and which way."""
+    if after == before:
+        return f"{before:.4g} -> {after:.4g} {unit} (unchanged)"
+    relative = f"{100.0 * (after - before) / before:+.1f} %" if before else "from 0"
+    verdict = "better" if (after < before) == lower else "worse"
+    return f"{before:.4g} -> {after:.4g} {unit} ({relative}, {verdict})"
+
+
 def format_tuning_report(report):
     """Render an ``aff design --optimise`` document for a person."""
     start, tuned = report["start"], report["tuned"]
@@ -270,6 +279,10 @@ def format_tuning_report(report):
         lines.append("  feedback thrust at the error range: " + ", ".join(
             f"{a:.3g} -> {b:.3g} (limit {c:.3g})" for a, b, c in
             zip(start["feedback_thrust"], tuned["feedback_thrust"], limits["thrust"])))
+    decay = [figures["decay_rate"] for figures in (start, tuned)]
+    if None not in decay:
+        lines.append(f"  certified decay rate (vertices): {_change(*decay, '1/s', lower=False)}"
+                     + (f" (limit {limits['decay_rate']:.3g})" if "decay_rate" in limits else ""))
     certificate = report["certificate"]
     lines.append("  certificate of the tuned design (sampled, thrust lag): " + (
         f"CERTIFIED, decay rate {certificate['decay_rate']:.3g} 1/s, l2 gain d' -> x~ "
@@ -277,14 +290,17 @@ def format_tuning_report(report):
         else f"NOT CERTIFIED ({certificate['reason']})"))
     simulation = report["simulation"]
     if simulation:
-        lines.append(f"  simulation, median over seeds {simulation['seeds']}:")
-        for key, unit in (("rms_position_error", "m"), ("max_position_error", "m"),
-                          ("max_heading_error", "deg")):
-            lines.append(f"    {key:<20} {simulation['start'][key]:.4g} -> "
-                         f"{simulation['tuned'][key]:.4g} {unit}")
+        lines.append(f"  simulation, median over seeds {simulation['seeds']} (lower is better):")
+        for key, value in simulation["start"].items():
+            unit = "deg" if "heading" in key else "m"
+            lines.append(f"    {key:<24} {_change(value, simulation['tuned'][key], unit)}")
         lines.append("  the simulation " + ("confirms" if simulation["confirms"]
                                             else "does NOT confirm")
                      + " the improvement of the RMS position error")
+        if "max_heading_error" in limits:
+            where = "within" if simulation["within_limits"] else "BEYOND"
+            lines.append(f"  the peak heading error is {where} its limit of "
+                         f"{limits['max_heading_error']:.3g} deg")
     if report.get("out"):
         lines.append(f"  tuned design written to {report['out']}")
     return "\n".join(lines)
@@ -437,30 +453,58 @@ def format_certificate_check(report, path):
 
 
 def format_bench_report(report):
-    """Text of ``aff bench``: one line per figure."""
-    lines = [f"aff simulate {name}: {factor:.3g} simulated s per wall s"
-             for name, factor in report["simulate_real_time_factor"].items()]
-    lines.append(f"AFF run / nPID run wall time: {report['aff_over_npid_cost']:.3g}")
-    for solver, figures in report["certificate"].items():
+    """Text of ``aff bench``: one line per figure, for the sections measured."""
+    lines = []
+    if "simulate_real_time_factor" in report:
+        lines += [f"aff simulate {name}: {factor:.3g} simulated s per wall s (Python reference)"
+                  for name, factor in report["simulate_real_time_factor"].items()]
+        lines.append(f"AFF run / nPID run wall time: {report['aff_over_npid_cost']:.3g}")
+    for solver, figures in report.get("certificate", {}).items():
         if figures["certified"]:
             lines.append(f"certificate with {solver}: one solve {figures['single_solve_s']:.3g} "
                          f"s, bisection {figures['bisection_s']:.3g} s, decay rate "
                          f"{figures['decay_rate']:.5g} 1/s, margin {figures['margin']:.2g}")
         else:
             lines.append(f"certificate with {solver}: refused ({figures['reason']})")
-    for sensors, figures in report["placement"].items():
+    for variant, figures in report.get("certificate_variants", {}).items():
+        state = (f"decay rate {figures['decay_rate']:.3g} 1/s" if figures["certified"]
+                 else "NOT certified")
+        lines.append(f"aff certify ads-aff ({variant.replace('_', ' ')}): "
+                     f"{figures['seconds']:.3g} s, {figures['solves']} solver calls, {state}")
+    for sensors, figures in report.get("placement", {}).items():
         lines.append(f"placement ads-hull, N = {sensors}: {figures['per_start_s']:.3g} s per "
                      f"IPOPT start, {figures['total_s']:.3g} s for {figures['starts']} starts")
-    lines.append(f"placement N = 6 over N = 4: {report['placement_6_over_4']:.3g} x per start")
-    lines.append(f"observer update: {report['observer_step_us']:.3g} us per step, "
-                 f"{100.0 * report['observer_share_of_sample']:.2g} % of the sample time")
-    lines.append(f"exported C step (observer + law + filter + allocation): "
-                 f"{report['c_loop_us']:.3g} us from a C loop ({report['step_flops']} flops, "
-                 f"{report['step_gflops_per_s']:.3g} GFLOP/s), {report['ctypes_us']:.3g} us via "
-                 f"ctypes, {report['casadi_python_us']:.3g} us as a CasADi Function from Python "
-                 f"({report['casadi_python_over_c_loop']:.3g} x the C loop), "
-                 f"{report['numpy_us']:.3g} us in numpy ({report['numpy_over_c_loop']:.3g} x)")
-    lines.append(f"export {report['export_s']:.2g} s, compile {report['compile_s']:.2g} s")
+    if "placement_6_over_4" in report:
+        lines.append(f"placement N = 6 over N = 4: {report['placement_6_over_4']:.3g} x per start")
+    if "observer_step_us" in report:
+        lines.append(f"observer update: {report['observer_step_us']:.3g} us per step, "
+                     f"{100.0 * report['observer_share_of_sample']:.2g} % of the sample time")
+    if "c_loop_us" in report:
+        lines.append(f"exported C step (observer + law + filter + allocation): "
+                     f"{report['c_loop_us']:.3g} us from a C loop ({report['step_flops']} flops, "
+                     f"{report['step_gflops_per_s']:.3g} GFLOP/s), {report['ctypes_us']:.3g} us "
+                     f"via ctypes, {report['casadi_python_us']:.3g} us as a CasADi Function from "
+                     f"Python ({report['casadi_python_over_c_loop']:.3g} x the C loop), "
+                     f"{report['numpy_us']:.3g} us in numpy ({report['numpy_over_c_loop']:.3g} x)")
+        lines.append(f"export {report['export_s']:.2g} s (CasADi code generation), compile "
+                     f"{report['compile_s']:.2g} s")
+        lines += [f"aff simulate {name} --backend c: {factor:.3g} simulated s per wall s"
+                  for name, factor in report["simulate_real_time_factor_c"].items()]
+        ice = report["ice_tank"]
+        lines.append(f"ice tank, ads-aff (generated C), {ice['simulated_s']:g} s: "
+                     f"{ice['real_time_factor']:.3g} simulated s per wall s in ice, "
+                     f"{ice['open_water_real_time_factor']:.3g} in open water "
+                     f"({ice['ice_over_open_water_cost']:.3g} x: the contact engine at "
+                     f"{ice['engine_rate_hz']:g} Hz); {ice['active_floes']} of {ice['floes']} "
+                     f"floes active at the end, {ice['breaks']} breaks, {ice['rubble']} rubble")
+    for command, seconds in report.get("startup_s", {}).items():
+        lines.append(f"aff {command}: {seconds:.2g} s wall (a new interpreter)")
+    if "optimise" in report:
+        figures = report["optimise"]
+        lines.append(f"aff design ads-aff --optimise --seeds 0: {figures['seconds']:.3g} s "
+                     f"(tuning {figures['tune_s']:.3g} s, {figures['evaluations']} evaluations; "
+                     f"certificate {figures['certify_s']:.3g} s; {figures['solves']} solver "
+                     f"calls), " + ("certified" if figures["certified"] else "NOT certified"))
     return "\n".join(lines)
 
 

@@ -124,7 +124,7 @@ class ObserverFrontEnd:
         The suite's accelerometer positions [m].
     sample_time : float
         h [s].
-    noise : aff.design.sensing.observer.ObserverNoise
+    noise : aff.design.sensing.observer_noise.ObserverNoise
         What the filter is tuned for.
     """
 

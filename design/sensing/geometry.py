@@ -12,7 +12,6 @@ with the length unit; they are quoted for lever arms in metres.
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from aff.models.sensors.accelerometers import (QUANTITIES, QUANTITY_UNITS, config_matrix,
                                                config_rank, estimation_matrix, singularity_reason)
@@ -54,6 +53,8 @@ def enclosed_volume(levers):
         return 0.0
     if len(levers) == 4:
         return abs(float(np.linalg.det(levers[1:] - levers[0]))) / 6.0
+    from scipy.spatial import ConvexHull, QhullError  # a slow import, for N > 4 only
+
     try:
         return float(ConvexHull(levers).volume)
     except QhullError:

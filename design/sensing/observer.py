@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
+from aff.design.sensing.observer_noise import ObserverNoise
 from aff.models.kinematics import skew
 from aff.models.sensors.accelerometers import GRAVITY, estimation_matrix
 
@@ -98,16 +99,6 @@ _UPPER = np.triu_indices(18, 1)
 
 
 @dataclass(frozen=True)
-class ObserverNoise:
-    """Noise levels the filter is tuned for (standard deviations)."""
-
-    accelerometer: float = 0.01       # white noise per sensor axis [m/s^2]
-    position: float = 0.002           # p_v measurement [m]
-    gyro: float = 0.001               # omega measurement [rad/s]
-    bias_walk: float = 1e-4           # random walk of b_l and b_omega [per sqrt(s)]
-
-
-@dataclass(frozen=True)
 class ObserverEstimate:
     """The observer's output at one sample (body frame)."""
 
@@ -129,7 +120,7 @@ class AccelerationObserver:
         Accelerometer positions relative to CO [m].
     sample_time : float
         h [s].
-    noise : ObserverNoise
+    noise : aff.design.sensing.observer_noise.ObserverNoise
     state : (18,) array_like, optional
         Initial estimate; default: at rest, level (g = (0, 0, -g0)), no bias.
     covariance : (18, 18) array_like, optional

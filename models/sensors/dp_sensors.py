@@ -13,6 +13,9 @@ import numpy as np
 
 from aff.models.sensors.accelerometers import AccelerometerArray
 
+SAMPLE_TIME = 0.02
+"""The default sample time h [s] of the DP sensors and computer: 50 Hz, as in Section V."""
+
 
 @dataclass(frozen=True)
 class DpMeasurement:

@@ -256,11 +256,18 @@ def test_bad_scenario_exits_2(tmp_path):
                      "unknown load 'wave'")
 
 
-@pytest.mark.slow
-def test_bench_reports_ratios():
-    result = aff("bench", "--json")
+def _bench(*sections):
+    result = aff("bench", "--json", "--only", ",".join(sections))
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
+    assert report["sections"] == list(sections)
+    return report
+
+
+@pytest.mark.slow
+def test_bench_reports_simulation_certificates_and_start_up():
+    report = _bench("simulate", "certificates", "placement", "startup")
+    assert "c_loop_us" not in report and "optimise" not in report      # sections not asked
     factors = report["simulate_real_time_factor"]
     assert set(factors) == {"ads-aff", "ads-npid"} and min(factors.values()) > 0.0
     assert np.isclose(report["aff_over_npid_cost"], factors["ads-npid"] / factors["ads-aff"])
@@ -270,12 +277,26 @@ def test_bench_reports_ratios():
         assert np.isclose(scs["decay_rate"], clarabel["decay_rate"], rtol=1e-3)
         assert np.isclose(report["scs_over_clarabel_time"],
                           scs["bisection_s"] / clarabel["bisection_s"])
+    variants = report["certificate_variants"]
+    assert set(variants) == {"continuous", "with_actuators", "sampled", "sampled_with_actuators"}
+    assert all(v["certified"] and v["solves"] > 0 and v["seconds"] > 0.0
+               for v in variants.values())
+    # the thrust lag slows the loop: its certified decay is below the loop without it
+    assert variants["with_actuators"]["decay_rate"] < variants["continuous"]["decay_rate"]
     placement = report["placement"]
     assert set(placement) == {"4", "6"} and all(p["solved"] > 0 for p in placement.values())
     assert np.isclose(report["placement_6_over_4"],
                       placement["6"]["per_start_s"] / placement["4"]["per_start_s"])
     # six sensors resolve z better than four in the same box
     assert placement["6"]["criterion_value"] < placement["4"]["criterion_value"]
+    assert set(report["startup_s"]) == {"--help", "sensors check", "check-certificate",
+                                        "design"}
+    assert all(seconds > 0.0 for seconds in report["startup_s"].values())
+
+
+@pytest.mark.slow
+def test_bench_reports_the_exported_step_the_ice_tank_and_the_optimiser():
+    report = _bench("observer", "export", "optimise")
     assert np.isclose(report["observer_share_of_sample"],
                       1e-6 * report["observer_step_us"] / 0.02)
     step = {key: report[key] for key in ("c_loop_us", "ctypes_us", "casadi_python_us",
@@ -288,12 +309,20 @@ def test_bench_reports_ratios():
     assert np.isclose(report["step_gflops_per_s"],
                       report["step_flops"] / report["c_loop_us"] / 1e3)
     assert report["step_flops"] > 1000 and report["compile_s"] > 0.0
+    assert report["simulate_real_time_factor_c"]["ads-aff"] > 0.0
     ice = report["ice_tank"]
     assert np.isclose(ice["ice_over_open_water_cost"],
                       ice["open_water_real_time_factor"] / ice["real_time_factor"])
     # the engine costs something, and holds still all but the floes near the hull
     assert ice["ice_over_open_water_cost"] > 1.0 and 0 < ice["active_floes"] < ice["floes"]
     assert ice["breaks"] >= ice["rubble"] > 0 and ice["engine_rate_hz"] == 100.0
+    optimise = report["optimise"]
+    assert optimise["certified"] and optimise["evaluations"] > 1 and optimise["solves"] > 1
+    assert np.isclose(optimise["seconds"], optimise["tune_s"] + optimise["certify_s"])
+
+
+def test_bench_refuses_an_unknown_section():
+    assert_bad_input(aff("bench", "--only", "simulate,warp"), "--only: unknown section 'warp'")
 
 
 def test_certify_writes_a_certificate_that_rechecks_and_detects_tampering(tmp_path):

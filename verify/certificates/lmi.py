@@ -25,17 +25,17 @@ The extra term is linear in P, so the decay and L2 problems are LMIs of
 the size of the continuous ones (the ellipsoid's, in Q = P^-1, take it as a
 Schur complement); and since it is convex in (F, G) for P > 0, an
 inequality that holds at the vertices holds on their whole convex hull, as
-an affine one would. :func:`lmi_matrix` builds the very same matrices in numpy, for
-the independent re-check. The decay and ellipsoid problems are built once
-with the rate or alpha as a cvxpy ``Parameter`` and re-solved along their
-searches.
+an affine one would. ``lmi_matrix`` of ``aff.verify.certificates.inequalities``
+builds the very same matrices in numpy, for the independent re-check. The
+decay and ellipsoid problems are built once with the rate or alpha as a
+cvxpy ``Parameter`` and re-solved along their searches.
 
 Only a solver status of ``optimal`` counts. Clarabel is tried first; SCS
 after it when Clarabel fails or is inaccurate (not when it proves the LMIs
 infeasible). If no solver reports optimal the figure is refused with the
 reason (:class:`CertificationError`), never returned. Every figure handed back is a little
 worse than the solver's optimum (by ``SLACK``), so that its LMIs hold with a
-margin that the independent check (``aff.verify.certificates.certificate``) can see.
+margin that the independent check (``aff.verify.certificates.recheck``) can see.
 
 Numerics: the states are scaled by a diagonal similarity x = T x_bar and the
 input so that the scaled problem is well conditioned (see :class:`Scaling`);
@@ -52,6 +52,7 @@ from scipy.linalg import matrix_balance, solve_continuous_lyapunov
 from scipy.optimize import minimize_scalar
 
 from aff.models.errors import CertificationError
+from aff.verify.certificates.inequalities import decay_weight, delta_form, spectral_decay
 
 SOLVERS = ("CLARABEL", "SCS")
 """Solvers in the order they are tried (see :func:`solvers_tried`)."""
@@ -74,6 +75,24 @@ def solvers_tried(names):
         _order[:] = saved
 
 
+_solve_counters = []
+
+
+@contextlib.contextmanager
+def counted_solves():
+    """Within the block, count the solver calls: yields a list whose length is the count.
+
+    Each entry is (solver, status) of one call, failures included: what a
+    certificate costs, for the benchmark.
+    """
+    calls = []
+    _solve_counters.append(calls)
+    try:
+        yield calls
+    finally:
+        _solve_counters.remove(calls)
+
+
 SLACK = 1e-3
 """Relative amount by which a reported figure backs off the solver's optimum."""
 
@@ -91,7 +110,11 @@ def _solve(problem):
                 problem.solve(solver=solver, **SOLVER_OPTIONS.get(solver, {}))
         except cp.SolverError as error:
             statuses.append(f"{solver}: {error}")
+            for calls in _solve_counters:
+                calls.append((solver, "error"))
             continue
+        for calls in _solve_counters:
+            calls.append((solver, problem.status))
         if problem.status == cp.OPTIMAL:
             return solver, problem.status
         statuses.append(f"{solver}: {problem.status}")
@@ -145,54 +168,6 @@ def _symmetric(n):
     return cp.Variable((n, n), symmetric=True)
 
 
-def _vertex_inputs(vertices, b):
-    """B as one matrix per vertex: ``b`` is one matrix shared by all, or a list."""
-    return list(b) if isinstance(b, (list, tuple)) else [b] * len(vertices)
-
-
-def delta_form(vertices, b, sample_time):
-    """(F_i, G_i) with A_i = I + h F_i and B_i = h G_i (unchanged for continuous time).
-
-    ``b`` is one input matrix or one per vertex; a list comes back.
-    """
-    inputs = None if b is None else _vertex_inputs(vertices, b)
-    if sample_time is None:
-        return vertices, inputs
-    identity = np.eye(vertices[0].shape[0])
-    return ([(a - identity) / sample_time for a in vertices],
-            None if b is None else [b_i / sample_time for b_i in inputs])
-
-
-def decay_weight(rate, sample_time):
-    """The weight of P in the decay LMI: 2 lambda, or (1 - e^{-2 lambda h}) / h [1/s]."""
-    if sample_time is None:
-        return 2.0 * rate
-    return -math.expm1(-2.0 * rate * sample_time) / sample_time
-
-
-def lmi_matrix(kind, f, p, sample_time=None, g=None, c=None, rate=None, alpha=None, rho=None,
-               gain=None):
-    """The matrix that a certificate's LMI requires to be negative definite (numpy).
-
-    In delta form (see the module docstring), F and G for discrete time:
-    ``decay``: F^T P + P F + w P + h F^T P F, w = :func:`decay_weight`;
-    ``ellipsoid``: [[F^T P + P F + alpha P, P G], [G^T P, -alpha rho I]] + h Y;
-    ``l2``: [[F^T P + P F + C^T C, P G], [G^T P, -gain^2 I]] + h Y,
-    with Y = [F G]^T P [F G]; h = 0 in continuous time.
-    """
-    h = 0.0 if sample_time is None else sample_time
-    if kind == "decay":
-        return f.T @ p + p @ f + decay_weight(rate, sample_time) * p + h * f.T @ p @ f
-    m = g.shape[1]
-    if kind == "ellipsoid":
-        corner, weight = alpha * p, -alpha * rho * np.eye(m)
-    else:
-        corner, weight = c.T @ c, -gain ** 2 * np.eye(m)
-    stacked = np.hstack([f, g])
-    return (np.block([[f.T @ p + p @ f + corner, p @ g], [g.T @ p, weight]])
-            + h * stacked.T @ p @ stacked)
-
-
 def _sampling_term(stacked, p, sample_time):
     """h [F G]^T P [F G] of the delta form (zero in continuous time): linear in P."""
     if sample_time is None:
@@ -241,15 +216,6 @@ def decay_feasible(vertices, rate, sample_time=None):
     A_i^T P A_i - e^{-2 rate h} P <= 0, i.e. V_{k+1} <= e^{-2 rate h} V_k.
     """
     return DecayProblem(vertices, sample_time).solve(rate)
-
-
-def spectral_decay(a, sample_time=None):
-    """The decay rate of one vertex alone [1/s]: -max Re eig(A), or -ln(max |eig(A)|) / h."""
-    eigenvalues = np.linalg.eigvals(a)
-    if sample_time is None:
-        return -float(np.max(eigenvalues.real))
-    radius = float(np.max(np.abs(eigenvalues)))
-    return -math.log(radius) / sample_time if radius > 0.0 else math.inf
 
 
 def decay_rate(vertices, tolerance=1e-3, sample_time=None):

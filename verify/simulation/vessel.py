@@ -22,7 +22,7 @@ from aff.design.dp.computer import DpComputer, ObserverFrontEnd, PositionFrontEn
 from aff.design.sensing.motion_source import NoisyDelayedTruth
 from aff.models.buffered_function import BufferedFunction
 from aff.models.errors import ConfigError, SimulationError
-from aff.models.sensors.dp_sensors import DpSensors
+from aff.models.sensors.dp_sensors import SAMPLE_TIME, DpSensors
 from aff.models.vessel.dynamics import vessel_dynamics, vessel_interval
 from aff.models.vessel.loads import IceLoad
 from aff.models.vessel.references import SetpointReference
@@ -34,7 +34,7 @@ class Scenario:
     """What a closed-loop run faces. Defaults: model-scale DP in ice-like loads."""
 
     duration: float = 200.0                      # [s]
-    sample_time: float = 0.02                    # controller h [s] (50 Hz)
+    sample_time: float = SAMPLE_TIME             # controller h [s] (50 Hz)
     substeps: int = 5                            # RK4 steps per sample
     load: object = None                          # d(t); None: IceLoad(seed) over the duration
     seed: int = 0                                # seeds the load and the measurement noise

@@ -16,7 +16,15 @@ acceleration a sample late, and with first-order thrusters
 - thrust: the feedback thrust sum_j |K_p,ij| e_j at the corner e of the
   expected error range, K_p = dGamma/deta~, within the thrust available;
 - h mu <= 1 (the forward-Euler filter, ``check_filter_step``), and every
-  parameter within a factor of 10 of the starting design.
+  parameter within a factor of 10 of the starting design;
+- optionally, a smallest certified decay rate of the same loop: of the
+  points that meet the other limits, the one with the lowest gain whose
+  decay LMI is feasible at that rate (one solve per point tried) is chosen.
+
+The decay rate of start and answer is reported either way (a bisection
+each), since a lower l2 gain may come with a slower decay. A limit on the
+peak heading error is a simulated figure: ``compare_in_simulation`` checks
+it on the seeds it runs.
 
 The limits come from the design's [limits] table; without one, the start's
 own bandwidth and noise thrust are the limits (no faster and no noisier than
@@ -51,7 +59,7 @@ from aff.design.design_file import design_from_dict
 from aff.design.vessel.closed_loop import nominal_matrices
 from aff.design.vessel.sampled_loop import SampledLoop
 from aff.models.errors import CertificationError, DesignError
-from aff.verify.certificates.lmi import l2_gain
+from aff.verify.certificates.lmi import decay_feasible, decay_rate, l2_gain
 from aff.verify.simulation.vessel import run_metrics, simulate_design
 
 SEARCH_FACTOR = 10.0
@@ -79,9 +87,7 @@ def loop_figures(design, sample_time, variances, error_range=None):
         ``bandwidth`` [rad/s], ``noise_thrust`` [N, N, N m], ``mu_h``, and
         ``feedback_thrust`` [N, N, N m] when ``error_range`` is given.
     """
-    loop = SampledLoop(design, sample_time, design.thrust_time_constant)
-    rates = [-design.r_max, 0.0, design.r_max] if design.r_max > 0.0 else [0.0]
-    systems = [loop.full(r) for r in rates]
+    loop, systems = _vertex_loops(design, sample_time)
     position = np.eye(3, systems[0].a.shape[0])
     try:
         gain = l2_gain([s.a for s in systems], [s.b for s in systems], position,
@@ -104,6 +110,32 @@ def loop_figures(design, sample_time, variances, error_range=None):
         position_gain = loop.plant_step(0.0)[3][:, :3]
         figures["feedback_thrust"] = np.abs(position_gain) @ np.asarray(error_range)
     return figures
+
+
+def _vertex_loops(design, sample_time):
+    """The sampled loop with thrust lag and its systems at the vertices r = -r_max, 0, r_max."""
+    loop = SampledLoop(design, sample_time, design.thrust_time_constant)
+    rates = [-design.r_max, 0.0, design.r_max] if design.r_max > 0.0 else [0.0]
+    return loop, [loop.full(r) for r in rates]
+
+
+def loop_decay_rate(design, sample_time):
+    """The certified decay rate [1/s] of the loop of :func:`loop_figures` at its vertices.
+
+    The figure ``aff certify --sampled --with-actuators`` states (which also
+    checks between the vertices); None if no rate >= 0 certifies.
+    """
+    vertices = [system.a for system in _vertex_loops(design, sample_time)[1]]
+    try:
+        return decay_rate(vertices, sample_time=sample_time)[0]
+    except CertificationError:
+        return None
+
+
+def _decays_at_least(design, sample_time, rate):
+    """Whether the decay LMI of the loop of :func:`loop_figures` is feasible at ``rate`` [1/s]."""
+    vertices = [system.a for system in _vertex_loops(design, sample_time)[1]]
+    return decay_feasible(vertices, rate, sample_time) is not None
 
 
 def check_tunable(design):
@@ -192,9 +224,9 @@ def tune(design, scenario, max_evaluations=150, progress=None):
     Returns
     -------
     dict
-        ``start`` and ``tuned`` (``parameters`` by name and the figures of
-        :func:`loop_figures`), ``limits``, ``evaluations``, ``message``, and
-        ``design`` (the tuned Design).
+        ``start`` and ``tuned`` (``parameters`` by name, the figures of
+        :func:`loop_figures` and ``decay_rate`` of :func:`loop_decay_rate`),
+        ``limits``, ``evaluations``, ``message``, and ``design`` (the tuned Design).
 
     Raises
     ------
@@ -251,20 +283,28 @@ def tune(design, scenario, max_evaluations=150, progress=None):
     result = minimize(objective, x0, method="COBYLA", bounds=bounds,
                       constraints=[{"type": "ineq", "fun": constraints}],
                       tol=STEP_TOLERANCE, options={"maxiter": max_evaluations, "rhobeg": 0.5})
-    best = _best(evaluated, limits, bounds)
+    ranked = _ranked(evaluated, limits, bounds)
+    if "decay_rate" in limits:
+        ranked = (entry for entry in ranked if _decays_at_least(
+            design_with(design, np.exp(entry[0])), h, limits["decay_rate"]))
+    best = next(iter(ranked), None)
     if best is None:
         raise CertificationError("no parameters tried, the start included, are certified "
                                  "within the limits")
     log_values, tuned = best
+    tuned_design = design_with(design, np.exp(log_values), f"{design.name}-tuned")
     names = parameter_names(design)
-    return {"start": {"parameters": dict(zip(names, start_values.tolist())), **start},
-            "tuned": {"parameters": dict(zip(names, np.exp(log_values).tolist())), **tuned},
+    return {"start": {"parameters": dict(zip(names, start_values.tolist())), **start,
+                      "decay_rate": loop_decay_rate(design, h)},
+            "tuned": {"parameters": dict(zip(names, np.exp(log_values).tolist())), **tuned,
+                      "decay_rate": loop_decay_rate(tuned_design, h)},
             "limits": limits, "evaluations": len(evaluated), "message": str(result.message),
-            "design": design_with(design, np.exp(log_values), f"{design.name}-tuned")}
+            "design": tuned_design}
 
 
-def _best(evaluated, limits, bounds):
-    """(log parameters, figures) of the lowest certified gain meeting every limit, or None.
+def _ranked(evaluated, limits, bounds):
+    """(log parameters, figures) of every certified point meeting the loop's limits, lowest
+    gain first.
 
     Points outside the search box (COBYLA may step a little beyond it) are left out.
     """
@@ -273,14 +313,27 @@ def _best(evaluated, limits, bounds):
                 if figures is not None and math.isfinite(figures["l2_gain"])
                 and np.all(_violations(figures, limits) >= 0.0)
                 and np.all(np.asarray(key) >= low) and np.all(np.asarray(key) <= high)]
-    if not feasible:
-        return None
-    key, figures = min(feasible, key=lambda item: item[1]["l2_gain"])
-    return np.asarray(key), figures
+    return [(np.asarray(key), figures)
+            for key, figures in sorted(feasible, key=lambda item: item[1]["l2_gain"])]
 
 
-def compare_in_simulation(start, tuned, scenario, seeds, progress=None):
+def _best(evaluated, limits, bounds):
+    """The first of :func:`_ranked`, or None."""
+    return next(iter(_ranked(evaluated, limits, bounds)), None)
+
+
+def compare_in_simulation(start, tuned, scenario, seeds, progress=None, limits=None):
     """Simulate both designs on the same scenarios (seeds 0..seeds-1); medians of their metrics.
+
+    Parameters
+    ----------
+    start, tuned : aff.design.design_file.Design
+    scenario : aff.verify.simulation.vessel.Scenario
+    seeds : int
+    progress : callable, optional
+    limits : dict, optional
+        The tuning's limits; a ``max_heading_error`` [deg] there bounds the
+        tuned design's median peak heading error.
 
     Returns
     -------
@@ -290,7 +343,8 @@ def compare_in_simulation(start, tuned, scenario, seeds, progress=None):
         median RMS position error. The l2 gain bounds the energy of the error
         per unit energy of d', so the RMS error is what it promises to lower;
         the peak error is reported alongside, but it answers to the
-        ultimate-bound (ISS) gain instead.
+        ultimate-bound (ISS) gain instead. ``within_limits``: the median peak
+        heading error is within ``max_heading_error`` (True without one).
     """
     runs = {"start": [], "tuned": []}
     for seed in range(seeds):
@@ -302,4 +356,6 @@ def compare_in_simulation(start, tuned, scenario, seeds, progress=None):
                        for key, value in metrics[0].items() if isinstance(value, float)}
                for label, metrics in runs.items()}
     confirms = medians["tuned"]["rms_position_error"] < medians["start"]["rms_position_error"]
-    return {"seeds": list(range(seeds)), **medians, "confirms": confirms}
+    heading_limit = (limits or {}).get("max_heading_error", math.inf)
+    return {"seeds": list(range(seeds)), **medians, "confirms": confirms,
+            "within_limits": medians["tuned"]["max_heading_error"] <= heading_limit}

@@ -16,8 +16,9 @@ from aff.design.vessel.closed_loop import error_system
 from aff.design.vessel.sampled_loop import SampledLoop
 from aff.models.errors import CertificationError
 from aff.models.vessel.loads import RampLoad
-from aff.verify.certificates.certificate import certify, check_certificate
+from aff.verify.certificates.certificate import certify
 from aff.verify.certificates.lmi import decay_rate, l2_gain
+from aff.verify.certificates.recheck import check_certificate
 from aff.verify.simulation.vessel import Scenario, simulate_design
 
 

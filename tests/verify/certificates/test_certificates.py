@@ -18,10 +18,10 @@ from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.laws import prop2_law
 from aff.models.errors import CertificationError
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
-from aff.verify.certificates.certificate import (certify, check_certificate, scaled_eigenvalues,
-                                                 vertex_systems)
-from aff.verify.certificates.lmi import (SLACK, decay_rate, delta_form, l2_gain, lmi_matrix,
-                                         ultimate_bound_gain)
+from aff.verify.certificates.certificate import certify
+from aff.verify.certificates.inequalities import delta_form, lmi_matrix, scaled_eigenvalues
+from aff.verify.certificates.lmi import SLACK, decay_rate, l2_gain, ultimate_bound_gain
+from aff.verify.certificates.recheck import check_certificate, vertex_systems
 
 
 def random_matrix(seed, n, shift):

@@ -12,8 +12,11 @@ from aff.design.vessel.controllers import aff_law_function
 from aff.design.vessel.sampled_loop import SampledLoop
 from aff.models.errors import CertificationError, ConfigError
 from aff.verify.certificates.certificate import certify
-from aff.verify.simulation.vessel import Scenario
-from aff.verify.studies.tuning import SEARCH_FACTOR, parameters, tune
+from aff.verify.certificates.inequalities import delta_form, lmi_matrix, scaled_eigenvalues
+from aff.verify.certificates.lmi import decay_feasible
+from aff.verify.reports import format_tuning_report, tuning_report
+from aff.verify.simulation.vessel import Scenario, run_metrics, simulate_design
+from aff.verify.studies.tuning import SEARCH_FACTOR, compare_in_simulation, parameters, tune
 
 SCENARIO = Scenario()
 
@@ -87,6 +90,8 @@ def test_a_stated_thrust_limit_holds_for_the_tuned_gains():
     ({"bandwidth": -1.0}, "bandwidth"),
     ({"noise_thrust": [1.0, 0.0, 1.0]}, "expected positive entries"),
     ({"speed": 1.0}, "speed"),
+    ({"decay_rate": 0.0}, "decay_rate"),
+    ({"max_heading_error": -2.0}, "max_heading_error"),
 ])
 def test_bad_limits_are_refused(limits, message):
     document = dict(load_design("ads-aff").document, limits=limits)
@@ -102,3 +107,52 @@ def test_an_uncertified_start_is_refused_before_any_search():
     slow_sampling = replace(SCENARIO, sample_time=0.3)
     with pytest.raises(CertificationError, match="the starting design is not certified"):
         tune(fast, slow_sampling, max_evaluations=5)
+
+
+def test_a_decay_rate_limit_holds_for_the_tuned_gains(tuned):
+    """With the start's own decay rate as the limit, the answer decays at least as fast: its
+    decay LMI at the limit holds when re-checked with numpy (no solver)."""
+    limit = tuned["start"]["decay_rate"]
+    start = load_design("ads-aff")
+    limited = design_from_dict(dict(start.document, limits={"decay_rate": limit}), "limited")
+    result = tune(limited, SCENARIO, max_evaluations=40)
+    assert result["tuned"]["l2_gain"] <= result["start"]["l2_gain"]
+    assert result["tuned"]["decay_rate"] >= limit * (1.0 - 1e-3)
+    loop = SampledLoop(result["design"], SCENARIO.sample_time, start.thrust_time_constant)
+    vertices = [loop.full(r).a for r in (-start.r_max, 0.0, start.r_max)]
+    p = decay_feasible(vertices, limit, SCENARIO.sample_time)[0]
+    for f in delta_form(vertices, None, SCENARIO.sample_time)[0]:
+        block = lmi_matrix("decay", f, p, SCENARIO.sample_time, rate=limit)
+        assert scaled_eigenvalues(block)[-1] < 0.0
+
+
+@pytest.fixture(scope="module")
+def short_comparison():
+    """Start and tuned on one short seed, with measured motion (no observer warm-up)."""
+    scenario = replace(SCENARIO, duration=10.0, motion_source="truth")
+    return scenario, [compare_in_simulation(load_design("ads-aff"), load_design("ads-aff"),
+                                            scenario, 1, limits={"max_heading_error": limit})
+                      for limit in (1e-6, 1e3)]
+
+
+def test_the_comparison_bounds_the_peak_heading_error(short_comparison):
+    scenario, (tight, loose) = short_comparison
+    metrics = run_metrics(simulate_design(load_design("ads-aff"), replace(scenario, seed=0)))
+    assert tight["tuned"]["max_heading_error"] == metrics["max_heading_error"] > 1e-6
+    assert not tight["within_limits"] and loose["within_limits"]
+
+
+def test_the_report_names_every_figure_that_moved_and_which_way(tuned, short_comparison):
+    """Decay rate (higher is better) and every simulated metric (lower is better)."""
+    _, (simulation, _) = short_comparison
+    worse = dict(simulation, tuned={key: 2.0 * value for key, value in
+                                    simulation["start"].items()})
+    certificate = {"certified": True, "decay_rate": 0.2, "l2_gain_d_dot": 0.01}
+    text = format_tuning_report(tuning_report(load_design("ads-aff"), tuned, certificate, worse,
+                                              SCENARIO.sample_time))
+    for key in simulation["start"]:
+        line = next(line for line in text.splitlines() if line.strip().startswith(key))
+        assert line.endswith("(+100.0 %, worse)")
+    start_decay, tuned_decay = tuned["start"]["decay_rate"], tuned["tuned"]["decay_rate"]
+    decay_line = next(line for line in text.splitlines() if "decay rate (vertices)" in line)
+    assert decay_line.endswith("better)" if tuned_decay > start_decay else "worse)")

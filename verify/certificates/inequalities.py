@@ -1,0 +1,82 @@
+"""The matrix inequalities of a certificate, in numpy: what the solver is asked to meet
+and what the re-check evaluates, with no solver loaded.
+
+Discrete time is written in delta form (``aff.verify.certificates.lmi`` says why):
+with A = I + h F and B = h G each discrete inequality divided by h is the
+continuous one in (F, G) plus h [F G]^T P [F G]. The signs of a matrix's
+eigenvalues are read after the symmetric diagonal scaling D X D, D =
+diag(|X_ii|)^-1/2 (a congruence: no sign changes), so that a margin means
+the same whatever the units of the states.
+"""
+
+import math
+
+import numpy as np
+
+MARGIN = 1e-9
+"""Eigenvalue margin a certificate's inequalities must keep, after unit-diagonal scaling."""
+
+
+def scaled_eigenvalues(matrix):
+    """Eigenvalues of D X D with D = diag(|X_ii|)^-1/2: the signs of X's, units removed."""
+    matrix = 0.5 * (matrix + matrix.T)
+    diagonal = np.abs(np.diag(matrix))
+    scale = 1.0 / np.sqrt(np.where(diagonal > 0.0, diagonal, 1.0))
+    return np.linalg.eigvalsh(matrix * scale[:, None] * scale[None, :])
+
+
+def _vertex_inputs(vertices, b):
+    """B as one matrix per vertex: ``b`` is one matrix shared by all, or a list."""
+    return list(b) if isinstance(b, (list, tuple)) else [b] * len(vertices)
+
+
+def delta_form(vertices, b, sample_time):
+    """(F_i, G_i) with A_i = I + h F_i and B_i = h G_i (unchanged for continuous time).
+
+    ``b`` is one input matrix or one per vertex; a list comes back.
+    """
+    inputs = None if b is None else _vertex_inputs(vertices, b)
+    if sample_time is None:
+        return vertices, inputs
+    identity = np.eye(vertices[0].shape[0])
+    return ([(a - identity) / sample_time for a in vertices],
+            None if b is None else [b_i / sample_time for b_i in inputs])
+
+
+def decay_weight(rate, sample_time):
+    """The weight of P in the decay LMI: 2 lambda, or (1 - e^{-2 lambda h}) / h [1/s]."""
+    if sample_time is None:
+        return 2.0 * rate
+    return -math.expm1(-2.0 * rate * sample_time) / sample_time
+
+
+def lmi_matrix(kind, f, p, sample_time=None, g=None, c=None, rate=None, alpha=None, rho=None,
+               gain=None):
+    """The matrix that a certificate's LMI requires to be negative definite (numpy).
+
+    In delta form (see the module docstring), F and G for discrete time:
+    ``decay``: F^T P + P F + w P + h F^T P F, w = :func:`decay_weight`;
+    ``ellipsoid``: [[F^T P + P F + alpha P, P G], [G^T P, -alpha rho I]] + h Y;
+    ``l2``: [[F^T P + P F + C^T C, P G], [G^T P, -gain^2 I]] + h Y,
+    with Y = [F G]^T P [F G]; h = 0 in continuous time.
+    """
+    h = 0.0 if sample_time is None else sample_time
+    if kind == "decay":
+        return f.T @ p + p @ f + decay_weight(rate, sample_time) * p + h * f.T @ p @ f
+    m = g.shape[1]
+    if kind == "ellipsoid":
+        corner, weight = alpha * p, -alpha * rho * np.eye(m)
+    else:
+        corner, weight = c.T @ c, -gain ** 2 * np.eye(m)
+    stacked = np.hstack([f, g])
+    return (np.block([[f.T @ p + p @ f + corner, p @ g], [g.T @ p, weight]])
+            + h * stacked.T @ p @ stacked)
+
+
+def spectral_decay(a, sample_time=None):
+    """The decay rate of one vertex alone [1/s]: -max Re eig(A), or -ln(max |eig(A)|) / h."""
+    eigenvalues = np.linalg.eigvals(a)
+    if sample_time is None:
+        return -float(np.max(eigenvalues.real))
+    radius = float(np.max(np.abs(eigenvalues)))
+    return -math.log(radius) / sample_time if radius > 0.0 else math.inf

@@ -1,0 +1,213 @@
+"""Re-checking a certificate with numpy alone, and the vertex systems it is checked on.
+
+A certificate (``aff.verify.certificates.certificate``) stores every matrix needed
+to re-check each LMI. :func:`check_certificate` re-checks it without a
+solver: each P is positive definite and each LMI block negative definite,
+both by a margin of ``MARGIN`` (far above rounding) after the unit-removing
+scaling of ``aff.verify.certificates.inequalities``, and the stored gains follow
+from the stored matrices. Given the design, it also rebuilds the vertex
+matrices (:func:`vertex_systems`, CasADi's exact Jacobians) and compares
+them; for a sampled certificate it evaluates every inequality at 201 frozen
+yaw rates across the envelope (:func:`dense_check`).
+"""
+
+import math
+
+import numpy as np
+
+from aff.design.vessel.closed_loop import error_system
+from aff.verify.certificates.inequalities import MARGIN, delta_form, lmi_matrix, scaled_eigenvalues
+
+FORMAT = "aff-certificate/1"
+
+DENSE_RATES = 201
+"""Frozen yaw rates at which a sampled certificate's inequalities are also evaluated."""
+
+SAMPLED_VERTEX_COUNTS = (3, 5, 9, 17)
+"""Equally spaced vertex yaw rates tried in turn for a sampled certificate, until the
+inequalities also hold between the vertices."""
+
+
+def frozen_systems(design, thrust_lag, sample_time):
+    """r -> ((A, B) nominal, (A, B) full) of the continuous or the sampled loop."""
+    if sample_time is None:
+        system = error_system(design, thrust_lag)
+        return lambda r: tuple(tuple(np.asarray(m) for m in part(r))
+                               for part in (system.nominal, system.full))
+    from aff.design.vessel.sampled_loop import SampledLoop  # scipy.linalg: sampled loops only
+
+    loop = SampledLoop(design, sample_time, thrust_lag)
+    return lambda r: tuple((part.a, part.b) for part in (loop.nominal(r), loop.full(r)))
+
+
+def vertex_systems(design, thrust_lag=None, sample_time=None, count=None):
+    """The vertex matrices of a design over its envelope |r| <= r_max.
+
+    Parameters
+    ----------
+    design : aff.design.design_file.Design
+    thrust_lag : float, optional
+        Certify the loop with first-order thrusters of this time constant [s]
+        (see ``aff.design.vessel.closed_loop.error_system``); r = 0 is then a vertex too.
+    sample_time : float, optional
+        Certify the sampled loop at this controller sample time [s]
+        (``aff.design.vessel.sampled_loop``); r = 0 is then a vertex too.
+    count : int, optional
+        For the sampled loop, the number of equally spaced vertex yaw rates
+        (odd; default 3).
+
+    Returns
+    -------
+    dict
+        ``yaw_rates``; ``nominal``: lists ``A`` of A_i of (53) and ``B`` of
+        B_i (input eps); ``full``: the same for the loop with its filter,
+        input d' or w. B_i is the same at every vertex in continuous time.
+    """
+    frozen = frozen_systems(design, thrust_lag, sample_time)
+    rates = [-design.r_max, design.r_max] if design.r_max > 0.0 else [0.0]
+    if (thrust_lag is not None or sample_time is not None) and design.r_max > 0.0:
+        rates = [-design.r_max, 0.0, design.r_max]
+        if sample_time is not None and count is not None:
+            rates = [float(r) for r in np.linspace(-design.r_max, design.r_max, count)]
+    systems = [frozen(r) for r in rates]
+    return {"yaw_rates": rates,
+            **{kind: {"A": [pair[index][0] for pair in systems],
+                      "B": [pair[index][1] for pair in systems]}
+               for index, kind in enumerate(("nominal", "full"))}}
+
+
+def _blocks(lmi, a_vertices, b_vertices, sample_time):
+    """The matrices that must be negative definite for one LMI entry, one per vertex."""
+    p = np.asarray(lmi["P"], dtype=float)
+    f_vertices, g_vertices = delta_form(a_vertices, b_vertices, sample_time)
+    c = np.asarray(lmi["C"], dtype=float) if "C" in lmi else None
+    for f, g in zip(f_vertices, g_vertices):
+        yield lmi_matrix(lmi["kind"], f, p, sample_time, g=g, c=c, rate=lmi.get("rate"),
+                         alpha=lmi.get("alpha"), rho=lmi.get("rho"), gain=lmi.get("gain"))
+
+
+def dense_check(document, frozen, count=DENSE_RATES):
+    """The largest scaled eigenvalue of every certified inequality at ``count`` frozen yaw rates.
+
+    ``frozen(r)`` gives the (nominal, full) systems at r. Negative means
+    every inequality holds at every rate checked.
+    """
+    r_max = document["r_max"]
+    largest = -math.inf
+    for r in np.linspace(-r_max, r_max, count):
+        systems = dict(zip(("nominal", "full"), frozen(r)))
+        for lmi in document["lmis"]:
+            a, b = systems[lmi["system"]]
+            for block in _blocks(lmi, [a], [b], document["sample_time"]):
+                largest = max(largest, scaled_eigenvalues(block)[-1])
+    return {"yaw_rates": count, "largest_scaled_eigenvalue": float(largest)}
+
+
+def check_certificate(document, design=None):
+    """Re-check a certificate with numpy alone.
+
+    Parameters
+    ----------
+    document : dict
+        As written by :func:`certify`.
+    design : aff.design.design_file.Design, optional
+        If given, its digest must match and its vertex matrices (rebuilt with
+        CasADi, no solver) must equal the stored ones.
+
+    Returns
+    -------
+    valid : bool
+    reasons : list of str
+        What failed.
+    margins : dict
+        The smallest scaled eigenvalue margin of the P's and of the LMI blocks.
+    """
+    try:
+        return _check(document, design)
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError,
+            np.linalg.LinAlgError) as error:
+        return False, [f"malformed certificate: {type(error).__name__}: {error}"], {}
+
+
+def _check(document, design):
+    reasons = []
+    systems = {kind: ([np.asarray(a, dtype=float) for a in entry["A_vertices"]],
+                      [np.asarray(b, dtype=float) for b in entry["B_vertices"]])
+               for kind, entry in document["systems"].items()}
+    if any(len(a_list) != len(b_list) for a_list, b_list in systems.values()):
+        return False, ["the numbers of A and B vertices differ"], {}
+    lmis = document["lmis"]
+    sample_time = document.get("sample_time")
+    if sample_time is not None and not (isinstance(sample_time, (int, float))
+                                        and math.isfinite(sample_time) and sample_time > 0.0):
+        return False, [f"sample_time: expected a positive number of seconds or null, "
+                       f"got {sample_time!r}"], {}
+    numbers = [m for a_list, b_list in systems.values() for m in a_list + b_list]
+    numbers += [np.asarray(lmi[key], dtype=float) for lmi in lmis
+                for key in ("P", "C", "rate", "alpha", "rho", "gain") if key in lmi]
+    if not all(np.all(np.isfinite(m)) for m in numbers):
+        return False, ["the certificate holds non-finite numbers"], {}
+    p_margin, block_margin = math.inf, math.inf
+    for index, lmi in enumerate(lmis):
+        a_vertices, b_vertices = systems[lmi["system"]]
+        p = np.asarray(lmi["P"], dtype=float)
+        if not np.allclose(p, p.T, rtol=0.0, atol=1e-12 * np.abs(p).max()):
+            reasons.append(f"LMI {index} ({lmi['kind']}): P is not symmetric")
+            continue
+        smallest = scaled_eigenvalues(p)[0]
+        p_margin = min(p_margin, smallest)
+        if smallest <= MARGIN:
+            reasons.append(f"LMI {index} ({lmi['kind']}): P is not positive definite "
+                           f"(scaled smallest eigenvalue {smallest:.3g})")
+        for vertex, block in enumerate(_blocks(lmi, a_vertices, b_vertices, sample_time)):
+            largest = scaled_eigenvalues(block)[-1]
+            block_margin = min(block_margin, -largest)
+            if largest >= -MARGIN:
+                reasons.append(f"LMI {index} ({lmi['kind']}, {lmi['system']}, vertex {vertex}): "
+                               f"not negative definite (scaled largest eigenvalue {largest:.3g})")
+        if lmi["kind"] == "ellipsoid":
+            c = np.asarray(lmi["C"])
+            bound = math.sqrt(lmi["rho"] * np.linalg.eigvalsh(c @ np.linalg.inv(p) @ c.T)[-1])
+            if bound > lmi["gain"]:
+                reasons.append(f"LMI {index}: the stated gain {lmi['gain']:.6g} is below what "
+                               f"P implies ({bound:.6g})")
+    stated = {"decay_rate": ("decay", "full", "rate"), "decay_rate_nominal":
+              ("decay", "nominal", "rate"), "iss_gain": ("ellipsoid", "nominal", "gain"),
+              "l2_gain": ("l2", "nominal", "gain"), "iss_gain_d_dot": ("ellipsoid", "full", "gain"),
+              "l2_gain_d_dot": ("l2", "full", "gain")}
+    for figure, (kind, system, key) in stated.items():
+        entries = [lmi[key] for lmi in lmis if lmi["kind"] == kind and lmi["system"] == system]
+        if not entries or document.get(figure) != entries[0]:
+            reasons.append(f"{figure}: does not match its LMI")
+    if sample_time is not None and document.get("r_max", 0.0) > 0.0:
+        rates = document["yaw_rates"]
+        count = len(rates)
+        expected = np.linspace(-document["r_max"], document["r_max"], count)
+        if count not in SAMPLED_VERTEX_COUNTS or not np.allclose(rates, expected, rtol=0.0,
+                                                                  atol=1e-12):
+            allowed = " or ".join(map(str, SAMPLED_VERTEX_COUNTS))
+            reasons.append(f"a sampled certificate needs {allowed} equally spaced vertex yaw "
+                           "rates across the envelope")
+    if design is not None:
+        if document.get("design_digest") != design.digest:
+            reasons.append("the design's digest differs from the certified one")
+        else:
+            rebuilt = vertex_systems(design, document.get("thrust_time_constant"), sample_time,
+                                     len(document["yaw_rates"]))
+            for kind in ("nominal", "full"):
+                stored_a, stored_b = systems[kind]
+                same = (len(stored_a) == len(rebuilt[kind]["A"])
+                        and all(np.allclose(x, y, rtol=1e-9, atol=1e-12)
+                                for x, y in zip(stored_a, rebuilt[kind]["A"]))
+                        and np.allclose(stored_b, rebuilt[kind]["B"], rtol=1e-9, atol=1e-15))
+                if not same:
+                    reasons.append(f"{kind} vertex matrices differ from the design's")
+            if sample_time is not None and document.get("r_max", 0.0) > 0.0 and not reasons:
+                frozen = frozen_systems(design, document.get("thrust_time_constant"),
+                                         sample_time)
+                worst = dense_check(document, frozen)["largest_scaled_eigenvalue"]
+                if worst >= -MARGIN:
+                    reasons.append(f"an inequality fails between the vertices (worst scaled "
+                                   f"eigenvalue {worst:.3g} over {DENSE_RATES} yaw rates)")
+    margins = {"P": p_margin, "lmi": block_margin}
+    return not reasons, reasons, margins
