@@ -160,8 +160,7 @@ class AccelerationObserver:
         self.bias_walk[_B_L] = self.bias_walk[_B_OMEGA] = noise.bias_walk ** 2 * self.h
         # [[A(omega), B, gyro input], [0, 0, 0]]: its exponential gives Phi and Gamma at once
         self._augmented = np.zeros((27, 27))
-        self._augmented[:18, :18], self._augmented[:18, 18:24] = (_CONSTANT_SYSTEM_MATRIX,
-                                                                  input_matrix())
+        self._augmented[:18, 18:24] = input_matrix()
         self._input_noise = np.zeros((9, 9))       # of (u, gyro noise), held over the sample
         self._input_noise[:6, :6] = self.input_covariance
         self._input_noise[6:, 6:] = noise.gyro ** 2 * np.eye(3)
@@ -183,9 +182,8 @@ class AccelerationObserver:
         of the augmented [[A(omega), B, gyro input], [0, 0, 0]] h.
         """
         augmented = self._augmented
-        rotation = -skew(omega)
+        augmented[:18, :18] = system_matrix(omega)
         for block in _ROTATING:
-            augmented[block, block] = rotation
             augmented[block, 24:27] = skew(self.x[block])
         step = expm(augmented * self.h)
         return step[:18, :18], step[:18, 18:]
