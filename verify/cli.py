@@ -392,7 +392,7 @@ def bench(args):
     from aff.verify.reports import format_bench_report
 
     sections = BENCH_SECTIONS
-    if args.only:
+    if args.only is not None:
         sections = [name.strip() for name in args.only.split(",")]
         unknown = [name for name in sections if name not in BENCH_SECTIONS]
         if unknown:
