@@ -311,8 +311,12 @@ class EllipsoidProblem:
         return float(self.t.value), 0.5 * (q + q.T), solver, status
 
 
-ALPHA_TOLERANCE = 0.01
-"""Width in log(alpha) at which the line search of :func:`ultimate_bound_gain` stops."""
+ALPHA_TOLERANCE = 0.05
+"""Width in log(alpha) at which the line search of :func:`ultimate_bound_gain` stops.
+
+The bound is flat near its best alpha: for ads-aff, stopping at 0.05 instead
+of 0.01 moves the certified gains in their sixth digit and saves two solves
+per search."""
 
 
 def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
@@ -320,7 +324,7 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
 
     alpha [1/s] is searched on log(alpha) in (w 1e-4, w), w the weight of P
     in the decay LMI (:func:`decay_weight`; 2 decay in continuous time), by
-    SciPy's bounded Brent method (``minimize_scalar``), about ten solves.
+    SciPy's bounded Brent method (``minimize_scalar``), about eight solves.
     Near w the LMIs approach infeasibility; an alpha whose solve fails
     counts as worse the larger it is, which keeps the search on the
     feasible side.
