@@ -11,8 +11,9 @@ time h, for x_{k+1} = A_i x_k + B w_k (discrete time):
   P > 0 with [[A_i^T P + P A_i + alpha P, P B], [B^T P, -alpha rho I]] <= 0
   gives V' <= -alpha (V - rho |w|^2) (discrete: V_{k+1} <= (1 - alpha h) V_k
   + alpha h rho |w_k|^2), so |C x| ends up below sqrt(rho lambda_max(C P^-1 C^T))
-  sup|w|; the bound is minimised over Q = P^-1 (:class:`EllipsoidProblem`)
-  and then over alpha by a line search (SciPy's bounded Brent);
+  sup|w|; the bound is minimised over P (:class:`EllipsoidSearch`) along a
+  line search over alpha (SciPy's bounded Brent), and the certificate
+  solved over Q = P^-1 at the best alpha (:class:`EllipsoidProblem`);
 - L2 gain by the bounded-real lemma: the least gamma with
   [[A_i^T P + P A_i + C^T C, P B], [B^T P, -gamma^2 I]] <= 0 (discrete: the
   l2 gain of the sample sequences).
@@ -100,14 +101,18 @@ STRICT = 1e-6
 """Strictness of the gain LMIs in scaled coordinates: block <= -STRICT I, Q or P >= STRICT I."""
 
 
-def _solve(problem):
-    """Solve with the first solver that reports optimal; return its name and status."""
+def _solve(problem, options=None):
+    """Solve with the first solver that reports optimal; return its name and status.
+
+    ``options`` maps a solver to options of this problem, over ``SOLVER_OPTIONS``.
+    """
     statuses = []
     for solver in _order:
+        settings = {**SOLVER_OPTIONS.get(solver, {}), **(options or {}).get(solver, {})}
         try:
             with warnings.catch_warnings():   # the status is judged below, not by warnings
                 warnings.simplefilter("ignore")
-                problem.solve(solver=solver, **SOLVER_OPTIONS.get(solver, {}))
+                problem.solve(solver=solver, **settings)
         except cp.SolverError as error:
             statuses.append(f"{solver}: {error}")
             for calls in _solve_counters:
@@ -271,10 +276,9 @@ class EllipsoidProblem:
     P-form LMI of the module docstring with rho = 1, by the congruence
     diag(Q, I)); in discrete time its extra term h [F Q, G]^T Q^-1 [F Q, G]
     enters as the Schur complement [[X, Y^T], [Y, -Q/h]], Y = [F Q, G].
-    In Q the bound is linear, and Clarabel settles these problems where the
-    equivalent P form (minimise rho with P >= C^T C) stalls on about one
-    alpha in ten. alpha is a cvxpy ``Parameter``, so the line search
-    re-solves without rebuilding.
+    In Q the bound is linear, and its solution is well conditioned: this is
+    the problem whose Q the certificate states, solved at the alpha that
+    :class:`EllipsoidSearch` found. alpha is a cvxpy ``Parameter``.
     """
 
     def __init__(self, vertices, b, c, scaling, sample_time):
@@ -311,6 +315,58 @@ class EllipsoidProblem:
         return float(self.t.value), 0.5 * (q + q.T), solver, status
 
 
+SEARCH_OPTIONS = {"CLARABEL": {"tol_feas": 1e-7}}
+"""Solver options of :class:`EllipsoidSearch`: near the best alpha Clarabel stops with a dual
+residual just above its default 1e-8 (status AlmostSolved) on some sampled loops. The search's
+bounds only choose alpha; the certificate's figure is solved again in Q at default tolerances."""
+
+
+class EllipsoidSearch:
+    """The same bound in P, for the line search over alpha: as exact, and faster sampled.
+
+    For a fixed alpha, minimise rho subject to P >= STRICT I, P >= C^T C
+    (then lambda_max(C P^-1 C^T) <= 1) and, at every vertex, the ellipsoid
+    LMI of ``aff.verify.certificates.inequalities.lmi_matrix`` <= -STRICT I.
+    In discrete time its delta-form term is linear in P, so the LMIs keep the
+    size of the continuous ones where the Q form doubles them (for the
+    sampled ads-aff loop with thrust lag a solve takes a fifth of the time).
+    Its P is small in the directions C does not see, too small to re-check
+    with a margin, so only the bound is used.
+    """
+
+    def __init__(self, vertices, b, c, scaling, sample_time):
+        n = vertices[0].shape[0]
+        self.p, self.rho = _symmetric(n), cp.Variable()
+        self.alpha = cp.Parameter(nonneg=True)
+        self.c_bar = scaling.output_matrix(c)
+        constraints = [self.p >> STRICT * np.eye(n), self.p >> self.c_bar.T @ self.c_bar]
+        for a, b_i in zip(vertices, b):
+            f_bar, g_bar = scaling.system(a), scaling.input_matrix(b_i)
+            m = g_bar.shape[1]
+            block = cp.bmat([[f_bar.T @ self.p + self.p @ f_bar + self.alpha * self.p,
+                              self.p @ g_bar],
+                             [g_bar.T @ self.p, -self.alpha * self.rho * np.eye(m)]])
+            block = block + _sampling_term(np.hstack([f_bar, g_bar]), self.p, sample_time)
+            constraints.append(block << -STRICT * np.eye(n + m))
+        self.problem = cp.Problem(cp.Minimize(self.rho), constraints)
+
+    def bound(self, alpha):
+        """t = rho lambda_max(C P^-1 C^T) at this alpha (scaled), the Q form's t.
+
+        Raises
+        ------
+        CertificationError
+            If no solver reports optimal, or rho is not positive.
+        """
+        self.alpha.value = alpha
+        _solve(self.problem, SEARCH_OPTIONS)
+        rho = self.rho.value
+        if not rho > 0.0:
+            raise CertificationError(f"alpha = {alpha:.3g}: the solver returned rho = {rho}")
+        p = 0.5 * (self.p.value + self.p.value.T)
+        return float(rho * np.linalg.eigvalsh(self.c_bar @ np.linalg.solve(p, self.c_bar.T))[-1])
+
+
 ALPHA_TOLERANCE = 0.05
 """Width in log(alpha) at which the line search of :func:`ultimate_bound_gain` stops.
 
@@ -324,10 +380,12 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
 
     alpha [1/s] is searched on log(alpha) in (w 1e-4, w), w the weight of P
     in the decay LMI (:func:`decay_weight`; 2 decay in continuous time), by
-    SciPy's bounded Brent method (``minimize_scalar``), about eight solves.
-    Near w the LMIs approach infeasibility; an alpha whose solve fails
-    counts as worse the larger it is, which keeps the search on the
-    feasible side.
+    SciPy's bounded Brent method (``minimize_scalar``), about eight solves
+    of :class:`EllipsoidSearch`; the certificate is then solved in Q
+    (:class:`EllipsoidProblem`) at the best alpha (or the next best, should
+    that solve fail). Near w the LMIs approach infeasibility; an alpha whose
+    solve fails counts as worse the larger it is, which keeps the search on
+    the feasible side.
 
     Parameters
     ----------
@@ -360,24 +418,30 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
     """
     vertices, b = delta_form(vertices, b, sample_time)
     scaling = Scaling(vertices, b, c)
-    problem = EllipsoidProblem(vertices, b, c, scaling, sample_time)
+    search = EllipsoidSearch(vertices, b, c, scaling, sample_time)
     largest = decay_weight(decay, sample_time)
     low, high = math.log(largest * 1e-4), math.log(largest * (1.0 - 1e-6))
-    results = []
+    bounds = {}
 
     def bound(log_alpha):
         alpha = math.exp(log_alpha)
         try:
-            results.append(problem.solve(alpha) + (alpha,))
+            bounds[alpha] = search.bound(alpha)
         except CertificationError:
             return 1e300 * (1.0 + log_alpha - low)
-        return results[-1][0]
+        return bounds[alpha]
 
     minimize_scalar(bound, bounds=(low, high), method="bounded",
                     options={"xatol": ALPHA_TOLERANCE})
-    if not results:
+    problem = EllipsoidProblem(vertices, b, c, scaling, sample_time)
+    for alpha in sorted(bounds, key=bounds.get):       # the best alpha first
+        try:
+            t_bar, q_bar, solver, status = problem.solve(alpha)
+            break
+        except CertificationError:
+            continue
+    else:
         raise CertificationError("no invariant ellipsoid found for any admissible alpha")
-    t_bar, q_bar, solver, status, alpha = min(results, key=lambda item: item[0])
     p = scaling.lyapunov_back(np.linalg.inv(q_bar))
     rho = 1.0 / scaling.input ** 2
     # back off: a smaller alpha and a larger rho make both diagonal blocks strictly negative
