@@ -11,9 +11,9 @@ time h, for x_{k+1} = A_i x_k + B w_k (discrete time):
   P > 0 with [[A_i^T P + P A_i + alpha P, P B], [B^T P, -alpha rho I]] <= 0
   gives V' <= -alpha (V - rho |w|^2) (discrete: V_{k+1} <= (1 - alpha h) V_k
   + alpha h rho |w_k|^2), so |C x| ends up below sqrt(rho lambda_max(C P^-1 C^T))
-  sup|w|; the bound is minimised over P (:class:`EllipsoidSearch`) along a
-  line search over alpha (SciPy's bounded Brent), and the certificate
-  solved over Q = P^-1 at the best alpha (:class:`EllipsoidProblem`);
+  sup|w|; the bound is minimised over Q = P^-1 (:class:`EllipsoidProblem`)
+  and over alpha by a line search (SciPy's bounded Brent), for a sampled
+  loop along the equivalent P form (:class:`EllipsoidSearch`);
 - L2 gain by the bounded-real lemma: the least gamma with
   [[A_i^T P + P A_i + C^T C, P B], [B^T P, -gamma^2 I]] <= 0 (discrete: the
   l2 gain of the sample sequences).
@@ -380,10 +380,11 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
 
     alpha [1/s] is searched on log(alpha) in (w 1e-4, w), w the weight of P
     in the decay LMI (:func:`decay_weight`; 2 decay in continuous time), by
-    SciPy's bounded Brent method (``minimize_scalar``), about eight solves
-    of :class:`EllipsoidSearch`; the certificate is then solved in Q
-    (:class:`EllipsoidProblem`) at the best alpha (or the next best, should
-    that solve fail). Near w the LMIs approach infeasibility; an alpha whose
+    SciPy's bounded Brent method (``minimize_scalar``), about eight solves,
+    of :class:`EllipsoidSearch` for a sampled loop, whose certificate is
+    then solved in Q (:class:`EllipsoidProblem`) at the best alpha (or the
+    next best, should that solve fail), and in Q throughout in continuous
+    time, where the two forms are of one size. Near w the LMIs approach infeasibility; an alpha whose
     solve fails counts as worse the larger it is, which keeps the search on
     the feasible side.
 
@@ -418,7 +419,16 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
     """
     vertices, b = delta_form(vertices, b, sample_time)
     scaling = Scaling(vertices, b, c)
-    search = EllipsoidSearch(vertices, b, c, scaling, sample_time)
+    problem, solved = EllipsoidProblem(vertices, b, c, scaling, sample_time), {}
+
+    def certified(alpha):
+        if alpha not in solved:
+            solved[alpha] = problem.solve(alpha)
+        return solved[alpha]
+
+    # sampled: search in P, whose LMIs keep their size; continuous: the Q form is as small
+    search = (EllipsoidSearch(vertices, b, c, scaling, sample_time).bound
+              if sample_time is not None else lambda alpha: certified(alpha)[0])
     largest = decay_weight(decay, sample_time)
     low, high = math.log(largest * 1e-4), math.log(largest * (1.0 - 1e-6))
     bounds = {}
@@ -426,17 +436,16 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
     def bound(log_alpha):
         alpha = math.exp(log_alpha)
         try:
-            bounds[alpha] = search.bound(alpha)
+            bounds[alpha] = search(alpha)
         except CertificationError:
             return 1e300 * (1.0 + log_alpha - low)
         return bounds[alpha]
 
     minimize_scalar(bound, bounds=(low, high), method="bounded",
                     options={"xatol": ALPHA_TOLERANCE})
-    problem = EllipsoidProblem(vertices, b, c, scaling, sample_time)
     for alpha in sorted(bounds, key=bounds.get):       # the best alpha first
         try:
-            t_bar, q_bar, solver, status = problem.solve(alpha)
+            t_bar, q_bar, solver, status = certified(alpha)
             break
         except CertificationError:
             continue
