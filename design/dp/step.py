@@ -356,7 +356,7 @@ def observer_step(front, x, p, readings, position_body, omega, measured_position
 
 
 def allocation_expressions(thrusters, tau, previous_angle):
-    """``allocate_pseudo_inverse`` of ``aff.models.vessel.thrusters`` as expressions.
+    """The allocation of ``aff.models.vessel.thrusters.PseudoInverseAllocation`` as expressions.
 
     Returns (thrust, angle).
     """

@@ -208,7 +208,7 @@ def allocate_qp(thrusters, tau, slack_weight=1e6):
     Returns
     -------
     thrust, angle : (n,) ndarray
-        As :func:`allocate_pseudo_inverse`.
+        As :class:`PseudoInverseAllocation`.
 
     Raises
     ------
