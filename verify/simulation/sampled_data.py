@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from aff.models.buffered_function import BufferedFunction
+
 
 @dataclass(frozen=True)
 class Trajectory:
@@ -123,7 +125,8 @@ def simulate(plant, controllers, disturbance, initial_state, duration, dt, start
     stage_d = _sample_disturbance(disturbance, times[:-1, None] + dt * fractions, nd)
     sample_d = _sample_disturbance(disturbance, times, nd)
     # the disturbance is shared by all runs: map over the others only
-    advance = rk4_step(plant, substeps).map("rk4_batch", "serial", runs, [2, 3], [])
+    advance = BufferedFunction(rk4_step(plant, substeps).map("rk4_batch", "serial", runs,
+                                                             [2, 3], []))
 
     state = np.empty((samples + 1, runs, nx))
     control = np.empty((samples, runs, nu))
@@ -133,6 +136,6 @@ def simulate(plant, controllers, disturbance, initial_state, duration, dt, start
         for i, controller in enumerate(controllers):
             control[k, i] = controller.step(times[k], state[k, i], rates[i])
         next_state, state_dot = advance(state[k].T, control[k].T, stage_d[k].T, dt)
-        state[k + 1] = np.asarray(next_state).T
-        rates = np.asarray(state_dot).T
+        state[k + 1] = next_state.reshape(nx, runs).T
+        rates = state_dot.reshape(nx, runs).T
     return [Trajectory(times, state[:, i], control[:, i], sample_d) for i in range(runs)]
