@@ -39,9 +39,10 @@ ICE_BENCH_DURATION = 200.0
 """Simulated time of the ice-tank benchmark [s]: long enough for the active zone to fill."""
 
 
-def _real_time_factor(design, scenario):
+def _real_time_factor(design, scenario, computer=None):
+    """Simulated seconds per wall second of ``simulate_design`` (``computer``: its DP computer)."""
     started = time.perf_counter()
-    simulate_design(design, scenario)
+    simulate_design(design, scenario, computer=computer)
     return scenario.duration / (time.perf_counter() - started)
 
 
@@ -139,10 +140,8 @@ def _export_timing(scenario, progress):
         figures = dp_step_timing(design, scenario.sample_time, directory, built)
         progress(f"bench: aff simulate ads-aff --backend c, {BENCH_DURATION:g} s simulated ...")
         computer = CStepComputer(built["library"], read_json(directory / "manifest.json"))
-        started = time.perf_counter()
-        simulate_design(design, scenario, computer=computer)
         figures["simulate_real_time_factor_c"] = {
-            "ads-aff": scenario.duration / (time.perf_counter() - started)}
+            "ads-aff": _real_time_factor(design, scenario, computer)}
         progress(f"bench: ads-aff (generated C) in the default ice tank, "
                  f"{ICE_BENCH_DURATION:g} s simulated, and in open water ...")
         figures["ice_tank"] = ice_tank_timing(directory, built)
