@@ -35,7 +35,8 @@ import numpy as np
 from aff.design.vessel.sampled_loop import check_sampled
 from aff.models.errors import CertificationError
 from aff.verify.certificates.inequalities import MARGIN, spectral_decay
-from aff.verify.certificates.lmi import decay_feasible, decay_rate, l2_gain, ultimate_bound_gain
+from aff.verify.certificates.lmi import (SOLVERS, decay_feasible, decay_rate, l2_gain,
+                                         solvers_tried, ultimate_bound_gain)
 from aff.verify.certificates.recheck import (FORMAT, SAMPLED_VERTEX_COUNTS, check_certificate,
                                              dense_check, frozen_systems, vertex_systems)
 
@@ -155,14 +156,18 @@ def largest_gain_scale(design, thrust_lag, sample_time=None, steps=12):
 
     Bisection on s (geometric); the test at each s is that every vertex of
     the loop (with thrusters, or sampled) is stable and the decay LMI at
-    rate 0 has a common P. Returns 0 if even s = 2^-steps fails.
+    rate 0 has a common P, by Clarabel alone: where it does not settle, the
+    answer is no, and the bisection errs towards a smaller s (SCS's fallback
+    would spend seconds at such a scale, near the edge of feasibility).
+    Returns 0 if even s = 2^-steps fails.
     """
     def certifiable(scale):
         scaled = replace(design, k1=scale * design.k1, k2=scale * design.k2)
         vertices = vertex_systems(scaled, thrust_lag, sample_time)["full"]["A"]
         if any(spectral_decay(a, sample_time) <= 0.0 for a in vertices):
             return False
-        return decay_feasible(vertices, 0.0, sample_time) is not None
+        with solvers_tried(SOLVERS[:1]):
+            return decay_feasible(vertices, 0.0, sample_time) is not None
 
     low, high = 0.0, 1.0
     if not certifiable(2.0 ** -steps):

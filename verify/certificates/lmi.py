@@ -67,7 +67,8 @@ _order = list(SOLVERS)
 
 @contextlib.contextmanager
 def solvers_tried(names):
-    """Within the block, try only ``names`` (in that order): for benchmarks and tests."""
+    """Within the block, try only ``names`` (in that order): for benchmarks, tests, and
+    searches where a failed solve may simply count as a no."""
     saved = list(_order)
     _order[:] = list(names)
     try:
