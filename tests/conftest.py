@@ -6,6 +6,14 @@ are kept in one folder that every xdist worker of a run shares, keyed by the
 design digest, the sample time and the compiler flags, and built under a
 file lock by whichever worker asks first.
 
+Every C build of the run, in-process or by an ``aff`` subprocess, goes
+through sccache (a test dependency, Mozilla's compiler cache) in front of the
+real compiler: the controller process puts it in ``$CC`` (which
+``aff.verify.simulation.software_in_loop.compiler`` honours) with a cache
+and a server port of the run's own, so an export that several tests build
+(the demo's, the README's, the case study's) compiles once, and a miss is an
+ordinary compile. The server stops when the run ends.
+
 The tests run BLAS single-threaded, as the ``aff`` command does
 (``aff.verify.runtime``): with two workers on two cores, spinning BLAS
 threads would take the other worker's core.
@@ -14,15 +22,58 @@ threads would take the other worker's core.
 import fcntl
 import hashlib
 import json
+import os
+import shlex
 import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
 
 import pytest
 
 from aff.design.export.c_code import FLOATING_POINT, OPTIMISE, WARNINGS, export_design
 from aff.verify.runtime import single_threaded_blas
-from aff.verify.simulation.software_in_loop import build_export
+from aff.verify.simulation.software_in_loop import build_export, compiler
 
 single_threaded_blas()
+
+_SCCACHE = pytest.StashKey()
+
+
+def _free_port():
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def pytest_configure(config):
+    """In the controller process: builds through sccache, with this run's own cache and server.
+
+    xdist workers and ``aff`` subprocesses inherit the environment. A ``$CC``
+    set by the developer is left alone.
+    """
+    if hasattr(config, "workerinput") or "CC" in os.environ:
+        return
+    sccache = shutil.which("sccache", path=str(Path(sys.executable).parent))
+    if sccache is None:
+        return
+    cache = tempfile.mkdtemp(prefix="aff-sccache-")
+    os.environ.update(CC=shlex.join([sccache, *compiler()]), SCCACHE_DIR=cache,
+                      SCCACHE_SERVER_PORT=str(_free_port()), SCCACHE_IDLE_TIMEOUT="600")
+    config.stash[_SCCACHE] = (sccache, cache)
+
+
+def pytest_unconfigure(config):
+    """Stop this run's sccache server and remove its cache."""
+    if _SCCACHE in config.stash:
+        sccache, cache = config.stash[_SCCACHE]
+        subprocess.run([sccache, "--stop-server"], capture_output=True)
+        shutil.rmtree(cache, ignore_errors=True)
+        for name in ("CC", "SCCACHE_DIR", "SCCACHE_SERVER_PORT", "SCCACHE_IDLE_TIMEOUT"):
+            os.environ.pop(name, None)
+
 
 
 @pytest.fixture(scope="session")

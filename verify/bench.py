@@ -254,7 +254,8 @@ def dp_step_timing(design, sample_time, directory, built):
         Function called from Python), ``numpy_us`` (the Python reference);
         ``step_flops`` and ``step_gflops_per_s`` (the C loop's rate);
         ``casadi_python_over_c_loop``, ``numpy_over_c_loop``,
-        ``ctypes_over_c_loop``; ``export_s`` and ``compile_s`` (wall time).
+        ``ctypes_over_c_loop``; ``export_s`` and ``compile_s`` (wall time),
+        and the ``compiler`` command of the build.
     """
     inputs = _fixed_inputs(design)
     measurement = DpMeasurement(inputs["accelerations"], inputs["position"],
@@ -281,7 +282,8 @@ def dp_step_timing(design, sample_time, directory, built):
             "step_gflops_per_s": flops / c_loop / 1e3,
             "casadi_python_over_c_loop": casadi_us / c_loop,
             "numpy_over_c_loop": numpy_us / c_loop, "ctypes_over_c_loop": ctypes_us / c_loop,
-            "export_s": built["export_s"], "compile_s": built["compile_s"]}
+            "export_s": built["export_s"], "compile_s": built["compile_s"],
+            "compiler": built["compiler"]}
 
 
 def _observer_step_seconds(sample_time, steps=2000):

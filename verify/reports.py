@@ -487,7 +487,7 @@ def format_bench_report(report):
                      f"Python ({report['casadi_python_over_c_loop']:.3g} x the C loop), "
                      f"{report['numpy_us']:.3g} us in numpy ({report['numpy_over_c_loop']:.3g} x)")
         lines.append(f"export {report['export_s']:.2g} s (CasADi code generation), compile "
-                     f"{report['compile_s']:.2g} s")
+                     f"{report['compile_s']:.2g} s ({report['compiler']})")
         lines += [f"aff simulate {name} --backend c: {factor:.3g} simulated s per wall s"
                   for name, factor in report["simulate_real_time_factor_c"].items()]
         ice = report["ice_tank"]

@@ -11,6 +11,7 @@ the Python reference's.
 import ctypes
 import json
 import os
+import shlex
 import shutil
 import subprocess
 import time
@@ -23,17 +24,32 @@ from aff.design.export.c_code import (check_target, export_design, move_into_pla
                                       validate_export)
 from aff.models.errors import BuildError
 
-SANITIZERS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g", "-O1",
+SANITIZERS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g", "-O0",
               "-fno-omit-frame-pointer")
-"""Flags of a sanitized build (AddressSanitizer and UndefinedBehaviorSanitizer)."""
+"""Flags of a sanitized build (AddressSanitizer and UndefinedBehaviorSanitizer).
+
+-O0 checks every load and store as written, and compiles the step five
+times faster than -O1, whose variable tracking of the long step function
+GCC gives up on and redoes.
+"""
 
 
 def compiler():
-    """The C compiler on PATH (cc, gcc or clang)."""
+    """The C compiler command, as a list of words: ``$CC`` when set, else cc, gcc or clang.
+
+    ``$CC`` may put a compiler cache before the compiler (``CC="ccache cc"``),
+    as Make's own convention allows; the test suite builds through sccache
+    this way.
+    """
+    words = shlex.split(os.environ.get("CC", ""))
+    if words:
+        if shutil.which(words[0]) is None:
+            raise BuildError(f"CC={os.environ['CC']!r}: {words[0]} is not on PATH")
+        return words
     for candidate in ("cc", "gcc", "clang"):
         path = shutil.which(candidate)
         if path:
-            return path
+            return [path]
     raise BuildError("no C compiler (cc, gcc or clang) on PATH")
 
 
@@ -59,7 +75,7 @@ def make(directory, targets, flags=None, always=False):
     tool = shutil.which("make")
     if tool is None:
         raise BuildError("no make on PATH (the export builds with its Makefile)")
-    command = [tool, f"-j{len(os.sched_getaffinity(0))}", f"CC={compiler()}"]
+    command = [tool, f"-j{len(os.sched_getaffinity(0))}", f"CC={shlex.join(compiler())}"]
     if always:
         command.append("-B")
     if flags is not None:
@@ -221,7 +237,9 @@ def export_and_build(design, sample_time, directory, name=None, certificate=None
     dict
         ``directory``, ``name``, ``files``, ``export_s`` and the manifest's
         ``operations``; with ``build``, also ``compile_s`` (library, example
-        and self test, at -O2), ``library`` and the self test's last line.
+        and self test, at -O2), the ``compiler`` command that took it (a
+        compiler cache in ``$CC`` makes a repeated build quick), ``library``
+        and the self test's last line.
 
     Raises
     ------
@@ -241,6 +259,7 @@ def export_and_build(design, sample_time, directory, name=None, certificate=None
             started = time.perf_counter()
             library = build_export(staging / "export", programs=("example", "selftest"))
             report["compile_s"] = time.perf_counter() - started
+            report["compiler"] = shlex.join(compiler())
             result = subprocess.run([str(staging / "export" / f"{manifest['name']}_selftest")],
                                     capture_output=True, text=True)
             if result.returncode != 0:

@@ -15,7 +15,7 @@ from aff.design.design_file import load_design
 from aff.design.dp.step import reference_computer
 from aff.design.export.c_code import C_TEMPLATES, export_design, template_fields
 from aff.design.export.rendering import template_text
-from aff.models.errors import ExportError
+from aff.models.errors import BuildError, ExportError
 from aff.models.sensors.dp_sensors import DpMeasurement
 from aff.verify.cli import main
 from aff.verify.simulation.software_in_loop import (SANITIZERS, CStepComputer, build_export,
@@ -119,7 +119,7 @@ int main(void) {
 """)
     objects = [str(d / f"{n}{suffix}") for d, n in ((aff, "ads_aff"), (npid, "ads_npid"))
                for suffix in (".o", "_controller.o")]
-    subprocess.run([compiler(), "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic",
+    subprocess.run([*compiler(), "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic",
                     f"-I{aff}", f"-I{npid}", "-o", str(tmp_path / "both"), str(program),
                     *objects, "-lm"], check=True)
     surge = [float(v) for v in subprocess.run([str(tmp_path / "both")], capture_output=True,
@@ -138,6 +138,18 @@ def test_selftest_is_clean_under_address_and_undefined_behaviour_sanitizers(expo
     assert result.returncode == 0, result.stderr
     assert "runtime error" not in result.stderr and "Sanitizer" not in result.stderr
     assert "all outputs finite" in result.stdout
+
+
+def test_the_build_compiles_with_the_command_in_cc(exports, tmp_path, monkeypatch):
+    """$CC, launcher words and all, is the compiler; one that is not on PATH is named."""
+    directory = tmp_path / "copy"
+    shutil.copytree(exports["ads-npid"][0], directory)
+    monkeypatch.setenv("CC", "env -u NOTHING cc")
+    assert compiler() == ["env", "-u", "NOTHING", "cc"]
+    make(directory, ["ads_npid_controller.o"], always=True)
+    monkeypatch.setenv("CC", "no-such-cc -O2")
+    with pytest.raises(BuildError, match="CC='no-such-cc -O2': no-such-cc is not on PATH"):
+        build_export(directory)
 
 
 # The issue asks for valgrind "where present"; the sanitizer test above always runs.
