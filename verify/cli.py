@@ -279,9 +279,7 @@ def case_study_ice(args):
         raise ConfigError("--seeds: expected at least 1")
     first = (_whole_number(args.first_seed, "--first-seed", largest=10 ** 9)
              if args.first_seed is not None else scenario.seed)
-    workers = _whole_number(args.workers, "--workers", largest=256) if args.workers else None
-    if workers == 0:
-        raise ConfigError("--workers: expected at least 1")
+    workers = _workers(args.workers)
     if args.plot:
         prepare_output(args.plot, ".png")
     bar = ProgressBar(2 * seeds, "runs")
@@ -409,14 +407,23 @@ def demo(args):
     from aff.verify.reports import format_demo_summary
     from aff.verify.result_files import prepare_folder
 
+    workers = _workers(args.workers)
     prepare_folder(args.out)
-    summary = run_demo(args.out, _progress)
+    summary = run_demo(args.out, _progress, workers)
     if args.json:
         _print_json(summary)
     else:
         print(format_demo_summary(summary))
     print(f"results written to {args.out}/", file=sys.stderr if args.json else sys.stdout)
     return 0
+
+
+def _workers(text):
+    """The value of --workers (None when not given): 1 to 256 processes."""
+    workers = _whole_number(text, "--workers", largest=256) if text else None
+    if workers == 0:
+        raise ConfigError("--workers: expected at least 1")
+    return workers
 
 
 def _duration(text):
@@ -492,6 +499,8 @@ def build_parser():
                                           "thrust, with thrust lag and as the sampled loop; "
                                           "write figures and JSON to OUT.")
     sub.add_argument("--out", default="aff-out", help="output folder (default: aff-out)")
+    sub.add_argument("--workers", metavar="N",
+                     help="worker processes for the stages (default: the cores available)")
     sub.add_argument("--json", action="store_true", help="print the summary as JSON")
     sub.set_defaults(handler=demo)
 

@@ -119,6 +119,8 @@ def test_unwritable_outputs_are_refused_before_any_work(tmp_path):
     assert_bad_input(aff_here("sensors", "check", "ads", "--plot", afile / "x.png"),
                      "not a folder")
     assert_bad_input(aff_here("demo", "--out", afile), "not a folder")
+    assert_bad_input(aff_here("demo", "--out", tmp_path / "out", "--workers", "0"),
+                     "--workers: expected at least 1")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
 
 

@@ -23,6 +23,7 @@ from aff.design.dp.computer import ThrusterCommand
 from aff.design.export.c_code import (check_target, export_design, move_into_place, staging_folder,
                                       validate_export)
 from aff.models.errors import BuildError
+from aff.verify.runtime import available_cores
 
 SANITIZERS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g", "-O0",
               "-fno-omit-frame-pointer")
@@ -75,7 +76,7 @@ def make(directory, targets, flags=None, always=False):
     tool = shutil.which("make")
     if tool is None:
         raise BuildError("no make on PATH (the export builds with its Makefile)")
-    command = [tool, f"-j{len(os.sched_getaffinity(0))}", f"CC={shlex.join(compiler())}"]
+    command = [tool, f"-j{available_cores()}", f"CC={shlex.join(compiler())}"]
     if always:
         command.append("-B")
     if flags is not None:

@@ -15,16 +15,11 @@ filter's bandwidth mu (eq. (68) with a perfect M a - tau_o: Delta' = mu (d -
 Delta)), per axis: correlation and RMS error.
 """
 
-import ctypes
 import math
-import multiprocessing
-import os
-import signal
 import statistics
-import sys
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor, as_completed
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -32,14 +27,12 @@ import numpy as np
 from aff.design.vessel.controllers import check_filter_step
 from aff.models.errors import ConfigError, DesignError, SimulationError
 from aff.verify.result_files import read_json
+from aff.verify.runtime import available_cores, worker_pool
 from aff.verify.simulation.software_in_loop import CStepComputer, export_and_build
 from aff.verify.simulation.vessel import run_metrics, simulate_design
 
 COMPARED = ("rms_position_error", "max_position_error", "max_heading_error")
 """Figures on which AFF should beat the nPID (Section V-C, Figure 10)."""
-
-PR_SET_PDEATHSIG = 1
-"""prctl(2) option: the signal a process gets when its parent ends (Linux)."""
 
 SERIES_RATE = 5.0
 """Sample rate of the time series kept for the figure [Hz]."""
@@ -155,15 +148,6 @@ def _series(run, bandwidth):
             "delta": run.delta[:samples:every].tolist(),
             "load": load.reshape(-1, every, 3).mean(axis=1).tolist(),
             "load_filtered": low_pass(load, bandwidth, sample_time)[::every].tolist()}
-
-
-def _die_with_the_parent():
-    """Worker initializer: on Linux, end this worker when the process that started it ends.
-
-    Without it, workers of an interrupted case study would run their queue on.
-    """
-    if sys.platform.startswith("linux"):
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 def _run_task(task):
@@ -304,7 +288,7 @@ def run_case_study(designs, scenario, seeds, backend="c", workers=None,
     seeds = list(seeds)
     bandwidth = designs["aff"].mu
     total = len(designs) * len(seeds)
-    workers = min(workers or len(os.sched_getaffinity(0)), total)
+    workers = min(workers or available_cores(), total)
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="aff-ice-") as folder:
         given = builds or {}
@@ -326,9 +310,7 @@ def run_case_study(designs, scenario, seeds, backend="c", workers=None,
                 results.append(_run_task(task))
                 on_run(done, total, f"{task[0]} seed {task[3]}")
         else:
-            context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(workers, mp_context=context,
-                                     initializer=_die_with_the_parent) as pool:
+            with worker_pool(workers) as pool:
                 futures = [pool.submit(_run_task, task) for task in tasks]
                 try:
                     for done, future in enumerate(as_completed(futures), start=1):
