@@ -65,6 +65,15 @@ def pytest_configure(config):
     config.stash[_SCCACHE] = (sccache, cache)
 
 
+def pytest_collection_modifyitems(config, items):
+    """The slow end-to-end tests first, the rest in their order.
+
+    With ``--dist load`` the workers then start on the long runs, and the
+    many short tests left at the end even out the workers' finishing times.
+    """
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+
+
 def pytest_unconfigure(config):
     """Stop this run's sccache server and remove its cache."""
     if _SCCACHE in config.stash:

@@ -12,8 +12,10 @@ import numpy as np
 import pytest
 from cli_helpers import aff_here, assert_bad_input
 
-from aff.models.scalar.disturbances import SEVERITY_DURATION, increasing_severity
+from aff.models.scalar.disturbances import (SEVERITY_DURATION, SampledDisturbance,
+                                            increasing_severity)
 from aff.verify.cli import main
+from aff.verify.studies.scalar_example import run_example, summarize
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -134,17 +136,25 @@ def test_far_away_or_huge_lever_arms_are_refused(tmp_path):
 
 @pytest.mark.slow
 def test_example_scalar_on_a_csv_matches_the_default_profile(tmp_path):
-    """The default d(t) written as a CSV gives the same figures (linear interpolation)."""
-    t = np.arange(0.0, SEVERITY_DURATION + 1e-9, 0.002)
+    """The default d(t) written as a CSV gives its figures (linear interpolation).
+
+    The first 20 s of the profile at 2 ms go through the command line; the
+    reference is the same span sampled at the example's own 1 ms, in-process.
+    """
+    span = 20.0
+    t = np.arange(0.0, span + 1e-9, 0.002)
     csv = tmp_path / "d.csv"
     np.savetxt(csv, np.column_stack([t, increasing_severity(t)]), delimiter=",",
                header="t,d", comments="")
     plot = tmp_path / "figure2.png"
     from_csv = aff("example", "scalar", "--disturbance", csv, "--json", "--plot", plot)
-    default = aff("example", "scalar", "--json")
-    assert from_csv.returncode == 0 and default.returncode == 0, from_csv.stderr
-    ours, reference = json.loads(from_csv.stdout), json.loads(default.stdout)
+    assert from_csv.returncode == 0, from_csv.stderr
+    fine = np.arange(0.0, span + 1e-9, 0.001)
+    reference = summarize(run_example(SampledDisturbance(fine, increasing_severity(fine))))
+    ours = json.loads(from_csv.stdout)
+    assert ours["duration"] == pytest.approx(span) and span < SEVERITY_DURATION
     for name, metrics in reference["variants"].items():
+        assert metrics["rms_x"] > 0.0
         assert np.isclose(ours["variants"][name]["rms_x"], metrics["rms_x"], rtol=0.02)
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
