@@ -24,7 +24,9 @@ never reaches the arithmetic; per signal group:
   is used, and no rate update;
 - reference (any entry): the last good reference is used;
 - thrust feedback (any entry): the last commanded tau stands in for it;
-- nPID position or heading: the last good value is used.
+- nPID position or heading: the last good value is used; a fix more than
+  ``POSITION_GATE`` from the last one used counts as lost, with the same
+  ``REACQUIRE_FIXES`` rule.
 
 Each group sets its bit of the status (``STATUS``); a status of 0 means
 every input was good. Should the command itself come out non-finite (an
@@ -73,10 +75,13 @@ they only keep a corrupted value from overflowing the arithmetic.
 """
 
 POSITION_GATE = 10.0
-"""Largest jump [m] of a position fix from the observer's estimate (per body axis)."""
+"""Largest jump [m] of a position fix, per NED axis, from the estimate.
+
+The estimate is the observer's prediction (AFF) or the last fix used (nPID).
+"""
 
 REACQUIRE_FIXES = 250
-"""Jumping fixes in a row (5 s at 50 Hz) after which the next one restarts the observer's position.
+"""Jumping fixes in a row (5 s at 50 Hz) after which the next one is used as a new first fix.
 
 Lost (NaN) fixes in between neither count nor break the row."""
 
@@ -202,16 +207,22 @@ class ObserverFrontEnd:
 
 
 class PositionFrontEnd:
-    """The nPID's measurement: eta from the position reference and compass, held when lost."""
+    """The nPID's measurement: eta from the position reference and compass, held when lost.
+
+    A position fix that jumps more than ``POSITION_GATE`` (per axis) from the
+    last one used is treated as lost, unless ``REACQUIRE_FIXES`` fixes in a
+    row have jumped: the next one is then used (a reacquired reference).
+    """
 
     def __init__(self):
         self.eta = np.zeros(3)
+        self.started, self.jumps = False, 0
 
     def estimate(self, measurement):
         """Return (MotionEstimate with eta only, status bits) of a measured eta."""
         status = 0
         eta = np.asarray(measurement.eta, dtype=float)
-        if _good(eta[:2], "position"):
+        if self._accept_fix(eta[:2]):
             self.eta[:2] = eta[:2]
         else:
             status |= STATUS["position"]
@@ -220,6 +231,19 @@ class PositionFrontEnd:
         else:
             status |= STATUS["heading"]
         return MotionEstimate(self.eta.copy(), np.full(3, np.nan), np.full(3, np.nan)), status
+
+    def _accept_fix(self, fix):
+        """Whether a position fix is used (the first one always is)."""
+        if not _good(fix, "position"):
+            return False
+        if self.started and np.max(np.abs(fix - self.eta[:2])) <= POSITION_GATE:
+            self.jumps = 0
+            return True
+        if self.started and self.jumps < REACQUIRE_FIXES:
+            self.jumps += 1
+            return False
+        self.started, self.jumps = True, 0
+        return True
 
 
 class DpComputer:

@@ -111,6 +111,8 @@ def state_layout(design):
               Field("angle", n, "rad", "last commanded thruster angles")]
     if not design.law_family.feedforward:
         return Layout([Field("eta", 3, "m, m, rad", "last good measured eta"),
+                       Field("fixed", 1, "-", "1 once a position fix was used"),
+                       Field("jumps", 1, "-", "position fixes rejected in a row as jumps"),
                        Field("started", 1, "-", "1 once the nPID observer is initialised"),
                        Field("eta_hat", 3, "m, m, rad", "passive observer position"),
                        Field("nu_hat", 3, "m/s, m/s, rad/s", "passive observer velocity"),
@@ -496,7 +498,7 @@ def _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid, reference, f
 def _npid_controller(computer, state, position, heading, reference, feedback, engaged):
     """The nPID front end and controller: (state updates, tau, status, estimate)."""
     design, controller, new = computer.design, computer.controller, {}
-    position_good, heading_good = _good(position, "position"), _good(heading, "heading")
+    position_good, heading_good = _npid_accept_fix(state, position, new), _good(heading, "heading")
     eta = ca.vertcat(_select(position_good, position, state["eta"][0:2]),
                      _select(heading_good, heading, state["eta"][2]))
     status = STATUS["position"] * (1 - position_good) + STATUS["heading"] * (1 - heading_good)
@@ -513,6 +515,18 @@ def _npid_controller(computer, state, position, heading, reference, feedback, en
     delta = _rotation(new["eta_hat"][2]).T @ new["b_hat"]
     estimate = ca.vertcat(new["eta_hat"], new["nu_hat"], delta)
     return new, tau, status, estimate
+
+
+def _npid_accept_fix(state, position, new):
+    """PositionFrontEnd._accept_fix: 1 if the fix is used (state updates into ``new``)."""
+    in_range = _good(position, "position")
+    jump = _select(in_range, position, 0) - state["eta"][0:2]
+    close = ca.mmax(ca.fabs(jump)) <= POSITION_GATE
+    rejected = ca.logic_and(ca.logic_and(in_range, state["fixed"]), ca.logic_and(
+        ca.logic_not(close), state["jumps"] < REACQUIRE_FIXES))
+    new["fixed"] = ca.logic_or(state["fixed"], in_range)
+    new["jumps"] = _select(rejected, state["jumps"] + 1, _select(in_range, 0, state["jumps"]))
+    return ca.logic_and(in_range, ca.logic_not(rejected))
 
 
 def step_function(design, sample_time, name="dp_step"):
@@ -607,7 +621,9 @@ def pack_state(computer):
     controller = computer.controller
     if not design.law_family.feedforward:
         started = controller.eta_hat is not None
-        values.update(eta=computer.front_end.eta, started=[float(started)],
+        front = computer.front_end
+        values.update(eta=front.eta, fixed=[float(front.started)], jumps=[float(front.jumps)],
+                      started=[float(started)],
                       eta_hat=controller.eta_hat if started else np.zeros(3),
                       nu_hat=controller.nu_hat, b_hat=controller.b_hat,
                       integral=controller.integral)

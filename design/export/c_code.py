@@ -92,9 +92,10 @@ C_TEMPLATES = (("controller.h.in", "{name}_controller.h"),
 STATUS_TEXT = {
     "accelerometers": "an accelerometer reading is lost: the last good readings are reused, "
                       "and the rejection filter does not advance with this sample (Delta holds)",
-    "position": "the position fix is lost, or jumped more than the gate from the estimate: the "
-                "observer predicts without it (after the reacquire count of jumping fixes in a "
-                "row, the next one restarts the observer's position)",
+    "position": "the position fix is lost, or jumped more than the gate (per NED axis) from the "
+                "estimate, the observer's prediction or the nPID's last fix used: the observer "
+                "predicts without it, the nPID holds the last fix (after the reacquire count of "
+                "jumping fixes in a row, the next one is used as a new first fix)",
     "heading": "the heading is lost: the last good heading is used",
     "gyro": "the rate is lost, or its norm times h exceeds the gyro range: the last good rate "
             "is used, with no rate update",

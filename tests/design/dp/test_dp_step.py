@@ -174,7 +174,7 @@ def test_step_function_reproduces_the_python_dp_computer(variant):
     sensors = DpSensors(levers, 0.01, 0.02, (0.002, 0.002, 0.002), 0.001, seed=3)
     rng = np.random.default_rng(1)
     layout = state_layout(design)
-    statuses, origins, jumps = set(), set(), []
+    statuses, origins, jumps, held = set(), set(), [], []
     for k in range(SAMPLES):
         measurement = _sample(design, sensors, rng, k)
         reference = rng.normal(0.0, 0.1, (3, 3))
@@ -196,13 +196,18 @@ def test_step_function_reproduces_the_python_dp_computer(variant):
         assert int(out[4][0]) == command.status, f"status at sample {k}"
         assert_allclose(out[5][6:9], computer.delta, rtol=1e-9, atol=1e-9)
         statuses.add(command.status)
+        jumps.append(computer.front_end.jumps)
         if "origin" in layout.offsets:
             origins.add(tuple(np.round(state[layout.slice("origin")], 6)))
-            jumps.append(computer.front_end.jumps)
+        else:
+            held.append(computer.front_end.eta[:2].copy())
     assert len(statuses) >= 5              # the lost-signal branches were taken
+    assert max(jumps) == REACQUIRE_FIXES and jumps[570] == 0    # rejected, then reacquired
     if "origin" in layout.offsets:
         assert len(origins) > 10             # the local origin moved with the vessel
-        assert max(jumps) == REACQUIRE_FIXES and jumps[570] == 0    # rejected, then reacquired
+    else:                                    # the nPID held its fix through the 40 m jump
+        assert np.array_equal(held[540], held[299])      # the jumped fixes were not used
+        assert np.max(held[560] - held[299]) > 30.0       # after 250 of them, the next one was
 
 
 @pytest.mark.parametrize("group, value", [("accelerations", np.nan), ("position", np.inf),

@@ -12,9 +12,11 @@ import pytest
 from numpy.testing import assert_allclose
 
 from aff.design.design_file import load_design
+from aff.design.dp.computer import REACQUIRE_FIXES, STATUS, TAU_LIMIT
 from aff.design.dp.step import reference_computer
 from aff.design.export.c_code import C_TEMPLATES, export_design, template_fields
 from aff.design.export.rendering import template_text
+from aff.design.sensing.motion_source import MotionEstimate
 from aff.models.errors import BuildError, ExportError
 from aff.models.sensors.dp_sensors import DpMeasurement
 from aff.verify.cli import main
@@ -203,6 +205,28 @@ def test_c_step_replaces_lost_inputs_as_the_python_reference_does(exports):
         assert ours.status == theirs.status
         assert np.all(np.isfinite(ours.thrust)) and np.all(np.isfinite(ours.tau))
         assert_allclose(ours.tau, theirs.tau, atol=1e-9 * (1.0 + np.max(np.abs(theirs.tau))))
+
+
+def test_the_npid_step_gates_a_jumping_position_fix_as_the_python_reference_does(exports):
+    """A fix 1000 m off for 300 samples: held for REACQUIRE_FIXES of them, then taken."""
+    _, library, manifest = exports["ads-npid"]
+    design = load_design("ads-npid")
+    c_step, python = CStepComputer(library, manifest), reference_computer(design, H)
+    rng = np.random.default_rng(6)
+    statuses = []
+    for k in range(400):
+        eta = np.append(rng.normal(0.0, 0.01, 2) + (1000.0 if 50 <= k < 350 else 0.0), 0.01)
+        measurement = MotionEstimate(eta, None, None)
+        ours = c_step.step(measurement, np.zeros((3, 3)), np.zeros(3), engaged=k > 20)
+        theirs = python.step(measurement, np.zeros((3, 3)), np.zeros(3), engaged=k > 20)
+        assert ours.status == theirs.status, f"sample {k}"
+        assert_allclose(ours.tau, theirs.tau, atol=1e-9 * (1.0 + np.max(np.abs(theirs.tau))))
+        statuses.append(theirs.status)
+        if k == 50 + REACQUIRE_FIXES - 1:      # the last rejected fix: the command ignored them
+            assert np.max(np.abs(theirs.tau)) < 0.1 * TAU_LIMIT
+    rejected = [k for k, status in enumerate(statuses) if status & STATUS["position"]]
+    assert 50 + REACQUIRE_FIXES < 350        # taken before the fix returns, then rejected again
+    assert rejected == list(range(50, 50 + REACQUIRE_FIXES)) + list(range(350, 400))
 
 
 def test_export_refuses_a_certificate_of_another_design(tmp_path):
