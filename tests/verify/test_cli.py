@@ -199,7 +199,9 @@ def test_the_readme_shows_aff_examples():
 
 @pytest.mark.slow
 def test_demo_writes_its_results(tmp_path):
-    result = aff("demo", "--out", tmp_path / "out", "--json")
+    # one worker takes the stages through the same pool, without two more interpreters
+    # competing with the suite's other worker
+    result = aff("demo", "--out", tmp_path / "out", "--json", "--workers", "1")
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     assert set(summary["sensors"]) >= {"gunnerus", "ads"}
