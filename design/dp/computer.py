@@ -21,7 +21,12 @@ never reaches the arithmetic; per signal group:
 - heading: the last good heading is used;
 - gyro (any entry, or a rate beyond ``GYRO_RANGE`` radians per sample, where
   the step's series for the rotation would lose accuracy): the last good rate
-  is used, and no rate update;
+  is used, and no rate update. A reading more than ``GYRO_GATE`` from the
+  observer's predicted rate on some axis (an in-range wild point, which the
+  prediction would otherwise turn the gravity estimate with) is treated as
+  lost too, unless ``GYRO_REACQUIRE`` readings in a row have been: then the
+  next one is used, and the observer's rate estimate restarts at it (the gyro
+  is right, the estimate is not);
 - reference (any entry): the last good reference is used;
 - thrust feedback (any entry): the last commanded tau stands in for it;
 - nPID position or heading: the last good value is used; a fix more than
@@ -61,6 +66,15 @@ STATUS = {"accelerometers": 1, "position": 2, "heading": 4, "gyro": 8, "referenc
 
 GYRO_RANGE = 1.0
 """Largest |omega| h [rad] a gyro reading may show (50 rad/s at 50 Hz); beyond it, it is lost."""
+
+GYRO_GATE = 0.2
+"""Largest difference [rad/s] per axis of a gyro reading from the observer's predicted rate.
+
+Twenty times what a vessel's rate changes in a sample at 0.5 rad/s^2 (h = 20 ms).
+"""
+
+GYRO_REACQUIRE = 50
+"""Gated gyro readings in a row (1 s at 50 Hz) after which the next one is used."""
 
 REBASE_DISTANCE = 1.0
 """How far [m] the vessel may move from the observer's local origin before it moves too."""
@@ -139,6 +153,7 @@ class ObserverFrontEnd:
         state[9:12] = (0.0, 0.0, -GRAVITY)
         self.observer = AccelerationObserver(levers, sample_time, noise, state=state)
         self.origin, self.started, self.jumps = np.zeros(2), False, 0
+        self.gyro_jumps = 0
         self.readings = np.tile((0.0, 0.0, -GRAVITY), len(levers))   # level and at rest
         self.heading, self.gyro = 0.0, np.zeros(3)
         self.previous_nu_dot = np.full(3, np.nan)
@@ -154,8 +169,7 @@ class ObserverFrontEnd:
             self.heading = float(measurement.heading)
         else:
             status |= STATUS["heading"]
-        gyro_good = (_finite(measurement.gyro)
-                     and np.linalg.norm(measurement.gyro) * self.observer.h <= GYRO_RANGE)
+        gyro_good = self._accept_gyro(measurement.gyro)
         if gyro_good:
             self.gyro = np.array(measurement.gyro, dtype=float)
         else:
@@ -184,6 +198,24 @@ class ObserverFrontEnd:
                                           estimate.alpha[2]])
                                 if not status & STATUS["accelerometers"] else np.full(3, np.nan))
         return motion, status
+
+    def _accept_gyro(self, gyro):
+        """Whether a gyro reading is used: finite, within range and near the predicted rate.
+
+        A reading taken after ``GYRO_REACQUIRE`` gated ones restarts the
+        observer's rate estimate at it, as a reacquired fix restarts p_v.
+        """
+        if not (_finite(gyro) and np.linalg.norm(gyro) * self.observer.h <= GYRO_RANGE):
+            return False
+        if np.max(np.abs(np.asarray(gyro) - self.observer.x[12:15])) <= GYRO_GATE:
+            self.gyro_jumps = 0
+            return True
+        if self.gyro_jumps < GYRO_REACQUIRE:
+            self.gyro_jumps += 1
+            return False
+        self.gyro_jumps = 0                                 # reacquired: the rate estimate
+        self.observer.x[12:15] = gyro                       # restarts at the reading
+        return True
 
     def _accept_fix(self, fix, rotation):
         """Whether a position fix is used; the first fix and a reacquired one restart p_v.

@@ -47,8 +47,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from aff.design.dp.computer import (GYRO_RANGE, POSITION_GATE, RANGES, REACQUIRE_FIXES,
-                                    REBASE_DISTANCE, STATUS, TAU_LIMIT, DpComputer,
+from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSITION_GATE, RANGES,
+                                    REACQUIRE_FIXES, REBASE_DISTANCE, STATUS, TAU_LIMIT, DpComputer,
                                     ObserverFrontEnd, PositionFrontEnd)
 from aff.design.sensing.observer import OUTPUT_MATRIX
 from aff.design.vessel.controllers import aff_law_function, npid_function
@@ -134,6 +134,7 @@ def state_layout(design):
         Field("readings", sensors, "m/s^2", "last good accelerometer readings"),
         Field("heading", 1, "rad", "last good heading"),
         Field("gyro", 3, "rad/s", "last good angular rate"),
+        Field("gyro_jumps", 1, "-", "gyro readings gated in a row as wild points"),
         Field("nu_dot", 3, "m/s^2, m/s^2, rad/s^2", "acceleration of the previous sample"),
         Field("nu_dot_valid", 1, "-", "1 if the previous sample's readings were good"),
         filter_state,
@@ -431,11 +432,11 @@ def _aff_front_end(computer, state, accelerations, position, heading, gyro):
     new["readings"] = _select(readings_good, accelerations, state["readings"])
     heading_good = _good(heading, "heading")
     new["heading"] = _select(heading_good, heading, state["heading"])
-    gyro_good = ca.logic_and(_all_finite(gyro),
-                             ca.norm_2(_select(_all_finite(gyro), gyro, 0)) * h <= GYRO_RANGE)
+    gyro_good, reacquired = _accept_gyro(state, gyro, h, new)
     new["gyro"] = _select(gyro_good, gyro, state["gyro"])
     rotation = _rotation(new["heading"])
     position_good, origin, x = _accept_fix(state, position, rotation, new)
+    x = ca.vertcat(x[0:12], _select(reacquired, new["gyro"], x[12:15]), x[15:])
     x_updated, v_dot, alpha, x_next, p_next, turn, reset = observer_step(
         front, x, symmetric_from_lower(state["P"]), new["readings"],
         rotation.T @ ca.vertcat(_select(position_good, position - origin, 0), 0),
@@ -454,6 +455,21 @@ def _aff_front_end(computer, state, accelerations, position, heading, gyro):
     new["nu_dot"] = _select(readings_good, ca.vertcat(v_dot[0:2], alpha[2]), 0)
     new["nu_dot_valid"] = readings_good
     return new, eta, nu, state["nu_dot"], state["nu_dot_valid"], status
+
+
+def _accept_gyro(state, gyro, h, new):
+    """ObserverFrontEnd._accept_gyro: (reading used, rate estimate restarts at it).
+
+    The count of gated readings goes into ``new``.
+    """
+    finite = _all_finite(gyro)
+    in_range = ca.logic_and(finite, ca.norm_2(_select(finite, gyro, 0)) * h <= GYRO_RANGE)
+    close = _all_within(_select(finite, gyro, 0) - state["x"][12:15], GYRO_GATE)
+    far = ca.logic_and(in_range, ca.logic_not(close))
+    rejected = ca.logic_and(far, state["gyro_jumps"] < GYRO_REACQUIRE)
+    new["gyro_jumps"] = _select(rejected, state["gyro_jumps"] + 1,
+                                _select(in_range, 0, state["gyro_jumps"]))
+    return ca.logic_and(in_range, ca.logic_not(rejected)), ca.logic_and(far, ca.logic_not(rejected))
 
 
 def _accept_fix(state, position, rotation, new):
@@ -635,6 +651,7 @@ def pack_state(computer):
             x=front.observer.x, P=front.observer.p[np.triu_indices(18)], origin=front.origin,
             started=[float(front.started)], jumps=[float(front.jumps)],
             readings=front.readings, heading=[front.heading], gyro=front.gyro,
+            gyro_jumps=[float(front.gyro_jumps)],
             nu_dot=front.previous_nu_dot if valid else np.zeros(3), nu_dot_valid=[float(valid)],
             rho=previous[0] if previous else np.zeros(3),
             z2=previous[1] if previous else np.zeros(3),

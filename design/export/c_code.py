@@ -36,8 +36,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from aff.design.dp.computer import (GYRO_RANGE, POSITION_GATE, RANGES, REACQUIRE_FIXES, STATUS,
-                                    TAU_LIMIT)
+from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSITION_GATE, RANGES,
+                                    REACQUIRE_FIXES, STATUS, TAU_LIMIT)
 from aff.design.dp.step import (input_layout, output_layout, pack_state, reference_computer,
                                 state_layout, step_function)
 from aff.design.export.rendering import render_templates
@@ -97,8 +97,10 @@ STATUS_TEXT = {
                 "predicts without it, the nPID holds the last fix (after the reacquire count of "
                 "jumping fixes in a row, the next one is used as a new first fix)",
     "heading": "the heading is lost: the last good heading is used",
-    "gyro": "the rate is lost, or its norm times h exceeds the gyro range: the last good rate "
-            "is used, with no rate update",
+    "gyro": "the rate is lost, its norm times h exceeds the gyro range, or it differs more "
+            "than the gyro gate from the observer's predicted rate on some axis: the last good "
+            "rate is used, with no rate update (after the gyro reacquire count of gated readings "
+            "in a row, the next one is used)",
     "reference": "the reference is lost: the last good reference is used",
     "thrust_feedback": "the thrust feedback is lost: the last command stands in for it",
     "output": "the command came out non-finite: the last good command is repeated",
@@ -117,8 +119,9 @@ def macro_key(text):
 def limits():
     """The input ranges and limits of ``aff.design.dp.computer``, by macro suffix."""
     values = {f"range_{group}": value for group, value in RANGES.items()}
-    values.update(gyro_range=GYRO_RANGE, position_gate=POSITION_GATE,
-                  reacquire_fixes=REACQUIRE_FIXES, tau_limit=TAU_LIMIT)
+    values.update(gyro_range=GYRO_RANGE, gyro_gate=GYRO_GATE, gyro_reacquire=GYRO_REACQUIRE,
+                  position_gate=POSITION_GATE, reacquire_fixes=REACQUIRE_FIXES,
+                  tau_limit=TAU_LIMIT)
     return values
 
 

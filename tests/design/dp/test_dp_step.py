@@ -11,7 +11,7 @@ from scipy.integrate import quad_vec
 from scipy.linalg import expm
 
 from aff.design.design_file import load_design
-from aff.design.dp.computer import REACQUIRE_FIXES, STATUS
+from aff.design.dp.computer import GYRO_REACQUIRE, REACQUIRE_FIXES, STATUS
 from aff.design.dp.step import (allocation_expressions, lower_entries, observer_step, pack_state,
                                 reference_computer, rotation_integral, state_layout, step_function,
                                 symmetric_from_lower)
@@ -132,7 +132,8 @@ def _sample(design, sensors, rng, k):
 
     The vessel sweeps 12 m and turns (so the observer's origin moves); the
     first position fix comes late; fixes jump 40 m for 5.5 s (the observer
-    rejects them, then takes them as a new first fix).
+    rejects them, then takes them as a new first fix); the gyro shows wild
+    points and a 0.6 rad/s offset for 1.4 s.
     """
     eta = np.array([6.0 * math.sin(0.005 * k), 2.0 * math.sin(0.003 * k),
                     0.5 * math.sin(0.002 * k)])
@@ -151,6 +152,10 @@ def _sample(design, sensors, rng, k):
         gyro = np.array([0.0, np.nan, 0.0])
     if k % 43 == 13:
         gyro = np.array([0.0, 0.0, 60.0])            # finite, beyond the gyro's range
+    if k % 53 == 17:
+        gyro = gyro + np.array([0.0, 0.0, 5.0])      # in range: a wild point, gated
+    if 400 <= k < 470:
+        gyro = gyro + np.array([0.6, 0.0, 0.0])      # gated, then reacquired, twice
     if design.law == "npid":
         return MotionEstimate(np.append(position, heading), None, None)
     return DpMeasurement(accelerations, position, heading, gyro)
@@ -174,7 +179,7 @@ def test_step_function_reproduces_the_python_dp_computer(variant):
     sensors = DpSensors(levers, 0.01, 0.02, (0.002, 0.002, 0.002), 0.001, seed=3)
     rng = np.random.default_rng(1)
     layout = state_layout(design)
-    statuses, origins, jumps, held = set(), set(), [], []
+    statuses, origins, jumps, held, gyro_jumps = set(), set(), [], [], []
     for k in range(SAMPLES):
         measurement = _sample(design, sensors, rng, k)
         reference = rng.normal(0.0, 0.1, (3, 3))
@@ -199,12 +204,14 @@ def test_step_function_reproduces_the_python_dp_computer(variant):
         jumps.append(computer.front_end.jumps)
         if "origin" in layout.offsets:
             origins.add(tuple(np.round(state[layout.slice("origin")], 6)))
+            gyro_jumps.append(computer.front_end.gyro_jumps)
         else:
             held.append(computer.front_end.eta[:2].copy())
     assert len(statuses) >= 5              # the lost-signal branches were taken
     assert max(jumps) == REACQUIRE_FIXES and jumps[570] == 0    # rejected, then reacquired
     if "origin" in layout.offsets:
         assert len(origins) > 10             # the local origin moved with the vessel
+        assert max(gyro_jumps) == GYRO_REACQUIRE     # gated, then reacquired
     else:                                    # the nPID held its fix through the 40 m jump
         assert np.array_equal(held[540], held[299])      # the jumped fixes were not used
         assert np.max(held[560] - held[299]) > 30.0       # after 250 of them, the next one was

@@ -1,0 +1,63 @@
+"""The Python DP computer's front ends: what they do with wild but in-range readings."""
+
+from dataclasses import replace
+
+import numpy as np
+
+from aff.design.design_file import load_design
+from aff.design.dp.computer import GYRO_GATE, GYRO_REACQUIRE, STATUS
+from aff.design.dp.step import reference_computer
+from aff.models.sensors.dp_sensors import DpSensors
+
+H = 0.02
+
+
+def _gravity_tilt_deg(computer):
+    """Angle [deg] between the observer's gravity estimate and the body z axis."""
+    g = computer.front_end.observer.x[9:12]
+    return float(np.degrees(np.arccos(-g[2] / np.linalg.norm(g))))
+
+
+def test_an_in_range_gyro_wild_point_does_not_turn_the_gravity_estimate():
+    """One roll-rate sample of 5 rad/s (in range) at rest: gated, the estimate as without it.
+
+    Predicted with it, the gravity estimate would turn by 5 rad/s x 20 ms = 5.7 deg.
+    """
+    design = load_design("ads-aff")
+    rest, reference = np.zeros(3), np.zeros((3, 3))
+    runs = {}
+    for wild in (False, True):
+        computer = reference_computer(design, H)
+        sensors = DpSensors(design.suite.levers, 0.01, 0.0, (0.01, 0.01, 0.001), 0.001, seed=2)
+        statuses, tilts = [], []
+        for k in range(2000):
+            measurement = sensors.measure(rest, rest, rest)
+            if wild and k == 1500:
+                measurement = replace(measurement, gyro=measurement.gyro + (5.0, 0.0, 0.0))
+            statuses.append(computer.step(measurement, reference, rest, engaged=False).status)
+            tilts.append(_gravity_tilt_deg(computer))
+        runs[wild] = statuses, np.array(tilts)
+    statuses, tilts = runs[True]
+    assert 5.0 > GYRO_GATE
+    assert statuses[1500] & STATUS["gyro"] and not statuses[1501] & STATUS["gyro"]
+    assert not runs[False][0][1500] & STATUS["gyro"]
+    assert np.max(np.abs(tilts - runs[False][1])) < 0.5      # a rate update skipped, no more
+
+
+def test_a_gyro_that_stays_off_the_prediction_is_taken_back_after_the_reacquire_count():
+    """A 0.5 rad/s yaw-rate offset that persists: gated GYRO_REACQUIRE times, then used.
+
+    The rate estimate restarts at the reading taken, so the next ones pass the gate.
+    """
+    design = load_design("ads-aff")
+    computer = reference_computer(design, H)
+    sensors = DpSensors(design.suite.levers, 0.01, 0.0, (0.01, 0.01, 0.001), 0.001, seed=4)
+    rest, reference = np.zeros(3), np.zeros((3, 3))
+    gated = []
+    for k in range(600):
+        measurement = sensors.measure(rest, rest, rest)
+        if k >= 300:
+            measurement = replace(measurement, gyro=measurement.gyro + (0.0, 0.0, 0.5))
+        status = computer.step(measurement, reference, rest, engaged=False).status
+        gated.append(bool(status & STATUS["gyro"]))
+    assert [k for k, flag in enumerate(gated) if flag] == list(range(300, 300 + GYRO_REACQUIRE))
