@@ -3,9 +3,14 @@
 import numpy as np
 
 from aff.design.sensing.geometry import UNIT_NOTE, assess_suite
+from aff.design.sensing.observer_noise import ObserverNoise
 from aff.design.sensing.placement import is_feasible, objective_value, random_placements
 from aff.design.vessel.closed_loop import closed_loop_poles
+from aff.models.errors import GeometryError
 from aff.models.sensors.accelerometers import QUANTITIES, QUANTITY_UNITS
+from aff.models.sensors.dp_sensors import SAMPLE_TIME
+from aff.models.sensors.parity import (DETECTION_PROBABILITY, FALSE_ALARMS_PER_HOUR,
+                                       minimum_detectable_bias)
 
 
 def suite_report(suite):
@@ -28,7 +33,29 @@ def suite_report(suite):
         "enclosed_volume": assessment.enclosed_volume,
         "length_unit": "m",
         "unit_note": UNIT_NOTE,
+        "fault_detection": fault_detection_report(suite),
     }
+
+
+def fault_detection_report(suite):
+    """The smallest bias per sensor the gyro-aided parity test sees in one sample.
+
+    At the observer's default accelerometer noise and the DP sample time
+    (``aff.models.sensors.parity``); ``min_detectable_bias`` is None for a
+    sensor with a direction of bias no test can see, and the whole report is
+    None for collinear sensors.
+    """
+    noise = ObserverNoise().accelerometer
+    try:
+        bias = minimum_detectable_bias(suite.levers, noise, SAMPLE_TIME)
+    except GeometryError:
+        return None
+    return {"min_detectable_bias": {sensor.name: (float(b) if np.isfinite(b) else None)
+                                    for sensor, b in zip(suite.sensors, bias)},
+            "unit": "m/s^2", "noise": noise, "sample_time": SAMPLE_TIME,
+            "false_alarms_per_hour": FALSE_ALARMS_PER_HOUR,
+            "detection_probability": DETECTION_PROBABILITY,
+            "parity_dimension": 3 * len(suite.sensors) - 6}
 
 
 def format_suite_report(report):
@@ -55,6 +82,16 @@ def format_suite_report(report):
     lines.append("  noise gain (std of the estimate per unit sensor noise std):")
     for name, gain in report["noise_gain"].items():
         lines.append(f"    {name:<8} {gain:10.4g} {report['noise_gain_units'][name]}")
+    detection = report["fault_detection"]
+    if detection is not None:
+        lines.append(f"  smallest bias one sample detects (gyro-aided parity, "
+                     f"{detection['parity_dimension']} dof; noise {detection['noise']:g} m/s^2, "
+                     f"{detection['false_alarms_per_hour']:g} false alarms per hour at "
+                     f"{1 / detection['sample_time']:g} Hz, detected with probability "
+                     f"{detection['detection_probability']:g}):")
+        for name, bias in detection["min_detectable_bias"].items():
+            lines.append(f"    {name:<20} " + (f"{bias:.3g} m/s^2" if bias is not None else
+                                               "a direction no test can see"))
     lines.append(f"  note: {report['unit_note']}")
     return "\n".join(lines)
 

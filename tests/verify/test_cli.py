@@ -14,6 +14,8 @@ from cli_helpers import aff_here, assert_bad_input
 
 from aff.models.scalar.disturbances import (SEVERITY_DURATION, SampledDisturbance,
                                             increasing_severity)
+from aff.models.sensors.parity import minimum_detectable_bias
+from aff.models.sensors.suites import load_suite
 from aff.verify.cli import main
 from aff.verify.studies.scalar_example import run_example, summarize
 
@@ -53,6 +55,14 @@ def test_sensors_check_json_for_a_preset(capsys):
     assert len(report["noise_gain"]) == 12
     sigma = report["singular_values"]
     assert np.isclose(report["condition_number"], sigma[0] / sigma[-1])
+    detection = report["fault_detection"]          # what models/sensors/parity.py computes
+    suite = load_suite("gunnerus")
+    expected = minimum_detectable_bias(suite.levers, detection["noise"], detection["sample_time"],
+                                       detection["false_alarms_per_hour"],
+                                       detection["detection_probability"])
+    assert list(detection["min_detectable_bias"]) == [s.name for s in suite.sensors]
+    assert np.allclose(list(detection["min_detectable_bias"].values()), expected, rtol=1e-12)
+    assert detection["parity_dimension"] == 6
 
 
 def test_sensors_check_text_warns_about_units(capsys):

@@ -1,0 +1,118 @@
+"""Gyro-aided parity space of an accelerometer suite: what a single sample can tell of a bias.
+
+With the gyro measuring omega, the omega_bar columns of G(l_c) in eq. (28)
+multiply known numbers, and the N readings leave 3N equations for the six
+unknowns (a_co, alpha):
+
+    a_c - G_w(l_c) omega_bar(omega) = G_6(l_c) (a_co, alpha) + e,
+
+with G_6 the first six columns of G(l_c) (sensor i's block is [I, S(l_i)^T]
+of eq. (24)) and e the reading errors. G_6 has rank 6 unless the sensors are
+collinear, so its left null space has dimension m = 3N - 6: an orthonormal
+basis V (V G_6 = 0, V V^T = I) turns the readings into the parity residual
+r = V (a_c - G_w omega_bar), which no motion of the hull moves. With white
+noise of standard deviation sigma per axis, r ~ N(0, sigma^2 I_m), and the
+per-sample test T = |r|^2 / sigma^2 > tau is a chi-square test with m degrees
+of freedom.
+
+A bias b on sensor i shifts r by V_i b (V_i: the three columns of sensor i),
+so T becomes noncentral chi-square with noncentrality |V_i b|^2 / sigma^2 >=
+s_i^2 |b|^2 / sigma^2, s_i the smallest singular value of V_i. The smallest
+bias detected with probability P_D in every direction is therefore
+sigma sqrt(lambda*) / s_i, lambda* the noncentrality at which the test fires
+with probability P_D. s_i = 0 when the other sensors are collinear: a bias of
+sensor i along one direction then looks like a rotation of the hull, and no
+test on the readings can see it.
+
+A persistent bias is detected sooner than this by a test over many samples
+(CUSUM, a moving window); the single-sample figure is what a wild point
+must exceed.
+"""
+
+import numpy as np
+from scipy.optimize import brentq
+from scipy.stats import chi2, ncx2
+
+from aff.models.errors import GeometryError
+from aff.models.sensors.accelerometers import config_matrix
+
+FALSE_ALARMS_PER_HOUR = 0.01
+"""Default false-alarm rate of the per-sample test: one in 100 hours."""
+
+DETECTION_PROBABILITY = 0.9
+"""Default probability with which a bias of the stated size is detected in one sample."""
+
+UNDETECTABLE_TOLERANCE = 1e-9
+"""Smallest singular value of V_i below which a direction of sensor i's bias is unseen."""
+
+
+def motion_matrix(levers):
+    """G_6(l_c): the columns of G(l_c), eq. (28), that multiply (a_co, alpha); (3N, 6)."""
+    return config_matrix(levers)[:, :6]
+
+
+def parity_matrix(levers):
+    """An orthonormal basis V of the left null space of G_6(l_c): (3N - 6, 3N).
+
+    Raises
+    ------
+    GeometryError
+        If the sensors are collinear (G_6 has rank below 6).
+    """
+    matrix = motion_matrix(levers)
+    left, sigma, _ = np.linalg.svd(matrix, full_matrices=True)
+    if sigma[-1] <= 1e-10 * sigma[0]:
+        raise GeometryError("the accelerometers are collinear: with the gyro they still do "
+                            "not determine (a_co, alpha)")
+    return left[:, 6:].T
+
+
+def detection_threshold(dimension, false_alarms_per_hour, sample_time):
+    """tau with P(chi2_m > tau) = the per-sample false-alarm probability."""
+    return float(chi2.isf(false_alarms_per_hour * sample_time / 3600.0, dimension))
+
+
+def detectable_noncentrality(dimension, threshold, detection_probability):
+    """lambda* with P(noncentral chi2_m(lambda*) > threshold) = detection_probability."""
+    def shortfall(noncentrality):
+        return ncx2.sf(threshold, dimension, noncentrality) - detection_probability
+
+    upper = 1.0
+    while shortfall(upper) < 0.0:
+        upper *= 2.0
+    return float(brentq(shortfall, 0.0, upper, xtol=1e-10))
+
+
+def minimum_detectable_bias(levers, noise, sample_time,
+                            false_alarms_per_hour=FALSE_ALARMS_PER_HOUR,
+                            detection_probability=DETECTION_PROBABILITY):
+    """Per sensor, the smallest bias [m/s^2] the per-sample parity test detects in any direction.
+
+    Parameters
+    ----------
+    levers : (N, 3) array_like
+        Sensor positions relative to CO in the body frame [m], N >= 3.
+    noise : float
+        White noise per sensor axis, sigma [m/s^2].
+    sample_time : float
+        h [s]: the test runs once per sample.
+    false_alarms_per_hour : float
+        Allowed false alarms of the fault-free suite [1/h].
+    detection_probability : float
+        P_D in (0, 1).
+
+    Returns
+    -------
+    (N,) ndarray
+        sigma sqrt(lambda*) / s_i per sensor; inf where some direction of
+        that sensor's bias cannot be seen at all.
+    """
+    parity = parity_matrix(levers)
+    dimension = parity.shape[0]
+    threshold = detection_threshold(dimension, false_alarms_per_hour, sample_time)
+    scale = noise * np.sqrt(detectable_noncentrality(dimension, threshold,
+                                                     detection_probability))
+    smallest = np.array([np.linalg.svd(parity[:, 3 * i:3 * i + 3], compute_uv=False)[-1]
+                         for i in range(parity.shape[1] // 3)])
+    with np.errstate(divide="ignore"):
+        return np.where(smallest > UNDETECTABLE_TOLERANCE, scale / smallest, np.inf)
