@@ -212,7 +212,7 @@ def simulate(args):
     from aff.verify.result_files import atomic_path, prepare_output
     from aff.verify.simulation.scenario_file import load_scenario
     from aff.verify.simulation.software_in_loop import compare_runs
-    from aff.verify.simulation.vessel import Scenario, run_metrics, simulate_design
+    from aff.verify.simulation.vessel import Scenario, fault_report, run_metrics, simulate_design
 
     chosen = load_design(args.design)
     if args.plot:
@@ -246,6 +246,7 @@ def simulate(args):
     report = {"design": chosen.name, "digest": chosen.digest, "law": chosen.law,
               "scenario": args.scenario or "default (ice-like impacts on a varying mean)",
               "duration": scenario.duration, "seed": scenario.seed, **run_metrics(run),
+              **fault_report(run, scenario.faults),
               "real_time_factor": scenario.duration / wall, **backend}
     if args.plot:
         with atomic_path(args.plot) as temporary:

@@ -186,7 +186,13 @@ def format_run_report(report):
         + ([f"  backend: generated C via ctypes (export {report['export_s']:.2g} s, "
             f"compile {report['compile_s']:.2g} s)"] if report.get("backend") == "c" else [])
         + ([f"  C against the Python reference: max_rel_difference "
-            f"{report['max_rel_difference']:.3g}"] if "max_rel_difference" in report else []))
+            f"{report['max_rel_difference']:.3g}"] if "max_rel_difference" in report else [])
+        + [f"  fault: {f['kind']} of {f['sensor']} at {f['start']:g} s: "
+           + (f"flagged at {f['detected_at']:g} s"
+              + (", the sensor named" if f["isolated"] else ", its group flagged")
+              + f", excluded {f['excluded_for']:g} s" if f["detected_at"] is not None
+              else "never flagged") for f in report.get("faults", [])]
+        + ([f"  false alarms: {report['false_alarms']}"] if report.get("faults") else []))
 
 
 def format_export_report(report):

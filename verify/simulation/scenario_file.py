@@ -35,10 +35,24 @@ A scenario file reads (every key optional; the defaults are
     time_constant = 0.3           # s
     slew_rate = 60.0              # deg/s
 
+    [[fault]]                     # faults add up; none: every sensor healthy
+    sensor = "accelerometer:bow"  # "accelerometer:NAME" | "gyro" | "compass" | "position:1"
+    kind = "bias"                 # dropout | stuck | bias | drift | noise | spike | jump
+    start = 20.0                  # s
+    duration = 10.0               # s (default: to the end)
+    magnitude = [0.5, 0.0, 0.0]   # per entry: m/s^2 | deg/s | deg | m (see below)
+
 A ramp load takes ``start``, ``duration`` and ``value``; an ice load takes any
 of ``mean`` (N, N, N m), ``mean_variation``, ``period`` (s), ``impact_rate``
 (1/s), ``impact_duration`` ([min, max] s), ``impact_force`` ([min, max] N),
 ``sway_share`` (see ``aff.models.vessel.loads.IceLoad``).
+
+A fault's ``magnitude`` has an entry per axis of its signal (three for an
+accelerometer or the gyro, two for the position reference, one number for
+the compass), is the offset of a bias, jump or spike, the rate per second of a
+drift and the standard deviation of noise (``aff.models.sensors.faults``), and
+is absent for a dropout or a freeze. Which accelerometer names exist depends
+on the design's suite, checked when the scenario runs.
 """
 
 import math
@@ -49,6 +63,7 @@ import numpy as np
 from aff.models.config import (check_keys, finite_float, finite_vector, load_toml, positive_float,
                                whole_number)
 from aff.models.errors import ConfigError
+from aff.models.sensors.faults import FAULT_KINDS, MAGNITUDE_FREE, SIGNAL_SIZES, SensorFault
 from aff.models.vessel.loads import IceLoad, LoadSum, RampLoad, StepLoad
 from aff.models.vessel.thrusters import ThrusterDynamics
 from aff.verify.simulation.vessel import Scenario
@@ -57,6 +72,10 @@ MOTION_SOURCES = ("observer", "truth")
 
 MAX_DURATION = 3600.0
 """Longest scenario accepted [s]."""
+
+FAULT_LIMITS = {"accelerometer": (1000.0, "m/s^2", 1.0), "gyro": (3600.0, "deg/s", math.pi / 180),
+                "compass": (360.0, "deg", math.pi / 180), "position": (1e5, "m", 1.0)}
+"""Per signal: the largest |magnitude| a fault may give, its unit in the file, and to SI."""
 
 _ICE_KEYS = ("mean", "mean_variation", "period", "impact_rate", "impact_duration",
              "impact_force", "sway_share")
@@ -138,7 +157,8 @@ def scenario_from_dict(document, source, vessel):
         Naming the field and the reason.
     """
     check_keys(document, ("duration", "seed", "sample_time", "substeps", "motion_source",
-                          "reference", "setpoint", "load", "noise", "thrusters"), source)
+                          "reference", "setpoint", "load", "noise", "thrusters", "fault"),
+               source)
     defaults = Scenario()
     fields = {}
     duration = positive_float(document.get("duration", defaults.duration), f"{source}: duration",
@@ -221,7 +241,46 @@ def scenario_from_dict(document, source, vessel):
             math.radians(positive_float(
                 thrusters.get("slew_rate", math.degrees(defaults.thrusters.slew_rate)),
                 f"{source}: [thrusters] slew_rate", "deg/s")))
+    if "fault" in document:
+        fields["faults"] = tuple(_fault(entry, f"{source}: fault {i}") for i, entry in
+                                 enumerate(_tables(document["fault"], source, "fault"), start=1))
     return replace(defaults, **fields)
+
+
+def _fault(table, where):
+    """One [[fault]] table as a SensorFault (magnitudes in SI units)."""
+    check_keys(table, ("sensor", "kind", "start", "duration", "magnitude"), where,
+               required=("sensor", "kind", "start"))
+    sensor, kind = table["sensor"], table["kind"]
+    signal = sensor.split(":", 1)[0] if isinstance(sensor, str) else None
+    if not (sensor in ("gyro", "compass", "position:1") or (
+            signal == "accelerometer" and sensor.split(":", 1)[1:] not in ([], [""]))):
+        raise ConfigError(f"{where}: sensor: expected \"accelerometer:NAME\", \"gyro\", "
+                          f"\"compass\" or \"position:1\" (one position reference), got "
+                          f"{sensor!r}")
+    if kind not in FAULT_KINDS:
+        raise ConfigError(f"{where}: kind: expected one of {', '.join(FAULT_KINDS)}, got {kind!r}")
+    start = finite_float(table["start"], f"{where}: start")
+    if start < 0.0:
+        raise ConfigError(f"{where}: start: expected >= 0 s, got {start:g}")
+    duration = (positive_float(table["duration"], f"{where}: duration", "s")
+                if "duration" in table else math.inf)
+    if kind in MAGNITUDE_FREE:
+        if "magnitude" in table:
+            raise ConfigError(f"{where}: magnitude: a {kind} fault takes none")
+        return SensorFault(sensor, kind, start, duration)
+    if "magnitude" not in table:
+        raise ConfigError(f"{where}: magnitude: a {kind} fault needs one")
+    limit, unit, scale = FAULT_LIMITS[signal]
+    size = SIGNAL_SIZES[signal]
+    value = table["magnitude"]
+    magnitude = finite_vector(value if size > 1 or isinstance(value, list) else [value], size,
+                              f"{where}: magnitude", f"{size} entries in {unit}")
+    if max(abs(m) for m in magnitude) > limit:
+        raise ConfigError(f"{where}: magnitude: |entries| above {limit:g} {unit}")
+    if kind == "noise" and min(magnitude) < 0.0:
+        raise ConfigError(f"{where}: magnitude: a noise level is >= 0")
+    return SensorFault(sensor, kind, start, duration, tuple(m * scale for m in magnitude))
 
 
 def load_scenario(path, vessel):

@@ -18,11 +18,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aff.design.dp.computer import DpComputer, ObserverFrontEnd, PositionFrontEnd
+from aff.design.dp.computer import STATUS, DpComputer, ObserverFrontEnd, PositionFrontEnd
 from aff.design.sensing.motion_source import NoisyDelayedTruth
 from aff.models.buffered_function import BufferedFunction
 from aff.models.errors import ConfigError, SimulationError
 from aff.models.sensors.dp_sensors import SAMPLE_TIME, DpSensors
+from aff.models.sensors.faults import FaultInjector
 from aff.models.vessel.dynamics import vessel_dynamics, vessel_interval
 from aff.models.vessel.loads import IceLoad
 from aff.models.vessel.references import SetpointReference
@@ -48,6 +49,7 @@ class Scenario:
     gyro_noise: float = math.radians(0.05)       # [rad/s] ("observer")
     nu_noise: tuple = (0.002, 0.002, math.radians(0.05))     # "truth" only
     nu_dot_noise: tuple = (0.01, 0.01, math.radians(0.2))    # "truth" only
+    faults: tuple = ()                           # aff.models.sensors.faults.SensorFault
     thrusters: ThrusterDynamics = field(
         default_factory=lambda: ThrusterDynamics(time_constant=0.3, slew_rate=math.radians(60)))
 
@@ -65,6 +67,7 @@ class VesselRun:
     d: np.ndarray           # (n + 1, 3) load at t_k
     delta: np.ndarray       # (n, 3) the controller's disturbance estimate after sample k
     design: object
+    status: np.ndarray      # (n,) the DP computer's status bits at sample k
 
 
 class ThrusterActuators:
@@ -176,6 +179,28 @@ def dp_computer(design, scenario):
     return sensors, DpComputer(design, h, front_end)
 
 
+def fault_injector(design, scenario, sensors):
+    """The injector of the scenario's faults, checked against what the design measures.
+
+    Raises
+    ------
+    ConfigError
+        If a fault names an accelerometer the design's suite does not have,
+        or a signal (accelerometer, gyro) that this run does not measure.
+    """
+    measured = isinstance(sensors, DpSensors)
+    names = [sensor.name for sensor in design.suite.sensors] if measured else []
+    for index, fault in enumerate(scenario.faults, start=1):
+        if fault.signal in ("accelerometer", "gyro") and not measured:
+            raise ConfigError(f"fault {index}: sensor {fault.sensor!r}: {design.name} does not "
+                              "read it here (the nPID, or motion_source = \"truth\", uses eta "
+                              "alone)")
+        if fault.signal == "accelerometer" and fault.sensor.split(":", 1)[1] not in names:
+            raise ConfigError(f"fault {index}: sensor {fault.sensor!r}: the suite of "
+                              f"{design.name} has {', '.join(names)}")
+    return FaultInjector(scenario.faults, names, scenario.sample_time, seed=scenario.seed + 2)
+
+
 def simulate_design(design, scenario=Scenario(), progress=None, computer=None, plant=None):
     """Run a design's controller in closed loop over a scenario.
 
@@ -214,6 +239,7 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None, p
         plant = PrescribedLoadPlant(vessel, load, t, m)
     dynamics = BufferedFunction(vessel_dynamics(vessel))
     sensors, python_computer = dp_computer(design, scenario)
+    faults = fault_injector(design, scenario, sensors)
     computer = computer or python_computer
     actuators = (ThrusterActuators(vessel.thrusters, scenario.thrusters) if vessel.thrusters
                  else IdealActuators())
@@ -224,6 +250,7 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None, p
     applied = np.zeros((samples + 1, 3))
     command = np.zeros((samples, 3))
     delta = np.zeros((samples, 3))
+    status = np.zeros(samples, dtype=int)
     report_every = max(1, samples // 20)
     if isinstance(sensors, DpSensors):
         at_rest = np.zeros(3)
@@ -233,9 +260,9 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None, p
     for k in range(samples):
         applied[k] = actuators.force()
         nu_dot = dynamics(eta[k], nu[k], applied[k], plant.load_now(k))[1]
-        measurement = sensors.measure(eta[k], nu[k], nu_dot)
+        measurement = faults.apply(sensors.measure(eta[k], nu[k], nu_dot), t[k])
         order = computer.step(measurement, reference_at(k), applied[k])
-        command[k], delta[k] = order.tau, computer.delta
+        command[k], delta[k], status[k] = order.tau, computer.delta, order.status
         actuators.command(order)
         tau_stages = actuators.stage_forces(h / (2 * m), 2 * m)   # from just after t_k
         eta[k + 1], nu[k + 1] = plant.advance(k, eta[k], nu[k], tau_stages)
@@ -244,7 +271,56 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None, p
     applied[samples] = actuators.force()
     if not (np.all(np.isfinite(eta)) and np.all(np.isfinite(nu))):
         raise SimulationError(f"{design.name}: the closed loop diverged (non-finite state)")
-    return VesselRun(t, eta, nu, eta_d, command, applied, plant.loads(), delta, design)
+    return VesselRun(t, eta, nu, eta_d, command, applied, plant.loads(), delta, design, status)
+
+
+FAULT_STATUS = {"accelerometer": "accelerometers", "gyro": "gyro", "compass": "heading",
+                "position": "position"}
+"""The status bit (``aff.design.dp.computer.STATUS``) that flags each kind of signal."""
+
+FAULT_AFTERMATH = 10.0
+"""How long [s] after a fault ends its signal's flags are still its doing (a reacquired fix)."""
+
+
+def fault_report(run, faults):
+    """What the DP computer made of each injected fault, and its flags with none active.
+
+    Parameters
+    ----------
+    run : VesselRun
+    faults : sequence of aff.models.sensors.faults.SensorFault
+
+    Returns
+    -------
+    dict
+        ``faults``: per fault ``sensor``, ``kind``, ``start`` [s],
+        ``detected_at`` (the first sample [s] from its start to
+        ``FAULT_AFTERMATH`` after its end at which its signal's status bit
+        was set; None if never), ``isolated`` (detected, and the status
+        names that very sensor: the accelerometer bit names the whole
+        suite, so an accelerometer fault is never isolated), and
+        ``excluded_for`` [s] (samples flagged while it was active);
+        ``false_alarms``: the times some bit was raised (a rise of a non-zero
+        status) outside every fault's window.
+    """
+    t = run.t[:-1]
+    h = run.t[1] - run.t[0]
+    explained = np.zeros(t.size, dtype=bool)
+    entries = []
+    for fault in faults:
+        flagged = (run.status & STATUS[FAULT_STATUS[fault.signal]]) != 0
+        end = fault.start + (h if fault.kind == "spike" else fault.duration)
+        active = (t >= fault.start) & (t < end)
+        window = (t >= fault.start) & (t < end + FAULT_AFTERMATH)
+        explained |= window
+        hits = np.flatnonzero(flagged & window)
+        entries.append({"sensor": fault.sensor, "kind": fault.kind, "start": fault.start,
+                        "detected_at": float(t[hits[0]]) if hits.size else None,
+                        "isolated": bool(hits.size) and fault.signal != "accelerometer",
+                        "excluded_for": float(h * np.count_nonzero(flagged & active))})
+    raised = run.status != 0
+    rises = raised & ~np.concatenate([[False], raised[:-1]])
+    return {"faults": entries, "false_alarms": int(np.count_nonzero(rises & ~explained))}
 
 
 def run_metrics(run):

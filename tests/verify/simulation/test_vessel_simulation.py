@@ -19,7 +19,7 @@ from aff.models.vessel.loads import RampLoad, StepLoad
 from aff.models.vessel.presets import ads
 from aff.models.vessel.thrusters import ThrusterDynamics
 from aff.verify.simulation.scenario_file import scenario_from_dict
-from aff.verify.simulation.vessel import Scenario, run_metrics, simulate_design
+from aff.verify.simulation.vessel import Scenario, fault_report, run_metrics, simulate_design
 
 SMALL = {"vessel": {"M": [1.0, 1.2, 0.8], "D": [0.3, 0.4, 0.2], "D_quadratic": [0.1, 0.1, 0.1]},
          "law": {"kind": "prop2", "C1": [0.5, 0.5, 0.5], "C2": [0.8, 0.8, 0.8], "kappa1": 0.5},
@@ -219,3 +219,70 @@ def test_the_observer_works_the_same_far_from_the_ned_origin():
     assert math.isclose(runs["far"]["rms_position_error"], runs["origin"]["rms_position_error"],
                         rel_tol=0.05)
     assert runs["moving"]["rms_position_error"] < 0.02       # a 4 m move, rebasing on the way
+
+
+def _faults(*tables):
+    return scenario_from_dict({"fault": list(tables)}, "s.toml", ads()).faults
+
+
+def test_scenario_faults_are_read_in_si_units_and_bad_ones_refused():
+    bias, spike, stuck = _faults(
+        {"sensor": "accelerometer:bow", "kind": "bias", "start": 5, "magnitude": [0.5, 0, 0]},
+        {"sensor": "gyro", "kind": "spike", "start": 1.5, "magnitude": [0, 0, 90.0]},
+        {"sensor": "compass", "kind": "stuck", "start": 0, "duration": 2.0})
+    assert bias.magnitude == (0.5, 0.0, 0.0) and math.isinf(bias.duration)
+    assert spike.magnitude[2] == pytest.approx(math.pi / 2)      # deg/s in the file
+    assert stuck.magnitude == () and stuck.duration == 2.0
+    assert _faults({"sensor": "compass", "kind": "jump", "start": 0,
+                    "magnitude": 90})[0].magnitude == pytest.approx((math.pi / 2,))
+    for table, fragment in (
+            ({"sensor": "sonar", "kind": "bias", "start": 0, "magnitude": 1}, "sensor: expected"),
+            ({"sensor": "position:2", "kind": "jump", "start": 0, "magnitude": [1, 0]},
+             "one position reference"),
+            ({"sensor": "accelerometer:", "kind": "stuck", "start": 0}, "sensor: expected"),
+            ({"sensor": "gyro", "kind": "freeze", "start": 0}, "kind: expected one of"),
+            ({"sensor": "gyro", "kind": "dropout", "start": 0, "magnitude": [1, 0, 0]},
+             "takes none"),
+            ({"sensor": "gyro", "kind": "bias", "start": 0}, "needs one"),
+            ({"sensor": "gyro", "kind": "bias", "start": 0, "magnitude": [1, 0]}, "3 entries"),
+            ({"sensor": "gyro", "kind": "noise", "start": 0, "magnitude": [-1, 0, 0]}, ">= 0"),
+            ({"sensor": "position:1", "kind": "jump", "start": 0, "magnitude": [1e6, 0]},
+             "above 100000 m"),
+            ({"sensor": "compass", "kind": "stuck", "start": -1}, "start: expected >= 0"),
+            ({"sensor": "compass", "kind": "stuck", "start": 0, "size": 1}, "size")):
+        with pytest.raises(ConfigError, match=fragment):
+            _faults(table)
+
+
+def test_faults_a_run_cannot_apply_are_refused_before_it_starts():
+    scenario = replace(Scenario(duration=1.0), faults=_faults(
+        {"sensor": "accelerometer:keel", "kind": "stuck", "start": 0}))
+    with pytest.raises(ConfigError, match="fault 1: sensor 'accelerometer:keel'.*bow"):
+        simulate_design(load_design("ads-aff"), scenario)
+    scenario = replace(Scenario(duration=1.0), faults=_faults(
+        {"sensor": "gyro", "kind": "stuck", "start": 0}))
+    with pytest.raises(ConfigError, match="does not read it"):
+        simulate_design(load_design("ads-npid"), scenario)
+
+
+def test_the_fault_report_names_what_the_dp_computer_flagged_and_when():
+    """A drop-out, a gyro wild point, a position jump and a frozen compass in one run."""
+    faults = _faults(
+        {"sensor": "accelerometer:stern", "kind": "dropout", "start": 4.0, "duration": 2.0},
+        {"sensor": "gyro", "kind": "spike", "start": 8.0, "magnitude": [300.0, 0, 0]},
+        {"sensor": "position:1", "kind": "jump", "start": 10.0, "duration": 2.0,
+         "magnitude": [50.0, 0.0]},
+        {"sensor": "compass", "kind": "stuck", "start": 13.0, "duration": 1.0})
+    run = simulate_design(load_design("ads-aff"), replace(Scenario(duration=16.0), faults=faults))
+    report = fault_report(run, faults)
+    dropout, spike, jump, stuck = report["faults"]
+    assert dropout["detected_at"] == pytest.approx(4.0) and not dropout["isolated"]
+    assert dropout["excluded_for"] == pytest.approx(2.0)           # every sample of it
+    assert spike["detected_at"] == pytest.approx(8.0) and spike["isolated"]
+    assert spike["excluded_for"] == pytest.approx(0.02)
+    assert jump["detected_at"] == pytest.approx(10.0) and jump["isolated"]
+    assert jump["excluded_for"] == pytest.approx(2.0)              # under the 5 s reacquire
+    assert stuck["detected_at"] is None                            # a freeze is not detected
+    assert report["false_alarms"] == 0
+    quiet = simulate_design(load_design("ads-aff"), Scenario(duration=16.0))
+    assert fault_report(quiet, ())["false_alarms"] == 0 and not np.any(quiet.status)
