@@ -30,8 +30,6 @@ must exceed.
 """
 
 import numpy as np
-from scipy.optimize import brentq
-from scipy.stats import chi2, ncx2
 
 from aff.models.errors import GeometryError
 from aff.models.sensors.accelerometers import config_matrix
@@ -69,18 +67,16 @@ def parity_matrix(levers):
 
 def detection_threshold(dimension, false_alarms_per_hour, sample_time):
     """tau with P(chi2_m > tau) = the per-sample false-alarm probability."""
-    return float(chi2.isf(false_alarms_per_hour * sample_time / 3600.0, dimension))
+    from scipy.special import chdtri        # imported here: aff's commands start without it
+
+    return float(chdtri(dimension, false_alarms_per_hour * sample_time / 3600.0))
 
 
 def detectable_noncentrality(dimension, threshold, detection_probability):
     """lambda* with P(noncentral chi2_m(lambda*) > threshold) = detection_probability."""
-    def shortfall(noncentrality):
-        return ncx2.sf(threshold, dimension, noncentrality) - detection_probability
+    from scipy.special import chndtrinc
 
-    upper = 1.0
-    while shortfall(upper) < 0.0:
-        upper *= 2.0
-    return float(brentq(shortfall, 0.0, upper, xtol=1e-10))
+    return float(chndtrinc(threshold, dimension, 1.0 - detection_probability))
 
 
 def minimum_detectable_bias(levers, noise, sample_time,
