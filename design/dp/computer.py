@@ -348,5 +348,8 @@ class DpComputer:
     def _allocate(self, status):
         if not self.thrusters:
             return ThrusterCommand(self.tau.copy(), np.zeros(0), np.zeros(0), status)
+        if not self.tau.any():          # nothing to allocate (DP not engaged): what the
+            return ThrusterCommand(     # allocation gives for tau = 0, idle and angles kept
+                self.tau.copy(), np.zeros(len(self.thrusters)), self.angle.copy(), status)
         thrust, self.angle = self.allocation(self.tau, self.angle)
         return ThrusterCommand(self.tau.copy(), thrust, self.angle.copy(), status)

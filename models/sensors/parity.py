@@ -67,7 +67,7 @@ def parity_matrix(levers):
 
 def detection_threshold(dimension, false_alarms_per_hour, sample_time):
     """tau with P(chi2_m > tau) = the per-sample false-alarm probability."""
-    from scipy.special import chdtri        # imported here: aff's commands start without it
+    from scipy.special import chdtri  # imported here: aff's commands start without it
 
     return float(chdtri(dimension, false_alarms_per_hour * sample_time / 3600.0))
 

@@ -29,6 +29,29 @@ def aff(*args, cwd=None):
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
 
 
+HEAVY_MODULES = ("cvxpy", "clarabel", "scipy.stats", "scipy.optimize", "matplotlib", "control",
+                 "pymunk")
+"""Libraries that take a large share of a second to import: only the commands using them may."""
+
+
+@pytest.mark.parametrize("command", [["--help"], ["design", "ads-aff"], ["sensors", "check", "ads"],
+                                     ["check-certificate", "missing.json"]])
+def test_quick_commands_do_not_import_the_heavy_libraries(command):
+    script = ("import contextlib, io, sys\n"
+              "from aff.verify.cli import main\n"
+              "with contextlib.redirect_stdout(io.StringIO()), "
+              "contextlib.redirect_stderr(io.StringIO()):\n"
+              "    try:\n"
+              f"        main({command!r})\n"
+              "    except SystemExit:\n"
+              "        pass\n"
+              f"print([m for m in {HEAVY_MODULES!r} if m in sys.modules])\n")
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                            env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "[]"
+
+
 @pytest.mark.parametrize("command", [[], ["demo"], ["sensors"], ["sensors", "check"],
                                      ["example"], ["example", "scalar"], ["design"],
                                      ["simulate"], ["bench"], ["certify"],

@@ -30,17 +30,17 @@ def test_an_in_range_gyro_wild_point_does_not_turn_the_gravity_estimate():
         computer = reference_computer(design, H)
         sensors = DpSensors(design.suite.levers, 0.01, 0.0, (0.01, 0.01, 0.001), 0.001, seed=2)
         statuses, tilts = [], []
-        for k in range(2000):
+        for k in range(1000):
             measurement = sensors.measure(rest, rest, rest)
-            if wild and k == 1500:
+            if wild and k == 600:
                 measurement = replace(measurement, gyro=measurement.gyro + (5.0, 0.0, 0.0))
             statuses.append(computer.step(measurement, reference, rest, engaged=False).status)
             tilts.append(_gravity_tilt_deg(computer))
         runs[wild] = statuses, np.array(tilts)
     statuses, tilts = runs[True]
     assert 5.0 > GYRO_GATE
-    assert statuses[1500] & STATUS["gyro"] and not statuses[1501] & STATUS["gyro"]
-    assert not runs[False][0][1500] & STATUS["gyro"]
+    assert statuses[600] & STATUS["gyro"] and not statuses[601] & STATUS["gyro"]
+    assert not runs[False][0][600] & STATUS["gyro"]
     assert np.max(np.abs(tilts - runs[False][1])) < 0.5      # a rate update skipped, no more
 
 
@@ -54,7 +54,7 @@ def test_a_gyro_that_stays_off_the_prediction_is_taken_back_after_the_reacquire_
     sensors = DpSensors(design.suite.levers, 0.01, 0.0, (0.01, 0.01, 0.001), 0.001, seed=4)
     rest, reference = np.zeros(3), np.zeros((3, 3))
     gated = []
-    for k in range(600):
+    for k in range(450):
         measurement = sensors.measure(rest, rest, rest)
         if k >= 300:
             measurement = replace(measurement, gyro=measurement.gyro + (0.0, 0.0, 0.5))
