@@ -496,8 +496,10 @@ def build_parser():
                               description="Check the preset sensor suites, run the motivating "
                                           "example of Section I-A, compare ads-aff (measuring "
                                           "through its accelerometer observer) with ads-npid "
-                                          "on the vessel, and certify ads-aff with instant "
-                                          "thrust, with thrust lag and as the sampled loop; "
+                                          "on the vessel, certify ads-aff with instant "
+                                          "thrust, with thrust lag and as the sampled loop, "
+                                          "export it as C and run that in the loop beside the "
+                                          "Python run, and run both designs in the ice tank; "
                                           "write figures and JSON to OUT.")
     sub.add_argument("--out", default="aff-out", help="output folder (default: aff-out)")
     sub.add_argument("--workers", metavar="N",

@@ -80,7 +80,7 @@ def run_demo(out_dir, progress=print, workers=None):
     out_dir : str or Path
         Output folder, created if missing.
     progress : callable
-        Receives one line as each stage starts and one as it ends.
+        Receives one line as each stage is queued and one as its result comes in.
     workers : int, optional
         Worker processes for the stages; default: the cores available.
 
