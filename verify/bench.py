@@ -58,8 +58,11 @@ STARTUP_COMMANDS = {"--help": ["--help"], "sensors check": ["sensors", "check", 
 STARTUP_REPEATS = 3
 """Runs of each start-up command; the fastest counts (the others met a busier machine)."""
 
+QUICK = {"simulated": 5.0, "ice": 60.0, "startup_repeats": 1}
+"""``--quick``: simulated seconds, ice-tank seconds and start-up runs, to check the bench runs."""
 
-def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS):
+
+def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS, quick=False):
     """Speed figures of the workbench, measured in one run so that their ratios mean something.
 
     Parameters
@@ -68,6 +71,8 @@ def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS):
         Called with a line before each measurement.
     sections : sequence of str
         Which of ``BENCH_SECTIONS`` to measure.
+    quick : bool
+        Shorter runs (``QUICK``): the same code, noisier figures.
 
     Returns
     -------
@@ -88,13 +93,14 @@ def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS):
         ``ice_tank`` (:func:`ice_tank_timing`); ``startup``: ``startup_s``
         (:func:`startup_timing`); ``optimise``: ``optimise`` (:func:`optimise_timing`).
     """
-    scenario = Scenario(duration=BENCH_DURATION)
-    report = {"sections": list(sections), "simulated_seconds": BENCH_DURATION,
+    duration = QUICK["simulated"] if quick else BENCH_DURATION
+    scenario = Scenario(duration=duration)
+    report = {"sections": list(sections), "simulated_seconds": duration, "quick": quick,
               "sample_rate_hz": 1.0 / scenario.sample_time}
     if "simulate" in sections:
         factors = {}
         for name in ("ads-aff", "ads-npid"):
-            progress(f"bench: aff simulate {name}, {BENCH_DURATION:g} s simulated ...")
+            progress(f"bench: aff simulate {name}, {duration:g} s simulated ...")
             factors[name] = _real_time_factor(load_design(name), scenario)
         report.update(simulate_real_time_factor=factors,
                       aff_over_npid_cost=factors["ads-npid"] / factors["ads-aff"])
@@ -119,18 +125,19 @@ def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS):
         report.update(observer_step_us=1e6 * observer,
                       observer_share_of_sample=observer / scenario.sample_time)
     if "export" in sections:
-        report.update(_export_timing(scenario, progress))
+        report.update(_export_timing(scenario, progress,
+                                     QUICK["ice"] if quick else ICE_BENCH_DURATION))
     if "startup" in sections:
-        progress(f"bench: start-up of {', '.join(STARTUP_COMMANDS)} "
-                 f"(fastest of {STARTUP_REPEATS}) ...")
-        report["startup_s"] = startup_timing()
+        repeats = QUICK["startup_repeats"] if quick else STARTUP_REPEATS
+        progress(f"bench: start-up of {', '.join(STARTUP_COMMANDS)} (fastest of {repeats}) ...")
+        report["startup_s"] = startup_timing(repeats)
     if "optimise" in sections:
         progress("bench: aff design ads-aff --optimise --seeds 0 ...")
         report["optimise"] = optimise_timing(load_design("ads-aff"), scenario)
     return report
 
 
-def _export_timing(scenario, progress):
+def _export_timing(scenario, progress, ice_duration):
     progress("bench: exported C step of ads-aff: export, compile, C loop, ctypes, CasADi, "
              "numpy ...")
     design = load_design("ads-aff")
@@ -138,13 +145,14 @@ def _export_timing(scenario, progress):
         directory = Path(scratch) / "export"
         built = export_and_build(design, scenario.sample_time, directory)
         figures = dp_step_timing(design, scenario.sample_time, directory, built)
-        progress(f"bench: aff simulate ads-aff --backend c, {BENCH_DURATION:g} s simulated ...")
+        progress(f"bench: aff simulate ads-aff --backend c, {scenario.duration:g} s simulated "
+                 "...")
         computer = CStepComputer(built["library"], read_json(directory / "manifest.json"))
         figures["simulate_real_time_factor_c"] = {
             "ads-aff": _real_time_factor(design, scenario, computer)}
         progress(f"bench: ads-aff (generated C) in the default ice tank, "
-                 f"{ICE_BENCH_DURATION:g} s simulated, and in open water ...")
-        figures["ice_tank"] = ice_tank_timing(directory, built)
+                 f"{ice_duration:g} s simulated, and in open water ...")
+        figures["ice_tank"] = ice_tank_timing(directory, built, ice_duration)
     return figures
 
 
@@ -172,11 +180,11 @@ def certificate_variant_timing(design, sample_time):
     return figures
 
 
-def startup_timing():
+def startup_timing(repeats=STARTUP_REPEATS):
     """Wall seconds of each of ``STARTUP_COMMANDS`` as a user runs it (a new interpreter).
 
     ``check-certificate`` re-checks a continuous certificate of ads-aff,
-    written beforehand. The fastest of ``STARTUP_REPEATS`` runs counts.
+    written beforehand. The fastest of ``repeats`` runs counts.
 
     Raises
     ------
@@ -193,7 +201,7 @@ def startup_timing():
             command = [sys.executable, "-m", "aff.verify.cli",
                        *(a.format(certificate=certificate) for a in arguments)]
             runs = []
-            for _ in range(STARTUP_REPEATS):
+            for _ in range(repeats):
                 started = time.perf_counter()
                 result = subprocess.run(command, capture_output=True, text=True, check=False)
                 runs.append(time.perf_counter() - started)

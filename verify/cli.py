@@ -397,7 +397,7 @@ def bench(args):
         if unknown:
             raise ConfigError(f"--only: unknown section {', '.join(map(repr, unknown))}; "
                               f"sections: {', '.join(BENCH_SECTIONS)}")
-    report = run_bench(_progress, sections)
+    report = run_bench(_progress, sections, quick=args.quick)
     _emit(args, report, format_bench_report)
     return 0
 
@@ -626,6 +626,9 @@ def build_parser():
                                           "commands that need no solver, and the optimiser. "
                                           "A few minutes.")
     sub.add_argument("--json", action="store_true", help="print the figures as JSON")
+    sub.add_argument("--quick", action="store_true",
+                     help="shorter runs (5 s simulated, a 60 s ice tank, one start-up run per "
+                          "command): checks that the bench works; its figures are noisier")
     sub.add_argument("--only", metavar="SECTION[,SECTION...]",
                      help="measure only these sections: simulate, certificates, placement, "
                           "observer, export, startup, optimise (default: all)")

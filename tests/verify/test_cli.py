@@ -304,7 +304,8 @@ def test_bad_scenario_exits_2(tmp_path):
 
 
 def _bench(*sections):
-    result = aff("bench", "--json", "--only", ",".join(sections))
+    """``aff bench --quick`` of some sections (the full runs only make the figures steadier)."""
+    result = aff("bench", "--json", "--quick", "--only", ",".join(sections))
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     assert report["sections"] == list(sections)
