@@ -34,6 +34,7 @@ from pathlib import Path
 import pytest
 
 from aff.design.export.c_code import FLOATING_POINT, OPTIMISE, WARNINGS, export_design
+from aff.models.errors import BuildError
 from aff.verify.runtime import single_threaded_blas
 from aff.verify.simulation.software_in_loop import build_export, compiler
 
@@ -59,8 +60,12 @@ def pytest_configure(config):
     sccache = shutil.which("sccache", path=str(Path(sys.executable).parent))
     if sccache is None:
         return
+    try:
+        command = [sccache, *compiler()]
+    except BuildError:                      # no compiler: the C tests say so themselves
+        return
     cache = tempfile.mkdtemp(prefix="aff-sccache-")
-    os.environ.update(CC=shlex.join([sccache, *compiler()]), SCCACHE_DIR=cache,
+    os.environ.update(CC=shlex.join(command), SCCACHE_DIR=cache,
                       SCCACHE_SERVER_PORT=str(_free_port()), SCCACHE_IDLE_TIMEOUT="600")
     config.stash[_SCCACHE] = (sccache, cache)
 
