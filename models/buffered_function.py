@@ -42,7 +42,7 @@ class BufferedFunction:
     def __call__(self, *args):
         """Evaluate; column vectors come back as 1-D arrays, matrices in their shape (copies)."""
         for buffer, value in zip(self._inputs, args, strict=True):
-            buffer[:] = np.ravel(value, order="F")
+            buffer[:] = value if np.ndim(value) < 2 else np.ravel(value, order="F")
         self._evaluate()
         return tuple(output.copy() if columns == 1 else
                      output.reshape((rows, columns), order="F").copy()

@@ -51,7 +51,6 @@ def sensors_place(args):
     """``aff sensors place PROBLEM``."""
     from aff.design.sensing.placement import optimise_placement
     from aff.design.sensing.placement_file import load_placement
-    from aff.verify.figures import plot_placement
     from aff.verify.reports import format_placement_report, placement_report
     from aff.verify.result_files import atomic_path, prepare_output
 
@@ -66,6 +65,8 @@ def sensors_place(args):
     result = optimise_placement(problem, progress=_progress)
     report = placement_report(placement, result, baseline)
     if args.plot:
+        from aff.verify.figures import plot_placement  # matplotlib only for a plot
+
         with atomic_path(args.plot) as temporary:
             plot_placement(report, (problem.lower, problem.upper), temporary)
         report["plot"] = args.plot
@@ -76,7 +77,6 @@ def sensors_place(args):
 def estimate(args):
     """``aff estimate LOG.csv``."""
     from aff.models.sensors.motion_log import read_motion_log
-    from aff.verify.figures import plot_load_estimate
     from aff.verify.result_files import atomic_path, prepare_output
     from aff.verify.studies.log_estimate import estimate_report, format_estimate_report
 
@@ -87,6 +87,8 @@ def estimate(args):
     log = read_motion_log(args.log, gaps=args.gaps)
     report, series = estimate_report(log, vessel, mu, args.log)
     if args.plot:
+        from aff.verify.figures import plot_load_estimate  # matplotlib only for a plot
+
         with atomic_path(args.plot) as temporary:
             plot_load_estimate(series, f"open-loop load estimate (68) of {args.log}, "
                                        f"mu = {mu:g} 1/s", temporary)
@@ -132,7 +134,6 @@ def sensors_check(args):
 
 def example_scalar(args):
     """``aff example scalar``."""
-    from aff.verify.figures import plot_scalar_example
     from aff.verify.reports import format_example_summary
     from aff.verify.result_files import atomic_path, prepare_output
     from aff.verify.studies.scalar_example import run_example, summarize
@@ -147,6 +148,8 @@ def example_scalar(args):
     run = run_example(disturbance, source, progress=_progress)
     summary = summarize(run)
     if args.plot:
+        from aff.verify.figures import plot_scalar_example  # matplotlib only for a plot
+
         with atomic_path(args.plot) as temporary:
             plot_scalar_example(run, temporary)
         summary["plot"] = args.plot
@@ -207,7 +210,6 @@ def _optimise(args, chosen):
 def simulate(args):
     """``aff simulate DESIGN [--backend c [--compare-python]]``."""
     from aff.design.vessel.controllers import check_filter_step
-    from aff.verify.figures import plot_vessel_runs
     from aff.verify.reports import format_run_report
     from aff.verify.result_files import atomic_path, prepare_output
     from aff.verify.simulation.scenario_file import load_scenario
@@ -249,6 +251,8 @@ def simulate(args):
               **fault_report(run, scenario.faults),
               "real_time_factor": scenario.duration / wall, **backend}
     if args.plot:
+        from aff.verify.figures import plot_vessel_runs  # matplotlib only for a plot
+
         with atomic_path(args.plot) as temporary:
             plot_vessel_runs({chosen.name: run}, temporary,
                              f"{chosen.name} on {report['scenario']}")
@@ -259,7 +263,6 @@ def simulate(args):
 
 def case_study_ice(args):
     """``aff case-study ice``: AFF against the ice-adapted nPID on the same ice fields."""
-    from aff.verify.figures import plot_ice_case_study
     from aff.verify.progress import ProgressBar
     from aff.verify.reports import format_ice_case_study
     from aff.verify.result_files import atomic_path, prepare_output
@@ -289,6 +292,8 @@ def case_study_ice(args):
                             on_run=lambda done, total, note: bar.update(done, note))
     report["scenario"] = args.scenario or "default: Tables 5 and 7 in a 78 m x 10 m tank"
     if args.plot:
+        from aff.verify.figures import plot_ice_case_study  # matplotlib only for a plot
+
         with atomic_path(args.plot) as temporary:
             plot_ice_case_study(report, temporary, f"DP in ice, seed {first}: "
                                 f"{designs['aff'].name} and {designs['npid'].name}")

@@ -104,12 +104,12 @@ TAU_LIMIT = 1e12
 
 
 def _finite(values):
-    return bool(np.all(np.isfinite(values)))
+    return bool(np.isfinite(values).all())
 
 
 def _good(values, group):
     """Whether every entry is finite and within RANGES[group] (NaN fails the test)."""
-    return bool(np.all(np.abs(np.asarray(values, dtype=float)) <= RANGES[group]))
+    return bool((np.abs(np.asarray(values, dtype=float)) <= RANGES[group]).all())
 
 
 @dataclass(frozen=True)

@@ -10,20 +10,10 @@ out as one vector whose layout :func:`state_layout` gives.
 The function is built from scalar expressions (CasADi SX), so the generated
 code is straight-line arithmetic on the nonzeros that matter:
 
-- the observer's transition matrix is never a general matrix exponential.
-  With omega held over the sample, the (p_v, v, g) part of A(omega) in
-  eq. (31) is I (x) (-S(omega)) + N (x) I with N nilpotent (N^3 = 0), and the
-  two commute, so its exponential is e^{N h} (x) Q with the rotation
-  Q = e^{-S(omega) h}. The body-fixed bias b_l does not rotate; it enters v
-  and p as a held input does, through Q_1 = int_0^h Q(s) ds and
-  Q_2 = int_0^h s Q(s) ds. These, and the Q_3 = int_0^h s^2/2 Q(s) ds of the
-  gyro noise, are c_0 I + c_1 S + c_2 S^2 (as S^3 = -|omega|^2 S) with c_1,
-  c_2 power series in (|omega| h)^2, summed to ``SERIES_TERMS`` terms:
-  rounding-exact for |omega| h <= ``GYRO_RANGE``;
-- the transition is applied as Phi = T L: T = diag(Q, Q, I, Q, I, I) turns
-  the rotating blocks, and L shears them with the numbers h, -h, -h^2/2 and
-  the b_l blocks Q^T Q_2 = h Q_1^T - Q_2^T and Q^T Q_1 = Q_1^T, so Phi P Phi^T
-  costs two sparse products and three 3 x 3 rotations per block;
+- the observer's transition matrix is never a general matrix exponential:
+  it is the closed form of ``aff.design.sensing.observer.transition_blocks``
+  (rounding-exact for |omega| h <= ``GYRO_RANGE``), applied as Phi = T L, so
+  Phi P Phi^T costs two sparse products and three 3 x 3 rotations per block;
 - the covariance is symmetric: it travels as its 171 lower-triangle entries,
   and only those are computed;
 - the output matrix of eq. (32) selects six states, so C P is six rows of P.
@@ -40,7 +30,6 @@ never reaches the arithmetic.
 """
 
 import functools
-import math
 import sys
 from dataclasses import dataclass
 
@@ -50,13 +39,10 @@ import numpy as np
 from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSITION_GATE, RANGES,
                                     REACQUIRE_FIXES, REBASE_DISTANCE, STATUS, TAU_LIMIT, DpComputer,
                                     ObserverFrontEnd, PositionFrontEnd)
-from aff.design.sensing.observer import OUTPUT_MATRIX
+from aff.design.sensing.observer import OUTPUT_MATRIX, transition_blocks
 from aff.design.vessel.controllers import aff_law_function, npid_function
 from aff.models.kinematics import rotation_yaw, skew
 from aff.models.vessel.thrusters import SPAN_TOLERANCE, allocation_scale, configuration_matrix
-
-SERIES_TERMS = 8
-"""Terms of the power series in (|omega| h)^2 of the rotation integrals."""
 
 INPUTS = ("state", "accelerations", "position", "heading", "gyro", "reference",
           "thrust_feedback", "engaged")
@@ -199,34 +185,6 @@ def _select(condition, if_true, if_false):
     return ca.if_else(condition, if_true, if_false)
 
 
-def rotation_integral(omega, h, order):
-    """int_0^h s^m / m! e^{-S(omega) s} ds for m = ``order`` (m = -1: e^{-S h} itself).
-
-    Returns c_0 I + c_1 S + c_2 S^2, the c_i power series in x = |omega|^2 h^2:
-    the terms n = 2j + 1 and 2j + 2 of e^{-S s} = sum (-s S)^n / n! give
-    S^n = (-|omega|^2)^j S and (-|omega|^2)^j S^2.
-    """
-    cross = skew(omega)
-    x = ca.dot(omega, omega) * h ** 2
-
-    def series(first):                # sum_j (-x)^j a_j, Horner
-        total = ca.SX(0)
-        for j in reversed(range(SERIES_TERMS)):
-            n = first + 2 * j
-            if order < 0:
-                coefficient = 1.0 / math.factorial(n)
-            else:
-                coefficient = 1.0 / ((order + n + 1) * math.factorial(order) * math.factorial(n))
-            total = total * (-x) + coefficient
-        return total
-
-    power = 0 if order < 0 else order + 1
-    c0 = h ** power / (1.0 if order < 0 else math.factorial(order + 1))
-    c1 = -h ** (power + 1) * series(1)
-    c2 = h ** (power + 2) * series(2)
-    return c0 * ca.SX.eye(3) + c1 * cross + c2 * (cross @ cross)
-
-
 def _cholesky(matrix):
     """(F, definite): the lower-triangular F with F F^T = matrix (small), and 1 if it exists.
 
@@ -326,29 +284,7 @@ def observer_step(front, x, p, readings, position_body, omega, measured_position
     v_dot = u[:3] - b_l - g - skew(omega) @ v
     alpha = u[3:] + b_omega
 
-    rotation = rotation_integral(omega, h, -1)
-    first, second, third = (rotation_integral(omega, h, m) for m in (0, 1, 2))
-    nilpotent = {(0, 0): 1.0, (0, 1): h, (0, 3): -h ** 2 / 2, (1, 1): 1.0, (1, 3): -h,
-                 (3, 3): 1.0}                                         # blocks p, v, -, g
-    shear, turn = ca.SX(18, 18), ca.SX(18, 18)          # Phi = turn @ shear
-    for (i, j), value in nilpotent.items():
-        shear[3 * i:3 * i + 3, 3 * j:3 * j + 3] = value * ca.SX.eye(3)
-    shear[0:3, 6:9] = second.T - h * first.T      # -Q^T Q_2, as Q^T Q_2 = h Q_1^T - Q_2^T
-    shear[3:6, 6:9] = -first.T                    # -Q^T Q_1 = -Q_1^T
-    for block in (2, 4, 5):
-        shear[3 * block:3 * block + 3, 3 * block:3 * block + 3] = ca.SX.eye(3)
-    shear[12:15, 15:18] = h * ca.SX.eye(3)
-    for block in range(6):
-        turn[3 * block:3 * block + 3, 3 * block:3 * block + 3] = (
-            rotation if block in (0, 1, 3) else ca.SX.eye(3))
-    input_gain = ca.SX(18, 6)
-    input_gain[0:3, 0:3], input_gain[3:6, 0:3] = second, first
-    input_gain[12:15, 3:6] = h * ca.SX.eye(3)
-    skew_p, skew_v, skew_g = skew(x[0:3]), skew(x[3:6]), skew(x[9:12])
-    gyro_gain = ca.SX(18, 3)
-    gyro_gain[0:3, :] = first @ skew_p + second @ skew_v - third @ skew_g
-    gyro_gain[3:6, :] = first @ skew_v - second @ skew_g
-    gyro_gain[9:12, :] = first @ skew_g
+    turn, shear, input_gain, gyro_gain, rotation = transition_blocks(omega, x, h)
     x_next = turn @ (shear @ x) + input_gain @ u
     sheared = symmetric_from_lower(lower_entries(shear @ p @ shear.T))
     p_next = (turn @ sheared @ turn.T

@@ -36,14 +36,33 @@ and alpha_hat = u_alpha + b_omega_hat.
 b_l and g are separately observable only when omega varies enough; their sum,
 which is all that v' needs, is observable regardless (the remark at the end
 of Section III-C).
+
+The exponential in closed form. With omega held over the sample, the
+(p_v, v, g) part of A(omega) is I (x) (-S(omega)) + N (x) I with N nilpotent
+(N^3 = 0), and the two commute, so its exponential is e^{N h} (x) Q with the
+rotation Q = e^{-S(omega) h}. The body-fixed bias b_l does not rotate; it
+enters v and p as a held input does, through Q_1 = int_0^h Q(s) ds and
+Q_2 = int_0^h s Q(s) ds. These, and the Q_3 = int_0^h s^2/2 Q(s) ds of the
+gyro noise, are c_0 I + c_1 S + c_2 S^2 (as S^3 = -|omega|^2 S) with c_1 and
+c_2 power series in (|omega| h)^2 (:func:`rotation_integral`). Phi is the
+product T L (:func:`transition_blocks`): T = diag(Q, Q, I, Q, I, I) turns the
+rotating blocks, and L shears them with the numbers h, -h, -h^2/2 and the
+b_l blocks Q^T Q_2 = h Q_1^T - Q_2^T and Q^T Q_1 = Q_1^T. The expressions are
+CasADi's: the exported DP step (``aff.design.dp.step``) is built from them,
+and this filter evaluates them through one CasADi function per sample time,
+about a quarter of the cost of scipy's ``expm`` of the augmented 27 x 27
+matrix, which the tests use as the reference.
 """
 
+import math
 from dataclasses import dataclass
+from functools import lru_cache
 
+import casadi as ca
 import numpy as np
-from scipy.linalg import expm
 
 from aff.design.sensing.observer_noise import ObserverNoise
+from aff.models.buffered_function import BufferedFunction
 from aff.models.kinematics import skew
 from aff.models.sensors.accelerometers import GRAVITY, estimation_matrix
 
@@ -73,6 +92,12 @@ def _constant_system_matrix():
 
 _CONSTANT_SYSTEM_MATRIX = _constant_system_matrix()
 
+SERIES_TERMS = 8
+"""Terms of the power series in (|omega| h)^2 of the rotation integrals.
+
+Enough to be rounding-exact for |omega| h up to the gyro range of the DP
+computer, 1 rad per sample."""
+
 
 def system_matrix(omega):
     """A(omega) of eq. (31), 18 x 18."""
@@ -89,6 +114,105 @@ def input_matrix():
     b[_V, 0:3] = np.eye(3)
     b[_OMEGA, 3:6] = np.eye(3)
     return b
+
+
+def rotation_integral(omega, h, order):
+    """int_0^h s^m / m! e^{-S(omega) s} ds for m = ``order`` (m = -1: e^{-S h} itself).
+
+    Returns c_0 I + c_1 S + c_2 S^2, the c_i power series in x = |omega|^2 h^2:
+    the terms n = 2j + 1 and 2j + 2 of e^{-S s} = sum (-s S)^n / n! give
+    S^n = (-|omega|^2)^j S and (-|omega|^2)^j S^2.
+
+    Parameters
+    ----------
+    omega : (3,) casadi.SX
+        The angular rate held over the sample [rad/s].
+    h : float
+        The sample time [s].
+    order : int
+        m, -1 to 2.
+
+    Returns
+    -------
+    (3, 3) casadi.SX
+    """
+    cross = skew(omega)
+    x = ca.dot(omega, omega) * h ** 2
+
+    def series(first):                # sum_j (-x)^j a_j, Horner
+        total = ca.SX(0)
+        for j in reversed(range(SERIES_TERMS)):
+            n = first + 2 * j
+            if order < 0:
+                coefficient = 1.0 / math.factorial(n)
+            else:
+                coefficient = 1.0 / ((order + n + 1) * math.factorial(order) * math.factorial(n))
+            total = total * (-x) + coefficient
+        return total
+
+    power = 0 if order < 0 else order + 1
+    c0 = h ** power / (1.0 if order < 0 else math.factorial(order + 1))
+    c1 = -h ** (power + 1) * series(1)
+    c2 = h ** (power + 2) * series(2)
+    return c0 * ca.SX.eye(3) + c1 * cross + c2 * (cross @ cross)
+
+
+def transition_blocks(omega, x, h):
+    """The exact discretisation of eq. (31) over one sample, in factors: Phi = T L.
+
+    Parameters
+    ----------
+    omega : (3,) casadi.SX
+        The angular rate held over the sample [rad/s].
+    x : (18,) casadi.SX
+        The state estimate, where the gyro noise's input matrix is taken.
+    h : float
+        The sample time [s].
+
+    Returns
+    -------
+    turn, shear : (18, 18) casadi.SX
+        T and L (the module docstring).
+    input_gain : (18, 6) casadi.SX
+        Gamma's columns for u = (a_co,m, alpha_m).
+    gyro_gain : (18, 3) casadi.SX
+        Gamma's columns for the gyro noise, held over the sample.
+    rotation : (3, 3) casadi.SX
+        Q = e^{-S(omega) h}, the p_v block of Phi.
+    """
+    rotation = rotation_integral(omega, h, -1)
+    first, second, third = (rotation_integral(omega, h, m) for m in (0, 1, 2))
+    nilpotent = {(0, 0): 1.0, (0, 1): h, (0, 3): -h ** 2 / 2, (1, 1): 1.0, (1, 3): -h,
+                 (3, 3): 1.0}                                         # blocks p, v, -, g
+    shear, turn = ca.SX(18, 18), ca.SX(18, 18)
+    for (i, j), value in nilpotent.items():
+        shear[3 * i:3 * i + 3, 3 * j:3 * j + 3] = value * ca.SX.eye(3)
+    shear[0:3, 6:9] = second.T - h * first.T      # -Q^T Q_2, as Q^T Q_2 = h Q_1^T - Q_2^T
+    shear[3:6, 6:9] = -first.T                    # -Q^T Q_1 = -Q_1^T
+    for block in (2, 4, 5):
+        shear[3 * block:3 * block + 3, 3 * block:3 * block + 3] = ca.SX.eye(3)
+    shear[12:15, 15:18] = h * ca.SX.eye(3)
+    for block in range(6):
+        turn[3 * block:3 * block + 3, 3 * block:3 * block + 3] = (
+            rotation if block in (0, 1, 3) else ca.SX.eye(3))
+    input_gain = ca.SX(18, 6)
+    input_gain[0:3, 0:3], input_gain[3:6, 0:3] = second, first
+    input_gain[12:15, 3:6] = h * ca.SX.eye(3)
+    skew_p, skew_v, skew_g = skew(x[0:3]), skew(x[3:6]), skew(x[9:12])
+    gyro_gain = ca.SX(18, 3)
+    gyro_gain[0:3, :] = first @ skew_p + second @ skew_v - third @ skew_g
+    gyro_gain[3:6, :] = first @ skew_v - second @ skew_g
+    gyro_gain[9:12, :] = first @ skew_g
+    return turn, shear, input_gain, gyro_gain, rotation
+
+
+@lru_cache(maxsize=8)
+def transition_function(h):
+    """(omega, x) -> (Phi, Gamma) of one sample h [s], dense, as a ``BufferedFunction``."""
+    omega, x = ca.SX.sym("omega", 3), ca.SX.sym("x", 18)
+    turn, shear, input_gain, gyro_gain, _ = transition_blocks(omega, x, h)
+    return ca.Function("observer_transition", [omega, x],
+                       [ca.densify(turn @ shear), ca.densify(ca.horzcat(input_gain, gyro_gain))])
 
 
 OUTPUT_MATRIX = np.vstack([np.eye(18)[_P_V], np.eye(18)[_OMEGA]])
@@ -158,9 +282,7 @@ class AccelerationObserver:
         self.reset = False                 # whether the last step restarted x or P
         self.bias_walk = np.zeros(18)          # per-sample covariance of the bias random walks
         self.bias_walk[_B_L] = self.bias_walk[_B_OMEGA] = noise.bias_walk ** 2 * self.h
-        # [[A(omega), B, gyro input], [0, 0, 0]]: its exponential gives Phi and Gamma at once
-        self._augmented = np.zeros((27, 27))
-        self._augmented[:18, 18:24] = input_matrix()
+        self._transition = BufferedFunction(transition_function(self.h))
         self._input_noise = np.zeros((9, 9))       # of (u, gyro noise), held over the sample
         self._input_noise[:6, :6] = self.input_covariance
         self._input_noise[6:, 6:] = noise.gyro ** 2 * np.eye(3)
@@ -178,15 +300,11 @@ class AccelerationObserver:
 
         Gamma's first six columns take u = (a_co,m, alpha_m); its last three
         the gyro noise, whose input matrix (S(p_v); S(v); 0; S(g); 0; 0) is
-        taken at the current estimate. Both come from one matrix exponential
-        of the augmented [[A(omega), B, gyro input], [0, 0, 0]] h.
+        taken at the current estimate. They are the exponential of the
+        augmented [[A(omega), B, gyro input], [0, 0, 0]] h, taken in closed
+        form (:func:`transition_blocks`).
         """
-        augmented = self._augmented
-        augmented[:18, :18] = system_matrix(omega)
-        for block in _ROTATING:
-            augmented[block, 24:27] = skew(self.x[block])
-        step = expm(augmented * self.h)
-        return step[:18, :18], step[:18, 18:]
+        return self._transition(omega, self.x)
 
     def step(self, a_mc, position_body, omega, measured=(True, True)):
         """One sample: update with y = (p_v, omega), output, then predict with the reading.

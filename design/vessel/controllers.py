@@ -78,7 +78,7 @@ class AFFController:
         The acceleration nu'_{k-1} is paired with the thrust and rho of sample
         k - 1, which the controller kept from its last call.
         """
-        if self.previous is not None and np.all(np.isfinite(estimate.nu_dot)):
+        if self.previous is not None and np.isfinite(estimate.nu_dot).all():
             rho, z2, previous_thrust = self.previous
             eps = self.mass @ estimate.nu_dot - previous_thrust - rho - self.delta
             self.filter_state = self.rejection.step(self.filter_state, eps, z2, self.dt)

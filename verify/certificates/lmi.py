@@ -33,7 +33,9 @@ cvxpy ``Parameter`` and re-solved along their searches.
 
 Only a solver status of ``optimal`` counts. Clarabel is tried first; SCS
 after it when Clarabel fails or is inaccurate (not when it proves the LMIs
-infeasible). If no solver reports optimal the figure is refused with the
+infeasible). The decay-rate bisection keeps to the solver that certified
+lambda = 0: near the largest rate a step that solver cannot settle counts
+as a no (SCS, capped, would spend seconds on each such step). If no solver reports optimal the figure is refused with the
 reason (:class:`CertificationError`), never returned. Every figure handed back is a little
 worse than the solver's optimum (by ``SLACK``), so that its LMIs hold with a
 margin that the independent check (``aff.verify.certificates.recheck``) can see.
@@ -258,13 +260,14 @@ def decay_rate(vertices, tolerance=1e-3, sample_time=None):
     best = problem.solve(low)
     if best is None:
         raise CertificationError("no common quadratic Lyapunov function at lambda = 0")
-    while high - low > tolerance * upper:
-        middle = 0.5 * (low + high)
-        found = problem.solve(middle)
-        if found is None:
-            high = middle
-        else:
-            low, best = middle, found
+    with solvers_tried(best[1:2]):       # the solver that certified lambda = 0, alone
+        while high - low > tolerance * upper:
+            middle = 0.5 * (low + high)
+            found = problem.solve(middle)
+            if found is None:
+                high = middle
+            else:
+                low, best = middle, found
     p, solver, status = best
     return low * (1.0 - SLACK), p, solver, status
 

@@ -269,7 +269,7 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None, p
         if progress and k % report_every == 0:
             progress(k / samples)
     applied[samples] = actuators.force()
-    if not (np.all(np.isfinite(eta)) and np.all(np.isfinite(nu))):
+    if not (np.isfinite(eta).all() and np.isfinite(nu).all()):
         raise SimulationError(f"{design.name}: the closed loop diverged (non-finite state)")
     return VesselRun(t, eta, nu, eta_d, command, applied, plant.loads(), delta, design, status)
 

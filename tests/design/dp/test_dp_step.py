@@ -13,9 +13,10 @@ from scipy.linalg import expm
 from aff.design.design_file import load_design
 from aff.design.dp.computer import GYRO_REACQUIRE, REACQUIRE_FIXES, STATUS
 from aff.design.dp.step import (allocation_expressions, lower_entries, observer_step, pack_state,
-                                reference_computer, rotation_integral, state_layout, step_function,
+                                reference_computer, state_layout, step_function,
                                 symmetric_from_lower)
 from aff.design.sensing.motion_source import MotionEstimate
+from aff.design.sensing.observer import rotation_integral
 from aff.models.sensors.dp_sensors import DpMeasurement, DpSensors
 from aff.models.vessel.presets import ads, supply
 from aff.models.vessel.thrusters import allocate_pseudo_inverse
@@ -47,8 +48,9 @@ def test_rotation_integrals_are_the_integrals_of_the_matrix_exponential(rate):
 
 @pytest.mark.parametrize("measured", [(True, True), (False, True), (True, False),
                                       (False, False)])
-def test_observer_expressions_match_the_observer_with_scipy_expm(measured):
-    """Closed-form discretisation and masked update vs the 18 x 18 expm and row selection."""
+def test_observer_expressions_match_the_python_observer(measured):
+    """The masked update, factored by Cholesky, and the prediction as T L P L^T T^T, against
+    the Python filter's solve, row selection and full Phi P Phi^T."""
     design = load_design("ads-aff")
     front = reference_computer(design, H).front_end
     observer = front.observer

@@ -2,8 +2,9 @@
 
 import numpy as np
 import pytest
+from scipy.linalg import expm
 
-from aff.design.sensing.observer import STATES, AccelerationObserver, system_matrix
+from aff.design.sensing.observer import STATES, AccelerationObserver, input_matrix, system_matrix
 from aff.models.kinematics import rotation_zyx
 from aff.models.sensors.accelerometers import GRAVITY, AccelerometerArray, estimation_matrix
 from aff.models.sensors.rigid_motion import RigidMotion
@@ -50,6 +51,29 @@ def test_system_matrix_rotates_a_constant_ned_vector_like_gravity():
     block = system_matrix(omega)[_block("g"), _block("g")]
     g = np.array([0.1, -0.2, -9.8])
     assert np.allclose(block @ g, -np.cross(omega, g))
+
+
+@pytest.mark.parametrize("rate", [0.0, 0.05, 3.0, 49.0])
+def test_the_closed_form_transition_is_the_exponential_of_the_augmented_matrix(rate):
+    """(Phi, Gamma) against scipy's expm of [[A(omega) h, B h, gyro input h], [0, 0, 0]].
+
+    Up to |omega| h ~ 1 rad (49 rad/s at 50 Hz), the gyro range of the DP computer.
+    """
+    rng = np.random.default_rng(int(rate * 10))
+    h = 0.02
+    observer = AccelerationObserver(LEVERS, h, state=rng.normal(0.0, 1.0, 18))
+    direction = rng.normal(0.0, 1.0, 3)
+    omega = rate * direction / np.linalg.norm(direction)
+    augmented = np.zeros((27, 27))
+    augmented[:18, :18], augmented[:18, 18:24] = system_matrix(omega), input_matrix()
+    for name in ("p_v", "v", "g"):
+        x = observer.x[_block(name)]
+        augmented[_block(name), 24:27] = [[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]],
+                                          [-x[1], x[0], 0.0]]
+    exponential = expm(augmented * h)
+    phi, gamma = observer.discretise(omega)
+    np.testing.assert_allclose(phi, exponential[:18, :18], rtol=0.0, atol=1e-13)
+    np.testing.assert_allclose(gamma, exponential[:18, 18:], rtol=0.0, atol=1e-14)
 
 
 @pytest.fixture(scope="module")

@@ -95,9 +95,14 @@ def test_the_sampled_loop_predicts_the_sampled_simulation(design, lag, monkeypat
 
 
 def _schur_matrix(seed, n, radius):
-    """A random real matrix with spectral radius ``radius``."""
+    """A random real matrix with spectral radius ``radius`` and an eigenbasis of condition <= 4.
+
+    (A near-singular eigenbasis makes a matrix so far from normal that no
+    solver settles its Lyapunov inequality near the spectral rate.)
+    """
     rng = np.random.default_rng(seed)
-    basis = rng.normal(size=(n, n)) + 2.0 * np.eye(n)
+    turns = [np.linalg.qr(rng.normal(size=(n, n)))[0] for _ in range(2)]
+    basis = turns[0] @ np.diag(rng.uniform(0.5, 2.0, n)) @ turns[1]
     moduli = radius * rng.uniform(0.3, 1.0, n)
     moduli[0] = radius
     signs = np.where(rng.uniform(size=n) < 0.2, -1.0, 1.0)
