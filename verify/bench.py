@@ -30,7 +30,7 @@ from aff.verify.result_files import read_json, write_json
 from aff.verify.simulation.software_in_loop import CStepComputer, export_and_build, time_c_loop
 from aff.verify.simulation.vessel import Scenario, simulate_design
 from aff.verify.studies.ice_scenario import IceScenario
-from aff.verify.studies.tuning import tune
+from aff.verify.studies.tuning import MAX_EVALUATIONS, tune
 
 BENCH_DURATION = 30.0
 """Simulated time of each closed-loop benchmark run [s]."""
@@ -58,8 +58,9 @@ STARTUP_COMMANDS = {"--help": ["--help"], "sensors check": ["sensors", "check", 
 STARTUP_REPEATS = 3
 """Runs of each start-up command; the fastest counts (the others met a busier machine)."""
 
-QUICK = {"simulated": 5.0, "ice": 60.0, "startup_repeats": 1}
-"""``--quick``: simulated seconds, ice-tank seconds and start-up runs, to check the bench runs."""
+QUICK = {"simulated": 5.0, "ice": 60.0, "startup_repeats": 1, "optimise_evaluations": 10}
+"""``--quick``: simulated seconds, ice-tank seconds, start-up runs and the optimiser's budget of
+evaluations, to check the bench runs."""
 
 
 def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS, quick=False):
@@ -133,7 +134,8 @@ def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS, quick=False):
         report["startup_s"] = startup_timing(repeats)
     if "optimise" in sections:
         progress("bench: aff design ads-aff --optimise --seeds 0 ...")
-        report["optimise"] = optimise_timing(load_design("ads-aff"), scenario)
+        report["optimise"] = optimise_timing(load_design("ads-aff"), scenario, (
+            QUICK["optimise_evaluations"] if quick else MAX_EVALUATIONS))
     return report
 
 
@@ -211,8 +213,10 @@ def startup_timing(repeats=STARTUP_REPEATS):
     return seconds
 
 
-def optimise_timing(design, scenario):
+def optimise_timing(design, scenario, evaluations=MAX_EVALUATIONS):
     """``aff design DESIGN --optimise --seeds 0`` in-process: the tuning and its certificate.
+
+    ``evaluations`` is the tuning's budget (that of ``aff design --optimise`` by default).
 
     Returns
     -------
@@ -222,7 +226,7 @@ def optimise_timing(design, scenario):
     """
     with counted_solves() as calls:
         started = time.perf_counter()
-        result = tune(design, scenario)
+        result = tune(design, scenario, max_evaluations=evaluations)
         tuned = time.perf_counter()
         document = certify(result["design"], with_actuators=True,
                            sample_time=scenario.sample_time)

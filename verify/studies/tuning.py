@@ -68,6 +68,9 @@ SEARCH_FACTOR = 10.0
 STEP_TOLERANCE = 0.01
 """COBYLA stops when its trust region is this small in log-parameters (1 % steps)."""
 
+MAX_EVALUATIONS = 150
+"""COBYLA's budget of evaluations (each one loop's certified figures)."""
+
 
 def noise_variances(scenario):
     """Variances of (n_eta, n_nu, n_a) of a simulation scenario, in the order of
@@ -208,7 +211,7 @@ def _violations(figures, limits):
     return np.asarray(values, dtype=float)
 
 
-def tune(design, scenario, max_evaluations=150, progress=None):
+def tune(design, scenario, max_evaluations=MAX_EVALUATIONS, progress=None):
     """Minimise the certified l2 gain over the design's parameters within its limits.
 
     Parameters
