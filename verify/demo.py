@@ -7,7 +7,9 @@ thrust, thrust lag, and the sampled loop with the lag), and its export as C:
 generated, compiled, self-tested and run in the loop against the plant, side
 by side with the Python run, and a short run of both designs in the
 numerical ice tank of Section V-C (models -> design -> verify). Each stage writes
-its figures and JSON into one folder, and ``summary.json`` collects all.
+its figures and JSON into one folder, and ``summary.json`` collects all, with
+the provenance of the run (``aff.verify.provenance``: the sources and library
+versions that made it).
 
 The stages are independent but for the last two (the loop with the C step
 needs the export and the Python run; the ice tank both exports), so they go
@@ -24,6 +26,7 @@ from aff.models.sensors.suites import load_suite, preset_names
 from aff.verify.certificates.certificate import certify
 from aff.verify.figures import (plot_ice_case_study, plot_scalar_example, plot_suite,
                                 plot_vessel_runs)
+from aff.verify.provenance import provenance
 from aff.verify.reports import suite_report
 from aff.verify.result_files import atomic_path, read_json, write_json
 from aff.verify.runtime import available_cores, worker_pool
@@ -167,7 +170,8 @@ def run_demo(out_dir, progress=print, workers=None):
     del ice_report["series"]
     write_json(out / "ice_case_study.json", ice_report)
 
-    summary = {"sensors": sensors, "scalar_example": example, "vessel_comparison": comparison,
+    summary = {"provenance": provenance(), "sensors": sensors, "scalar_example": example,
+               "vessel_comparison": comparison,
                "certificate": certified, "software_in_the_loop": software_in_the_loop,
                "ice_case_study": {label: ice_report[label]["per_seed"][0]
                                   for label in ("aff", "npid")},

@@ -17,6 +17,7 @@ from aff.models.scalar.disturbances import (SEVERITY_DURATION, SampledDisturbanc
 from aff.models.sensors.parity import minimum_detectable_bias
 from aff.models.sensors.suites import load_suite
 from aff.verify.cli import main
+from aff.verify.provenance import provenance
 from aff.verify.studies.scalar_example import run_example, summarize
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -230,13 +231,32 @@ def test_the_readme_shows_aff_examples():
     assert len(readme_blocks()) > 2 and all(block for block in readme_blocks())
 
 
-@pytest.mark.slow
-def test_demo_writes_its_results(tmp_path):
-    # one worker takes the stages through the same pool, without two more interpreters
-    # competing with the suite's other worker
+def demo_results(tmp_path):
+    """(summary, folder) of ``aff demo``: the README's install command's run when it left one.
+
+    The README's first command runs ``aff demo`` into ``aff-out/`` of the clone
+    (``.ci/run`` does, just before the tests). When that folder's summary has
+    the provenance of the code under test (its source digest and library
+    versions), it is this very demo's output and is checked as it stands;
+    otherwise the demo runs here. One worker takes the stages through the
+    same pool, without two more interpreters competing with the suite's other worker.
+    """
+    installed = ROOT / "aff-out"
+    if (installed / "summary.json").exists():
+        summary = json.loads((installed / "summary.json").read_text())
+        if summary.get("provenance") == provenance():
+            return summary, installed
     result = aff("demo", "--out", tmp_path / "out", "--json", "--workers", "1")
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
+    assert json.loads((tmp_path / "out" / "summary.json").read_text()) == summary
+    return summary, tmp_path / "out"
+
+
+@pytest.mark.slow
+def test_demo_writes_its_results(tmp_path):
+    summary, out = demo_results(tmp_path)
+    assert summary["provenance"] == provenance()
     assert set(summary["sensors"]) >= {"gunnerus", "ads"}
     assert summary["certificate"]["instant_thrust"]["certified"]
     assert summary["certificate"]["with_actuators"]["certified"]
@@ -252,11 +272,11 @@ def test_demo_writes_its_results(tmp_path):
         assert ice[label]["mean_ice_load"][0] < 0.0                # the ice resists the drift
         assert ice[label]["max_position_error"] < 1.0
     for name in summary["files"]:
-        assert (tmp_path / "out" / name).stat().st_size > 0
-    on_disk = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert on_disk == summary
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted(
-        summary["files"] + ["summary.json"])
+        assert (out / name).stat().st_size > 0
+    written = sorted(p.name for p in out.iterdir())
+    assert not [name for name in written if name.startswith(".")]       # no temporary left
+    if out.parent == tmp_path:          # a folder of its own: nothing else in it either
+        assert written == sorted(summary["files"] + ["summary.json"])
 
 
 def test_design_json_holds_the_derived_gains_and_constants(capsys):

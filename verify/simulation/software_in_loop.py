@@ -226,19 +226,21 @@ def compare_runs(run, reference):
     return {"max_rel_difference": max(by_signal.values()), "by_signal": by_signal}
 
 
-def export_and_build(design, sample_time, directory, name=None, certificate=None, build=True):
+def export_and_build(design, sample_time, directory, name=None, certificate=None, build=True,
+                     flags=None):
     """Export a design, compile it and run its self test; report what was made and how fast.
 
     Everything happens in a staging folder beside ``directory``, which is
     moved into place only when complete: with ``build``, only when the
-    export compiled and passed its self test.
+    export compiled and passed its self test. ``flags`` replace the
+    Makefile's CFLAGS (-O2), as in :func:`build_export`.
 
     Returns
     -------
     dict
         ``directory``, ``name``, ``files``, ``export_s`` and the manifest's
         ``operations``; with ``build``, also ``compile_s`` (library, example
-        and self test, at -O2), the ``compiler`` command that took it (a
+        and self test, at -O2 or ``flags``), the ``compiler`` command that took it (a
         compiler cache in ``$CC`` makes a repeated build quick), ``library``
         and the self test's last line.
 
@@ -258,7 +260,7 @@ def export_and_build(design, sample_time, directory, name=None, certificate=None
                   "certificate": manifest["certificate"]}
         if build:
             started = time.perf_counter()
-            library = build_export(staging / "export", programs=("example", "selftest"))
+            library = build_export(staging / "export", flags, programs=("example", "selftest"))
             report["compile_s"] = time.perf_counter() - started
             report["compiler"] = shlex.join(compiler())
             result = subprocess.run([str(staging / "export" / f"{manifest['name']}_selftest")],

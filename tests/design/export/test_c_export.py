@@ -281,8 +281,9 @@ def test_cli_export_builds_with_cmake_and_simulate_compares_backends(tmp_path, c
     report = json.loads(capsys.readouterr().out)
     assert "all outputs finite" in report["selftest"]
     build = tmp_path / "cmake-build"
-    subprocess.run(["cmake", "-S", str(out), "-B", str(build)], check=True,
-                   capture_output=True)
+    # a Debug build (no optimisation): what is tested is that CMake builds it, in seconds
+    subprocess.run(["cmake", "-S", str(out), "-B", str(build), "-DCMAKE_BUILD_TYPE=Debug"],
+                   check=True, capture_output=True)
     subprocess.run(["cmake", "--build", str(build)], check=True, capture_output=True)
     assert subprocess.run([str(build / "ads_npid_example")], check=True).returncode == 0
     assert main(["simulate", "ads-npid", "--backend", "c", "--compare-python", "--json",

@@ -83,7 +83,8 @@ def test_the_new_filter_simulates_and_exports_to_c_that_agrees_with_python(weigh
     # constants); measurement noise times M makes it jitter, so its last 10 s are averaged
     settled = python_run.delta[python_run.t[1:] > 30.0].mean(axis=0)
     assert_allclose(settled, [30.0, -20.0, 10.0], rtol=0.15)
-    report = export_and_build(weighted_design, H, tmp_path / "export")
+    # unoptimised (-O0: a compile of seconds); the rounding is the same, IEEE operations in order
+    report = export_and_build(weighted_design, H, tmp_path / "export", flags=["-O0"])
     manifest = read_json(tmp_path / "export" / "manifest.json")
     descriptions = {entry["name"]: entry["description"] for entry in manifest["state"]}
     assert descriptions["delta"] == "Delta of the axis-weighted filter"

@@ -1,0 +1,41 @@
+"""What produced a result: the workbench's version, a digest of its sources, the libraries.
+
+A result file that carries its provenance can be told apart from one made
+by other code: two runs with equal provenance ran the same sources (every
+file of the three layers, presets and templates included) on the same
+versions of the libraries that compute.
+"""
+
+import hashlib
+import platform
+from importlib.metadata import version
+from pathlib import Path
+
+import aff.design
+import aff.models
+import aff.verify
+
+LIBRARIES = ("numpy", "scipy", "casadi", "cvxpy", "clarabel", "pymunk")
+"""The libraries whose versions can move a figure."""
+
+
+def source_digest():
+    """SHA-256 [hex] over the path and content of every file of aff.models, aff.design and aff.verify.
+
+    Compiled bytecode (``__pycache__``) is left out: it follows from the sources.
+    """
+    digest = hashlib.sha256()
+    for package in (aff.models, aff.design, aff.verify):
+        for root in map(Path, package.__path__):
+            for path in sorted(root.rglob("*")):
+                if path.is_file() and "__pycache__" not in path.parts:
+                    digest.update(f"{package.__name__}/{path.relative_to(root).as_posix()}\n"
+                                  .encode())
+                    digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def provenance():
+    """``aff`` (version), ``source`` (:func:`source_digest`), ``python`` and each of ``LIBRARIES``."""
+    return {"aff": version("aff"), "source": source_digest(),
+            "python": platform.python_version(), **{name: version(name) for name in LIBRARIES}}
