@@ -40,6 +40,10 @@ A design file reads::
     decay_rate = 0.2                  # smallest certified decay rate of the sampled loop [1/s]
     max_heading_error = 2.0           # largest simulated peak heading error [deg]
 
+    [footprint]                       # optional: what a single sensor failure may cost
+    position = 0.05                   # largest position error [m] (aff faults)
+    heading = 1.0                     # largest heading error [deg]
+
 A gain written as a list of three numbers is a diagonal matrix; a list of three
 rows is a full matrix. Shipped designs live in ``design/designs/``.
 """
@@ -97,6 +101,7 @@ class Design:
     r_max: float = 0.0       # yaw-rate envelope [rad/s]
     thrust_time_constant: float = DEFAULT_THRUST_TIME_CONSTANT  # T_t [s]
     limits: dict = field(default_factory=dict)  # [limits]: keys of LIMIT_KEYS, vectors as arrays
+    footprint: dict = field(default_factory=dict)  # [footprint]: position [m], heading [deg]
     suite: object = None     # aff.models.sensors.suites.SensorSuite of [sensors], or None
     observer_noise: ObserverNoise = DEFAULT_OBSERVER_NOISE  # the observer's tuning ([sensors])
     document: dict = field(default_factory=dict)  # the parsed file, for hashing
@@ -163,7 +168,7 @@ def design_from_dict(document, source):
         positive definite, mu <= 0, or a missing table.
     """
     check_keys(document, ("name", "description", "vessel", "law", "rejection", "envelope",
-                          "actuators", "limits", "sensors"), source,
+                          "actuators", "limits", "footprint", "sensors"), source,
                required=("vessel", "law"))
     vessel = _vessel(document["vessel"], f"{source}: [vessel]")
     law_table = document["law"]
@@ -207,6 +212,7 @@ def design_from_dict(document, source):
         fields["thrust_time_constant"] = positive_float(
             actuators["time_constant"], f"{source}: [actuators] time_constant", "s")
     fields["limits"] = _limits(document.get("limits", {}), f"{source}: [limits]")
+    fields["footprint"] = _footprint(document.get("footprint", {}), f"{source}: [footprint]")
     sensors = document.get("sensors", {})
     check_keys(sensors, ("suite", *OBSERVER_NOISE_KEYS), f"{source}: [sensors]",
                required=("suite",) if sensors else ())
@@ -246,6 +252,25 @@ def _limits(table, where):
                                   f"{vector.tolist()}")
             limits[key] = vector
     return limits
+
+
+FOOTPRINT_KEYS = {"position": ("m", 1000.0), "heading": ("deg", 180.0)}
+"""The [footprint] keys: unit and largest value."""
+
+
+def _footprint(table, where):
+    """The [footprint] table: the largest position [m] and heading [deg] errors of a single
+    failure, both given (``aff.verify.studies.single_failure``)."""
+    check_keys(table, tuple(FOOTPRINT_KEYS), where,
+               required=tuple(FOOTPRINT_KEYS) if table else ())
+    footprint = {}
+    for key, (unit, largest) in FOOTPRINT_KEYS.items():
+        if key in table:
+            footprint[key] = positive_float(table[key], f"{where} {key}", unit)
+            if footprint[key] > largest:
+                raise ConfigError(f"{where} {key}: expected at most {largest:g} {unit}, got "
+                                  f"{footprint[key]:g}")
+    return footprint
 
 
 def load_design(spec):

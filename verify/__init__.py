@@ -3,9 +3,10 @@
 Subpackages: ``simulation`` (sampled-data simulators, the vessel closed
 loop, scenarios, metrics, software in the loop), ``certificates`` (LMIs and
 the certificates anyone can re-check), ``studies`` (the motivating example,
-DP in ice, gain tuning, the load estimate on a log). The shell around them:
-``cli`` (the ``aff`` command), ``demo``, ``bench``, ``reports``,
-``figures``, ``progress``, ``result_files``.
+DP in ice, gain tuning, the load estimate on a log, the single-failure
+table). The shell around them: ``cli`` (the ``aff`` command), ``demo``,
+``bench``, ``reports``, ``figures``, ``progress``, ``result_files``,
+``runtime`` (worker processes), ``provenance``.
 """
 
 from aff.models.public_api import lazy_names
@@ -20,6 +21,7 @@ _LOCATIONS = {
     "CStepComputer": "aff.verify.simulation.software_in_loop",
     "IceScenario": "aff.verify.studies.ice_scenario",
     "run_case_study": "aff.verify.studies.ice_case_study",
+    "run_single_failure_table": "aff.verify.studies.single_failure",
     "tune": "aff.verify.studies.tuning",
 }
 __all__ = sorted(_LOCATIONS)

@@ -43,6 +43,21 @@ def _emit(args, report, render):
         print(f"figure: {args.plot}")
 
 
+def _plot(args, report, draw):
+    """Draw ``--plot`` when given: ``draw(figures, path)`` with ``aff.verify.figures``.
+
+    matplotlib is loaded only then; the figure is written to a temporary file
+    and renamed, and the report notes the file.
+    """
+    if args.plot:
+        from aff.verify import figures
+        from aff.verify.result_files import atomic_path
+
+        with atomic_path(args.plot) as temporary:
+            draw(figures, temporary)
+        report["plot"] = args.plot
+
+
 def _progress(line):
     print(line, file=sys.stderr, flush=True)
 
@@ -52,7 +67,7 @@ def sensors_place(args):
     from aff.design.sensing.placement import optimise_placement
     from aff.design.sensing.placement_file import load_placement
     from aff.verify.reports import format_placement_report, placement_report
-    from aff.verify.result_files import atomic_path, prepare_output
+    from aff.verify.result_files import prepare_output
 
     placement = load_placement(args.problem)
     if args.plot:
@@ -64,12 +79,8 @@ def sensors_place(args):
               f"{problem.starts} starts ...")
     result = optimise_placement(problem, progress=_progress)
     report = placement_report(placement, result, baseline)
-    if args.plot:
-        from aff.verify.figures import plot_placement  # matplotlib only for a plot
-
-        with atomic_path(args.plot) as temporary:
-            plot_placement(report, (problem.lower, problem.upper), temporary)
-        report["plot"] = args.plot
+    _plot(args, report, lambda figures, path: figures.plot_placement(
+        report, (problem.lower, problem.upper), path))
     _emit(args, report, format_placement_report)
     return 0 if report["beats_random"] else 1
 
@@ -77,7 +88,7 @@ def sensors_place(args):
 def estimate(args):
     """``aff estimate LOG.csv``."""
     from aff.models.sensors.motion_log import read_motion_log
-    from aff.verify.result_files import atomic_path, prepare_output
+    from aff.verify.result_files import prepare_output
     from aff.verify.studies.log_estimate import estimate_report, format_estimate_report
 
     vessel = _vessel_preset(args.vessel)
@@ -86,13 +97,8 @@ def estimate(args):
         prepare_output(args.plot, ".png")
     log = read_motion_log(args.log, gaps=args.gaps)
     report, series = estimate_report(log, vessel, mu, args.log)
-    if args.plot:
-        from aff.verify.figures import plot_load_estimate  # matplotlib only for a plot
-
-        with atomic_path(args.plot) as temporary:
-            plot_load_estimate(series, f"open-loop load estimate (68) of {args.log}, "
-                                       f"mu = {mu:g} 1/s", temporary)
-        report["plot"] = args.plot
+    _plot(args, report, lambda figures, path: figures.plot_load_estimate(
+        series, f"open-loop load estimate (68) of {args.log}, mu = {mu:g} 1/s", path))
     _emit(args, report, format_estimate_report)
     return 0
 
@@ -117,17 +123,12 @@ def make_log(args):
 def sensors_check(args):
     """``aff sensors check SUITE``."""
     from aff.verify.reports import format_suite_report, suite_report
-    from aff.verify.result_files import atomic_path, prepare_output
+    from aff.verify.result_files import prepare_output
 
     if args.plot:
         prepare_output(args.plot, ".png")
     report = suite_report(load_suite(args.suite))
-    if args.plot:
-        from aff.verify.figures import plot_suite  # matplotlib only for a plot
-
-        with atomic_path(args.plot) as temporary:
-            plot_suite(report, temporary)
-        report["plot"] = args.plot
+    _plot(args, report, lambda figures, path: figures.plot_suite(report, path))
     _emit(args, report, format_suite_report)
     return 1 if report["singular"] else 0
 
@@ -135,7 +136,7 @@ def sensors_check(args):
 def example_scalar(args):
     """``aff example scalar``."""
     from aff.verify.reports import format_example_summary
-    from aff.verify.result_files import atomic_path, prepare_output
+    from aff.verify.result_files import prepare_output
     from aff.verify.studies.scalar_example import run_example, summarize
 
     if args.disturbance:
@@ -147,12 +148,7 @@ def example_scalar(args):
         prepare_output(args.plot, ".png")
     run = run_example(disturbance, source, progress=_progress)
     summary = summarize(run)
-    if args.plot:
-        from aff.verify.figures import plot_scalar_example  # matplotlib only for a plot
-
-        with atomic_path(args.plot) as temporary:
-            plot_scalar_example(run, temporary)
-        summary["plot"] = args.plot
+    _plot(args, summary, lambda figures, path: figures.plot_scalar_example(run, path))
     _emit(args, summary, format_example_summary)
     return 0
 
@@ -211,7 +207,7 @@ def simulate(args):
     """``aff simulate DESIGN [--backend c [--compare-python]]``."""
     from aff.design.vessel.controllers import check_filter_step
     from aff.verify.reports import format_run_report
-    from aff.verify.result_files import atomic_path, prepare_output
+    from aff.verify.result_files import prepare_output
     from aff.verify.simulation.scenario_file import load_scenario
     from aff.verify.simulation.software_in_loop import compare_runs
     from aff.verify.simulation.vessel import Scenario, fault_report, run_metrics, simulate_design
@@ -250,22 +246,43 @@ def simulate(args):
               "duration": scenario.duration, "seed": scenario.seed, **run_metrics(run),
               **fault_report(run, scenario.faults),
               "real_time_factor": scenario.duration / wall, **backend}
-    if args.plot:
-        from aff.verify.figures import plot_vessel_runs  # matplotlib only for a plot
-
-        with atomic_path(args.plot) as temporary:
-            plot_vessel_runs({chosen.name: run}, temporary,
-                             f"{chosen.name} on {report['scenario']}")
-        report["plot"] = args.plot
+    _plot(args, report, lambda figures, path: figures.plot_vessel_runs(
+        {chosen.name: run}, path, f"{chosen.name} on {report['scenario']}"))
     _emit(args, report, format_run_report)
     return 0
+
+
+def faults(args):
+    """``aff faults DESIGN``: the single-failure table (every sensor x every fault kind)."""
+    from aff.verify.progress import ProgressBar
+    from aff.verify.result_files import prepare_output
+    from aff.verify.simulation.vessel import Scenario
+    from aff.verify.studies.single_failure import (FAULT_START, TABLE_DURATION,
+                                                   format_single_failure_table,
+                                                   run_single_failure_table, single_failures)
+
+    chosen = load_design(args.design)
+    duration = _duration(args.duration) if args.duration else TABLE_DURATION
+    if duration <= FAULT_START:
+        raise ConfigError(f"--duration: expected more than the faults' start, {FAULT_START:g} s, "
+                          f"got {duration:g}")
+    workers = _workers(args.workers)
+    if args.plot:
+        prepare_output(args.plot, ".png")
+    scenario = Scenario(duration=duration)
+    bar = ProgressBar(len(single_failures(chosen, scenario)) + 1, "runs")
+    report = run_single_failure_table(chosen, scenario, args.backend, workers, _progress,
+                                      on_run=lambda done, total: bar.update(done))
+    _plot(args, report, lambda figures, path: figures.plot_single_failure_table(report, path))
+    _emit(args, report, format_single_failure_table)
+    return 0 if report["all_passed"] else 1
 
 
 def case_study_ice(args):
     """``aff case-study ice``: AFF against the ice-adapted nPID on the same ice fields."""
     from aff.verify.progress import ProgressBar
     from aff.verify.reports import format_ice_case_study
-    from aff.verify.result_files import atomic_path, prepare_output
+    from aff.verify.result_files import prepare_output
     from aff.verify.studies.ice_case_study import check_case_study_designs, run_case_study
     from aff.verify.studies.ice_scenario import IceScenario, check_fits, load_ice_scenario
 
@@ -291,13 +308,9 @@ def case_study_ice(args):
                             workers, progress=_progress,
                             on_run=lambda done, total, note: bar.update(done, note))
     report["scenario"] = args.scenario or "default: Tables 5 and 7 in a 78 m x 10 m tank"
-    if args.plot:
-        from aff.verify.figures import plot_ice_case_study  # matplotlib only for a plot
-
-        with atomic_path(args.plot) as temporary:
-            plot_ice_case_study(report, temporary, f"DP in ice, seed {first}: "
-                                f"{designs['aff'].name} and {designs['npid'].name}")
-        report["plot"] = args.plot
+    _plot(args, report, lambda figures, path: figures.plot_ice_case_study(
+        report, path, f"DP in ice, seed {first}: {designs['aff'].name} and "
+        f"{designs['npid'].name}"))
     del report["series"]
     _emit(args, report, format_ice_case_study)
     return 0
@@ -695,6 +708,30 @@ def build_parser():
     sub.add_argument("--duration", default="120", help="simulated time [s] (default: 120)")
     sub.add_argument("--seed", default="0", help="seed of the load and the errors (default: 0)")
     sub.set_defaults(handler=make_log)
+
+    sub = commands.add_parser(
+        "faults", help="the single-failure table: every sensor x every fault kind",
+        description="Run the design in the default scenario without a fault and once per "
+                    "single sensor failure: every sensor its DP computer reads (each "
+                    "accelerometer, the gyro, the compass, the position reference) with each "
+                    "fault kind (dropout, stuck, bias, drift, noise, spike; a 50 m jump of the "
+                    "position reference), sized from the noise model, from 20 s on. Reports "
+                    "per run when the DP computer flagged it and the largest position and "
+                    "heading errors, PASS or FAIL against the design's [footprint] (default: "
+                    "twice the fault-free errors plus 2 cm and 0.5 deg). Runs go to worker "
+                    "processes. Exit 0 every single failure within the footprint, 1 not, 2 "
+                    "bad input.")
+    _add_design_argument(sub)
+    sub.add_argument("--backend", choices=("python", "c"), default="python",
+                     help="DP computer: the Python reference (default) or the generated C step")
+    sub.add_argument("--duration", metavar="S",
+                     help="length of each run [s] (default: 60)")
+    sub.add_argument("--workers", metavar="N",
+                     help="worker processes (default: the cores available)")
+    sub.add_argument("--json", action="store_true", help="print the table as JSON")
+    sub.add_argument("--plot", metavar="FILE",
+                     help="write one panel per fault kind (PNG) to FILE")
+    sub.set_defaults(handler=faults)
 
     cases = commands.add_parser("case-study", help="the paper's case studies",
                                 description="The case studies of Section V.")

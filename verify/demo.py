@@ -13,8 +13,8 @@ versions that made it).
 
 The stages are independent but for the last two (the loop with the C step
 needs the export and the Python run; the ice tank both exports), so they go
-to a pool of worker processes: on two cores the demo takes about 60 % of
-the time it takes with one worker.
+to a pool of worker processes: on two cores the demo takes about four fifths
+of the time it takes with one worker (50 s against 63 s).
 """
 
 import tempfile

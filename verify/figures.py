@@ -307,3 +307,52 @@ def plot_ice_case_study(report, path, title):
     _finish_error_and_load_columns(figure, axes,
                                    ("position and heading error in the drifting frame",
                                     "ice load and AFF's estimate (body frame)"), title, path)
+
+
+def plot_single_failure_table(report, path):
+    """One panel per fault kind: each sensor's largest position error against the footprint.
+
+    Parameters
+    ----------
+    report : dict
+        What ``aff.verify.studies.single_failure.run_single_failure_table`` returns.
+    path : str or Path
+        Where to write the PNG.
+
+    Bars are green for a run within the footprint and red for one outside it
+    in position or in heading (the title gives both limits; a run that
+    diverged has no bar); a dot above a bar marks a fault the DP computer
+    flagged. The dashed line is the footprint, the dotted one the fault-free
+    run's largest error; the scale is logarithmic, as errors range from
+    millimetres to metres.
+    """
+    kinds = list(dict.fromkeys(row["kind"] for row in report["runs"]))
+    columns = min(4, len(kinds))
+    figure, axes = pyplot.subplots(-(-len(kinds) // columns), columns, squeeze=False,
+                                   figsize=(3.3 * columns, 3.0 * -(-len(kinds) // columns)),
+                                   constrained_layout=True, sharey=True)
+    limit, free = report["footprint"]["position"], report["fault_free"]["max_position_error"]
+    for axis, kind in zip(axes.flat, kinds):
+        rows = [row for row in report["runs"] if row["kind"] == kind]
+        places = np.arange(len(rows))
+        errors = np.array([row.get("max_position_error", np.nan) for row in rows])
+        axis.bar(places, errors, color=["tab:green" if row["passed"] else "tab:red"
+                                        for row in rows])
+        flagged = [row.get("detected_at") is not None for row in rows]
+        axis.scatter(places[flagged], 1.4 * errors[flagged], s=12, color="k", zorder=3)
+        axis.axhline(limit, color="0.3", linestyle="--", lw=1.0, label="footprint")
+        axis.axhline(free, color="0.5", linestyle=":", lw=1.0, label="fault-free")
+        axis.set_yscale("log")
+        axis.set_xticks(places, [row["sensor"].replace("accelerometer:", "acc ")
+                                 for row in rows], rotation=45, ha="right", fontsize=7)
+        axis.set_title(kind, fontsize=9)
+    for axis in axes.flat[len(kinds):]:
+        axis.axis("off")
+    for axis in axes[:, 0]:
+        axis.set_ylabel("largest position error [m]")
+    axes[0, 0].legend(fontsize=7)
+    figure.suptitle(f"single failures of {report['design']} ({report['backend']}): "
+                    f"{report['passed']} of {len(report['runs'])} within "
+                    f"{limit:.3g} m, {report['footprint']['heading']:.3g} deg", fontsize=10)
+    figure.savefig(path, dpi=110, format="png")
+    pyplot.close(figure)

@@ -20,7 +20,7 @@ LIBRARIES = ("numpy", "scipy", "casadi", "cvxpy", "clarabel", "pymunk")
 
 
 def source_digest():
-    """SHA-256 [hex] over the path and content of every file of aff.models, aff.design and aff.verify.
+    """SHA-256 [hex] of the path and content of every file of aff.models, .design and .verify.
 
     Compiled bytecode (``__pycache__``) is left out: it follows from the sources.
     """
@@ -36,6 +36,6 @@ def source_digest():
 
 
 def provenance():
-    """``aff`` (version), ``source`` (:func:`source_digest`), ``python`` and each of ``LIBRARIES``."""
+    """``aff`` (its version), ``source`` (:func:`source_digest`), ``python``, each of LIBRARIES."""
     return {"aff": version("aff"), "source": source_digest(),
             "python": platform.python_version(), **{name: version(name) for name in LIBRARIES}}

@@ -11,7 +11,7 @@ own process through threadpoolctl and in the processes they start through
 
 Independent runs (a case study's seeds, the demo's stages) go to a
 :func:`worker_pool` of fresh interpreters that end with the process that
-started them.
+started them; :func:`run_tasks` maps a function over such runs.
 """
 
 import ctypes
@@ -19,7 +19,7 @@ import multiprocessing
 import os
 import signal
 import sys
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from threadpoolctl import threadpool_limits
 
@@ -53,3 +53,44 @@ def worker_pool(workers):
 def _die_with_the_parent():
     if sys.platform.startswith("linux"):
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def run_tasks(function, tasks, workers=None, on_result=lambda done, total, result: None):
+    """``[function(task) for task in tasks]``: in this process for one worker, else on a pool.
+
+    Parameters
+    ----------
+    function : callable
+        A module-level function (a spawned worker imports it by name).
+    tasks : sequence
+        Its arguments, one per call (picklable).
+    workers : int, optional
+        Processes of the :func:`worker_pool`; default: the cores available, at
+        most one per task. 1 runs every task here.
+    on_result : callable
+        ``on_result(done, total, result)`` as each result comes in.
+
+    Returns
+    -------
+    list
+        The results, in the order of ``tasks``. If a task raises, the tasks
+        not yet started are cancelled and the exception propagates.
+    """
+    tasks = list(tasks)
+    workers = max(1, min(workers or available_cores(), len(tasks)))
+    results = [None] * len(tasks)
+    if workers == 1:
+        for index, task in enumerate(tasks):
+            results[index] = function(task)
+            on_result(index + 1, len(tasks), results[index])
+        return results
+    with worker_pool(workers) as pool:
+        futures = {pool.submit(function, task): index for index, task in enumerate(tasks)}
+        try:
+            for done, future in enumerate(as_completed(futures), start=1):
+                results[futures[future]] = future.result()
+                on_result(done, len(tasks), results[futures[future]])
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)        # not the whole queue
+            raise
+    return results

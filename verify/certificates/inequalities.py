@@ -80,3 +80,27 @@ def spectral_decay(a, sample_time=None):
         return -float(np.max(eigenvalues.real))
     radius = float(np.max(np.abs(eigenvalues)))
     return -math.log(radius) / sample_time if radius > 0.0 else math.inf
+
+
+def lyapunov_decay(vertices, p, sample_time=None):
+    """The largest decay rate [1/s] that one P certifies at every vertex (-inf if P > 0 fails).
+
+    With P = L L^T: in continuous time the least eigenvalue of
+    L^-1 (-(A^T P + P A)) L^-T / 2 (the largest lambda with
+    A^T P + P A + 2 lambda P <= 0); in discrete time -ln(rho) / h, rho^2 the
+    largest eigenvalue of L^-1 A^T P A L^-T (A^T P A <= e^{-2 lambda h} P).
+    """
+    try:
+        factor = np.linalg.cholesky(0.5 * (p + p.T))
+    except np.linalg.LinAlgError:
+        return -math.inf
+    rates = []
+    for a in vertices:
+        if sample_time is None:
+            pencil = np.linalg.solve(factor, np.linalg.solve(factor, -(a.T @ p + p @ a)).T)
+            rates.append(0.5 * float(np.linalg.eigvalsh(0.5 * (pencil + pencil.T))[0]))
+        else:
+            pencil = np.linalg.solve(factor, np.linalg.solve(factor, a.T @ p @ a).T)
+            squared = float(np.linalg.eigvalsh(0.5 * (pencil + pencil.T))[-1])
+            rates.append(-0.5 * math.log(squared) / sample_time if squared > 0.0 else math.inf)
+    return min(rates)

@@ -35,8 +35,9 @@ Only a solver status of ``optimal`` counts. Clarabel is tried first; SCS
 after it when Clarabel fails or is inaccurate (not when it proves the LMIs
 infeasible). The decay-rate bisection keeps to the solver that certified
 lambda = 0: near the largest rate a step that solver cannot settle counts
-as a no (SCS, capped, would spend seconds on each such step). If no solver reports optimal the figure is refused with the
-reason (:class:`CertificationError`), never returned. Every figure handed back is a little
+as a no (SCS, capped, would spend seconds on each such step). If no solver
+reports optimal the figure is refused with the reason
+(:class:`CertificationError`), never returned. Every figure handed back is a little
 worse than the solver's optimum (by ``SLACK``), so that its LMIs hold with a
 margin that the independent check (``aff.verify.certificates.recheck``) can see.
 
@@ -55,7 +56,8 @@ from scipy.linalg import matrix_balance, solve_continuous_lyapunov
 from scipy.optimize import minimize_scalar
 
 from aff.models.errors import CertificationError
-from aff.verify.certificates.inequalities import decay_weight, delta_form, spectral_decay
+from aff.verify.certificates.inequalities import (decay_weight, delta_form, lyapunov_decay,
+                                                  spectral_decay)
 
 SOLVERS = ("CLARABEL", "SCS")
 """Solvers in the order they are tried (see :func:`solvers_tried`)."""
@@ -229,6 +231,11 @@ def decay_feasible(vertices, rate, sample_time=None):
 def decay_rate(vertices, tolerance=1e-3, sample_time=None):
     """The certified decay rate over the vertices, by bisection.
 
+    The bisection runs between 0 and the vertices' own spectral bound; each P
+    found moves the lower end up to the rate that P itself certifies
+    (``lyapunov_decay``, a generalised eigenvalue), often well above the rate
+    it was solved for, as the solver returns a central point.
+
     Parameters
     ----------
     vertices : list of ndarray
@@ -260,14 +267,17 @@ def decay_rate(vertices, tolerance=1e-3, sample_time=None):
     best = problem.solve(low)
     if best is None:
         raise CertificationError("no common quadratic Lyapunov function at lambda = 0")
+    low = min(upper, max(low, lyapunov_decay(vertices, best[0], sample_time)))
     with solvers_tried(best[1:2]):       # the solver that certified lambda = 0, alone
         while high - low > tolerance * upper:
             middle = 0.5 * (low + high)
             found = problem.solve(middle)
             if found is None:
                 high = middle
-            else:
-                low, best = middle, found
+            else:                        # a central P often certifies more than it was asked
+                low = min(upper, max(middle, lyapunov_decay(vertices, found[0],
+                                                            sample_time)))
+                best = found
     p, solver, status = best
     return low * (1.0 - SLACK), p, solver, status
 

@@ -19,16 +19,13 @@ import math
 import statistics
 import tempfile
 import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
-from pathlib import Path
 
 import numpy as np
 
 from aff.design.vessel.controllers import check_filter_step
 from aff.models.errors import ConfigError, DesignError, SimulationError
-from aff.verify.result_files import read_json
-from aff.verify.runtime import available_cores, worker_pool
-from aff.verify.simulation.software_in_loop import CStepComputer, export_and_build
+from aff.verify.runtime import available_cores, run_tasks
+from aff.verify.simulation.software_in_loop import CStepComputer, build_exports
 from aff.verify.simulation.vessel import run_metrics, simulate_design
 
 COMPARED = ("rms_position_error", "max_position_error", "max_heading_error")
@@ -197,26 +194,6 @@ def compare(aff, npid):
             "thrust_ratio_median": statistics.median(thrust)}
 
 
-def build_exports(designs, sample_time, folder, progress=lambda line: None):
-    """Export and compile each design's C step into ``folder``, the compilers side by side.
-
-    Returns
-    -------
-    dict
-        Label -> ``{"library": path, "manifest": dict}``, what a worker needs
-        for a ``aff.verify.simulation.software_in_loop.CStepComputer``.
-    """
-    def build(item):
-        label, design = item
-        progress(f"exporting and compiling {design.name} (C, h = {sample_time:g} s) ...")
-        report = export_and_build(design, sample_time, Path(folder) / design.name)
-        return label, {"library": report["library"],
-                       "manifest": read_json(Path(folder) / design.name / "manifest.json")}
-
-    with ThreadPoolExecutor(len(designs)) as pool:
-        return dict(pool.map(build, designs.items()))
-
-
 def check_case_study_designs(designs, sample_time):
     """Refuse a pair of designs the case study cannot compare.
 
@@ -304,21 +281,8 @@ def run_case_study(designs, scenario, seeds, backend="c", workers=None,
         progress(f"running {total} runs of {scenario.duration:g} s ({len(seeds)} "
                  f"seed{'s' * (len(seeds) > 1)} x {len(designs)} designs) on {workers} "
                  f"worker{'s' * (workers > 1)} ...")
-        results = []
-        if workers == 1:
-            for done, task in enumerate(tasks, start=1):
-                results.append(_run_task(task))
-                on_run(done, total, f"{task[0]} seed {task[3]}")
-        else:
-            with worker_pool(workers) as pool:
-                futures = [pool.submit(_run_task, task) for task in tasks]
-                try:
-                    for done, future in enumerate(as_completed(futures), start=1):
-                        results.append(future.result())
-                        on_run(done, total, f"{results[-1][0]} seed {results[-1][1]}")
-                except BaseException:
-                    pool.shutdown(wait=False, cancel_futures=True)   # not the whole queue
-                    raise
+        results = run_tasks(_run_task, tasks, workers, lambda done, total, result: on_run(
+            done, total, f"{result[0]} seed {result[1]}"))
     report = {"seeds": seeds, "backend": backend, "workers": workers,
               "duration": scenario.duration, "sample_time": scenario.loop.sample_time,
               "filter_bandwidth": bandwidth, "wall_s": time.perf_counter() - started,

@@ -2,15 +2,17 @@
 
 import copy
 import json
+import math
 from dataclasses import replace
 
 import casadi as ca
 import control
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 from aff.design.design_file import design_from_dict, load_design
 from aff.design.vessel.closed_loop import error_system
@@ -19,7 +21,8 @@ from aff.design.vessel.laws import prop2_law
 from aff.models.errors import CertificationError
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
 from aff.verify.certificates.certificate import certify
-from aff.verify.certificates.inequalities import delta_form, lmi_matrix, scaled_eigenvalues
+from aff.verify.certificates.inequalities import (delta_form, lmi_matrix, lyapunov_decay,
+                                                  scaled_eigenvalues)
 from aff.verify.certificates.lmi import SLACK, decay_rate, l2_gain, ultimate_bound_gain
 from aff.verify.certificates.recheck import check_certificate, vertex_systems
 
@@ -234,3 +237,26 @@ def test_gains_too_fast_for_the_thrusters_are_refused_with_the_scaling_that_work
 def test_malformed_certificates_are_invalid_not_crashes(document):
     valid, reasons, _ = check_certificate(document)
     assert not valid and reasons
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 6), st.sampled_from([None, 0.05]))
+def test_the_rate_a_lyapunov_matrix_certifies_is_where_its_decay_lmi_turns(seed, n, h):
+    """lyapunov_decay against a root of the largest eigenvalue of the decay LMI, rate by rate."""
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(n, n)) - 3.0 * np.eye(n)                # Hurwitz, not normal
+    if h is not None:
+        a = np.eye(n) + h * a / (1.0 + np.max(np.abs(np.linalg.eigvals(a))) * h)   # Schur
+    spread = rng.normal(size=(n, n))
+    p = spread @ spread.T + 0.5 * np.eye(n)
+    vertices = [a, a + 0.05 * rng.normal(size=(n, n))]
+    f = delta_form(vertices, None, h)[0]
+
+    def largest(rate):                  # the decay LMI of eq. (decay) at P, worst vertex
+        return max(np.linalg.eigvalsh(lmi_matrix("decay", fi, p, h, rate=rate))[-1] for fi in f)
+
+    assume(largest(-50.0) < 0.0)        # the root lies in the bracket (-50, 50) 1/s, or beyond 50
+    rate = lyapunov_decay(vertices, p, h)
+    root = brentq(largest, -50.0, 50.0, xtol=1e-12) if largest(50.0) > 0.0 else math.inf
+    assert rate == pytest.approx(root, rel=1e-7, abs=1e-9)
+    assert lyapunov_decay(vertices, -p, h) == -math.inf

@@ -1,0 +1,216 @@
+"""The single-failure table of a DP design: every sensor it reads, every kind of fault.
+
+DP class 2 and 3 (IMO MSC/Circ.645 and MSC.1/Circ.1580) require that no
+single failure of a sensor loses position. This study runs the design once
+without a fault and once per (sensor, fault kind): the default scenario of
+``aff.verify.simulation.vessel`` over ``TABLE_DURATION`` s, the fault from
+``FAULT_START`` s on to the end of the run (a position jump: for
+``JUMP_DURATION`` s), each run's largest position and heading errors held
+against the design's footprint.
+
+Fault sizes follow the scenario's noise model, sigma being the standard
+deviation per sample of the signal's noise (accelerometer:
+``accelerometer_noise``; gyro: ``gyro_noise``; compass and position: the
+heading and position entries of ``eta_noise``), on every axis of the signal:
+
+- ``bias``: a step of ``SIZES["bias"]`` sigma;
+- ``drift``: ``SIZES["drift"]`` sigma per second;
+- ``noise``: white noise of ``SIZES["noise"]`` sigma added;
+- ``spike``: ``SIZES["spike"]`` sigma in one sample (a wild point);
+- ``dropout`` and ``stuck``: the signal lost, or frozen at its last value;
+- ``jump`` (position references only): ``JUMP`` m in x, held ``JUMP_DURATION`` s.
+
+The sensors are those the design's DP computer reads: an AFF design each
+accelerometer of its suite, the gyro, the compass and the position
+reference; the nPID the compass and the position reference.
+
+The footprint is the design file's ``[footprint]`` table (``position`` [m],
+``heading`` [deg]); without one, twice the fault-free run's largest errors
+plus ``FOOTPRINT_MARGIN`` (2 cm and 0.5 deg at model scale). A run passes
+when its largest position and heading errors are within the footprint and
+every thrust command was finite.
+"""
+
+import tempfile
+from dataclasses import replace
+
+import numpy as np
+
+from aff.models.errors import SimulationError
+from aff.models.sensors.dp_sensors import DpSensors
+from aff.models.sensors.faults import MAGNITUDE_FREE, SIGNAL_SIZES, SensorFault
+from aff.verify.runtime import run_tasks
+from aff.verify.simulation.software_in_loop import CStepComputer, build_exports
+from aff.verify.simulation.vessel import (Scenario, dp_computer, fault_report, run_metrics,
+                                          simulate_design)
+
+TABLE_DURATION = 60.0
+"""Length of each run of the table [s]."""
+
+FAULT_START = 20.0
+"""When each fault begins [s into the run]."""
+
+KINDS = ("dropout", "stuck", "bias", "drift", "noise", "spike")
+"""The fault kinds every sensor gets, in the table's order (position references also ``jump``)."""
+
+SIZES = {"bias": 10.0, "drift": 1.0, "noise": 10.0, "spike": 100.0}
+"""Fault sizes in units of the signal's noise sigma (a drift: sigma per second)."""
+
+JUMP = 50.0
+"""The position reference's jump [m], in x."""
+
+JUMP_DURATION = 30.0
+"""How long the jump is held [s]."""
+
+FOOTPRINT_MARGIN = {"position": 0.02, "heading": 0.5}
+"""What the default footprint adds to twice the fault-free errors [m, deg]."""
+
+
+def noise_sigma(scenario, signal):
+    """The standard deviation of a signal's noise per sample in ``scenario`` (SI units)."""
+    return {"accelerometer": scenario.accelerometer_noise, "gyro": scenario.gyro_noise,
+            "compass": scenario.eta_noise[2], "position": scenario.eta_noise[0]}[signal]
+
+
+def read_sensors(design, scenario):
+    """The signals the design's DP computer reads in ``scenario``, as fault ``sensor`` names."""
+    sensors, _ = dp_computer(design, scenario)
+    measured = (["accelerometer:" + sensor.name for sensor in design.suite.sensors]
+                + ["gyro"] if isinstance(sensors, DpSensors) else [])
+    return measured + ["compass", "position:1"]
+
+
+def single_failures(design, scenario):
+    """The table's faults: every kind on every sensor the design reads, sized by the noise."""
+    faults = []
+    for sensor in read_sensors(design, scenario):
+        signal = sensor.split(":")[0]
+        sigma, size = noise_sigma(scenario, signal), SIGNAL_SIZES[signal]
+        for kind in KINDS:
+            magnitude = () if kind in MAGNITUDE_FREE else (SIZES[kind] * sigma,) * size
+            faults.append(SensorFault(sensor, kind, FAULT_START, magnitude=magnitude))
+        if signal == "position":
+            faults.append(SensorFault(sensor, "jump", FAULT_START, JUMP_DURATION,
+                                      (JUMP,) + (0.0,) * (size - 1)))
+    return faults
+
+
+def footprint(design, fault_free):
+    """``position`` [m] and ``heading`` [deg]: the design's [footprint], or the default from
+    the fault-free run's metrics (module docstring); ``source`` says which."""
+    if design.footprint:
+        return {**design.footprint, "source": "design"}
+    return {"position": 2.0 * fault_free["max_position_error"] + FOOTPRINT_MARGIN["position"],
+            "heading": 2.0 * fault_free["max_heading_error"] + FOOTPRINT_MARGIN["heading"],
+            "source": "default"}
+
+
+def _run(task):
+    """Worker: one run of the table, with at most one fault; its metrics and fault figures."""
+    design, scenario, build = task
+    computer = CStepComputer(build["library"], build["manifest"]) if build else None
+    try:
+        run = simulate_design(design, scenario, computer=computer)
+    except SimulationError as error:
+        return {"error": str(error)}
+    finite = bool(np.isfinite(run.tau_command).all() and np.isfinite(run.tau_applied).all())
+    return {**run_metrics(run), "finite_thrust": finite, **fault_report(run, scenario.faults)}
+
+
+def run_single_failure_table(design, scenario=None, backend="python", workers=None,
+                             progress=lambda line: None, on_run=lambda done, total: None,
+                             faults=None):
+    """Run the design fault-free and under each single failure; the table with PASS/FAIL.
+
+    Parameters
+    ----------
+    design : aff.design.design_file.Design
+    scenario : aff.verify.simulation.vessel.Scenario, optional
+        What every run faces (its faults replaced by the table's); default:
+        the default scenario over ``TABLE_DURATION`` s.
+    backend : {"python", "c"}
+        The Python DP computer, or its exported C step (built once).
+    workers : int, optional
+        Worker processes; default: the cores available. 1 runs in this process.
+    progress : callable
+        Receives a line per stage.
+    on_run : callable
+        ``on_run(done, total)`` after every finished run.
+    faults : sequence of aff.models.sensors.faults.SensorFault, optional
+        The single failures to run; default: :func:`single_failures`.
+
+    Returns
+    -------
+    dict
+        ``design``, ``digest``, ``backend``, ``duration`` and ``fault_start``
+        [s]; ``fault_free`` (metrics); ``footprint``; ``runs``: per fault
+        ``sensor``, ``kind``, ``magnitude`` (SI), ``detected_at`` [s] or None,
+        ``isolated``, ``excluded_for`` [s], ``max_position_error`` [m] and
+        ``max_heading_error`` [deg] (with their increase over the fault-free
+        run), ``finite_thrust``, ``false_alarms`` and ``passed`` (or ``error``
+        and ``passed`` false, for a run that diverged); ``passed`` and
+        ``failed`` (counts) and ``all_passed``.
+    """
+    scenario = scenario or Scenario(duration=TABLE_DURATION)
+    faults = list(single_failures(design, scenario) if faults is None else faults)
+    runs = [replace(scenario, faults=(fault,) if fault else ()) for fault in [None] + faults]
+    with tempfile.TemporaryDirectory(prefix="aff-faults-") as folder:
+        build = (build_exports({"design": design}, scenario.sample_time, folder,
+                               progress)["design"] if backend == "c" else None)
+        progress(f"{design.name}: a fault-free run and {len(faults)} single failures of "
+                 f"{scenario.duration:g} s ({backend}) ...")
+        results = run_tasks(_run, [(design, run, build) for run in runs], workers,
+                            lambda done, total, result: on_run(done, total))
+    fault_free = results[0]
+    if "error" in fault_free:
+        raise SimulationError(f"{design.name}: the fault-free run failed: {fault_free['error']}")
+    limit = footprint(design, fault_free)
+    rows = [_row(fault, result, fault_free, limit) for fault, result in zip(faults, results[1:])]
+    passed = sum(row["passed"] for row in rows)
+    return {"design": design.name, "digest": design.digest, "backend": backend,
+            "duration": scenario.duration, "fault_start": FAULT_START,
+            "fault_free": fault_free, "footprint": limit, "runs": rows, "passed": passed,
+            "failed": len(rows) - passed, "all_passed": passed == len(rows)}
+
+
+def _row(fault, result, fault_free, limit):
+    row = {"sensor": fault.sensor, "kind": fault.kind, "magnitude": list(fault.magnitude)}
+    if "error" in result:
+        return {**row, "error": result["error"], "passed": False}
+    (figures,) = result["faults"]
+    position, heading = result["max_position_error"], result["max_heading_error"]
+    return {**row, **{key: figures[key] for key in ("detected_at", "isolated", "excluded_for")},
+            "max_position_error": position,
+            "position_increase": position - fault_free["max_position_error"],
+            "max_heading_error": heading,
+            "heading_increase": heading - fault_free["max_heading_error"],
+            "finite_thrust": result["finite_thrust"], "false_alarms": result["false_alarms"],
+            "passed": bool(position <= limit["position"] and heading <= limit["heading"]
+                           and result["finite_thrust"])}
+
+
+def format_single_failure_table(report):
+    """Text of ``aff faults``: one line per single failure, then the verdict."""
+    limit = report["footprint"]
+    free = report["fault_free"]
+    lines = [f"single-failure table of {report['design']} ({report['backend']}): faults at "
+             f"{report['fault_start']:g} s of {report['duration']:g} s runs; footprint "
+             f"{limit['position']:.3g} m, {limit['heading']:.3g} deg ({limit['source']}); "
+             f"fault-free: {free['max_position_error']:.3g} m, "
+             f"{free['max_heading_error']:.3g} deg",
+             f"  {'sensor':<22} {'kind':<8} {'detected [s]':>12} {'max pos [m]':>12} "
+             f"{'max hdg [deg]':>13}  verdict"]
+    for row in report["runs"]:
+        if "error" in row:
+            lines.append(f"  {row['sensor']:<22} {row['kind']:<8} FAIL: {row['error']}")
+            continue
+        detected = ("-" if row["detected_at"] is None
+                    else f"{row['detected_at'] - report['fault_start']:+.2f}")
+        lines.append(f"  {row['sensor']:<22} {row['kind']:<8} {detected:>12} "
+                     f"{row['max_position_error']:>12.4g} {row['max_heading_error']:>13.4g}  "
+                     f"{'PASS' if row['passed'] else 'FAIL'}"
+                     f"{'' if row['finite_thrust'] else ' (non-finite thrust)'}")
+    lines.append(f"{report['passed']} of {len(report['runs'])} single failures within the "
+                 f"footprint" + ("" if report["all_passed"] else
+                                 f"; {report['failed']} outside it"))
+    return "\n".join(lines)
