@@ -17,6 +17,7 @@ import sys
 import tempfile
 import time
 from dataclasses import replace
+from importlib.metadata import version
 from pathlib import Path
 
 from aff.design.design_file import design_names, load_design
@@ -502,12 +503,23 @@ def _add_design_argument(sub):
                      help=f"a shipped design ({', '.join(design_names())}) or a design TOML file")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with the workbench's errors: one line naming the problem, exit status 2.
+
+    The subcommands' parsers are of this class too (argparse makes them of the parent's).
+    """
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser():
     """The argument parser of ``aff`` and all its subcommands."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="aff",
         description="Acceleration feedforward (AFF) design workbench for marine surface "
                     "vessels in dynamic positioning (Kjerstad & Skjetne, IEEE Access 2016).")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {version('aff')}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     sub = commands.add_parser("demo", help="run the whole pipeline on the built-in design",
@@ -642,11 +654,12 @@ def build_parser():
                                           "certificate with its solver calls, placement, the "
                                           "observer, the exported C step, the start-up of the "
                                           "commands that need no solver, and the optimiser. "
-                                          "A few minutes.")
+                                          "One to two minutes.")
     sub.add_argument("--json", action="store_true", help="print the figures as JSON")
     sub.add_argument("--quick", action="store_true",
                      help="shorter runs (5 s simulated, a 60 s ice tank, one start-up run per "
-                          "command): checks that the bench works; its figures are noisier")
+                          "command, 10 optimiser evaluations): checks that the bench works; its "
+                          "figures are noisier")
     sub.add_argument("--only", metavar="SECTION[,SECTION...]",
                      help="measure only these sections: simulate, certificates, placement, "
                           "observer, export, startup, optimise (default: all)")

@@ -6,6 +6,7 @@ import re
 import shlex
 import subprocess
 import sys
+from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
@@ -56,7 +57,7 @@ def test_quick_commands_do_not_import_the_heavy_libraries(command):
 @pytest.mark.parametrize("command", [[], ["demo"], ["sensors"], ["sensors", "check"],
                                      ["example"], ["example", "scalar"], ["design"],
                                      ["simulate"], ["bench"], ["certify"],
-                                     ["check-certificate"], ["export"]])
+                                     ["check-certificate"], ["export"], ["faults"]])
 def test_every_command_explains_itself(command, capsys):
     with pytest.raises(SystemExit) as done:
         main([*command, "--help"])
@@ -64,7 +65,7 @@ def test_every_command_explains_itself(command, capsys):
     text = capsys.readouterr().out
     assert "usage: aff" in text
     if command in (["sensors", "check"], ["example", "scalar"], ["design"], ["simulate"],
-                   ["bench"], ["certify"], ["check-certificate"]):
+                   ["bench"], ["certify"], ["check-certificate"], ["faults"]):
         assert "--json" in text
 
 
@@ -225,6 +226,17 @@ def test_readme_aff_commands_run(tmp_path, block):
         outputs = [word for word in words if word.startswith("aff-out/")]
         for output in outputs:
             assert (tmp_path / output).stat().st_size > 0, f"{line}: no {output}"
+
+
+def test_version_and_usage_errors_are_one_line():
+    result = aff("--version")
+    assert result.returncode == 0 and result.stdout.strip() == f"aff {version('aff')}"
+    for words, fragment in ((["simulate", "ads-aff", "--backend", "fortran"], "--backend"),
+                            (["warp"], "invalid choice: 'warp'"),
+                            (["faults"], "the following arguments are required: DESIGN")):
+        result = aff(*words)
+        assert result.returncode == 2 and fragment in result.stderr
+        assert len(result.stderr.strip().splitlines()) == 1 and "--help" in result.stderr
 
 
 def test_the_readme_shows_aff_examples():
