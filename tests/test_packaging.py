@@ -28,8 +28,8 @@ def test_a_wheel_installs_aff_and_runs_the_readme_example_in_a_fresh_environment
                  "aff/design/sensing/placements/ads-hull.toml",
                  "aff/design/export/templates/c/controller.h.in"):
         assert data in names
-    venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    venv = tmp_path / "venv"           # without its own pip (seconds): this pip installs into it
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
     python = venv / "bin" / "python"
     site = Path(subprocess.run([str(python), "-c", "import sysconfig; "
                                 "print(sysconfig.get_paths()['purelib'])"],
@@ -37,8 +37,8 @@ def test_a_wheel_installs_aff_and_runs_the_readme_example_in_a_fresh_environment
     # the dependencies come from this environment, as a plain path entry: the .pth files
     # there (among them this checkout's editable install) are not processed
     (site / "dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
-    subprocess.run([str(python), "-m", "pip", "install", "--quiet", "--no-deps", "--no-index",
-                    str(wheel)], check=True, capture_output=True)
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet",
+                    "--no-deps", "--no-index", str(wheel)], check=True, capture_output=True)
     run = {"cwd": tmp_path, "capture_output": True, "text": True, "timeout": 600}
     found = subprocess.run([str(python), "-c", "import importlib.util as u, aff.models as m; "
                             "print([u.find_spec(n) for n in ('models', 'design', 'verify')]); "
