@@ -730,10 +730,10 @@ def build_parser():
                     "fault kind (dropout, stuck, bias, drift, noise, spike; a 50 m jump of the "
                     "position reference), sized from the noise model, from 20 s on. Reports "
                     "per run when the DP computer flagged it and the largest position and "
-                    "heading errors, PASS or FAIL against the design's [footprint] (default: "
-                    "twice the fault-free errors plus 2 cm and 0.5 deg). Runs go to worker "
-                    "processes. Exit 0 every single failure within the footprint, 1 not, 2 "
-                    "bad input.")
+                    "heading errors from then on, PASS or FAIL against the design's [footprint] "
+                    "(default: twice the fault-free errors plus 2 cm and 0.5 deg). Runs go to "
+                    "worker processes. Exit 0 every single failure within the footprint, 1 not, "
+                    "2 bad input.")
     _add_design_argument(sub)
     sub.add_argument("--backend", choices=("python", "c"), default="python",
                      help="DP computer: the Python reference (default) or the generated C step")

@@ -93,6 +93,7 @@ def run_demo(out_dir, progress=print, workers=None):
         The summary document, as written to ``summary.json``.
     """
     out = Path(out_dir)
+    made_by = provenance()                 # of the code as the run starts
     workers = workers or available_cores()
     designs = [load_design(name) for name in DESIGNS]
     scenario = step_and_impulse_scenario(designs[0].vessel)
@@ -170,7 +171,7 @@ def run_demo(out_dir, progress=print, workers=None):
     del ice_report["series"]
     write_json(out / "ice_case_study.json", ice_report)
 
-    summary = {"provenance": provenance(), "sensors": sensors, "scalar_example": example,
+    summary = {"provenance": made_by, "sensors": sensors, "scalar_example": example,
                "vessel_comparison": comparison,
                "certificate": certified, "software_in_the_loop": software_in_the_loop,
                "ice_case_study": {label: ice_report[label]["per_seed"][0]

@@ -302,7 +302,10 @@ class AccelerationObserver:
         the gyro noise, whose input matrix (S(p_v); S(v); 0; S(g); 0; 0) is
         taken at the current estimate. They are the exponential of the
         augmented [[A(omega), B, gyro input], [0, 0, 0]] h, taken in closed
-        form (:func:`transition_blocks`).
+        form (:func:`transition_blocks`): to rounding for |omega| h <= 1 rad,
+        the DP computer's gyro range; the series loses digits beyond it
+        (about 4e-10 at 2 rad, 2e-3 at 5 rad), so readings past that range
+        must not reach this filter.
         """
         return self._transition(omega, self.x)
 

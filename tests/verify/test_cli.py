@@ -291,6 +291,17 @@ def test_demo_writes_its_results(tmp_path):
         assert written == sorted(summary["files"] + ["summary.json"])
 
 
+def test_demo_json_prints_the_summary_it_returns(tmp_path, capsys, monkeypatch):
+    """The command's --json prints run_demo's summary as it stands (the demo test may check
+    the folder of the install command's run, whose printed output no test sees)."""
+    import aff.verify.demo
+
+    summary = {"provenance": provenance(), "files": [], "figure": 0.5}
+    monkeypatch.setattr(aff.verify.demo, "run_demo", lambda out, progress, workers: summary)
+    assert main(["demo", "--out", str(tmp_path / "out"), "--json", "--workers", "1"]) == 0
+    assert json.loads(capsys.readouterr().out) == summary
+
+
 def test_design_json_holds_the_derived_gains_and_constants(capsys):
     assert main(["design", "ads-aff", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)

@@ -89,7 +89,10 @@ def lyapunov_decay(vertices, p, sample_time=None):
     L^-1 (-(A^T P + P A)) L^-T / 2 (the largest lambda with
     A^T P + P A + 2 lambda P <= 0); in discrete time -ln(rho) / h, rho^2 the
     largest eigenvalue of L^-1 A^T P A L^-T (A^T P A <= e^{-2 lambda h} P).
+    A non-finite P, or a vertex whose rate is NaN, certifies nothing (-inf).
     """
+    if not np.isfinite(p).all():
+        return -math.inf
     try:
         factor = np.linalg.cholesky(0.5 * (p + p.T))
     except np.linalg.LinAlgError:
@@ -103,4 +106,4 @@ def lyapunov_decay(vertices, p, sample_time=None):
             pencil = np.linalg.solve(factor, np.linalg.solve(factor, a.T @ p @ a).T)
             squared = float(np.linalg.eigvalsh(0.5 * (pencil + pencil.T))[-1])
             rates.append(-0.5 * math.log(squared) / sample_time if squared > 0.0 else math.inf)
-    return min(rates)
+    return -math.inf if any(math.isnan(rate) for rate in rates) else min(rates)

@@ -323,6 +323,13 @@ def fault_report(run, faults):
     return {"faults": entries, "false_alarms": int(np.count_nonzero(rises & ~explained))}
 
 
+def tracking_errors(run):
+    """(distance [m], heading [deg]) of a run at every sample: the NED distance to the
+    reference, and the heading error wrapped to (-180, 180]."""
+    error = run.eta - run.eta_d
+    return np.hypot(error[:, 0], error[:, 1]), np.degrees(np.angle(np.exp(1j * error[:, 2])))
+
+
 def run_metrics(run):
     """Figures of merit of a run (JSON-ready).
 
@@ -331,8 +338,7 @@ def run_metrics(run):
     estimation error compares the controller's Delta with the true d.
     """
     error = run.eta - run.eta_d
-    heading = np.degrees(np.angle(np.exp(1j * error[:, 2])))
-    distance = np.hypot(error[:, 0], error[:, 1])
+    distance, heading = tracking_errors(run)
     tau = run.tau_applied
     duration = run.t[-1] - run.t[0]
     estimation = run.delta - run.d[:-1]

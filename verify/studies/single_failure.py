@@ -5,8 +5,8 @@ single failure of a sensor loses position. This study runs the design once
 without a fault and once per (sensor, fault kind): the default scenario of
 ``aff.verify.simulation.vessel`` over ``TABLE_DURATION`` s, the fault from
 ``FAULT_START`` s on to the end of the run (a position jump: for
-``JUMP_DURATION`` s), each run's largest position and heading errors held
-against the design's footprint.
+``JUMP_DURATION`` s), each run's largest position and heading errors from
+``FAULT_START`` on held against the design's footprint.
 
 Fault sizes follow the scenario's noise model, sigma being the standard
 deviation per sample of the signal's noise (accelerometer:
@@ -41,8 +41,8 @@ from aff.models.sensors.dp_sensors import DpSensors
 from aff.models.sensors.faults import MAGNITUDE_FREE, SIGNAL_SIZES, SensorFault
 from aff.verify.runtime import run_tasks
 from aff.verify.simulation.software_in_loop import CStepComputer, build_exports
-from aff.verify.simulation.vessel import (Scenario, dp_computer, fault_report, run_metrics,
-                                          simulate_design)
+from aff.verify.simulation.vessel import (Scenario, dp_computer, fault_report, simulate_design,
+                                          tracking_errors)
 
 TABLE_DURATION = 60.0
 """Length of each run of the table [s]."""
@@ -106,15 +106,23 @@ def footprint(design, fault_free):
 
 
 def _run(task):
-    """Worker: one run of the table, with at most one fault; its metrics and fault figures."""
+    """Worker: one run of the table, with at most one fault.
+
+    Returns its largest position [m] and heading [deg] errors from
+    ``FAULT_START`` on (the start-up transient before it is no fault's doing),
+    whether every thrust was finite, and what ``fault_report`` makes of it.
+    """
     design, scenario, build = task
     computer = CStepComputer(build["library"], build["manifest"]) if build else None
     try:
         run = simulate_design(design, scenario, computer=computer)
     except SimulationError as error:
         return {"error": str(error)}
+    distance, heading = (errors[run.t >= FAULT_START] for errors in tracking_errors(run))
     finite = bool(np.isfinite(run.tau_command).all() and np.isfinite(run.tau_applied).all())
-    return {**run_metrics(run), "finite_thrust": finite, **fault_report(run, scenario.faults)}
+    return {"max_position_error": float(np.max(distance)),
+            "max_heading_error": float(np.max(np.abs(heading))), "finite_thrust": finite,
+            **fault_report(run, scenario.faults)}
 
 
 def run_single_failure_table(design, scenario=None, backend="python", workers=None,
@@ -143,7 +151,8 @@ def run_single_failure_table(design, scenario=None, backend="python", workers=No
     -------
     dict
         ``design``, ``digest``, ``backend``, ``duration`` and ``fault_start``
-        [s]; ``fault_free`` (metrics); ``footprint``; ``runs``: per fault
+        [s]; ``fault_free`` (its largest errors from ``fault_start`` on, as
+        every run's, and its ``false_alarms``); ``footprint``; ``runs``: per fault
         ``sensor``, ``kind``, ``magnitude`` (SI), ``detected_at`` [s] or None,
         ``isolated``, ``excluded_for`` [s], ``max_position_error`` [m] and
         ``max_heading_error`` [deg] (with their increase over the fault-free
@@ -153,6 +162,8 @@ def run_single_failure_table(design, scenario=None, backend="python", workers=No
     """
     scenario = scenario or Scenario(duration=TABLE_DURATION)
     faults = list(single_failures(design, scenario) if faults is None else faults)
+    if not faults or scenario.duration <= FAULT_START:
+        raise ValueError(f"a table needs faults and runs longer than {FAULT_START:g} s")
     runs = [replace(scenario, faults=(fault,) if fault else ()) for fault in [None] + faults]
     with tempfile.TemporaryDirectory(prefix="aff-faults-") as folder:
         build = (build_exports({"design": design}, scenario.sample_time, folder,
@@ -162,8 +173,9 @@ def run_single_failure_table(design, scenario=None, backend="python", workers=No
         results = run_tasks(_run, [(design, run, build) for run in runs], workers,
                             lambda done, total, result: on_run(done, total))
     fault_free = results[0]
-    if "error" in fault_free:
-        raise SimulationError(f"{design.name}: the fault-free run failed: {fault_free['error']}")
+    if "error" in fault_free or not fault_free["finite_thrust"]:
+        raise SimulationError(f"{design.name}: the fault-free run failed: "
+                              f"{fault_free.get('error', 'a thrust command was not finite')}")
     limit = footprint(design, fault_free)
     rows = [_row(fault, result, fault_free, limit) for fault, result in zip(faults, results[1:])]
     passed = sum(row["passed"] for row in rows)

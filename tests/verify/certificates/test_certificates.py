@@ -255,8 +255,8 @@ def test_the_rate_a_lyapunov_matrix_certifies_is_where_its_decay_lmi_turns(seed,
     def largest(rate):                  # the decay LMI of eq. (decay) at P, worst vertex
         return max(np.linalg.eigvalsh(lmi_matrix("decay", fi, p, h, rate=rate))[-1] for fi in f)
 
-    assume(largest(-50.0) < 0.0)        # the root lies in the bracket (-50, 50) 1/s, or beyond 50
-    rate = lyapunov_decay(vertices, p, h)
-    root = brentq(largest, -50.0, 50.0, xtol=1e-12) if largest(50.0) > 0.0 else math.inf
-    assert rate == pytest.approx(root, rel=1e-7, abs=1e-9)
+    assume(largest(-50.0) < 0.0 < largest(50.0))        # the root lies in (-50, 50) 1/s
+    root = brentq(largest, -50.0, 50.0, xtol=1e-12)
+    assert lyapunov_decay(vertices, p, h) == pytest.approx(root, rel=1e-7, abs=1e-9)
+    assert lyapunov_decay(vertices, np.full_like(p, np.nan), h) == -math.inf
     assert lyapunov_decay(vertices, -p, h) == -math.inf

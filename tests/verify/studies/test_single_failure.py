@@ -68,21 +68,30 @@ def npid_rows():
     return design, chosen, run_single_failure_table(design, SCENARIO, workers=1, faults=chosen)
 
 
+def _errors_from_the_fault_start(run):
+    """Largest NED distance [m] and |heading error| [deg] to the reference from FAULT_START on."""
+    error = (run.eta - run.eta_d)[run.t >= FAULT_START]
+    heading = np.degrees(np.abs(np.angle(np.exp(1j * error[:, 2]))))
+    return float(np.hypot(error[:, 0], error[:, 1]).max()), float(heading.max())
+
+
 def test_each_row_is_the_run_of_its_fault_judged_by_the_footprint(npid_rows):
     design, chosen, report = npid_rows
-    free = run_metrics(simulate_design(design, SCENARIO))
-    assert report["fault_free"]["max_position_error"] == free["max_position_error"]
+    free_run = simulate_design(design, SCENARIO)
+    free = _errors_from_the_fault_start(free_run)
+    assert (report["fault_free"]["max_position_error"],
+            report["fault_free"]["max_heading_error"]) == free
+    # the start-up transient is left out: it is no fault's doing
+    assert free[0] < run_metrics(free_run)["max_position_error"]
     limit = report["footprint"]
-    assert limit["position"] == pytest.approx(2.0 * free["max_position_error"]
-                                              + FOOTPRINT_MARGIN["position"])
+    assert limit["position"] == pytest.approx(2.0 * free[0] + FOOTPRINT_MARGIN["position"])
     for fault, row in zip(chosen, report["runs"], strict=True):
-        metrics = run_metrics(simulate_design(design, replace(SCENARIO, faults=(fault,))))
+        position, heading = _errors_from_the_fault_start(
+            simulate_design(design, replace(SCENARIO, faults=(fault,))))
         assert (row["sensor"], row["kind"]) == (fault.sensor, fault.kind)
-        assert row["max_position_error"] == metrics["max_position_error"]
-        assert row["position_increase"] == pytest.approx(
-            metrics["max_position_error"] - free["max_position_error"])
-        assert row["passed"] == (metrics["max_position_error"] <= limit["position"]
-                                 and metrics["max_heading_error"] <= limit["heading"])
+        assert (row["max_position_error"], row["max_heading_error"]) == (position, heading)
+        assert row["position_increase"] == pytest.approx(position - free[0])
+        assert row["passed"] == (position <= limit["position"] and heading <= limit["heading"])
     assert report["passed"] + report["failed"] == 2
     assert report["all_passed"] == (report["failed"] == 0)
     # both flagged at once: the lost compass, and the jump by the position gate
