@@ -3,8 +3,9 @@
 Compiling an exported DP step takes several seconds; the tests of the C
 export, the software in the loop and new filters need the same builds. They
 are kept in one folder that every xdist worker of a run shares, keyed by the
-design digest, the sample time and the compiler flags, and built under a
-file lock by whichever worker asks first.
+design digest, the sample time, the compiler flags and the digest of the
+workbench's sources (``aff.verify.provenance``), and built under a file lock
+by whichever worker asks first.
 
 Every C build of the run, in-process or by an ``aff`` subprocess, goes
 through sccache (a test dependency, Mozilla's compiler cache) in front of the
@@ -35,6 +36,7 @@ import pytest
 
 from aff.design.export.c_code import FLOATING_POINT, OPTIMISE, WARNINGS, export_design
 from aff.models.errors import BuildError
+from aff.verify.provenance import source_digest
 from aff.verify.runtime import single_threaded_blas
 from aff.verify.simulation.software_in_loop import build_export, compiler
 
@@ -94,13 +96,17 @@ def pytest_unconfigure(config):
 def built_export(tmp_path_factory):
     """``built_export(design, sample_time)`` -> (directory, library, manifest), built once per run.
 
-    The directory is shared: a test that changes files copies it first.
+    Keyed by the design digest, the sample time, the compiler flags and the
+    digest of the workbench's sources (without xdist the folder is shared by
+    every run). The directory is shared: a test that changes files copies it first.
     """
     cache = tmp_path_factory.getbasetemp().parent / "aff-exports"
     cache.mkdir(exist_ok=True)
 
+    sources = source_digest()       # the folder outlives a run without xdist: not across code
+
     def build(design, sample_time):
-        key = hashlib.sha256(json.dumps([design.digest, sample_time,
+        key = hashlib.sha256(json.dumps([design.digest, sample_time, sources,
                                          WARNINGS + FLOATING_POINT + OPTIMISE]).encode())
         directory = cache / f"{design.name}-{key.hexdigest()[:16]}"
         with open(cache / f"{directory.name}.lock", "w") as lock:

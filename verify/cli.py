@@ -337,12 +337,15 @@ def _c_computer(design, scenario, build_dir):
 
 def export_command(args):
     """``aff export DESIGN --out DIR``."""
+    from aff.design.export.c_code import check_name
     from aff.design.vessel.controllers import check_filter_step
     from aff.verify.certificates.recheck import check_certificate
     from aff.verify.reports import format_export_report
     from aff.verify.result_files import read_json
     from aff.verify.simulation.software_in_loop import export_and_build
 
+    if args.name is not None:
+        check_name(args.name)                # before any work
     chosen = load_design(args.design)
     sample_time = _sample_time(args.sample_time)
     certificate = None

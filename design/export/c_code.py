@@ -62,16 +62,39 @@ FLOATING_OPERATIONS = ("OP_ADD", "OP_SUB", "OP_MUL", "OP_DIV", "OP_SQ", "OP_TWIC
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 
+NAME_LIMIT = 40
+"""Longest export name [characters]; symbols and files add suffixes of up to 18 to it."""
+
+C_KEYWORDS = frozenset(
+    "auto break case char const continue default do double else enum extern float for goto if "
+    "inline int long register restrict return short signed sizeof static struct switch typedef "
+    "union unsigned void volatile while _Bool _Complex _Imaginary".split())
+"""The keywords of C99: a name the generated function cannot take."""
+
+
 def c_name(text):
-    """A C identifier from a design name: "ads-aff" -> "ads_aff"."""
+    """A C identifier from a design name: "ads-aff" -> "ads_aff" (and "9lives" -> "aff_9lives")."""
     name = re.sub(r"[^A-Za-z0-9_]", "_", text)
-    return name if _IDENTIFIER.match(name) else "_" + name
+    return name if _IDENTIFIER.match(name) and not name.startswith("_") else "aff_" + name
 
 
 def check_name(name):
-    """Raise ExportError unless ``name`` is a C identifier."""
+    """Raise ExportError unless ``name`` can prefix every symbol and file of an export.
+
+    A C identifier of at most ``NAME_LIMIT`` characters that is no C keyword and
+    does not start with an underscore (reserved to the C implementation) or
+    ``casadi_`` (the prefix of CasADi's own helpers in the generated file).
+    """
     if not _IDENTIFIER.match(name):
         raise ExportError(f"--name: expected a C identifier (letters, digits, _), got {name!r}")
+    if len(name) > NAME_LIMIT:
+        raise ExportError(f"--name: expected at most {NAME_LIMIT} characters, got {len(name)} "
+                          f"({name[:20]}...)")
+    if name in C_KEYWORDS:
+        raise ExportError(f"--name: {name!r} is a C keyword; choose another")
+    if name.startswith(("_", "casadi_")):
+        raise ExportError(f"--name: {name!r} starts with a reserved prefix (_ belongs to the C "
+                          "implementation, casadi_ to CasADi's helpers); choose another")
     return name
 
 
@@ -242,7 +265,7 @@ def validate_export(design, sample_time, name=None, certificate=None):
         If the name is not a usable C identifier, the design cannot be
         exported, or the certificate belongs to another design.
     """
-    name = check_name(name or c_name(design.name))
+    name = check_name(c_name(design.name) if name is None else name)
     if name in RESERVED_NAMES:
         raise ExportError(f"--name: {name!r} is taken by a file of the export; choose another")
     if certificate is not None and certificate.get("design_digest") != design.digest:

@@ -260,6 +260,14 @@ def test_cli_export_rejects_bad_names_foreign_folders_and_designs_without_sensor
                                                                                   capsys):
     assert main(["export", "ads-aff", "--out", str(tmp_path / "e"), "--name", "9lives"]) == 2
     assert "--name: expected a C identifier" in capsys.readouterr().err
+    for name, message in (("", "expected a C identifier"), ("a" * 300, "at most 40 characters"),
+                          ("int", "a C keyword"), ("_step", "reserved prefix"),
+                          ("casadi_dp", "reserved prefix")):
+        assert main(["export", "ads-npid", "--out", str(tmp_path / "n"), "--name", name,
+                     "--no-build"]) == 2
+        error = capsys.readouterr().err
+        assert message in error and len(error.strip().splitlines()) == 1, error
+    assert not (tmp_path / "n").exists()
     occupied = tmp_path / "occupied"
     occupied.mkdir()
     (occupied / "notes.txt").write_text("keep me")
