@@ -46,7 +46,9 @@ def prepare_output(path, suffix):
     ------
     ConfigError
         For a wrong suffix, a path that is a folder, or a folder that cannot
-        be created or written.
+        be created or written. Nothing is created: a missing folder is made
+        when the result is written (:func:`atomic_path`), so a run refused
+        later leaves none behind.
     """
     path = Path(path)
     if path.suffix.lower() != suffix:
@@ -54,7 +56,13 @@ def prepare_output(path, suffix):
                           f"{suffix[1:].upper()})")
     if path.is_dir():
         raise ConfigError(f"{path}: is a folder; expected a file name")
-    prepare_folder(path.parent)
+    existing = path.parent.absolute()
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent                  # the folders up to here will be made
+    if not existing.is_dir():
+        raise ConfigError(f"{existing}: exists and is not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ConfigError(f"{existing}: folder is not writable")
     return path
 
 

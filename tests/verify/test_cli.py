@@ -158,6 +158,9 @@ def test_unwritable_outputs_are_refused_before_any_work(tmp_path):
     assert_bad_input(aff_here("demo", "--out", afile), "not a folder")
     assert_bad_input(aff_here("demo", "--out", tmp_path / "out", "--workers", "0"),
                      "--workers: expected at least 1")
+    # a run refused after its --plot was checked creates no folder for the plot
+    assert_bad_input(aff_here("simulate", "ads-aff", "--plot", tmp_path / "new" / "run.png",
+                              "--compare-python"), "--compare-python")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
 
 
