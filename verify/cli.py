@@ -516,6 +516,12 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+def _add_report_arguments(sub, report, figure):
+    """``--json`` (print ``report`` as JSON) and ``--plot FILE`` (write ``figure`` as PNG)."""
+    sub.add_argument("--json", action="store_true", help=f"print {report} as JSON")
+    sub.add_argument("--plot", metavar="FILE", help=f"write {figure} (PNG) to FILE")
+
+
 def build_parser():
     """The argument parser of ``aff`` and all its subcommands."""
     parser = _Parser(
@@ -576,8 +582,7 @@ def build_parser():
     _add_design_argument(sub)
     sub.add_argument("--scenario", metavar="FILE",
                      help="scenario TOML (duration, seed, setpoints, loads, noise, thrusters)")
-    sub.add_argument("--json", action="store_true", help="print the metrics as JSON")
-    sub.add_argument("--plot", metavar="FILE", help="write errors and Delta vs d (PNG) to FILE")
+    _add_report_arguments(sub, "the metrics", "errors and Delta vs d")
     sub.add_argument("--duration", metavar="SECONDS",
                      help="simulated time [s], replacing the scenario's (default 200 s)")
     sub.add_argument("--backend", choices=("python", "c"), default="python",
@@ -680,8 +685,7 @@ def build_parser():
                     "enclosed volume. Exit 0 usable, 1 singular, 2 bad input.")
     sub.add_argument("suite", metavar="SUITE",
                      help=f"a preset ({', '.join(preset_names())}) or a suite TOML file")
-    sub.add_argument("--json", action="store_true", help="print the report as JSON")
-    sub.add_argument("--plot", metavar="FILE", help="write top and side views (PNG) to FILE")
+    _add_report_arguments(sub, "the report", "top and side views")
     sub.set_defaults(handler=sensors_check)
     sub = sensor_commands.add_parser(
         "place", help="optimal accelerometer placement (IPOPT, several starts)",
@@ -693,9 +697,7 @@ def build_parser():
                     "than the random ones), 1 failed, 2 bad input.")
     sub.add_argument("problem", metavar="PROBLEM",
                      help="a shipped problem (ads-hull) or a placement TOML file")
-    sub.add_argument("--json", action="store_true", help="print the result as JSON")
-    sub.add_argument("--plot", metavar="FILE",
-                     help="write top and side views with the regions (PNG) to FILE")
+    _add_report_arguments(sub, "the result", "top and side views with the regions")
     sub.set_defaults(handler=sensors_place)
 
     sub = commands.add_parser(
@@ -711,8 +713,7 @@ def build_parser():
     sub.add_argument("--gaps", choices=("error", "hold"), default="error",
                      help="a row with an empty or non-finite cell: an error (default), or "
                           "dropped and held across")
-    sub.add_argument("--json", action="store_true", help="print the report as JSON")
-    sub.add_argument("--plot", metavar="FILE", help="write the Figure 8 style plot (PNG) to FILE")
+    _add_report_arguments(sub, "the report", "the Figure 8 style plot")
     sub.set_defaults(handler=estimate)
 
     sub = commands.add_parser(
@@ -744,9 +745,7 @@ def build_parser():
                      help="length of each run [s] (default: 60)")
     sub.add_argument("--workers", metavar="N",
                      help="worker processes (default: the cores available)")
-    sub.add_argument("--json", action="store_true", help="print the table as JSON")
-    sub.add_argument("--plot", metavar="FILE",
-                     help="write one panel per fault kind (PNG) to FILE")
+    _add_report_arguments(sub, "the table", "one panel per fault kind")
     sub.set_defaults(handler=faults)
 
     cases = commands.add_parser("case-study", help="the paper's case studies",
@@ -781,9 +780,7 @@ def build_parser():
                           "references")
     sub.add_argument("--workers", metavar="N",
                      help="worker processes (default: the cores available)")
-    sub.add_argument("--json", action="store_true", help="print the report as JSON")
-    sub.add_argument("--plot", metavar="FILE",
-                     help="write Figure 10's panels for the first seed (PNG) to FILE")
+    _add_report_arguments(sub, "the report", "Figure 10's panels for the first seed")
     sub.set_defaults(handler=case_study_ice)
 
     examples = commands.add_parser("example", help="examples from the paper",
@@ -795,8 +792,7 @@ def build_parser():
         description="Run direct AFF (high/low delay), filtered AFF (high/low mu) and PID "
                     "(low/high integral gain) on the scalar plant x'' + x'^3 = u + d(t), eq. (1), "
                     "with k = (2, 5), from rest at x = 0.")
-    sub.add_argument("--json", action="store_true", help="print the results as JSON")
-    sub.add_argument("--plot", metavar="FILE", help="write the Figure 2 style plot (PNG) to FILE")
+    _add_report_arguments(sub, "the results", "the Figure 2 style plot")
     sub.add_argument("--disturbance", metavar="FILE.csv",
                      help="use d(t) from a CSV of t [s], d [N] rows (header optional; "
                           "linearly interpolated; its time span is simulated) instead of the "
