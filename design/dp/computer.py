@@ -10,9 +10,14 @@ Lost signals. Any input may be NaN or infinite (a dead sensor, a dropped
 message), or absurd (beyond ``RANGES``: a corrupted message). Such a value
 never reaches the arithmetic; per signal group:
 
-- accelerometers (any entry): the last good reading is used again for the
-  observer's prediction, and this sample's acceleration is not given to the
-  rejection filter, so Delta keeps its last value;
+- accelerometers: the single-fault monitor of
+  ``aff.design.sensing.accelerometer_monitor`` tests every sample's readings,
+  leaves out a lost, stale or wild reading and excludes a faulty sensor;
+  (a_co, alpha) then come from the other sensors and the gyro. Each sensor
+  left out sets its own bit (``accelerometer_bit``). When the suite gives no
+  acceleration (two sensors out, or a fault it cannot isolate), the last u is
+  used again for the observer's prediction, and this sample's acceleration
+  is not given to the rejection filter, so Delta keeps its last value;
 - position (x or y): no position update (the observer predicts). A fix
   more than ``POSITION_GATE`` from the estimate (a jump of the position
   reference) is treated as lost too, unless ``REACQUIRE_FIXES`` fixes in a
@@ -33,9 +38,10 @@ never reaches the arithmetic; per signal group:
   ``POSITION_GATE`` from the last one used counts as lost, with the same
   ``REACQUIRE_FIXES`` rule.
 
-Each group sets its bit of the status (``STATUS``); a status of 0 means
-every input was good. Should the command itself come out non-finite (an
-overflow), the last good command is repeated and the ``output`` bit is set;
+Each group sets its bit of the status (``STATUS``; the accelerometers one
+bit per sensor besides); a status of 0 means every input was good. Should
+the command itself come out non-finite (an overflow), the last good command
+is repeated and the ``output`` bit is set;
 a command beyond ``TAU_LIMIT`` is scaled down to it. Should the observer's
 state or covariance hold a non-finite value, or its innovation covariance
 not be positive definite (rounding after extreme inputs), it restarts from
@@ -53,6 +59,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aff.design.sensing.accelerometer_monitor import RANGE as ACCELERATION_RANGE
+from aff.design.sensing.accelerometer_monitor import AccelerometerMonitor
 from aff.design.sensing.motion_source import MotionEstimate
 from aff.design.sensing.observer import AccelerationObserver
 from aff.design.vessel.controllers import make_controller
@@ -62,7 +70,27 @@ from aff.models.vessel.thrusters import PseudoInverseAllocation
 
 STATUS = {"accelerometers": 1, "position": 2, "heading": 4, "gyro": 8, "reference": 16,
           "thrust_feedback": 32, "output": 64, "observer": 128}
-"""Status bits of a DP computer step: which inputs were replaced, and why the output was held."""
+"""Status bits of a DP computer step: which inputs were replaced, and why the output was held.
+
+``accelerometers``: the suite gave no acceleration in this sample."""
+
+ACCELEROMETER_STATUS = 256
+"""The status bit of the suite's first sensor; sensor i (from 0) has ACCELEROMETER_STATUS << i."""
+
+
+def accelerometer_bit(sensor):
+    """The status bit set when accelerometer ``sensor`` (from 0) is left out of a sample."""
+    return ACCELEROMETER_STATUS << sensor
+
+
+def status_bits(design):
+    """Every status bit of a design's DP computer by name: ``STATUS``, and for an AFF design
+    one per accelerometer of its suite, ``accelerometer:NAME``."""
+    bits = dict(STATUS)
+    if design.law_family.feedforward and design.suite is not None:
+        bits.update({f"accelerometer:{sensor.name}": accelerometer_bit(i)
+                     for i, sensor in enumerate(design.suite.sensors)})
+    return bits
 
 GYRO_RANGE = 1.0
 """Largest |omega| h [rad] a gyro reading may show (50 rad/s at 50 Hz); beyond it, it is lost."""
@@ -80,7 +108,7 @@ REBASE_DISTANCE = 1.0
 """How far [m] the vessel may move from the observer's local origin before it moves too."""
 
 
-RANGES = {"accelerations": 1e3, "position": 1e7, "heading": 1e6, "reference": 1e7,
+RANGES = {"accelerations": ACCELERATION_RANGE, "position": 1e7, "heading": 1e6, "reference": 1e7,
           "thrust_feedback": 1e12}
 """Largest |value| of a good input, per group [SI units: m/s^2, m, rad, m and /s, N and N m].
 
@@ -154,17 +182,18 @@ class ObserverFrontEnd:
         self.observer = AccelerationObserver(levers, sample_time, noise, state=state)
         self.origin, self.started, self.jumps = np.zeros(2), False, 0
         self.gyro_jumps = 0
-        self.readings = np.tile((0.0, 0.0, -GRAVITY), len(levers))   # level and at rest
+        level = self.observer.estimation @ np.tile((0.0, 0.0, -GRAVITY), len(levers))
+        self.monitor = AccelerometerMonitor(levers, sample_time, noise.accelerometer, level)
+        matrices = self.monitor.matrices             # u = (E - K V) a_c, per configuration
+        estimation = matrices.estimation - matrices.bias_transfer @ matrices.parity
+        self.input_covariances = (noise.accelerometer ** 2
+                                  * estimation @ estimation.transpose(0, 2, 1))
         self.heading, self.gyro = 0.0, np.zeros(3)
         self.previous_nu_dot = np.full(3, np.nan)
 
     def estimate(self, measurement):
         """Return (MotionEstimate, status bits) of this sample's measurement."""
         status = 0
-        if _good(measurement.accelerations, "accelerations"):
-            self.readings = np.array(measurement.accelerations, dtype=float)
-        else:
-            status |= STATUS["accelerometers"]
         if _good(measurement.heading, "heading"):
             self.heading = float(measurement.heading)
         else:
@@ -174,14 +203,20 @@ class ObserverFrontEnd:
             self.gyro = np.array(measurement.gyro, dtype=float)
         else:
             status |= STATUS["gyro"]
+        checked = self.monitor.check(measurement.accelerations, self.gyro)
+        readings_good = checked.config >= 0
+        if not readings_good:
+            status |= STATUS["accelerometers"]
+        status |= sum(accelerometer_bit(int(i)) for i in np.flatnonzero(checked.out))
         rotation = yaw_matrix(self.heading)
         position_good = self._accept_fix(measurement.position, rotation)
         if not position_good:
             status |= STATUS["position"]
         local = (np.append(np.asarray(measurement.position) - self.origin, 0.0) if position_good
                  else np.zeros(3))
-        estimate = self.observer.step(self.readings, rotation.T @ local, self.gyro,
-                                      measured=(position_good, gyro_good))
+        estimate = self.observer.step_input(
+            checked.u, rotation.T @ local, self.gyro, measured=(position_good, gyro_good),
+            input_covariance=self.input_covariances[max(checked.config, 0)])
         if self.observer.reset:
             status |= STATUS["observer"]
         position = (rotation @ estimate.p_v)[:2]
@@ -196,7 +231,7 @@ class ObserverFrontEnd:
                                 self.previous_nu_dot)
         self.previous_nu_dot = (np.array([estimate.v_dot[0], estimate.v_dot[1],
                                           estimate.alpha[2]])
-                                if not status & STATUS["accelerometers"] else np.full(3, np.nan))
+                                if readings_good else np.full(3, np.nan))
         return motion, status
 
     def _accept_gyro(self, gyro):

@@ -38,7 +38,9 @@ import numpy as np
 
 from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSITION_GATE, RANGES,
                                     REACQUIRE_FIXES, REBASE_DISTANCE, STATUS, TAU_LIMIT, DpComputer,
-                                    ObserverFrontEnd, PositionFrontEnd)
+                                    ObserverFrontEnd, PositionFrontEnd, accelerometer_bit)
+from aff.design.dp.expressions import all_finite, all_within, select
+from aff.design.dp.monitor_expressions import monitor_sizes, monitor_step, monitor_values
 from aff.design.sensing.observer import OUTPUT_MATRIX, transition_blocks
 from aff.design.vessel.controllers import aff_law_function, npid_function
 from aff.models.kinematics import rotation_yaw, skew
@@ -105,7 +107,6 @@ def state_layout(design):
                        Field("b_hat", 3, "N, N, N m", "passive observer bias (NED)"),
                        Field("integral", 3, "m s, m s, rad s", "integral of eta_hat - eta_d"),
                        *common])
-    sensors = design.suite.levers.size
     rejection = design.rejection_filter
     filter_state = Field(rejection.state_name, rejection.order, rejection.state_unit,
                          rejection.state_description)
@@ -117,7 +118,7 @@ def state_layout(design):
         Field("origin", 2, "m", "local position origin in NED"),
         Field("started", 1, "-", "1 once a position fix set the origin"),
         Field("jumps", 1, "-", "position fixes rejected in a row as jumps"),
-        Field("readings", sensors, "m/s^2", "last good accelerometer readings"),
+        *monitor_fields(design),
         Field("heading", 1, "rad", "last good heading"),
         Field("gyro", 3, "rad/s", "last good angular rate"),
         Field("gyro_jumps", 1, "-", "gyro readings gated in a row as wild points"),
@@ -129,6 +130,26 @@ def state_layout(design):
         Field("thrust_previous", 3, "N, N, N m", "thrust feedback of the previous sample"),
         Field("has_previous", 1, "-", "1 once a sample has been controlled"),
         *common])
+
+
+_MONITOR_DESCRIPTIONS = {
+    "u": ("m/s^2, rad/s^2", "last (a_co, alpha) the accelerometers gave"),
+    "mu": ("m/s^2", "baseline of the parity residual (calibration biases)"),
+    "s": ("m/s^2", "short average of the parity residual less its baseline"),
+    "baseline_variance": ("-", "variance of the baseline per unit noise variance"),
+    "baseline_count": ("-", "samples in the baseline (capped)"),
+    "excluded": ("-", "the excluded accelerometer (from 0), or -1"),
+    "wild": ("-", "decaying count of wild points per accelerometer"),
+    "stale": ("-", "stale readings in a row per accelerometer"),
+    "agreeing": ("-", "samples the excluded accelerometer has agreed in a row"),
+    "previous": ("m/s^2", "last good reading of each accelerometer"),
+}
+
+
+def monitor_fields(design):
+    """The state blocks of the accelerometer monitor of an AFF design."""
+    sizes = monitor_sizes(len(design.suite.sensors))
+    return [Field(name, sizes[name], *_MONITOR_DESCRIPTIONS[name]) for name in sizes]
 
 
 def input_layout(design):
@@ -162,27 +183,9 @@ def output_layout(design):
 
 # ---------------------------------------------------------------- small blocks
 
-def _all_within(vector, bound):
-    """1 if every entry of ``vector`` has |entry| <= bound, else 0 (NaN compares false)."""
-    result = ca.SX(1)
-    for i in range(vector.numel()):
-        result = ca.logic_and(result, ca.fabs(vector[i]) <= bound)
-    return result
-
-
-def _all_finite(vector):
-    """1 if every entry of ``vector`` is finite, else 0."""
-    return _all_within(vector, sys.float_info.max)
-
-
 def _good(vector, group):
     """1 if ``vector`` is a good input of its group (finite, within RANGES[group])."""
-    return _all_within(vector, RANGES[group])
-
-
-def _select(condition, if_true, if_false):
-    """Entry-wise condition ? if_true : if_false, never mixing the unselected value in."""
-    return ca.if_else(condition, if_true, if_false)
+    return all_within(vector, RANGES[group])
 
 
 def _cholesky(matrix):
@@ -198,7 +201,7 @@ def _cholesky(matrix):
         pivot = matrix[j, j] - sum(factor[j][k] ** 2 for k in range(j))
         usable = ca.logic_and(pivot > 0, pivot <= sys.float_info.max)
         definite = ca.logic_and(definite, usable)
-        factor[j][j] = ca.sqrt(_select(usable, pivot, 1))
+        factor[j][j] = ca.sqrt(select(usable, pivot, 1))
         for i in range(j + 1, n):
             factor[i][j] = (matrix[i, j] - sum(factor[i][k] * factor[j][k]
                                                for k in range(j))) / factor[j][j]
@@ -246,9 +249,12 @@ def _solve3(matrix, right):
 
 # ---------------------------------------------------------------- the pieces
 
-def observer_step(front, x, p, readings, position_body, omega, measured_position,
-                   measured_rate):
+def observer_step(front, x, p, u, input_covariance, position_body, omega, measured_position,
+                  measured_rate):
     """Measurement update, the estimate, and the exact prediction of one sample.
+
+    ``u`` is the input (a_co, alpha) of eq. (31) and ``input_covariance`` its
+    covariance, both from the accelerometer monitor.
 
     Returns (x_updated, v_dot, alpha, x_next, P_next, Q, reset): P_next as a
     full matrix, Q = e^{-S h} (the p_v block of Phi), and reset = 1 when x or
@@ -257,9 +263,9 @@ def observer_step(front, x, p, readings, position_body, omega, measured_position
     skipped and P restarts from the initial covariance).
     """
     observer, h = front.observer, front.observer.h
-    healthy = ca.logic_and(_all_finite(x), _all_finite(lower_entries(p)))
-    x = _select(healthy, x, ca.DM(observer.initial_state))
-    p = symmetric_from_lower(_select(healthy, lower_entries(p),
+    healthy = ca.logic_and(all_finite(x), all_finite(lower_entries(p)))
+    x = select(healthy, x, ca.DM(observer.initial_state))
+    p = symmetric_from_lower(select(healthy, lower_entries(p),
                            lower_entries(ca.DM(observer.initial_covariance))))
     mask = ca.vertcat(*([measured_position] * 3 + [measured_rate] * 3))
     output = ca.sparsify(ca.DM(OUTPUT_MATRIX))
@@ -269,17 +275,16 @@ def observer_step(front, x, p, readings, position_body, omega, measured_position
                              + ca.diag(mask * noise + (1 - mask)))
     factor, definite = _cholesky(innovation_covariance)               # S = F F^T
     reset = ca.logic_or(ca.logic_not(healthy), ca.logic_not(definite))
-    factor = [[_select(definite, entry, float(i == j)) for j, entry in enumerate(row)]
+    factor = [[select(definite, entry, float(i == j)) for j, entry in enumerate(row)]
               for i, row in enumerate(factor)]
-    mask = _select(definite, mask, 0)
+    mask = select(definite, mask, 0)
     scaled = _forward_substitution(factor, rows.T * ca.repmat(mask.T, 18, 1))   # U = P C^T F^-T
     measurement = ca.vertcat(position_body, omega)
     innovation = mask * (measurement - output @ x)
     x = x + scaled @ _forward_substitution(factor, innovation.T).T   # K = U F^-1
-    p = symmetric_from_lower(_select(definite, lower_entries(p - scaled @ scaled.T),   # P - K C P
+    p = symmetric_from_lower(select(definite, lower_entries(p - scaled @ scaled.T),   # P - K C P
                            lower_entries(ca.DM(observer.initial_covariance))))
 
-    u = ca.DM(observer.estimation) @ readings
     v, b_l, g, b_omega = x[3:6], x[6:9], x[9:12], x[15:18]
     v_dot = u[:3] - b_l - g - skew(omega) @ v
     alpha = u[3:] + b_omega
@@ -288,7 +293,7 @@ def observer_step(front, x, p, readings, position_body, omega, measured_position
     x_next = turn @ (shear @ x) + input_gain @ u
     sheared = symmetric_from_lower(lower_entries(shear @ p @ shear.T))
     p_next = (turn @ sheared @ turn.T
-              + input_gain @ ca.DM(observer.input_covariance) @ input_gain.T
+              + input_gain @ input_covariance @ input_gain.T
               + observer.noise.gyro ** 2 * (gyro_gain @ gyro_gain.T)
               + ca.diag(ca.DM(observer.bias_walk)))
     return x, v_dot, alpha, x_next, p_next, rotation, reset
@@ -318,7 +323,7 @@ def allocation_expressions(thrusters, tau, previous_angle):
         scaled = matrix / ca.DM(np.outer(root, root))
         spans = ca.det(scaled) >= SPAN_TOLERANCE * (ca.trace(scaled) / 3.0) ** 3
         go = ca.logic_and(ca.logic_not(done), spans)
-        direction = weighted.T @ _solve3(_select(go, matrix, ca.DM.eye(3)), remaining)
+        direction = weighted.T @ _solve3(select(go, matrix, ca.DM.eye(3)), remaining)
         step = ca.SX(1)
         for i in range(n):
             own = np.flatnonzero(owners == i)
@@ -326,17 +331,17 @@ def allocation_expressions(thrusters, tau, previous_angle):
             a, half_b = ca.dot(move, move), ca.dot(start, move)
             c = ca.dot(start, start) - limits[i] ** 2
             root_ = (-2 * half_b + ca.sqrt(ca.fmax(4 * half_b ** 2 - 4 * a * c, 0))) \
-                / _select(a <= 0, 1, 2 * a)
-            largest = _select(a <= 0, 1, ca.fmin(1, ca.fmax(0, root_)))
-            step = _select(free[i], ca.fmin(step, largest), step)
-        forces = _select(go, forces + step * direction, forces)
-        remaining = _select(go, remaining - step * (b_sx @ direction), remaining)
+                / select(a <= 0, 1, 2 * a)
+            largest = select(a <= 0, 1, ca.fmin(1, ca.fmax(0, root_)))
+            step = select(free[i], ca.fmin(step, largest), step)
+        forces = select(go, forces + step * direction, forces)
+        remaining = select(go, remaining - step * (b_sx @ direction), remaining)
         finished = ca.logic_or(step >= 1, ca.mmax(ca.fabs(remaining)) <= tolerance)
         freezing = ca.logic_and(go, ca.logic_not(finished))
         for i in range(n):
             own = np.flatnonzero(owners == i)
             saturated = ca.norm_2(forces[own]) >= limits[i] * (1 - 1e-9)
-            free[i] = _select(ca.logic_and(freezing, saturated), 0, free[i])
+            free[i] = select(ca.logic_and(freezing, saturated), 0, free[i])
         nothing_free = ca.logic_not(functools.reduce(ca.logic_or, free))
         done = ca.logic_or(ca.logic_or(done, ca.logic_not(spans)),
                            ca.logic_or(ca.logic_and(go, finished), nothing_free))
@@ -346,7 +351,7 @@ def allocation_expressions(thrusters, tau, previous_angle):
             fx, fy = forces[position], forces[position + 1]
             magnitude = ca.sqrt(fx ** 2 + fy ** 2)
             thrust.append(magnitude)
-            angle.append(_select(magnitude > 1e-9 * thruster.max_thrust, ca.atan2(fy, fx),
+            angle.append(select(magnitude > 1e-9 * thruster.max_thrust, ca.atan2(fy, fx),
                                  previous_angle[i]))
             position += 2
         else:
@@ -364,31 +369,36 @@ def _aff_front_end(computer, state, accelerations, position, heading, gyro):
     """The observer front end: (state updates, eta, nu, nu_dot, nu_dot valid, status)."""
     front, new, status = computer.front_end, {}, ca.SX(0)
     h = front.observer.h
-    readings_good = _good(accelerations, "accelerations")
-    new["readings"] = _select(readings_good, accelerations, state["readings"])
     heading_good = _good(heading, "heading")
-    new["heading"] = _select(heading_good, heading, state["heading"])
+    new["heading"] = select(heading_good, heading, state["heading"])
     gyro_good, reacquired = _accept_gyro(state, gyro, h, new)
-    new["gyro"] = _select(gyro_good, gyro, state["gyro"])
+    new["gyro"] = select(gyro_good, gyro, state["gyro"])
+    monitored, u, config, out = monitor_step(front.monitor, state, accelerations, new["gyro"])
+    new.update(monitored)
+    readings_good = config >= 0
+    covariance = ca.DM(front.input_covariances[0])
+    for k in range(1, len(front.input_covariances)):
+        covariance = select(config == k, ca.DM(front.input_covariances[k]), covariance)
     rotation = _rotation(new["heading"])
     position_good, origin, x = _accept_fix(state, position, rotation, new)
-    x = ca.vertcat(x[0:12], _select(reacquired, new["gyro"], x[12:15]), x[15:])
+    x = ca.vertcat(x[0:12], select(reacquired, new["gyro"], x[12:15]), x[15:])
     x_updated, v_dot, alpha, x_next, p_next, turn, reset = observer_step(
-        front, x, symmetric_from_lower(state["P"]), new["readings"],
-        rotation.T @ ca.vertcat(_select(position_good, position - origin, 0), 0),
+        front, x, symmetric_from_lower(state["P"]), u, covariance,
+        rotation.T @ ca.vertcat(select(position_good, position - origin, 0), 0),
         new["gyro"], position_good, gyro_good)
     status += (STATUS["accelerometers"] * (1 - readings_good) + STATUS["heading"] * (
         1 - heading_good) + STATUS["gyro"] * (1 - gyro_good) + STATUS["position"] * (
-        1 - position_good) + STATUS["observer"] * reset)
+        1 - position_good) + STATUS["observer"] * reset
+        + sum(accelerometer_bit(i) * left_out for i, left_out in enumerate(out)))
     planar = (rotation @ x_updated[0:3])[0:2]
     rebase = ca.norm_2(planar) > REBASE_DISTANCE                    # p_v moved on by Q
-    x_next[0:3] = x_next[0:3] - _select(rebase, turn @ rotation.T @ ca.vertcat(planar, 0), 0)
-    new["origin"] = _select(rebase, origin + planar, origin)
-    here = new["origin"] + _select(rebase, 0, planar)
+    x_next[0:3] = x_next[0:3] - select(rebase, turn @ rotation.T @ ca.vertcat(planar, 0), 0)
+    new["origin"] = select(rebase, origin + planar, origin)
+    here = new["origin"] + select(rebase, 0, planar)
     new["x"], new["P"] = x_next, lower_entries(p_next)
     eta = ca.vertcat(here, new["heading"])
     nu = ca.vertcat(x_updated[3:5], new["gyro"][2])
-    new["nu_dot"] = _select(readings_good, ca.vertcat(v_dot[0:2], alpha[2]), 0)
+    new["nu_dot"] = select(readings_good, ca.vertcat(v_dot[0:2], alpha[2]), 0)
     new["nu_dot_valid"] = readings_good
     return new, eta, nu, state["nu_dot"], state["nu_dot_valid"], status
 
@@ -398,20 +408,20 @@ def _accept_gyro(state, gyro, h, new):
 
     The count of gated readings goes into ``new``.
     """
-    finite = _all_finite(gyro)
-    in_range = ca.logic_and(finite, ca.norm_2(_select(finite, gyro, 0)) * h <= GYRO_RANGE)
-    close = _all_within(_select(finite, gyro, 0) - state["x"][12:15], GYRO_GATE)
+    finite = all_finite(gyro)
+    in_range = ca.logic_and(finite, ca.norm_2(select(finite, gyro, 0)) * h <= GYRO_RANGE)
+    close = all_within(select(finite, gyro, 0) - state["x"][12:15], GYRO_GATE)
     far = ca.logic_and(in_range, ca.logic_not(close))
     rejected = ca.logic_and(far, state["gyro_jumps"] < GYRO_REACQUIRE)
-    new["gyro_jumps"] = _select(rejected, state["gyro_jumps"] + 1,
-                                _select(in_range, 0, state["gyro_jumps"]))
+    new["gyro_jumps"] = select(rejected, state["gyro_jumps"] + 1,
+                                select(in_range, 0, state["gyro_jumps"]))
     return ca.logic_and(in_range, ca.logic_not(rejected)), ca.logic_and(far, ca.logic_not(rejected))
 
 
 def _accept_fix(state, position, rotation, new):
     """ObserverFrontEnd._accept_fix: (fix used, origin, observer state before the update)."""
     in_range = _good(position, "position")
-    fix = _select(in_range, position, 0)
+    fix = select(in_range, position, 0)
     started = ca.logic_and(in_range, state["started"])
     jump = fix - state["origin"] - (rotation @ state["x"][0:3])[0:2]
     close = ca.mmax(ca.fabs(jump)) <= POSITION_GATE
@@ -420,9 +430,9 @@ def _accept_fix(state, position, rotation, new):
     restart = ca.logic_and(in_range, ca.logic_not(ca.logic_or(
         ca.logic_and(started, close), rejected)))                  # a (new) first fix
     new["started"] = ca.logic_or(state["started"], in_range)
-    new["jumps"] = _select(rejected, state["jumps"] + 1, _select(in_range, 0, state["jumps"]))
-    origin = _select(restart, fix, state["origin"])
-    x = ca.vertcat(_select(restart, 0, state["x"][0:3]), state["x"][3:])
+    new["jumps"] = select(rejected, state["jumps"] + 1, select(in_range, 0, state["jumps"]))
+    origin = select(restart, fix, state["origin"])
+    x = ca.vertcat(select(restart, 0, state["x"][0:3]), state["x"][3:])
     return ca.logic_and(in_range, ca.logic_not(rejected)), origin, x
 
 
@@ -435,14 +445,14 @@ def _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid, reference, f
     filter_state = state[rejection.state_name]
     delta = rejection.delta(filter_state)
     update = ca.logic_and(engaged, ca.logic_and(state["has_previous"], nu_dot_valid))
-    eps = (ca.DM(controller.mass) @ _select(update, nu_dot, 0) - state["thrust_previous"]
+    eps = (ca.DM(controller.mass) @ select(update, nu_dot, 0) - state["thrust_previous"]
            - state["rho"] - delta)
-    new[rejection.state_name] = _select(
+    new[rejection.state_name] = select(
         update, rejection.step(filter_state, eps, state["z2"], controller.dt), filter_state)
     delta = rejection.delta(new[rejection.state_name])
     gamma, rho, z2 = law(eta, nu, reference[0:3], reference[3:6], reference[6:9])
-    new["rho"], new["z2"] = _select(engaged, rho, 0), _select(engaged, z2, 0)
-    new["thrust_previous"] = _select(engaged, feedback, 0)
+    new["rho"], new["z2"] = select(engaged, rho, 0), select(engaged, z2, 0)
+    new["thrust_previous"] = select(engaged, feedback, 0)
     new["has_previous"] = engaged               # a pause forgets the sample to pair with
     return new, gamma - delta, delta
 
@@ -451,18 +461,18 @@ def _npid_controller(computer, state, position, heading, reference, feedback, en
     """The nPID front end and controller: (state updates, tau, status, estimate)."""
     design, controller, new = computer.design, computer.controller, {}
     position_good, heading_good = _npid_accept_fix(state, position, new), _good(heading, "heading")
-    eta = ca.vertcat(_select(position_good, position, state["eta"][0:2]),
-                     _select(heading_good, heading, state["eta"][2]))
+    eta = ca.vertcat(select(position_good, position, state["eta"][0:2]),
+                     select(heading_good, heading, state["eta"][2]))
     status = STATUS["position"] * (1 - position_good) + STATUS["heading"] * (1 - heading_good)
     new["eta"] = eta
-    eta_hat = _select(state["started"], state["eta_hat"], eta)
+    eta_hat = select(state["started"], state["eta_hat"], eta)
     step = npid_function(design, controller.dt)
     tau, eta_hat_next, nu_hat_next, b_hat_next, integral_next = step(
         eta_hat, state["nu_hat"], state["b_hat"], eta, feedback, reference[0:3], reference[3:6],
         state["integral"])
     for name, value in (("eta_hat", eta_hat_next), ("nu_hat", nu_hat_next),
                         ("b_hat", b_hat_next), ("integral", integral_next)):
-        new[name] = _select(engaged, value, 0)          # afresh at the next engagement
+        new[name] = select(engaged, value, 0)          # afresh at the next engagement
     new["started"] = engaged
     delta = _rotation(new["eta_hat"][2]).T @ new["b_hat"]
     estimate = ca.vertcat(new["eta_hat"], new["nu_hat"], delta)
@@ -472,12 +482,12 @@ def _npid_controller(computer, state, position, heading, reference, feedback, en
 def _npid_accept_fix(state, position, new):
     """PositionFrontEnd._accept_fix: 1 if the fix is used (state updates into ``new``)."""
     in_range = _good(position, "position")
-    jump = _select(in_range, position, 0) - state["eta"][0:2]
+    jump = select(in_range, position, 0) - state["eta"][0:2]
     close = ca.mmax(ca.fabs(jump)) <= POSITION_GATE
     rejected = ca.logic_and(ca.logic_and(in_range, state["fixed"]), ca.logic_and(
         ca.logic_not(close), state["jumps"] < REACQUIRE_FIXES))
     new["fixed"] = ca.logic_or(state["fixed"], in_range)
-    new["jumps"] = _select(rejected, state["jumps"] + 1, _select(in_range, 0, state["jumps"]))
+    new["jumps"] = select(rejected, state["jumps"] + 1, select(in_range, 0, state["jumps"]))
     return ca.logic_and(in_range, ca.logic_not(rejected))
 
 
@@ -511,9 +521,9 @@ def step_function(design, sample_time, name="dp_step"):
     state = {f.name: symbols["state"][layout.slice(f.name)] for f in layout.fields}
     engaged = symbols["engaged"] > 0.5
     reference_good = _good(symbols["reference"], "reference")
-    reference = _select(reference_good, symbols["reference"], state["reference"])
+    reference = select(reference_good, symbols["reference"], state["reference"])
     feedback_good = _good(symbols["thrust_feedback"], "thrust_feedback")
-    feedback = _select(feedback_good, symbols["thrust_feedback"], state["tau"])
+    feedback = select(feedback_good, symbols["thrust_feedback"], state["tau"])
     guards = engaged * (STATUS["reference"] * (1 - reference_good)
                         + STATUS["thrust_feedback"] * (1 - feedback_good))
     if not design.law_family.feedforward:
@@ -528,12 +538,12 @@ def step_function(design, sample_time, name="dp_step"):
                                               reference, feedback, engaged)
         new.update(control)
         estimate = ca.vertcat(eta, nu, delta)
-    tau_good = _all_finite(tau)
+    tau_good = all_finite(tau)
     status += guards + engaged * STATUS["output"] * (1 - tau_good)
-    largest = ca.mmax(ca.fabs(_select(tau_good, tau, 0)))
-    tau = tau * _select(largest > TAU_LIMIT, TAU_LIMIT / _select(largest > 0, largest, 1), 1)
-    tau = _select(engaged, _select(tau_good, tau, state["tau"]), 0)
-    new["reference"] = _select(engaged, reference, state["reference"])
+    largest = ca.mmax(ca.fabs(select(tau_good, tau, 0)))
+    tau = tau * select(largest > TAU_LIMIT, TAU_LIMIT / select(largest > 0, largest, 1), 1)
+    tau = select(engaged, select(tau_good, tau, state["tau"]), 0)
+    new["reference"] = select(engaged, reference, state["reference"])
     new["tau"] = tau
     thrusters = design.vessel.thrusters
     if thrusters:
@@ -586,7 +596,7 @@ def pack_state(computer):
         values.update(
             x=front.observer.x, P=front.observer.p[np.triu_indices(18)], origin=front.origin,
             started=[float(front.started)], jumps=[float(front.jumps)],
-            readings=front.readings, heading=[front.heading], gyro=front.gyro,
+            **monitor_values(front.monitor), heading=[front.heading], gyro=front.gyro,
             gyro_jumps=[float(front.gyro_jumps)],
             nu_dot=front.previous_nu_dot if valid else np.zeros(3), nu_dot_valid=[float(valid)],
             rho=previous[0] if previous else np.zeros(3),

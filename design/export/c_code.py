@@ -37,10 +37,11 @@ import casadi as ca
 import numpy as np
 
 from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSITION_GATE, RANGES,
-                                    REACQUIRE_FIXES, STATUS, TAU_LIMIT)
+                                    REACQUIRE_FIXES, TAU_LIMIT, status_bits)
 from aff.design.dp.step import (input_layout, output_layout, pack_state, reference_computer,
                                 state_layout, step_function)
 from aff.design.export.rendering import render_templates
+from aff.design.sensing import accelerometer_monitor
 from aff.models.errors import ExportError
 
 WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
@@ -113,8 +114,13 @@ C_TEMPLATES = (("controller.h.in", "{name}_controller.h"),
 """The C target's templates (``templates/c/``) and the files they become."""
 
 STATUS_TEXT = {
-    "accelerometers": "an accelerometer reading is lost: the last good readings are reused, "
-                      "and the rejection filter does not advance with this sample (Delta holds)",
+    "accelerometers": "the suite gives no acceleration (two accelerometers out, or a second "
+                      "fault the others cannot isolate): the last (a_co, alpha) is reused, and "
+                      "the rejection filter does not advance with this sample (Delta holds)",
+    "accelerometer": "this accelerometer is left out of the sample: its reading is lost, stale "
+                     "(identical to the last), a wild point, or it is excluded as faulty (until "
+                     "it has agreed with the others for the return time); (a_co, alpha) come "
+                     "from the others and the gyro",
     "position": "the position fix is lost, or jumped more than the gate (per NED axis) from the "
                 "estimate, the observer's prediction or the nPID's last fix used: the observer "
                 "predicts without it, the nPID holds the last fix (after the reacquire count of "
@@ -145,6 +151,9 @@ def limits():
     values.update(gyro_range=GYRO_RANGE, gyro_gate=GYRO_GATE, gyro_reacquire=GYRO_REACQUIRE,
                   position_gate=POSITION_GATE, reacquire_fixes=REACQUIRE_FIXES,
                   tau_limit=TAU_LIMIT)
+    values.update({f"monitor_{key.lower()}": getattr(accelerometer_monitor, key) for key in (
+        "BASELINE_TIME", "WINDOW_TIME", "WILD_MEMORY", "WILD_LIMIT", "STALE_LIMIT",
+        "RETURN_TIME")})
     return values
 
 
@@ -181,10 +190,11 @@ def template_fields(manifest, initial_state):
         "state_offsets": "\n".join(
             f"#define {upper}_{macro_key(f['name'])}_OFFSET {f['offset']}  "
             f"/* {f['size']} x [{f['unit']}]: {f['description']} */" for f in manifest["state"]),
-        "status_macros": "\n".join(f"#define {upper}_STATUS_{key.upper()} {bit}"
+        "status_macros": "\n".join(f"#define {upper}_STATUS_{macro_key(key)} {bit}"
                                     for key, bit in bits.items()),
         "status_cases": "\n".join(f'    case {bit}: return "{key}";' for key, bit in bits.items()),
-        "status_table": "\n".join(f"| {bit} | `{upper}_STATUS_{key.upper()}` | {STATUS_TEXT[key]} |"
+        "status_table": "\n".join(f"| {bit} | `{upper}_STATUS_{macro_key(key)}` | "
+                                   f"{STATUS_TEXT[key.split(':')[0]]} |"
                                    for key, bit in bits.items()),
         "last_status_bit": str(max(bits.values())),
         "limit_macros": "\n".join(f"#define {upper}_{key.upper()} {value!r}"
@@ -355,7 +365,7 @@ def _manifest(name, design, sample_time, function, flops, instructions, certific
         "inputs": input_layout(design).as_json(),
         "outputs": output_layout(design).as_json(),
         "state": state_layout(design).as_json(),
-        "status_bits": dict(STATUS),
+        "status_bits": status_bits(design),
         "limits": limits(),
         "operations": {"floating_point": flops, "instructions": instructions},
         "work": {"arg": function.sz_arg(), "res": function.sz_res(), "iw": function.sz_iw(),

@@ -329,7 +329,22 @@ class AccelerationObserver:
         ObserverEstimate
             At this sample, after the measurement update.
         """
-        omega = np.asarray(omega, dtype=float)
+        return self.step_input(self.estimation @ np.asarray(a_mc, dtype=float), position_body,
+                               omega, measured)
+
+    def step_input(self, u, position_body, omega, measured=(True, True), input_covariance=None):
+        """:meth:`step` with u = (a_co,m, alpha_m) given, not made from the readings by eq. (29).
+
+        Parameters
+        ----------
+        u : (6,) array_like
+            The input of eq. (31) [m/s^2, rad/s^2], from whichever sensors give it.
+        input_covariance : (6, 6) array_like, optional
+            Its covariance; default: ``input_covariance``, that of eq. (29).
+        position_body, omega, measured
+            As for :meth:`step`.
+        """
+        omega, u = np.asarray(omega, dtype=float), np.asarray(u, dtype=float)
         self.reset = not (np.isfinite(self.x).all() and np.isfinite(self.p).all())
         if self.reset:                     # a corrupted state: start again
             self.x, self.p = self.initial_state.copy(), self.initial_covariance.copy()
@@ -337,11 +352,12 @@ class AccelerationObserver:
         if flags in self._outputs:
             rows, states, noise = self._outputs[flags]
             self._update(np.concatenate([position_body, omega])[rows], states, noise)
-        u = self.estimation @ np.asarray(a_mc, dtype=float)
         estimate = self._estimate(u, omega)
         phi, gamma = self.discretise(omega)
         self.transition = phi
         self.x = phi @ self.x + gamma[:, :6] @ u
+        self._input_noise[:6, :6] = (self.input_covariance if input_covariance is None
+                                     else input_covariance)
         self.p = phi @ self.p @ phi.T + gamma @ self._input_noise @ gamma.T
         self.p[_DIAGONAL] += self.bias_walk
         return estimate

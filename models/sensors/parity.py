@@ -27,12 +27,38 @@ test on the readings can see it.
 A persistent bias is detected sooner than this by a test over many samples
 (CUSUM, a moving window); the single-sample figure is what a wild point
 must exceed.
+
+Isolation and reconfiguration (:class:`SuiteRedundancy`). The parity space
+splits orthogonally into range(V_i), the directions a fault of sensor i moves
+r in, and its complement {w : V_i^T w = 0}: the parity vectors w^T V that
+give sensor i no weight, i.e. the parity space of the suite without sensor
+i. So with P_i = V_i V_i^+ the projector onto range(V_i), |r|^2 = |P_i r|^2 +
+|(I - P_i) r|^2, where the second term is the suite-without-i's own test
+statistic (3N - 9 dof). A single faulty sensor is the i that leaves the rest
+consistent: the largest |P_i r|^2 (the GLR of "sensor i is biased").
+
+Without sensor i the other N - 1 give (a_co, alpha) with the gyro when they
+are not collinear, by u_-i = G_6,-i^+ (a_-i - G_w,-i omega_bar(omega)). The
+full suite's u of eq. (29), u = (B_1; B_2) G^+ a_c, takes omega_bar from the
+readings instead. The two agree on every rigid motion, so their difference
+is a linear function of the parity residual: with E the full and E_-i the
+reduced estimation matrix (zero columns for sensor i), E G_w = 0 and
+(E - E_-i) G_6 = 0, hence (E - E_-i)(a_c - G_w omega_bar) = K_i r with
+K_i = (E - E_-i) V^T. A constant bias b of the readings (what each sensor
+carries from calibration) therefore shifts u_-i from u by K_i V b, the
+parity residual's mean times K_i: adding K_i times that mean to u_-i gives
+the full suite's collective bias, and the switch from one estimate to the
+other is bumpless. The same identity gives the reduced estimate without
+E_-i: u_-i + K_i mu = E a_c - K_i (r - mu), where a_c may hold anything in
+sensor i's entries (the K_i r term takes it out again).
 """
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from aff.models.errors import GeometryError
-from aff.models.sensors.accelerometers import config_matrix
+from aff.models.sensors.accelerometers import config_matrix, estimation_matrix
 
 FALSE_ALARMS_PER_HOUR = 0.01
 """Default false-alarm rate of the per-sample test: one in 100 hours."""
@@ -47,6 +73,11 @@ UNDETECTABLE_TOLERANCE = 1e-9
 def motion_matrix(levers):
     """G_6(l_c): the columns of G(l_c), eq. (28), that multiply (a_co, alpha); (3N, 6)."""
     return config_matrix(levers)[:, :6]
+
+
+def rate_matrix(levers):
+    """G_w(l_c): the columns of G(l_c), eq. (28), that multiply omega_bar; (3N, 6)."""
+    return config_matrix(levers)[:, 6:]
 
 
 def parity_matrix(levers):
@@ -112,3 +143,89 @@ def minimum_detectable_bias(levers, noise, sample_time,
                          for i in range(parity.shape[1] // 3)])
     with np.errstate(divide="ignore"):
         return np.where(smallest > UNDETECTABLE_TOLERANCE, scale / smallest, np.inf)
+
+
+def excluded_estimation(levers, sensor):
+    """G_6,-i^+ with zero columns for sensor i: (a_co, alpha) from the others and the gyro; (6, 3N).
+
+    Applied to a_c - G_w(l_c) omega_bar(omega), it recovers (a_co, alpha)
+    from the readings of every sensor but ``sensor``.
+
+    Raises
+    ------
+    GeometryError
+        If the other sensors are collinear.
+    """
+    levers = np.asarray(levers, dtype=float).reshape(-1, 3)
+    keep = np.delete(np.arange(3 * len(levers)), np.arange(3 * sensor, 3 * sensor + 3))
+    matrix = motion_matrix(levers)[keep]
+    sigma = np.linalg.svd(matrix, compute_uv=False)
+    if sigma[-1] <= 1e-10 * sigma[0]:
+        raise GeometryError(f"without sensor {sensor + 1} the accelerometers are collinear")
+    estimation = np.zeros((6, 3 * len(levers)))
+    estimation[:, keep] = np.linalg.pinv(matrix)
+    return estimation
+
+
+@dataclass(frozen=True)
+class SuiteRedundancy:
+    """The matrices a single-fault monitor of a suite needs (module docstring).
+
+    Every sensor of a suite that eq. (29) resolves can be excluded: were the
+    other N - 1 collinear, all N would be coplanar.
+
+    Attributes
+    ----------
+    parity : (m, 3N) ndarray
+        V, m = 3N - 6.
+    rate : (3N, 6) ndarray
+        G_w(l_c).
+    bases : (N, m, 3) ndarray
+        Q_i, an orthonormal basis of range(V_i): P_i = Q_i Q_i^T, and
+        |P_i x|^2 = |Q_i^T x|^2.
+    estimation : (6, 3N) ndarray
+        E = (B_1; B_2) G^+ of eq. (29).
+    bias_transfer : (N + 1, 6, m) ndarray
+        [0] zero, [1 + i] K_i = (E - E_-i) V^T: u = E a_c - K (r - mu) is the
+        estimate of every sensor, or of all but sensor i.
+    """
+
+    parity: np.ndarray
+    rate: np.ndarray
+    bases: np.ndarray
+    estimation: np.ndarray
+    bias_transfer: np.ndarray
+
+    @property
+    def dimension(self):
+        """m = 3N - 6."""
+        return self.parity.shape[0]
+
+    @property
+    def count(self):
+        """N, the sensors of the suite."""
+        return self.bases.shape[0]
+
+    @property
+    def projectors(self):
+        """(N, m, m): P_i onto range(V_i)."""
+        return self.bases @ self.bases.transpose(0, 2, 1)
+
+
+def suite_redundancy(levers):
+    """The :class:`SuiteRedundancy` of a layout of at least four non-coplanar sensors.
+
+    Raises
+    ------
+    GeometryError
+        If the layout does not resolve z (eq. (29)).
+    """
+    levers = np.asarray(levers, dtype=float).reshape(-1, 3)
+    full = estimation_matrix(levers)[:6]
+    parity = parity_matrix(levers)
+    bases = [np.linalg.svd(parity[:, 3 * i:3 * i + 3], full_matrices=False)[0]
+             for i in range(len(levers))]
+    transfer = [np.zeros((6, parity.shape[0]))] + [
+        (full - excluded_estimation(levers, i)) @ parity.T for i in range(len(levers))]
+    return SuiteRedundancy(parity, rate_matrix(levers), np.array(bases), full,
+                           np.array(transfer))

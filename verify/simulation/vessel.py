@@ -18,7 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aff.design.dp.computer import STATUS, DpComputer, ObserverFrontEnd, PositionFrontEnd
+from aff.design.dp.computer import (STATUS, DpComputer, ObserverFrontEnd, PositionFrontEnd,
+                                    accelerometer_bit)
 from aff.design.sensing.motion_source import NoisyDelayedTruth
 from aff.models.buffered_function import BufferedFunction
 from aff.models.errors import ConfigError, SimulationError
@@ -282,6 +283,16 @@ FAULT_AFTERMATH = 10.0
 """How long [s] after a fault ends its signal's flags are still its doing (a reacquired fix)."""
 
 
+def _fault_bits(run, fault):
+    """(the status bits of the fault's kind of signal, the bit that names its very sensor)."""
+    if fault.signal != "accelerometer":
+        bit = STATUS[FAULT_STATUS[fault.signal]]
+        return bit, bit
+    names = [sensor.name for sensor in run.design.suite.sensors]
+    family = STATUS["accelerometers"] | sum(accelerometer_bit(i) for i in range(len(names)))
+    return family, accelerometer_bit(names.index(fault.sensor.split(":", 1)[1]))
+
+
 def fault_report(run, faults):
     """What the DP computer made of each injected fault, and its flags with none active.
 
@@ -295,20 +306,21 @@ def fault_report(run, faults):
     dict
         ``faults``: per fault ``sensor``, ``kind``, ``start`` [s],
         ``detected_at`` (the first sample [s] from its start to
-        ``FAULT_AFTERMATH`` after its end at which its signal's status bit
-        was set; None if never), ``isolated`` (detected, and the status
-        names that very sensor: the accelerometer bit names the whole
-        suite, so an accelerometer fault is never isolated), and
-        ``excluded_for`` [s] (samples flagged while it was active);
-        ``false_alarms``: the times some bit was raised (a rise of a non-zero
-        status) outside every fault's window.
+        ``FAULT_AFTERMATH`` after its end at which a status bit of its kind
+        of signal was set; None if never), ``isolated`` (at that sample the
+        status names that very sensor and no other of its kind: for an
+        accelerometer its own bit alone, not the suite's), and
+        ``excluded_for`` [s] (samples its own bit was set while it was
+        active); ``false_alarms``: the times some bit was raised (a rise of
+        a non-zero status) outside every fault's window.
     """
     t = run.t[:-1]
     h = run.t[1] - run.t[0]
     explained = np.zeros(t.size, dtype=bool)
     entries = []
     for fault in faults:
-        flagged = (run.status & STATUS[FAULT_STATUS[fault.signal]]) != 0
+        family, own = _fault_bits(run, fault)
+        flagged = (run.status & family) != 0
         end = fault.start + (h if fault.kind == "spike" else fault.duration)
         active = (t >= fault.start) & (t < end)
         window = (t >= fault.start) & (t < end + FAULT_AFTERMATH)
@@ -316,8 +328,9 @@ def fault_report(run, faults):
         hits = np.flatnonzero(flagged & window)
         entries.append({"sensor": fault.sensor, "kind": fault.kind, "start": fault.start,
                         "detected_at": float(t[hits[0]]) if hits.size else None,
-                        "isolated": bool(hits.size) and fault.signal != "accelerometer",
-                        "excluded_for": float(h * np.count_nonzero(flagged & active))})
+                        "isolated": bool(hits.size) and int(run.status[hits[0]] & family) == own,
+                        "excluded_for": float(h * np.count_nonzero(
+                            ((run.status & own) != 0) & active))})
     raised = run.status != 0
     rises = raised & ~np.concatenate([[False], raised[:-1]])
     return {"faults": entries, "false_alarms": int(np.count_nonzero(rises & ~explained))}

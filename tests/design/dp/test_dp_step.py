@@ -11,10 +11,11 @@ from scipy.integrate import quad_vec
 from scipy.linalg import expm
 
 from aff.design.design_file import load_design
-from aff.design.dp.computer import GYRO_REACQUIRE, REACQUIRE_FIXES, STATUS
+from aff.design.dp.computer import GYRO_REACQUIRE, REACQUIRE_FIXES, STATUS, accelerometer_bit
 from aff.design.dp.step import (allocation_expressions, lower_entries, observer_step, pack_state,
                                 reference_computer, state_layout, step_function,
                                 symmetric_from_lower)
+from aff.design.sensing.accelerometer_monitor import RETURN_TIME, STALE_LIMIT
 from aff.design.sensing.motion_source import MotionEstimate
 from aff.design.sensing.observer import rotation_integral
 from aff.models.sensors.dp_sensors import DpMeasurement, DpSensors
@@ -62,7 +63,8 @@ def test_observer_expressions_match_the_python_observer(measured):
     readings = ca.SX.sym("a", design.suite.levers.size)
     position, omega = ca.SX.sym("y", 3), ca.SX.sym("w", 3)
     updated, v_dot, alpha, x_next, p_next, _, reset = observer_step(
-        front, x, symmetric_from_lower(p), readings, position, omega, ca.SX(float(measured[0])),
+        front, x, symmetric_from_lower(p), ca.DM(observer.estimation) @ readings,
+        ca.DM(observer.input_covariance), position, omega, ca.SX(float(measured[0])),
         ca.SX(float(measured[1])))
     function = ca.Function("f", [x, p, readings, position, omega],
                            [updated, v_dot, alpha, x_next, lower_entries(p_next), reset])
@@ -219,6 +221,67 @@ def test_step_function_reproduces_the_python_dp_computer(variant):
         assert np.max(held[560] - held[299]) > 30.0       # after 250 of them, the next one was
 
 
+def _faulty_readings(k, readings, rng, held):
+    """The accelerometer faults of the monitor's sequence at sample k (docstring below)."""
+    readings = readings.copy()
+    if 100 <= k < 150:
+        readings[0:3] += rng.normal(0.0, 0.1, 3)          # sensor 1 noisy: wild points
+    if 700 <= k < 760:
+        readings[3:6] += 0.1                              # sensor 2 biased
+    if 720 <= k < 730:
+        readings[6:9] = np.nan                            # and sensor 3 lost: none left
+    if 1350 <= k < 1420:
+        readings[9:12] = held.setdefault("value", readings[9:12].copy())   # sensor 4 frozen
+    if k == 1450:
+        readings[0] += 1.0                                # a wild point
+    return readings
+
+
+def test_step_function_follows_the_accelerometer_monitor_through_its_faults():
+    """1500 samples of a turning vessel: a noisy sensor excluded and back after agreeing for
+    RETURN_TIME, a bias step with a second sensor lost meanwhile, a freeze, a wild point;
+    every output and the whole state against the Python computer."""
+    design = load_design("ads-aff")
+    function = step_function(design, H)
+    computer = reference_computer(design, H)
+    sensors = DpSensors(design.suite.levers, 0.01, 0.02, (0.002, 0.002, 0.002), 0.001, seed=5)
+    rng, held = np.random.default_rng(2), {}
+    suite, excluded = [], []
+    for k in range(1500):
+        eta = np.array([0.5 * math.sin(0.004 * k), 0.3 * math.sin(0.003 * k), 0.4 * math.sin(
+            0.002 * k)])
+        truth = sensors.measure(eta, [0.02, -0.01, 0.03 * math.cos(0.01 * k)],
+                                [0.01 * math.sin(0.02 * k), 0.0, 0.005 * math.cos(0.01 * k)])
+        measurement = replace(truth, accelerations=_faulty_readings(k, truth.accelerations, rng,
+                                                                    held))
+        reference, feedback = np.zeros((3, 3)), np.array([10.0, -5.0, 2.0])
+        out = [np.asarray(v).ravel() for v in
+               function(*_arguments(pack_state(computer), measurement, reference, feedback,
+                                    k >= 50))]
+        command = computer.step(measurement, reference, feedback, k >= 50)
+        state = pack_state(computer)
+        scale = np.ones_like(state)
+        scale[state_layout(design).slice("P")] = np.max(np.abs(state[state_layout(design).slice(
+            "P")]))
+        assert_allclose(out[0] / scale, state / scale, rtol=1e-9, atol=1e-9,
+                        err_msg=f"state at sample {k}")
+        assert int(out[4][0]) == command.status, f"status at sample {k}"
+        assert_allclose(out[1], command.tau, rtol=1e-9, atol=1e-9)
+        monitor = computer.front_end.monitor
+        excluded.append(monitor.excluded)
+        suite.append(command.status & STATUS["accelerometers"])
+    excluded = np.array(excluded)
+    changes = [(int(k), int(excluded[k])) for k in np.flatnonzero(np.diff(excluded)) + 1]
+    agreeing = round(RETURN_TIME / H)
+    assert [sensor for _, sensor in changes] == [0, -1, 1, -1, 3]
+    (noisy, _), (back, _), (biased, _), (back_again, _), (frozen, _) = changes
+    assert 100 <= noisy < 150 and 150 + agreeing < back < 150 + agreeing + 100
+    assert 700 <= biased < 705 and 760 + agreeing < back_again < 760 + agreeing + 100
+    assert frozen == 1350 + STALE_LIMIT
+    lost = np.flatnonzero(np.array(suite) != 0).tolist()  # sensor 3 lost with 2 out; the wild
+    assert lost == list(range(720, 730)) + [1450]         # point while 4 is out: no isolation
+
+
 @pytest.mark.parametrize("group, value", [("accelerations", np.nan), ("position", np.inf),
                                           ("heading", np.nan), ("gyro", -np.inf),
                                           ("reference", np.nan), ("thrust_feedback", 1e300)])
@@ -229,13 +292,20 @@ def test_each_lost_input_sets_its_own_status_bit_and_the_command_stays_finite(gr
     good = {"accelerations": np.tile([0.0, 0.0, -9.81], design.suite.levers.size // 3),
             "position": np.zeros(2), "heading": np.zeros(1), "gyro": np.zeros(3),
             "reference": np.zeros(9), "thrust_feedback": np.zeros(3)}
+    rng = np.random.default_rng(0)
+
+    def live(inputs):                      # readings with noise: identical ones would be stale
+        return dict(inputs, accelerations=inputs["accelerations"]
+                    + rng.normal(0.0, 0.01, inputs["accelerations"].size))
     state = pack_state(computer)
     for _ in range(3):                     # engaged, so that the filter has a previous sample
-        state = function(state, *good.values(), 1.0)[0]
-    inputs = dict(good)
+        state = function(state, *live(good).values(), 1.0)[0]
+    inputs = live(good)
     inputs[group] = np.full_like(good[group], value)
     out = [np.asarray(v).ravel() for v in function(state, *inputs.values(), 1.0)]
     bit = STATUS["gyro" if group == "gyro" else group.replace("accelerations",
                                                               "accelerometers")]
+    if group == "accelerations":           # every sensor lost, each named
+        bit += sum(accelerometer_bit(i) for i in range(len(design.suite.sensors)))
     assert int(out[4][0]) == bit
     assert np.all(np.isfinite(np.concatenate(out)))

@@ -10,6 +10,8 @@ from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
 from aff.design.design_file import design_from_dict, load_design
+from aff.design.dp.computer import accelerometer_bit
+from aff.design.sensing.accelerometer_monitor import RETURN_TIME
 from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.laws import iss_constants, prop1_law, prop2_law
 from aff.design.vessel.rejection import injection
@@ -276,8 +278,11 @@ def test_the_fault_report_names_what_the_dp_computer_flagged_and_when():
     run = simulate_design(load_design("ads-aff"), replace(Scenario(duration=16.0), faults=faults))
     report = fault_report(run, faults)
     dropout, spike, jump, stuck = report["faults"]
-    assert dropout["detected_at"] == pytest.approx(4.0) and not dropout["isolated"]
+    assert dropout["detected_at"] == pytest.approx(4.0) and dropout["isolated"]
     assert dropout["excluded_for"] == pytest.approx(2.0)           # every sample of it
+    stern = accelerometer_bit(2)          # longer than STALE_LIMIT: out until it agrees again
+    after = (run.t[:-1] >= 6.0) & (run.t[:-1] < 6.0 + RETURN_TIME - 1.0)
+    assert np.all(run.status[after] & stern) and not np.any(run.status & ~stern & 0xF00)
     assert spike["detected_at"] == pytest.approx(8.0) and spike["isolated"]
     assert spike["excluded_for"] == pytest.approx(0.02)
     assert jump["detected_at"] == pytest.approx(10.0) and jump["isolated"]

@@ -1,0 +1,278 @@
+"""Fault detection, isolation and exclusion of single accelerometers of a suite, once per sample.
+
+The residual. With the gyro's omega the rotation terms of the readings are
+known, and the parity residual r = V (a_c - G_w omega_bar(omega)) of
+``aff.models.sensors.parity`` is zero for every rigid motion: it is the sum
+of the sensors' errors as V sees them, m = 3N - 6 numbers per sample. The
+gyro's own noise d_omega enters as 2 |omega| |l| |d_omega|, below a
+thousandth of the accelerometer noise at DP rates (0.05 rad/s, 3 m, 1e-3
+rad/s), and is left out of the noise model.
+
+Calibration. Each sensor carries a constant bias b_0 from calibration, and r
+a constant mean V b_0 with it. The baseline mu is the running mean of r: the
+average of every sample taken in so far, then, once ``BASELINE_TIME`` worth
+have been, an exponentially weighted one with that time constant (weight
+beta_k = max(1 / k, h / BASELINE_TIME) for the k-th sample). Its variance per
+unit noise variance, v_k = (1 - beta_k)^2 v_(k-1) + beta_k^2, enters every
+test below. A fault is a change of r from mu: a bias present from the start,
+or one that grows more slowly than the baseline follows, counts as
+calibration.
+
+The tests (sigma: the accelerometer noise per axis the design's observer is
+tuned for; thresholds from the chi-square distribution at
+``FALSE_ALARMS_PER_HOUR``):
+
+- wild point, every sample: d = |r - mu|^2 / (sigma^2 (1 + v)) against the
+  chi-square quantile with m degrees of freedom whose tail is the rate per
+  sample;
+- change of mean: s, the average of r - mu over ``WINDOW_TIME`` (weight
+  beta = h / WINDOW_TIME per sample), whose stationary variance is sigma^2
+  c with c = beta / (2 - beta); D = |s|^2 / (sigma^2 (c + v)) against the
+  same per-sample quantile. Successive values of D are correlated, and
+  the union bound over the samples of an hour keeps the rate within the
+  stated one whatever the correlation (taking one window as one independent
+  test instead would not: an exponentially weighted average crosses a level
+  more often than once per time constant). sigma^2 (c + v) slightly
+  overstates the variance of s - it leaves out that mu and s share their
+  recent samples - which errs on the safe side too;
+- staleness: a reading that is not finite, beyond ``RANGE``, or on all three
+  axes identical to the one before (a frozen sensor: live noise never
+  repeats a floating-point reading) is not used in that sample.
+
+Isolation. A test that fires on the full suite names the sensor i with the
+largest |P_i x|^2 (x: r - mu or s), the GLR of "sensor i alone is at fault"
+(``aff.models.sensors.parity``). For the change of mean the rest must then
+pass their own test, |(I - P_i) s|^2 within the quantile with m - 3 degrees
+of freedom; otherwise no single sensor explains the change and nothing is
+excluded.
+
+What follows (the sensors' flags go into the DP computer's status):
+
+- a wild point: that sensor's reading is not used in this sample, and
+  neither r nor mu nor s take this sample in. ``WILD_LIMIT`` wild points of
+  one sensor within about ``WILD_MEMORY`` (a count that decays with that time
+  constant) exclude it (a noisy sensor);
+- a change of mean isolated to sensor i excludes it from that sample on;
+- ``STALE_LIMIT`` stale readings in a row exclude the sensor (a drop-out or a
+  freeze; shorter gaps just skip samples).
+
+At most one sensor is out at a time (the single failure of DP class 2 and 3).
+With sensor i out, (a_co, alpha) come from the others and the gyro,
+u = E_-i (a_c - G_w omega_bar) + K_i mu, computed as E a_c - K_i (r - mu)
+with sensor i's entries of a_c zeroed (``aff.models.sensors.parity``: the
+K_i mu term keeps the collective bias of eq. (29), so the observer's b_l
+estimate holds across the switch). The tests then run on the others'
+parity space (I - P_i) alone, where a second fault is detected but cannot be
+isolated; mu is updated there only, so that its P_i part keeps what sensor
+i read before its fault. While a second sensor is out, or the others' tests
+fire, the suite gives no acceleration: u holds its last value and the computer's AFF holds Delta
+(``STATUS["accelerometers"]``).
+
+Return to service. An excluded sensor whose readings are fresh keeps feeding
+s, and comes back once |P_i s|^2 / (sigma^2 (c + v)) stays within the
+quantile with 3 degrees of freedom for ``RETURN_TIME``: its readings again
+agree with the others' as they did before the fault.
+"""
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from aff.models.sensors.parity import FALSE_ALARMS_PER_HOUR, detection_threshold, suite_redundancy
+
+BASELINE_TIME = 60.0
+"""Time constant [s] of the baseline mu of the parity residual."""
+
+WINDOW_TIME = 0.5
+"""Time constant [s] of the residual's short average s, the change-of-mean test."""
+
+WILD_MEMORY = 1.0
+"""Time constant [s] with which a sensor's count of wild points decays."""
+
+WILD_LIMIT = 3.0
+"""Count of wild points at which a sensor is excluded."""
+
+STALE_LIMIT = 25
+"""Stale readings in a row (0.5 s at 50 Hz) that exclude a sensor."""
+
+RETURN_TIME = 10.0
+"""How long [s] an excluded sensor must agree with the others before it comes back."""
+
+RANGE = 1e3
+"""Largest |reading| [m/s^2] of a good reading (100 g)."""
+
+UNKNOWN_BASELINE = 1e30
+"""v before the first sample: the baseline is unknown, so no test can fire."""
+
+
+@lru_cache(maxsize=16)
+def _thresholds(dimension, sample_time):
+    """The chi-square thresholds of :class:`MonitorThresholds`, at the rate per sample."""
+    whole = detection_threshold(dimension, FALSE_ALARMS_PER_HOUR, sample_time)
+    rest = detection_threshold(dimension - 3, FALSE_ALARMS_PER_HOUR, sample_time)
+    return whole, rest, whole, rest, detection_threshold(3, FALSE_ALARMS_PER_HOUR, sample_time)
+
+
+@dataclass(frozen=True)
+class MonitorThresholds:
+    """The chi-square thresholds of the monitor's tests (module docstring)."""
+
+    sample: float        # wild point, full suite (m dof)
+    sample_rest: float   # wild point, one sensor out (m - 3 dof)
+    window: float        # change of mean, full suite
+    window_rest: float   # change of mean, one sensor out
+    agreement: float     # return to service (3 dof)
+
+    @classmethod
+    def of(cls, dimension, sample_time):
+        return cls(*_thresholds(dimension, sample_time))
+
+
+@dataclass(frozen=True)
+class MonitorOutput:
+    """What the monitor makes of one sample."""
+
+    u: np.ndarray        # (a_co, alpha) for the observer [m/s^2, rad/s^2]
+    config: int          # 0: every sensor; 1 + i: all but sensor i; -1: no acceleration
+    out: np.ndarray      # (N,) bool: sensor not used in this sample
+
+
+class AccelerometerMonitor:
+    """The single-fault monitor of one suite (module docstring).
+
+    Parameters
+    ----------
+    levers : (N, 3) array_like
+        The suite's sensor positions [m].
+    sample_time : float
+        h [s].
+    noise : float
+        sigma, the white noise per sensor axis [m/s^2].
+    u : (6,) array_like
+        What u is before the first usable sample.
+    """
+
+    def __init__(self, levers, sample_time, noise, u):
+        self.matrices = suite_redundancy(levers)
+        self.h, self.sigma2 = float(sample_time), float(noise) ** 2
+        count, m = self.matrices.count, self.matrices.dimension
+        self.thresholds = MonitorThresholds.of(m, self.h)
+        self._projectors = self.matrices.projectors
+        self._rests = np.array([np.eye(m)] + [np.eye(m) - p for p in self._projectors])
+        self.window_gain = self.h / WINDOW_TIME
+        self.window_variance = self.window_gain / (2.0 - self.window_gain)
+        self.mu, self.s = np.zeros(m), np.zeros(m)
+        self.baseline_variance, self.baseline_count = UNKNOWN_BASELINE, 0
+        self.excluded = -1                   # the excluded sensor, or -1
+        self.wild, self.stale = np.zeros(count), np.zeros(count, dtype=int)
+        self.agreeing = 0                    # samples the excluded sensor has agreed in a row
+        self.previous = np.zeros(3 * count)     # what a first reading is compared with
+        self.u = np.asarray(u, dtype=float).copy()
+
+    @property
+    def count(self):
+        """N, the sensors of the suite."""
+        return self.matrices.count
+
+    def check(self, readings, omega):
+        """One sample: test the readings, exclude or restore a sensor, estimate u.
+
+        Parameters
+        ----------
+        readings : (3N,) array_like
+            This sample's stacked readings a_c [m/s^2]; any entry may be NaN.
+        omega : (3,) array_like
+            The angular rate the DP computer uses in this sample [rad/s].
+
+        Returns
+        -------
+        MonitorOutput
+        """
+        readings = np.asarray(readings, dtype=float)
+        by_sensor = readings.reshape(-1, 3)
+        good = (np.abs(by_sensor) <= RANGE).all(axis=1)
+        fresh = good & ~(by_sensor == self.previous.reshape(-1, 3)).all(axis=1)
+        self.previous = np.where(np.repeat(good, 3), readings, self.previous)
+        self.stale = np.where(fresh, 0, self.stale + 1)
+        self.wild *= 1.0 - self.h / WILD_MEMORY
+        for i in np.flatnonzero(self.stale >= STALE_LIMIT):
+            self._exclude(i)
+        out = ~fresh
+        if self.excluded >= 0:
+            out[self.excluded] = True
+        zeroed = np.where(np.repeat(fresh, 3), readings, 0.0)
+        w = np.asarray(omega, dtype=float)
+        rate = np.array([w[0] ** 2, w[1] ** 2, w[2] ** 2, w[0] * w[1], w[0] * w[2], w[1] * w[2]])
+        residual = self.matrices.parity @ (zeroed - self.matrices.rate @ rate)
+        error = residual - self.mu
+        config = 0 if not out.any() else (1 + int(np.argmax(out)) if out.sum() == 1 else -1)
+        config = self._test(error, config, fresh, out)
+        self._restore(fresh)
+        if config >= 0:
+            self.u = (self.matrices.estimation @ zeroed
+                      - self.matrices.bias_transfer[config] @ (residual - self.mu))
+        if config > 0:
+            out[config - 1] = True
+        return MonitorOutput(self.u.copy(), config, out)
+
+    def _test(self, error, config, fresh, out):
+        """The wild-point and change-of-mean tests; the configuration they leave."""
+        if config < 0:
+            return config
+        t, rest = self.thresholds, self._rests[config]     # the directions the tests use
+        if self.baseline_count == 0:                   # the first sample sets the baseline
+            self._absorb(error, rest)
+            return config
+        scale = self.sigma2 * (1.0 + self.baseline_variance)
+        if error @ rest @ error > scale * (t.sample if config == 0 else t.sample_rest):
+            if config > 0:
+                return -1                          # a second sensor: cannot be isolated
+            wild = self._most_likely(error)
+            self.wild[wild] += 1.0
+            if self.wild[wild] >= WILD_LIMIT:
+                self._exclude(wild)
+            return 1 + wild
+        watched = self._rests[0] if (self.excluded >= 0 and fresh[self.excluded]
+                                            and out.sum() == 1) else rest
+        self.s += self.window_gain * watched @ (error - self.s)
+        scale = self.sigma2 * (self.window_variance + self.baseline_variance)
+        if self.s @ rest @ self.s > scale * (t.window if config == 0 else t.window_rest):
+            if config > 0:
+                return -1
+            suspect = self._most_likely(self.s)
+            remainder = self.s - self._projectors[suspect] @ self.s
+            if remainder @ remainder > scale * t.window_rest:
+                return -1                          # no single sensor explains it
+            self._exclude(suspect)
+            return 1 + suspect
+        self._absorb(error, rest)
+        return config
+
+    def _most_likely(self, vector):
+        """The sensor whose fault best explains ``vector`` (largest |P_i vector|^2)."""
+        return int(np.argmax([vector @ p @ vector for p in self._projectors]))
+
+    def _absorb(self, error, rest):
+        """Take this sample into the baseline, in the directions ``rest``."""
+        self.baseline_count = min(self.baseline_count + 1, round(BASELINE_TIME / self.h))
+        gain = max(1.0 / self.baseline_count, self.h / BASELINE_TIME)
+        self.mu += gain * rest @ error
+        self.baseline_variance = (1.0 - gain) ** 2 * self.baseline_variance + gain ** 2
+
+    def _exclude(self, sensor):
+        """Exclude ``sensor`` unless one is already out."""
+        if self.excluded < 0:
+            self.excluded, self.agreeing = int(sensor), 0
+
+    def _restore(self, fresh):
+        """Count the excluded sensor's agreement; bring it back after ``RETURN_TIME``."""
+        i = self.excluded
+        if i < 0:
+            return
+        scale = self.sigma2 * (self.window_variance + self.baseline_variance)
+        agrees = fresh[i] and self.s @ self._projectors[i] @ self.s <= (
+            scale * self.thresholds.agreement)
+        self.agreeing = self.agreeing + 1 if agrees else 0
+        if self.agreeing >= round(RETURN_TIME / self.h):
+            self.excluded, self.agreeing, self.wild[i] = -1, 0, 0.0
