@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from aff.design.sensing.accelerometer_monitor import WINDOW_TIME, window_variance
 from aff.design.sensing.geometry import UNIT_NOTE, assess_suite
 from aff.design.sensing.observer_noise import ObserverNoise
 from aff.design.sensing.placement import is_feasible, objective_value, random_placements
@@ -38,22 +39,31 @@ def suite_report(suite):
 
 
 def fault_detection_report(suite):
-    """The smallest bias per sensor the gyro-aided parity test sees in one sample.
+    """The smallest bias per sensor the DP computer's accelerometer monitor detects.
 
-    At the observer's default accelerometer noise and the DP sample time
-    (``aff.models.sensors.parity``); ``min_detectable_bias`` is None for a
-    sensor with a direction of bias no test can see, and the whole report is
-    None for collinear sensors.
+    Both tests of ``aff.design.sensing.accelerometer_monitor`` on the
+    gyro-aided parity residual (``aff.models.sensors.parity``), at the
+    observer's default accelerometer noise and the DP sample time:
+    ``min_detectable_bias`` in one sample (a wild point), and
+    ``min_detectable_step`` by the change-of-mean test once its
+    ``window_time`` average has settled on the bias (a few window times).
+    Entries are None for a sensor with a direction of bias no test can see,
+    and the whole report is None for collinear sensors.
     """
     noise = ObserverNoise().accelerometer
     try:
         bias = minimum_detectable_bias(suite.levers, noise, SAMPLE_TIME)
+        step = minimum_detectable_bias(suite.levers, noise, SAMPLE_TIME,
+                                       variance=window_variance(SAMPLE_TIME))
     except GeometryError:
         return None
-    return {"min_detectable_bias": {sensor.name: (float(b) if np.isfinite(b) else None)
-                                    for sensor, b in zip(suite.sensors, bias)},
-            "unit": "m/s^2", "noise": noise, "sample_time": SAMPLE_TIME,
-            "false_alarms_per_hour": FALSE_ALARMS_PER_HOUR,
+
+    def by_sensor(values):
+        return {sensor.name: (float(b) if np.isfinite(b) else None)
+                for sensor, b in zip(suite.sensors, values)}
+    return {"min_detectable_bias": by_sensor(bias), "min_detectable_step": by_sensor(step),
+            "window_time": WINDOW_TIME, "unit": "m/s^2", "noise": noise,
+            "sample_time": SAMPLE_TIME, "false_alarms_per_hour": FALSE_ALARMS_PER_HOUR,
             "detection_probability": DETECTION_PROBABILITY,
             "parity_dimension": 3 * len(suite.sensors) - 6}
 
@@ -84,13 +94,17 @@ def format_suite_report(report):
         lines.append(f"    {name:<8} {gain:10.4g} {report['noise_gain_units'][name]}")
     detection = report["fault_detection"]
     if detection is not None:
-        lines.append(f"  smallest bias one sample detects (gyro-aided parity, "
+        lines.append(f"  smallest bias the accelerometer monitor detects (gyro-aided parity, "
                      f"{detection['parity_dimension']} dof; noise {detection['noise']:g} m/s^2, "
                      f"{detection['false_alarms_per_hour']:g} false alarms per hour at "
                      f"{1 / detection['sample_time']:g} Hz, detected with probability "
                      f"{detection['detection_probability']:g}):")
+        settled = f"a step, once the {detection['window_time']:g} s window settles"
+        lines.append(f"    {'sensor':<20} {'one sample':>12} {settled:>40}")
         for name, bias in detection["min_detectable_bias"].items():
-            lines.append(f"    {name:<20} " + (f"{bias:.3g} m/s^2" if bias is not None else
+            step = detection["min_detectable_step"][name]
+            lines.append(f"    {name:<20} " + (f"{bias:>8.3g} m/s^2 {step:>34.3g} m/s^2"
+                                               if bias is not None else
                                                "a direction no test can see"))
     lines.append(f"  note: {report['unit_note']}")
     return "\n".join(lines)

@@ -106,6 +106,12 @@ UNKNOWN_BASELINE = 1e30
 """v before the first sample: the baseline is unknown, so no test can fire."""
 
 
+def window_variance(sample_time):
+    """c = beta / (2 - beta), beta = h / WINDOW_TIME: the variance of s per unit noise variance."""
+    gain = sample_time / WINDOW_TIME
+    return gain / (2.0 - gain)
+
+
 @lru_cache(maxsize=16)
 def _thresholds(dimension, sample_time):
     """The chi-square thresholds of :class:`MonitorThresholds`, at the rate per sample."""
@@ -161,7 +167,7 @@ class AccelerometerMonitor:
         self._projectors = self.matrices.projectors
         self._rests = np.array([np.eye(m)] + [np.eye(m) - p for p in self._projectors])
         self.window_gain = self.h / WINDOW_TIME
-        self.window_variance = self.window_gain / (2.0 - self.window_gain)
+        self.window_variance = window_variance(self.h)
         self.mu, self.s = np.zeros(m), np.zeros(m)
         self.baseline_variance, self.baseline_count = UNKNOWN_BASELINE, 0
         self.excluded = -1                   # the excluded sensor, or -1
@@ -189,24 +195,28 @@ class AccelerometerMonitor:
         -------
         MonitorOutput
         """
-        readings = np.asarray(readings, dtype=float)
-        by_sensor = readings.reshape(-1, 3)
+        by_sensor = np.asarray(readings, dtype=float).reshape(-1, 3)
+        previous = self.previous.reshape(-1, 3)                  # a view: updated in place
         good = (np.abs(by_sensor) <= RANGE).all(axis=1)
-        fresh = good & ~(by_sensor == self.previous.reshape(-1, 3)).all(axis=1)
-        self.previous = np.where(np.repeat(good, 3), readings, self.previous)
-        self.stale = np.where(fresh, 0, self.stale + 1)
+        fresh = good & ~(by_sensor == previous).all(axis=1)
+        previous[good] = by_sensor[good]
+        self.stale += 1
+        self.stale[fresh] = 0
         self.wild *= 1.0 - self.h / WILD_MEMORY
         for i in np.flatnonzero(self.stale >= STALE_LIMIT):
             self._exclude(i)
         out = ~fresh
         if self.excluded >= 0:
             out[self.excluded] = True
-        zeroed = np.where(np.repeat(fresh, 3), readings, 0.0)
-        w = np.asarray(omega, dtype=float)
-        rate = np.array([w[0] ** 2, w[1] ** 2, w[2] ** 2, w[0] * w[1], w[0] * w[2], w[1] * w[2]])
+        zeroed = by_sensor * fresh[:, None]
+        zeroed[~fresh] = 0.0                                    # NaN * 0 is NaN
+        zeroed = zeroed.ravel()
+        w0, w1, w2 = omega
+        rate = np.array([w0 * w0, w1 * w1, w2 * w2, w0 * w1, w0 * w2, w1 * w2])
         residual = self.matrices.parity @ (zeroed - self.matrices.rate @ rate)
         error = residual - self.mu
-        config = 0 if not out.any() else (1 + int(np.argmax(out)) if out.sum() == 1 else -1)
+        missing = np.flatnonzero(out)
+        config = 0 if missing.size == 0 else (1 + int(missing[0]) if missing.size == 1 else -1)
         config = self._test(error, config, fresh, out)
         self._restore(fresh)
         if config >= 0:

@@ -112,8 +112,13 @@ def detectable_noncentrality(dimension, threshold, detection_probability):
 
 def minimum_detectable_bias(levers, noise, sample_time,
                             false_alarms_per_hour=FALSE_ALARMS_PER_HOUR,
-                            detection_probability=DETECTION_PROBABILITY):
+                            detection_probability=DETECTION_PROBABILITY, variance=1.0):
     """Per sensor, the smallest bias [m/s^2] the per-sample parity test detects in any direction.
+
+    With ``variance`` < 1 the test is on an average of the residual whose
+    covariance is ``variance`` sigma^2 I (a moving average over many samples,
+    once it has settled on the bias) at the same threshold: the figure
+    shrinks by sqrt(variance).
 
     Parameters
     ----------
@@ -127,6 +132,8 @@ def minimum_detectable_bias(levers, noise, sample_time,
         Allowed false alarms of the fault-free suite [1/h].
     detection_probability : float
         P_D in (0, 1).
+    variance : float
+        Of the tested residual per unit noise variance: 1 for one sample.
 
     Returns
     -------
@@ -137,8 +144,8 @@ def minimum_detectable_bias(levers, noise, sample_time,
     parity = parity_matrix(levers)
     dimension = parity.shape[0]
     threshold = detection_threshold(dimension, false_alarms_per_hour, sample_time)
-    scale = noise * np.sqrt(detectable_noncentrality(dimension, threshold,
-                                                     detection_probability))
+    scale = noise * np.sqrt(variance * detectable_noncentrality(dimension, threshold,
+                                                                detection_probability))
     smallest = np.array([np.linalg.svd(parity[:, 3 * i:3 * i + 3], compute_uv=False)[-1]
                          for i in range(parity.shape[1] // 3)])
     with np.errstate(divide="ignore"):

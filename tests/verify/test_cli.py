@@ -87,6 +87,8 @@ def test_sensors_check_json_for_a_preset(capsys):
                                        detection["detection_probability"])
     assert list(detection["min_detectable_bias"]) == [s.name for s in suite.sensors]
     assert np.allclose(list(detection["min_detectable_bias"].values()), expected, rtol=1e-12)
+    step = list(detection["min_detectable_step"].values())      # the monitor's window test
+    assert np.all(np.array(step) < 0.2 * np.array(expected))
     assert detection["parity_dimension"] == 6
 
 

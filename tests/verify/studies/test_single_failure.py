@@ -99,26 +99,49 @@ def test_each_row_is_the_run_of_its_fault_judged_by_the_footprint(npid_rows):
 
 
 @pytest.mark.slow
+def test_every_accelerometer_fault_of_the_table_is_isolated_and_kept_within_the_footprint():
+    """The stern sensor, every kind: flagged at once (a drift within 2 s), its own bit alone,
+    excluded for the rest of the run (a wild point for its sample), no false alarm."""
+    design = load_design("ads-aff")
+    chosen = [fault for fault in single_failures(design, SCENARIO)
+              if fault.sensor == "accelerometer:stern"]
+    report = run_single_failure_table(design, SCENARIO, workers=1, faults=chosen)
+    assert [row["kind"] for row in report["runs"]] == list(KINDS)
+    rest = SCENARIO.duration - FAULT_START
+    for row in report["runs"]:
+        delay = 2.0 if row["kind"] == "drift" else 0.1
+        assert row["detected_at"] - FAULT_START <= delay and row["isolated"], row
+        assert row["excluded_for"] == pytest.approx(     # less the samples before exclusion
+            SCENARIO.sample_time if row["kind"] == "spike" else rest, abs=delay + 0.2), row
+        assert row["passed"] and row["false_alarms"] == 0, row
+    assert report["fault_free"]["false_alarms"] == 0
+
+
+@pytest.mark.slow
 def test_the_c_step_meets_each_signal_s_fault_as_the_python_reference_does():
     """ads-aff, one fault per signal: the rows of the C table are those of the Python one."""
     design = load_design("ads-aff")
     scenario = Scenario(duration=23.0)
-    first = design.suite.sensors[0].name
+    first, second = (f"accelerometer:{sensor.name}" for sensor in design.suite.sensors[:2])
     chosen = [fault for fault in single_failures(design, scenario)
-              if (fault.sensor, fault.kind) in {(f"accelerometer:{first}", "stuck"),
-                                                ("gyro", "spike"), ("compass", "dropout"),
-                                                ("position:1", "jump")}]
+              if (fault.sensor, fault.kind) in {(first, "stuck"), (second, "noise"),
+                                                (second, "drift"), ("gyro", "spike"),
+                                                ("compass", "dropout"), ("position:1", "jump")}]
     tables = {backend: run_single_failure_table(design, scenario, backend, workers=1,
                                                 faults=chosen) for backend in ("python", "c")}
     python, c = tables["python"], tables["c"]
     assert np.isclose(c["fault_free"]["max_position_error"],
                       python["fault_free"]["max_position_error"], rtol=1e-9)
     for ours, theirs in zip(python["runs"], c["runs"], strict=True):
-        assert ours["detected_at"] == theirs["detected_at"] and ours["passed"] == theirs["passed"]
+        for key in ("detected_at", "isolated", "excluded_for", "passed"):
+            assert ours[key] == theirs[key], (ours["sensor"], ours["kind"], key)
         for key in ("max_position_error", "max_heading_error"):
             assert np.isclose(ours[key], theirs[key], rtol=1e-9), (ours["sensor"], key)
-    flagged = {row["sensor"]: row["detected_at"] for row in python["runs"]}
-    assert flagged["compass"] == flagged["position:1"] == FAULT_START      # lost; gated
+    flagged = {(row["sensor"], row["kind"]): row for row in python["runs"]}
+    assert flagged[("compass", "dropout")]["detected_at"] == FAULT_START       # lost
+    assert flagged[("position:1", "jump")]["detected_at"] == FAULT_START       # gated
+    for key in ((first, "stuck"), (second, "noise"), (second, "drift")):     # excluded
+        assert flagged[key]["isolated"] and flagged[key]["excluded_for"] > 0.0, key
 
 
 @pytest.mark.slow
