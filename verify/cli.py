@@ -211,7 +211,8 @@ def simulate(args):
     from aff.verify.result_files import prepare_output
     from aff.verify.simulation.scenario_file import load_scenario
     from aff.verify.simulation.software_in_loop import compare_runs
-    from aff.verify.simulation.vessel import Scenario, fault_report, run_metrics, simulate_design
+    from aff.verify.simulation.vessel import (Scenario, fault_report, reference_names, run_metrics,
+                                              simulate_design)
 
     chosen = load_design(args.design)
     if args.plot:
@@ -245,7 +246,7 @@ def simulate(args):
     report = {"design": chosen.name, "digest": chosen.digest, "law": chosen.law,
               "scenario": args.scenario or "default (ice-like impacts on a varying mean)",
               "duration": scenario.duration, "seed": scenario.seed, **run_metrics(run),
-              **fault_report(run, scenario.faults),
+              **fault_report(run, scenario.faults, reference_names(scenario)),
               "real_time_factor": scenario.duration / wall, **backend}
     _plot(args, report, lambda figures, path: figures.plot_vessel_runs(
         {chosen.name: run}, path, f"{chosen.name} on {report['scenario']}"))
@@ -255,12 +256,13 @@ def simulate(args):
 
 def faults(args):
     """``aff faults DESIGN``: the single-failure table (every sensor x every fault kind)."""
+    from aff.models.sensors.position_references import MAX_REFERENCES
     from aff.verify.progress import ProgressBar
     from aff.verify.result_files import prepare_output
-    from aff.verify.simulation.vessel import Scenario
     from aff.verify.studies.single_failure import (FAULT_START, TABLE_DURATION,
                                                    format_single_failure_table,
-                                                   run_single_failure_table, single_failures)
+                                                   run_single_failure_table, single_failures,
+                                                   table_scenario)
 
     chosen = load_design(args.design)
     duration = _duration(args.duration) if args.duration else TABLE_DURATION
@@ -268,9 +270,12 @@ def faults(args):
         raise ConfigError(f"--duration: expected more than the faults' start, {FAULT_START:g} s, "
                           f"got {duration:g}")
     workers = _workers(args.workers)
+    references = _whole_number(args.references, "--references", MAX_REFERENCES)
+    if references < 1:
+        raise ConfigError(f"--references: expected 1 to {MAX_REFERENCES}, got {references}")
     if args.plot:
         prepare_output(args.plot, ".png")
-    scenario = Scenario(duration=duration)
+    scenario = table_scenario(duration, references)
     bar = ProgressBar(len(single_failures(chosen, scenario)) + 1, "runs")
     report = run_single_failure_table(chosen, scenario, args.backend, workers, _progress,
                                       on_run=lambda done, total: bar.update(done))
@@ -730,7 +735,7 @@ def build_parser():
         "faults", help="the single-failure table: every sensor x every fault kind",
         description="Run the design in the default scenario without a fault and once per "
                     "single sensor failure: every sensor its DP computer reads (each "
-                    "accelerometer, the gyro, the compass, the position reference) with each "
+                    "accelerometer, the gyro, the compass, each position reference) with each "
                     "fault kind (dropout, stuck, bias, drift, noise, spike; a 50 m jump of the "
                     "position reference), sized from the noise model, from 20 s on. Reports "
                     "per run when the DP computer flagged it and the largest position and "
@@ -745,6 +750,9 @@ def build_parser():
                      help="length of each run [s] (default: 60)")
     sub.add_argument("--workers", metavar="N",
                      help="worker processes (default: the cores available)")
+    sub.add_argument("--references", metavar="N", default="3",
+                     help="position references of the scenario, 1 to 3 (default: 3, as DP "
+                          "class 2/3 vessels run; each one gets every fault)")
     _add_report_arguments(sub, "the table", "one panel per fault kind")
     sub.set_defaults(handler=faults)
 

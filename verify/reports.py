@@ -493,6 +493,10 @@ def format_ice_case_study(report):
                      + "/".join(f"{v:.2f}" for v in tracking["correlation"])
                      + ", RMS error " + "/".join(f"{v:.3g}" for v in tracking["rms_error"])
                      + " N, N, N m")
+    hours = len(report["seeds"]) * report["duration"] / 3600.0
+    lines.append(f"  false alarms (a status bit raised with no fault injected) in {hours:.2g} h "
+                 f"of ice per design: {aff['design']} {aff['false_alarms']}, "
+                 f"{npid['design']} {npid['false_alarms']}")
     lines.append(f"  wall time {report['wall_s']:.0f} s on {report['workers']} "
                  f"worker{'s' * (report['workers'] > 1)}")
     return "\n".join(lines)

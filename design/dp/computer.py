@@ -18,11 +18,22 @@ never reaches the arithmetic; per signal group:
   acceleration (two sensors out, or a fault it cannot isolate), the last u is
   used again for the observer's prediction, and this sample's acceleration
   is not given to the rejection filter, so Delta keeps its last value;
-- position (x or y): no position update (the observer predicts). A fix
-  more than ``POSITION_GATE`` from the estimate (a jump of the position
-  reference) is treated as lost too, unless ``REACQUIRE_FIXES`` fixes in a
-  row have jumped: then the observer takes the next one as a new first fix
-  (its local origin moves there);
+- position (x or y): no position update (the observer predicts). After the
+  first fix, a fix is tested against the observer's prediction by its
+  normalised innovation squared (NIS) nu^T S^-1 nu, nu the fix less the
+  predicted position and S the predicted position covariance plus the
+  fix's noise, both in NED: beyond the chi-square quantile with two
+  degrees of freedom at ``FALSE_ALARMS_PER_HOUR`` per sample
+  (:func:`position_nis_gate`), the fix contradicts the inertial prediction (a
+  jump, a wild point, a bias or drift beyond the gate) and is treated as
+  lost; the observer dead-reckons on the accelerometers, its covariance
+  grows, and a fix is taken again once it agrees with the prediction as far
+  as that covariance says. Rejected fixes count as the accelerometer
+  monitor's wild points do: ``WILD_LIMIT`` within about ``WILD_MEMORY``
+  exclude the reference (a jump that stays, a bias, a noisy reference),
+  and it comes back once its fixes have passed the gate for
+  ``RETURN_TIME``. A fix identical to the one before for
+  ``POSITION_STALE_TIME`` (a frozen reference) is lost until it changes;
 - heading: the last good heading is used;
 - gyro (any entry, or a rate beyond ``GYRO_RANGE`` radians per sample, where
   the step's series for the rotation would lose accuracy): the last good rate
@@ -60,12 +71,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from aff.design.sensing.accelerometer_monitor import RANGE as ACCELERATION_RANGE
-from aff.design.sensing.accelerometer_monitor import AccelerometerMonitor
+from aff.design.sensing.accelerometer_monitor import (RETURN_TIME, WILD_LIMIT, WILD_MEMORY,
+                                                      AccelerometerMonitor)
 from aff.design.sensing.motion_source import MotionEstimate
 from aff.design.sensing.observer import AccelerationObserver
 from aff.design.vessel.controllers import make_controller
 from aff.models.kinematics import yaw_matrix
 from aff.models.sensors.accelerometers import GRAVITY
+from aff.models.sensors.parity import FALSE_ALARMS_PER_HOUR, detection_threshold
+from aff.models.sensors.position_references import MAX_REFERENCES
 from aff.models.vessel.thrusters import PseudoInverseAllocation
 
 STATUS = {"accelerometers": 1, "position": 2, "heading": 4, "gyro": 8, "reference": 16,
@@ -78,18 +92,32 @@ ACCELEROMETER_STATUS = 256
 """The status bit of the suite's first sensor; sensor i (from 0) has ACCELEROMETER_STATUS << i."""
 
 
+MAX_ACCELEROMETERS = 16
+"""The most accelerometers whose status bits fit below the position references' bits."""
+
+REFERENCE_STATUS = ACCELEROMETER_STATUS << MAX_ACCELEROMETERS
+"""The status bit of the first position reference; reference k (from 0) has it << k."""
+
+
 def accelerometer_bit(sensor):
     """The status bit set when accelerometer ``sensor`` (from 0) is left out of a sample."""
     return ACCELEROMETER_STATUS << sensor
 
 
+def reference_bit(reference):
+    """The status bit set when position reference ``reference`` (from 0) gives no fix used."""
+    return REFERENCE_STATUS << reference
+
+
 def status_bits(design):
-    """Every status bit of a design's DP computer by name: ``STATUS``, and for an AFF design
-    one per accelerometer of its suite, ``accelerometer:NAME``."""
+    """Every status bit of a design's DP computer by name: ``STATUS``, one per position
+    reference slot (``position:K``, K from 1), and for an AFF design one per accelerometer of
+    its suite (``accelerometer:NAME``)."""
     bits = dict(STATUS)
     if design.law_family.feedforward and design.suite is not None:
         bits.update({f"accelerometer:{sensor.name}": accelerometer_bit(i)
                      for i, sensor in enumerate(design.suite.sensors)})
+    bits.update({f"position:{k + 1}": reference_bit(k) for k in range(MAX_REFERENCES)})
     return bits
 
 GYRO_RANGE = 1.0
@@ -117,15 +145,23 @@ they only keep a corrupted value from overflowing the arithmetic.
 """
 
 POSITION_GATE = 10.0
-"""Largest jump [m] of a position fix, per NED axis, from the estimate.
-
-The estimate is the observer's prediction (AFF) or the last fix used (nPID).
-"""
+"""Largest jump [m] of a position fix, per NED axis, from the last fix the nPID used."""
 
 REACQUIRE_FIXES = 250
-"""Jumping fixes in a row (5 s at 50 Hz) after which the next one is used as a new first fix.
+"""Jumping fixes in a row (5 s at 50 Hz) after which the nPID uses the next one.
 
 Lost (NaN) fixes in between neither count nor break the row."""
+
+def position_nis_gate(sample_time):
+    """Largest NIS of a position fix the observer takes: the chi-square quantile with 2 dof
+    whose tail is ``FALSE_ALARMS_PER_HOUR`` per sample of ``sample_time`` [s]."""
+    return detection_threshold(2, FALSE_ALARMS_PER_HOUR, sample_time)
+
+POSITION_STALE_TIME = 2.0
+"""How long [s] a fix may repeat exactly before the reference counts as frozen.
+
+Longer than the update period of any position reference (a 1 Hz DGNSS
+repeats its fix 49 times at 50 Hz)."""
 
 TAU_LIMIT = 1e12
 """Largest |tau| entry [N, N m] of a command; a larger one is scaled down to it."""
@@ -175,12 +211,14 @@ class ObserverFrontEnd:
         What the filter is tuned for.
     """
 
-    def __init__(self, levers, sample_time, noise):
+    def __init__(self, levers, sample_time, noise, references=1):
         levers = np.asarray(levers, dtype=float).reshape(-1, 3)
         state = np.zeros(18)
         state[9:12] = (0.0, 0.0, -GRAVITY)
         self.observer = AccelerationObserver(levers, sample_time, noise, state=state)
-        self.origin, self.started, self.jumps = np.zeros(2), False, 0
+        self.origin, self.started = np.zeros(2), False
+        self.references = References(references)
+        self.position_gate = position_nis_gate(sample_time)
         self.gyro_jumps = 0
         level = self.observer.estimation @ np.tile((0.0, 0.0, -GRAVITY), len(levers))
         self.monitor = AccelerometerMonitor(levers, sample_time, noise.accelerometer, level)
@@ -209,14 +247,18 @@ class ObserverFrontEnd:
             status |= STATUS["accelerometers"]
         status |= sum(accelerometer_bit(int(i)) for i in np.flatnonzero(checked.out))
         rotation = yaw_matrix(self.heading)
-        position_good = self._accept_fix(measurement.position, rotation)
+        used = self._accept_fixes(measurement.position, rotation)
+        position_good = bool(used.any())
         if not position_good:
             status |= STATUS["position"]
-        local = (np.append(np.asarray(measurement.position) - self.origin, 0.0) if position_good
+        status |= sum(reference_bit(k) for k in np.flatnonzero(~used))
+        fixes = np.asarray(measurement.position, dtype=float).reshape(-1, 2)[:used.size]
+        local = (np.append(np.mean(fixes[used], axis=0) - self.origin, 0.0) if position_good
                  else np.zeros(3))
         estimate = self.observer.step_input(
             checked.u, rotation.T @ local, self.gyro, measured=(position_good, gyro_good),
-            input_covariance=self.input_covariances[max(checked.config, 0)])
+            input_covariance=self.input_covariances[max(checked.config, 0)],
+            position_count=max(int(used.sum()), 1))
         if self.observer.reset:
             status |= STATUS["observer"]
         position = (rotation @ estimate.p_v)[:2]
@@ -252,57 +294,122 @@ class ObserverFrontEnd:
         self.observer.x[12:15] = gyro                       # restarts at the reading
         return True
 
-    def _accept_fix(self, fix, rotation):
-        """Whether a position fix is used; the first fix and a reacquired one restart p_v.
+    def _accept_fixes(self, position, rotation):
+        """Which references' fixes are used: finite, not frozen, within the NIS gate, and the
+        reference not excluded. (K,) bool.
 
-        The jump is the horizontal distance in NED between the fix and the
-        estimate before this sample's update.
+        The first fix of all sets the local origin (p_v restarts at zero there);
+        later references of that sample are gated against it.
         """
-        if not _good(fix, "position"):
-            return False
-        fix = np.array(fix, dtype=float)
-        jump = fix - self.origin - (rotation @ self.observer.x[0:3])[:2]
-        if self.started and np.max(np.abs(jump)) <= POSITION_GATE:
-            self.jumps = 0
-            return True
-        if self.started and self.jumps < REACQUIRE_FIXES:
-            self.jumps += 1
-            return False
-        self.origin, self.started, self.jumps = fix, True, 0      # a (new) first fix
-        self.observer.x[0:3] = 0.0
-        return True
+        h, refs = self.observer.h, self.references
+        refs.wild *= 1.0 - h / WILD_MEMORY
+        fixes = np.asarray(position, dtype=float).reshape(-1, 2)
+        used = np.zeros(refs.count, dtype=bool)
+        for k in range(refs.count):
+            fix = fixes[k].copy()
+            if not _good(fix, "position"):
+                continue
+            if refs.frozen(k, fix, h):
+                refs.agreeing[k] = 0
+                continue
+            if not self.started:
+                self.origin, self.started = fix, True
+                self.observer.x[0:3] = 0.0
+                used[k] = True
+                continue
+            agrees = bool(self.position_nis(fix, rotation) <= self.position_gate)
+            used[k] = agrees and not refs.excluded[k]
+            if not agrees:
+                refs.wild[k] += 1.0
+                refs.excluded[k] = refs.excluded[k] or refs.wild[k] >= WILD_LIMIT
+            if refs.excluded[k]:
+                refs.agreeing[k] = refs.agreeing[k] + 1 if agrees else 0
+                if refs.agreeing[k] >= round(RETURN_TIME / h):
+                    refs.excluded[k], refs.wild[k], refs.agreeing[k] = False, 0.0, 0
+        return used
+
+    def position_nis(self, fix, rotation):
+        """nu^T S^-1 nu of a fix [m] against the observer's predicted position (NED, planar)."""
+        observer = self.observer
+        innovation = fix - self.origin - (rotation @ observer.x[0:3])[:2]
+        planar = rotation[:2] @ observer.p[0:3, 0:3] @ rotation[:2].T
+        covariance = planar + observer.noise.position ** 2 * np.eye(2)
+        determinant = covariance[0, 0] * covariance[1, 1] - covariance[0, 1] ** 2
+        return (covariance[1, 1] * innovation[0] ** 2 + covariance[0, 0] * innovation[1] ** 2
+                - 2.0 * covariance[0, 1] * innovation[0] * innovation[1]) / determinant
+
+
+class References:
+    """What the DP computer keeps of each position reference from sample to sample."""
+
+    def __init__(self, count):
+        if not 1 <= count <= MAX_REFERENCES:
+            raise ValueError(f"{count} position references; the DP computer reads 1 to "
+                             f"{MAX_REFERENCES}")
+        self.count = count
+        self.previous = np.zeros((count, 2))        # last finite fix [m]
+        self.stale = np.zeros(count, dtype=int)     # fixes in a row identical to the one before
+        self.wild = np.zeros(count)                 # decaying count of fixes beyond the gate
+        self.excluded = np.zeros(count, dtype=bool)
+        self.agreeing = np.zeros(count, dtype=int)  # fixes within the gate in a row, excluded
+
+    def frozen(self, k, fix, sample_time):
+        """Note reference k's finite ``fix``; whether it has repeated for POSITION_STALE_TIME."""
+        self.stale[k] = self.stale[k] + 1 if np.array_equal(fix, self.previous[k]) else 0
+        self.previous[k] = fix
+        return self.stale[k] * sample_time >= POSITION_STALE_TIME
 
 
 class PositionFrontEnd:
-    """The nPID's measurement: eta from the position reference and compass, held when lost.
+    """The nPID's measurement: eta from the position references and compass, held when lost.
 
-    A position fix that jumps more than ``POSITION_GATE`` (per axis) from the
-    last one used is treated as lost, unless ``REACQUIRE_FIXES`` fixes in a
-    row have jumped: the next one is then used (a reacquired reference).
+    The fix is the median, per axis, of the references whose fix is finite
+    and not frozen (``POSITION_STALE_TIME``): with three references one
+    faulty fix cannot move it beyond the other two; with two it is their
+    mean. A reference more than ``POSITION_GATE`` from the median (per axis)
+    has its status bit set, though the median stands. A fix that jumps more
+    than ``POSITION_GATE`` (per axis) from the last one used is treated as
+    lost, unless ``REACQUIRE_FIXES`` fixes in a row have jumped: the next one
+    is then used (a reacquired reference).
+
+    Parameters
+    ----------
+    references : int
+        K, the position references it reads (1 to ``MAX_REFERENCES``).
+    sample_time : float
+        h [s].
     """
 
-    def __init__(self):
+    def __init__(self, references=1, sample_time=0.02):
         self.eta = np.zeros(3)
         self.started, self.jumps = False, 0
+        self.references, self.h = References(references), sample_time
 
     def estimate(self, measurement):
-        """Return (MotionEstimate with eta only, status bits) of a measured eta."""
+        """Return (MotionEstimate with eta only, status bits) of a measurement's position
+        fixes and heading (``aff.models.sensors.dp_sensors.DpMeasurement``)."""
         status = 0
-        eta = np.asarray(measurement.eta, dtype=float)
-        if self._accept_fix(eta[:2]):
-            self.eta[:2] = eta[:2]
+        fixes = np.asarray(measurement.position, dtype=float).reshape(-1, 2)
+        usable = np.array([_good(fixes[k], "position")
+                           and not self.references.frozen(k, fixes[k].copy(), self.h)
+                           for k in range(self.references.count)])
+        status |= sum(reference_bit(k) for k in np.flatnonzero(~usable))
+        fix = np.median(fixes[:usable.size][usable], axis=0) if usable.any() else None
+        if fix is not None:                       # a reference far from the others is named
+            status |= sum(reference_bit(k) for k in np.flatnonzero(usable) if np.max(
+                np.abs(fixes[k] - fix)) > POSITION_GATE)
+        if fix is not None and self._accept_fix(fix):
+            self.eta[:2] = fix
         else:
             status |= STATUS["position"]
-        if _good(eta[2], "heading"):
-            self.eta[2] = eta[2]
+        if _good(measurement.heading, "heading"):
+            self.eta[2] = measurement.heading
         else:
             status |= STATUS["heading"]
         return MotionEstimate(self.eta.copy(), np.full(3, np.nan), np.full(3, np.nan)), status
 
     def _accept_fix(self, fix):
         """Whether a position fix is used (the first one always is)."""
-        if not _good(fix, "position"):
-            return False
         if self.started and np.max(np.abs(fix - self.eta[:2])) <= POSITION_GATE:
             self.jumps = 0
             return True

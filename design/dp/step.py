@@ -36,18 +36,21 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSITION_GATE, RANGES,
-                                    REACQUIRE_FIXES, REBASE_DISTANCE, STATUS, TAU_LIMIT, DpComputer,
-                                    ObserverFrontEnd, PositionFrontEnd, accelerometer_bit)
+from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSITION_GATE,
+                                    POSITION_STALE_TIME, RANGES, REACQUIRE_FIXES, REBASE_DISTANCE,
+                                    STATUS, TAU_LIMIT, DpComputer, ObserverFrontEnd,
+                                    PositionFrontEnd, accelerometer_bit, reference_bit)
 from aff.design.dp.expressions import all_finite, all_within, select
 from aff.design.dp.monitor_expressions import monitor_sizes, monitor_step, monitor_values
+from aff.design.sensing.accelerometer_monitor import RETURN_TIME, WILD_LIMIT, WILD_MEMORY
 from aff.design.sensing.observer import OUTPUT_MATRIX, transition_blocks
 from aff.design.vessel.controllers import aff_law_function, npid_function
 from aff.models.kinematics import rotation_yaw, skew
+from aff.models.sensors.position_references import MAX_REFERENCES
 from aff.models.vessel.thrusters import SPAN_TOLERANCE, allocation_scale, configuration_matrix
 
 INPUTS = ("state", "accelerations", "position", "heading", "gyro", "reference",
-          "thrust_feedback", "engaged")
+          "thrust_feedback", "engaged", "references")
 OUTPUTS = ("state_next", "tau", "thrust", "angle", "status", "estimate")
 
 COVARIANCE_ENTRIES = 18 * 19 // 2
@@ -90,6 +93,12 @@ def _thruster_count(design):
     return len(design.vessel.thrusters)
 
 
+def _reference_fields():
+    """The state blocks every DP computer keeps per position reference slot."""
+    return [Field("previous_fix", 2 * MAX_REFERENCES, "m", "last finite fix of each reference"),
+            Field("fix_stale", MAX_REFERENCES, "-", "fixes in a row identical to the one before")]
+
+
 def state_layout(design):
     """The layout of the step's state vector for a design."""
     n = _thruster_count(design)
@@ -99,6 +108,7 @@ def state_layout(design):
               Field("angle", n, "rad", "last commanded thruster angles")]
     if not design.law_family.feedforward:
         return Layout([Field("eta", 3, "m, m, rad", "last good measured eta"),
+                       *_reference_fields(),
                        Field("fixed", 1, "-", "1 once a position fix was used"),
                        Field("jumps", 1, "-", "position fixes rejected in a row as jumps"),
                        Field("started", 1, "-", "1 once the nPID observer is initialised"),
@@ -117,7 +127,10 @@ def state_layout(design):
               "observer covariance, lower triangle by columns"),
         Field("origin", 2, "m", "local position origin in NED"),
         Field("started", 1, "-", "1 once a position fix set the origin"),
-        Field("jumps", 1, "-", "position fixes rejected in a row as jumps"),
+        *_reference_fields(),
+        Field("fix_wild", MAX_REFERENCES, "-", "decaying count of fixes beyond the NIS gate"),
+        Field("fix_excluded", MAX_REFERENCES, "-", "1 while the position reference is excluded"),
+        Field("fix_agreeing", MAX_REFERENCES, "-", "fixes within the gate in a row, excluded"),
         *monitor_fields(design),
         Field("heading", 1, "rad", "last good heading"),
         Field("gyro", 3, "rad/s", "last good angular rate"),
@@ -159,12 +172,14 @@ def input_layout(design):
     return Layout([
         Field("state", n_x, "see state_layout", "the state after the last call"),
         Field("accelerations", sensors, "m/s^2", "stacked accelerometer readings a_mc"),
-        Field("position", 2, "m", "(x, y) in NED from the position reference"),
+        Field("position", 2 * MAX_REFERENCES, "m",
+              "(x, y) in NED of each position reference (slots past the count unused)"),
         Field("heading", 1, "rad", "psi from the compass"),
         Field("gyro", 3, "rad/s", "angular rate (p, q, r); unused by the nPID"),
         Field("reference", 9, "m, rad; m/s, rad/s; m/s^2, rad/s^2", "(eta_d, eta_d', eta_d'')"),
         Field("thrust_feedback", 3, "N, N, N m", "tau_o the thrusters produce now"),
         Field("engaged", 1, "-", "> 0.5: DP engaged; else only the front end runs"),
+        Field("references", 1, "-", f"position references connected, 1 to {MAX_REFERENCES}"),
     ])
 
 
@@ -250,11 +265,12 @@ def _solve3(matrix, right):
 # ---------------------------------------------------------------- the pieces
 
 def observer_step(front, x, p, u, input_covariance, position_body, omega, measured_position,
-                  measured_rate):
+                  measured_rate, position_count=1):
     """Measurement update, the estimate, and the exact prediction of one sample.
 
     ``u`` is the input (a_co, alpha) of eq. (31) and ``input_covariance`` its
-    covariance, both from the accelerometer monitor.
+    covariance, both from the accelerometer monitor; ``position_body`` averages
+    ``position_count`` fixes (its noise variance is divided by it).
 
     Returns (x_updated, v_dot, alpha, x_next, P_next, Q, reset): P_next as a
     full matrix, Q = e^{-S h} (the p_v block of Phi), and reset = 1 when x or
@@ -269,7 +285,8 @@ def observer_step(front, x, p, u, input_covariance, position_body, omega, measur
                            lower_entries(ca.DM(observer.initial_covariance))))
     mask = ca.vertcat(*([measured_position] * 3 + [measured_rate] * 3))
     output = ca.sparsify(ca.DM(OUTPUT_MATRIX))
-    noise = ca.DM(np.diag(observer.measurement_covariance))
+    noise = ca.DM(np.diag(observer.measurement_covariance)) * ca.vertcat(
+        *([1.0 / position_count] * 3 + [1.0] * 3))
     rows = p[_MEASURED_STATES, :]                                     # C P
     innovation_covariance = (rows[:, _MEASURED_STATES] * (mask @ mask.T)
                              + ca.diag(mask * noise + (1 - mask)))
@@ -365,7 +382,7 @@ def _rotation(heading):
     return ca.SX(rotation_yaw(heading))
 
 
-def _aff_front_end(computer, state, accelerations, position, heading, gyro):
+def _aff_front_end(computer, state, accelerations, position, heading, gyro, references):
     """The observer front end: (state updates, eta, nu, nu_dot, nu_dot valid, status)."""
     front, new, status = computer.front_end, {}, ca.SX(0)
     h = front.observer.h
@@ -380,16 +397,21 @@ def _aff_front_end(computer, state, accelerations, position, heading, gyro):
     for k in range(1, len(front.input_covariances)):
         covariance = select(config == k, ca.DM(front.input_covariances[k]), covariance)
     rotation = _rotation(new["heading"])
-    position_good, origin, x = _accept_fix(state, position, rotation, new)
+    used, fixes, origin, x = _accept_fixes(front, state, position, references, rotation, new)
+    count = sum(used)
+    position_good = count > 0
+    fused = sum(u_k * fix for u_k, fix in zip(used, fixes)) / ca.fmax(count, 1)
     x = ca.vertcat(x[0:12], select(reacquired, new["gyro"], x[12:15]), x[15:])
     x_updated, v_dot, alpha, x_next, p_next, turn, reset = observer_step(
         front, x, symmetric_from_lower(state["P"]), u, covariance,
-        rotation.T @ ca.vertcat(select(position_good, position - origin, 0), 0),
-        new["gyro"], position_good, gyro_good)
+        rotation.T @ ca.vertcat(select(position_good, fused - origin, 0), 0),
+        new["gyro"], position_good, gyro_good, ca.fmax(count, 1))
     status += (STATUS["accelerometers"] * (1 - readings_good) + STATUS["heading"] * (
         1 - heading_good) + STATUS["gyro"] * (1 - gyro_good) + STATUS["position"] * (
         1 - position_good) + STATUS["observer"] * reset
-        + sum(accelerometer_bit(i) * left_out for i, left_out in enumerate(out)))
+        + sum(accelerometer_bit(i) * left_out for i, left_out in enumerate(out))
+        + sum(reference_bit(k) * ca.logic_and(k < references, 1 - u_k)
+              for k, u_k in enumerate(used)))
     planar = (rotation @ x_updated[0:3])[0:2]
     rebase = ca.norm_2(planar) > REBASE_DISTANCE                    # p_v moved on by Q
     x_next[0:3] = x_next[0:3] - select(rebase, turn @ rotation.T @ ca.vertcat(planar, 0), 0)
@@ -418,22 +440,64 @@ def _accept_gyro(state, gyro, h, new):
     return ca.logic_and(in_range, ca.logic_not(rejected)), ca.logic_and(far, ca.logic_not(rejected))
 
 
-def _accept_fix(state, position, rotation, new):
-    """ObserverFrontEnd._accept_fix: (fix used, origin, observer state before the update)."""
-    in_range = _good(position, "position")
-    fix = select(in_range, position, 0)
-    started = ca.logic_and(in_range, state["started"])
-    jump = fix - state["origin"] - (rotation @ state["x"][0:3])[0:2]
-    close = ca.mmax(ca.fabs(jump)) <= POSITION_GATE
-    rejected = ca.logic_and(started, ca.logic_and(ca.logic_not(close),
-                                                  state["jumps"] < REACQUIRE_FIXES))
-    restart = ca.logic_and(in_range, ca.logic_not(ca.logic_or(
-        ca.logic_and(started, close), rejected)))                  # a (new) first fix
-    new["started"] = ca.logic_or(state["started"], in_range)
-    new["jumps"] = select(rejected, state["jumps"] + 1, select(in_range, 0, state["jumps"]))
-    origin = select(restart, fix, state["origin"])
-    x = ca.vertcat(select(restart, 0, state["x"][0:3]), state["x"][3:])
-    return ca.logic_and(in_range, ca.logic_not(rejected)), origin, x
+def _reference_slot(state, k, fix, in_range, new):
+    """References.frozen for slot k: (1 if the fix repeated for POSITION_STALE_TIME); the slot's
+    last fix and stale count go into ``new``."""
+    previous = state["previous_fix"][2 * k:2 * k + 2]
+    repeated = ca.logic_and(fix[0] == previous[0], fix[1] == previous[1])
+    stale = select(in_range, select(repeated, state["fix_stale"][k] + 1, 0),
+                   state["fix_stale"][k])
+    new.setdefault("previous_fix", []).append(select(in_range, fix, previous))
+    new.setdefault("fix_stale", []).append(stale)
+    return stale
+
+
+def _accept_fixes(front, state, position, references, rotation, new):
+    """ObserverFrontEnd._accept_fixes: (used per slot, the fixes (finite: 0 where lost),
+    origin, observer state before the update). Slots at or past ``references`` are left as
+    they are."""
+    h, observer = front.observer.h, front.observer
+    started, origin, x = state["started"], state["origin"], state["x"]
+    p_planar = rotation[0:2, :] @ symmetric_from_lower(state["P"])[0:3, 0:3] @ rotation[0:2, :].T
+    covariance = p_planar + observer.noise.position ** 2 * ca.DM.eye(2)
+    determinant = covariance[0, 0] * covariance[1, 1] - covariance[0, 1] ** 2
+    used, fixes, wilds, excludeds, agreeings = [], [], [], [], []
+    for k in range(MAX_REFERENCES):
+        connected = k < references
+        wild = state["fix_wild"][k] * select(connected, 1.0 - h / WILD_MEMORY, 1.0)
+        raw = position[2 * k:2 * k + 2]
+        in_range = ca.logic_and(connected, _good(raw, "position"))
+        fix = select(in_range, raw, 0)
+        fixes.append(fix)
+        stale = _reference_slot(state, k, fix, in_range, new)
+        fresh = ca.logic_and(in_range, stale * h < POSITION_STALE_TIME)
+        first = ca.logic_and(fresh, ca.logic_not(started))
+        checked = ca.logic_and(fresh, started)
+        innovation = fix - origin - (rotation @ x[0:3])[0:2]
+        nis = (covariance[1, 1] * innovation[0] ** 2 + covariance[0, 0] * innovation[1] ** 2
+               - 2.0 * covariance[0, 1] * innovation[0] * innovation[1]) / determinant
+        agrees = ca.logic_and(checked, nis <= front.position_gate)
+        rejected = ca.logic_and(checked, ca.logic_not(agrees))
+        excluded = state["fix_excluded"][k]
+        used.append(ca.logic_or(first, ca.logic_and(agrees, ca.logic_not(excluded))))
+        wild = select(rejected, wild + 1.0, wild)
+        excluded = ca.logic_or(excluded, ca.logic_and(rejected, wild >= WILD_LIMIT))
+        counting = ca.logic_and(excluded, checked)
+        frozen = ca.logic_and(in_range, ca.logic_not(fresh))
+        agreeing = select(counting, select(agrees, state["fix_agreeing"][k] + 1, 0),
+                          select(frozen, 0, state["fix_agreeing"][k]))
+        back = ca.logic_and(counting, agreeing >= round(RETURN_TIME / h))
+        agreeings.append(select(back, 0, agreeing))
+        excludeds.append(ca.logic_and(excluded, ca.logic_not(back)))
+        wilds.append(select(back, 0, wild))
+        origin = select(first, fix, origin)             # the first fix of all: a new origin
+        x = ca.vertcat(select(first, 0, x[0:3]), x[3:])
+        started = ca.logic_or(started, fresh)
+    new["previous_fix"] = ca.vertcat(*new["previous_fix"])
+    new["fix_stale"] = ca.vertcat(*new["fix_stale"])
+    new["fix_wild"], new["fix_excluded"] = ca.vertcat(*wilds), ca.vertcat(*excludeds)
+    new["fix_agreeing"], new["started"] = ca.vertcat(*agreeings), started
+    return used, fixes, origin, x
 
 
 def _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid, reference, feedback,
@@ -457,13 +521,31 @@ def _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid, reference, f
     return new, gamma - delta, delta
 
 
-def _npid_controller(computer, state, position, heading, reference, feedback, engaged):
+def _npid_controller(computer, state, position, heading, reference, feedback, engaged,
+                     references):
     """The nPID front end and controller: (state updates, tau, status, estimate)."""
     design, controller, new = computer.design, computer.controller, {}
-    position_good, heading_good = _npid_accept_fix(state, position, new), _good(heading, "heading")
-    eta = ca.vertcat(select(position_good, position, state["eta"][0:2]),
+    h = computer.front_end.h
+    fixes, usable = [], []
+    for k in range(MAX_REFERENCES):
+        raw = position[2 * k:2 * k + 2]
+        in_range = ca.logic_and(k < references, _good(raw, "position"))
+        fixes.append(select(in_range, raw, 0))
+        stale = _reference_slot(state, k, fixes[-1], in_range, new)
+        usable.append(ca.logic_and(in_range, stale * h < POSITION_STALE_TIME))
+    new["previous_fix"] = ca.vertcat(*new["previous_fix"])
+    new["fix_stale"] = ca.vertcat(*new["fix_stale"])
+    available = functools.reduce(ca.logic_or, usable)
+    fix = ca.vertcat(*[_median_of_usable([f[axis] for f in fixes], usable) for axis in (0, 1)])
+    status = sum(reference_bit(k) * ca.logic_and(k < references, ca.logic_not(
+        usable[k])) for k in range(MAX_REFERENCES))
+    status += sum(reference_bit(k) * ca.logic_and(usable[k], ca.mmax(ca.fabs(
+        fixes[k] - fix)) > POSITION_GATE) for k in range(MAX_REFERENCES))
+    position_good = _npid_accept_fix(state, fix, available, new)
+    heading_good = _good(heading, "heading")
+    eta = ca.vertcat(select(position_good, fix, state["eta"][0:2]),
                      select(heading_good, heading, state["eta"][2]))
-    status = STATUS["position"] * (1 - position_good) + STATUS["heading"] * (1 - heading_good)
+    status += STATUS["position"] * (1 - position_good) + STATUS["heading"] * (1 - heading_good)
     new["eta"] = eta
     eta_hat = select(state["started"], state["eta_hat"], eta)
     step = npid_function(design, controller.dt)
@@ -479,16 +561,24 @@ def _npid_controller(computer, state, position, heading, reference, feedback, en
     return new, tau, status, estimate
 
 
-def _npid_accept_fix(state, position, new):
+def _median_of_usable(values, usable):
+    """numpy's median of the three ``values`` whose ``usable`` flag is 1 (one, two or all)."""
+    a, b, c = values
+    count = sum(usable)
+    total = sum(u * v for u, v in zip(usable, values))
+    middle = ca.fmax(ca.fmin(a, b), ca.fmin(ca.fmax(a, b), c))
+    return select(count == 3, middle, select(count == 2, total / 2, total))
+
+
+def _npid_accept_fix(state, fix, available, new):
     """PositionFrontEnd._accept_fix: 1 if the fix is used (state updates into ``new``)."""
-    in_range = _good(position, "position")
-    jump = select(in_range, position, 0) - state["eta"][0:2]
+    jump = fix - state["eta"][0:2]
     close = ca.mmax(ca.fabs(jump)) <= POSITION_GATE
-    rejected = ca.logic_and(ca.logic_and(in_range, state["fixed"]), ca.logic_and(
+    rejected = ca.logic_and(ca.logic_and(available, state["fixed"]), ca.logic_and(
         ca.logic_not(close), state["jumps"] < REACQUIRE_FIXES))
-    new["fixed"] = ca.logic_or(state["fixed"], in_range)
-    new["jumps"] = select(rejected, state["jumps"] + 1, select(in_range, 0, state["jumps"]))
-    return ca.logic_and(in_range, ca.logic_not(rejected))
+    new["fixed"] = ca.logic_or(state["fixed"], available)
+    new["jumps"] = select(rejected, state["jumps"] + 1, select(available, 0, state["jumps"]))
+    return ca.logic_and(available, ca.logic_not(rejected))
 
 
 def step_function(design, sample_time, name="dp_step"):
@@ -529,11 +619,11 @@ def step_function(design, sample_time, name="dp_step"):
     if not design.law_family.feedforward:
         new, tau, status, estimate = _npid_controller(
             computer, state, symbols["position"], symbols["heading"], reference, feedback,
-            engaged)
+            engaged, symbols["references"])
     else:
         new, eta, nu, nu_dot, nu_dot_valid, status = _aff_front_end(
             computer, state, symbols["accelerations"], symbols["position"],
-            symbols["heading"], symbols["gyro"])
+            symbols["heading"], symbols["gyro"], symbols["references"])
         control, tau, delta = _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid,
                                               reference, feedback, engaged)
         new.update(control)
@@ -557,8 +647,9 @@ def step_function(design, sample_time, name="dp_step"):
                        list(INPUTS), list(OUTPUTS))
 
 
-def reference_computer(design, sample_time):
-    """The Python DP computer the step reproduces (``aff.design.dp.computer``).
+def reference_computer(design, sample_time, references=1):
+    """The Python DP computer the step reproduces (``aff.design.dp.computer``), reading
+    ``references`` position references.
 
     Raises
     ------
@@ -566,12 +657,13 @@ def reference_computer(design, sample_time):
         If an AFF design names no accelerometer suite.
     """
     if not design.law_family.feedforward:
-        return DpComputer(design, sample_time, PositionFrontEnd())
+        return DpComputer(design, sample_time, PositionFrontEnd(references, sample_time))
     if design.suite is None:
         raise ValueError(f"{design.name}: the exported step needs the design's accelerometer "
                          "suite ([sensors] suite = ...)")
     return DpComputer(design, sample_time,
-                      ObserverFrontEnd(design.suite.levers, sample_time, design.observer_noise))
+                      ObserverFrontEnd(design.suite.levers, sample_time, design.observer_noise,
+                                       references))
 
 
 def pack_state(computer):
@@ -584,6 +676,7 @@ def pack_state(computer):
     if not design.law_family.feedforward:
         started = controller.eta_hat is not None
         front = computer.front_end
+        values.update(_reference_values(front.references))
         values.update(eta=front.eta, fixed=[float(front.started)], jumps=[float(front.jumps)],
                       started=[float(started)],
                       eta_hat=controller.eta_hat if started else np.zeros(3),
@@ -595,7 +688,7 @@ def pack_state(computer):
         previous = controller.previous
         values.update(
             x=front.observer.x, P=front.observer.p[np.triu_indices(18)], origin=front.origin,
-            started=[float(front.started)], jumps=[float(front.jumps)],
+            started=[float(front.started)], **_reference_values(front.references),
             **monitor_values(front.monitor), heading=[front.heading], gyro=front.gyro,
             gyro_jumps=[float(front.gyro_jumps)],
             nu_dot=front.previous_nu_dot if valid else np.zeros(3), nu_dot_valid=[float(valid)],
@@ -606,3 +699,15 @@ def pack_state(computer):
         values[controller.rejection.state_name] = controller.filter_state
     return np.concatenate([np.asarray(values[f.name], dtype=float).ravel()
                            for f in layout.fields])
+
+
+def _reference_values(references):
+    """The state blocks of ``aff.design.dp.computer.References``, padded to MAX_REFERENCES."""
+    def padded(values, size):
+        values = np.asarray(values, dtype=float).ravel()
+        return np.concatenate([values, np.zeros(size - values.size)])
+    return {"previous_fix": padded(references.previous, 2 * MAX_REFERENCES),
+            "fix_stale": padded(references.stale, MAX_REFERENCES),
+            "fix_wild": padded(references.wild, MAX_REFERENCES),
+            "fix_excluded": padded(references.excluded, MAX_REFERENCES),
+            "fix_agreeing": padded(references.agreeing, MAX_REFERENCES)}

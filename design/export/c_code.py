@@ -36,13 +36,15 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSITION_GATE, RANGES,
-                                    REACQUIRE_FIXES, TAU_LIMIT, status_bits)
+from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSITION_GATE,
+                                    POSITION_STALE_TIME, RANGES, REACQUIRE_FIXES, TAU_LIMIT,
+                                    status_bits)
 from aff.design.dp.step import (input_layout, output_layout, pack_state, reference_computer,
                                 state_layout, step_function)
 from aff.design.export.rendering import render_templates
 from aff.design.sensing import accelerometer_monitor
 from aff.models.errors import ExportError
+from aff.models.sensors.position_references import MAX_REFERENCES
 
 WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
 """Warning flags every file compiles with."""
@@ -117,14 +119,20 @@ STATUS_TEXT = {
     "accelerometers": "the suite gives no acceleration (two accelerometers out, or a second "
                       "fault the others cannot isolate): the last (a_co, alpha) is reused, and "
                       "the rejection filter does not advance with this sample (Delta holds)",
-    "accelerometer": "this accelerometer is left out of the sample: its reading is lost, stale "
+    "accelerometer:": "this accelerometer is left out of the sample: its reading is lost, stale "
                      "(identical to the last), a wild point, or it is excluded as faulty (until "
                      "it has agreed with the others for the return time); (a_co, alpha) come "
                      "from the others and the gyro",
-    "position": "the position fix is lost, or jumped more than the gate (per NED axis) from the "
-                "estimate, the observer's prediction or the nPID's last fix used: the observer "
-                "predicts without it, the nPID holds the last fix (after the reacquire count of "
-                "jumping fixes in a row, the next one is used as a new first fix)",
+    "position": "no position fix is used in this sample: the observer predicts without one "
+                "(it dead-reckons on the accelerometers), the nPID holds the last fix (its "
+                "median of the references jumped more than the position gate per NED axis from "
+                "the last fix used; after the reacquire count of such fixes in a row, the next "
+                "one is used)",
+    "position:": "this position reference's fix is not used: lost, frozen (repeated for the "
+                 "position stale time), beyond the observer's NIS gate against its prediction "
+                 "(three such fixes within about a second exclude the reference until its "
+                 "fixes have passed the gate for the return time), or, for the nPID, more "
+                 "than the position gate from the median of the references",
     "heading": "the heading is lost: the last good heading is used",
     "gyro": "the rate is lost, its norm times h exceeds the gyro range, or it differs more "
             "than the gyro gate from the observer's predicted rate on some axis: the last good "
@@ -151,6 +159,7 @@ def limits():
     values.update(gyro_range=GYRO_RANGE, gyro_gate=GYRO_GATE, gyro_reacquire=GYRO_REACQUIRE,
                   position_gate=POSITION_GATE, reacquire_fixes=REACQUIRE_FIXES,
                   tau_limit=TAU_LIMIT)
+    values.update(position_stale_time=POSITION_STALE_TIME)
     values.update({f"monitor_{key.lower()}": getattr(accelerometer_monitor, key) for key in (
         "BASELINE_TIME", "WINDOW_TIME", "WILD_MEMORY", "WILD_LIMIT", "STALE_LIMIT",
         "RETURN_TIME")})
@@ -185,6 +194,7 @@ def template_fields(manifest, initial_state):
         "sample_time": repr(manifest["sample_time"]),
         "state_size": str(sum(f["size"] for f in manifest["state"])),
         "acceleration_count": str(accelerations), "thruster_count": str(thrusters),
+        "max_references": str(MAX_REFERENCES),
         "acceleration_slots": str(max(accelerations, 1)),
         "thruster_slots": str(max(thrusters, 1)),
         "state_offsets": "\n".join(
@@ -194,7 +204,7 @@ def template_fields(manifest, initial_state):
                                     for key, bit in bits.items()),
         "status_cases": "\n".join(f'    case {bit}: return "{key}";' for key, bit in bits.items()),
         "status_table": "\n".join(f"| {bit} | `{upper}_STATUS_{macro_key(key)}` | "
-                                   f"{STATUS_TEXT[key.split(':')[0]]} |"
+                                   f"{STATUS_TEXT[key.split(':')[0] + ':' * (':' in key)]} |"
                                    for key, bit in bits.items()),
         "last_status_bit": str(max(bits.values())),
         "limit_macros": "\n".join(f"#define {upper}_{key.upper()} {value!r}"

@@ -332,7 +332,8 @@ class AccelerationObserver:
         return self.step_input(self.estimation @ np.asarray(a_mc, dtype=float), position_body,
                                omega, measured)
 
-    def step_input(self, u, position_body, omega, measured=(True, True), input_covariance=None):
+    def step_input(self, u, position_body, omega, measured=(True, True), input_covariance=None,
+                   position_count=1):
         """:meth:`step` with u = (a_co,m, alpha_m) given, not made from the readings by eq. (29).
 
         Parameters
@@ -341,6 +342,9 @@ class AccelerationObserver:
             The input of eq. (31) [m/s^2, rad/s^2], from whichever sensors give it.
         input_covariance : (6, 6) array_like, optional
             Its covariance; default: ``input_covariance``, that of eq. (29).
+        position_count : int
+            How many independent fixes ``position_body`` averages: its noise
+            variance is the position noise's over this count.
         position_body, omega, measured
             As for :meth:`step`.
         """
@@ -351,6 +355,9 @@ class AccelerationObserver:
         flags = (bool(measured[0]), bool(measured[1]))
         if flags in self._outputs:
             rows, states, noise = self._outputs[flags]
+            if position_count != 1 and flags[0]:
+                noise = noise.copy()
+                noise[:3, :3] /= position_count
             self._update(np.concatenate([position_body, omega])[rows], states, noise)
         estimate = self._estimate(u, omega)
         phi, gamma = self.discretise(omega)

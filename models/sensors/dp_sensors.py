@@ -3,7 +3,8 @@
 The 3-DOF motion is read as a level 6-DOF one (no heave, roll or pitch): the
 accelerometers of the suite (``aff.models.sensors.accelerometers``: gravity, a constant
 bias per sensor, white noise) see v' = (u', v', 0), omega = (0, 0, r) and
-alpha = (0, 0, r'); the position reference gives (x, y) and the compass psi
+alpha = (0, 0, r'); the position references
+(``aff.models.sensors.position_references``) give (x, y) and the compass psi
 with white noise, the gyro omega = (0, 0, r) with white noise on r.
 """
 
@@ -12,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aff.models.sensors.accelerometers import AccelerometerArray
+from aff.models.sensors.position_references import PositionReference, PositionReferenceSet
 
 SAMPLE_TIME = 0.02
 """The default sample time h [s] of the DP sensors and computer: 50 Hz, as in Section V."""
@@ -22,7 +24,7 @@ class DpMeasurement:
     """What the DP computer receives at one sample; any entry may be NaN (a lost signal)."""
 
     accelerations: np.ndarray   # (3N,) stacked accelerometer readings a_mc [m/s^2]
-    position: np.ndarray        # (x, y) in NED from the position reference [m]
+    position: np.ndarray        # (2K,) (x, y) in NED of each position reference [m]
     heading: float              # psi from the compass [rad]
     gyro: np.ndarray            # (p, q, r) [rad/s]
 
@@ -42,10 +44,14 @@ class DpSensors:
     gyro_noise : float
         Rate-gyro noise on r [rad/s].
     seed : int
+    references : sequence of PositionReference, optional
+        Default: one, ``position:1``, with the position noise of ``eta_noise``.
+    sample_time : float
+        h [s], for the references' latencies.
     """
 
     def __init__(self, levers, accelerometer_noise, accelerometer_bias, eta_noise, gyro_noise,
-                 seed=0):
+                 seed=0, references=None, sample_time=SAMPLE_TIME):
         self._rng = np.random.default_rng(seed)
         levers = np.asarray(levers, dtype=float).reshape(-1, 3)
         bias = self._rng.normal(0.0, accelerometer_bias, levers.shape)
@@ -53,6 +59,9 @@ class DpSensors:
                                                  noise_std=accelerometer_noise, seed=seed + 1)
         self.eta_noise = np.asarray(eta_noise, dtype=float)
         self.gyro_noise = float(gyro_noise)
+        references = references or (PositionReference("position:1", tuple(self.eta_noise[:2])),)
+        self.eta_noise[:2] = references[0].noise
+        self.references = PositionReferenceSet(references, sample_time, seed + 2)
 
     def measure(self, eta, nu, nu_dot):
         """Take one sample of the true (eta, nu, nu') [m, rad; m/s, rad/s; m/s^2, rad/s^2]."""
@@ -64,4 +73,5 @@ class DpSensors:
                                            np.array([0.0, 0.0, eta[2]]))
         measured = eta + self._rng.normal(0.0, 1.0, 3) * self.eta_noise
         rate = nu[2] + self._rng.normal(0.0, self.gyro_noise)
-        return DpMeasurement(reading, measured[:2], float(measured[2]), np.array([0.0, 0.0, rate]))
+        return DpMeasurement(reading, self.references.measure(eta[:2], measured[:2]),
+                             float(measured[2]), np.array([0.0, 0.0, rate]))

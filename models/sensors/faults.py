@@ -16,7 +16,8 @@ A fault acts on one signal of what the DP computer receives (a
 
 Signals (``SIGNAL_SIZES``): ``accelerometer:NAME`` (one sensor of the suite,
 3 axes, m/s^2), ``gyro`` (3 axes, rad/s), ``compass`` (rad) and
-``position:1`` (NED x, y, m). Magnitudes are in those SI units here; the
+``position:NAME`` (one position reference, NED x, y, m; ``position:1`` by
+default). Magnitudes are in those SI units here; the
 scenario file gives the gyro in deg/s and the compass in deg.
 """
 
@@ -82,11 +83,15 @@ class FaultInjector:
         h [s]: a spike lasts one sample.
     seed : int
         Of the fault noise.
+    references : sequence of str
+        The names of the position references, in the order of the stacked fixes.
     """
 
-    def __init__(self, faults, accelerometers=(), sample_time=0.02, seed=0):
+    def __init__(self, faults, accelerometers=(), sample_time=0.02, seed=0,
+                 references=("position:1",)):
         self.faults = tuple(faults)
         self._names = list(accelerometers)
+        self._references = list(references)
         self._h = sample_time
         self._rng = np.random.default_rng(seed)
         self._frozen = {}
@@ -119,8 +124,10 @@ class FaultInjector:
         if fault.signal == "accelerometer":
             i = self._names.index(fault.sensor.split(":", 1)[1])
             return "accelerations", slice(3 * i, 3 * i + 3)
-        return {"gyro": ("gyro", slice(0, 3)), "compass": ("heading", None),
-                "position": ("position", slice(0, 2))}[fault.signal]
+        if fault.signal == "position":
+            k = self._references.index(fault.sensor)
+            return "position", slice(2 * k, 2 * k + 2)
+        return {"gyro": ("gyro", slice(0, 3)), "compass": ("heading", None)}[fault.signal]
 
     def _read(self, measurement, fault):
         field, entries = self._location(measurement, fault)

@@ -35,8 +35,13 @@ A scenario file reads (every key optional; the defaults are
     time_constant = 0.3           # s
     slew_rate = 60.0              # deg/s
 
+    [[position_reference]]        # up to 3; none: one, "position:1", with [noise] eta
+    name = "position:1"           # default "position:K", K from 1 in file order
+    noise = 0.002                 # m per horizontal axis, or [x, y] (default: [noise] eta)
+    latency = 0.0                 # s, at most 1 s (rounded to whole samples)
+
     [[fault]]                     # faults add up; none: every sensor healthy
-    sensor = "accelerometer:bow"  # "accelerometer:NAME" | "gyro" | "compass" | "position:1"
+    sensor = "accelerometer:bow"  # "accelerometer:NAME" | "gyro" | "compass" | "position:NAME"
     kind = "bias"                 # dropout | stuck | bias | drift | noise | spike | jump
     start = 20.0                  # s
     duration = 10.0               # s (default: to the end)
@@ -64,6 +69,7 @@ from aff.models.config import (check_keys, finite_float, finite_vector, load_tom
                                whole_number)
 from aff.models.errors import ConfigError
 from aff.models.sensors.faults import FAULT_KINDS, MAGNITUDE_FREE, SIGNAL_SIZES, SensorFault
+from aff.models.sensors.position_references import MAX_LATENCY, MAX_REFERENCES, PositionReference
 from aff.models.vessel.loads import IceLoad, LoadSum, RampLoad, StepLoad
 from aff.models.vessel.thrusters import ThrusterDynamics
 from aff.verify.simulation.vessel import Scenario
@@ -157,7 +163,8 @@ def scenario_from_dict(document, source, vessel):
         Naming the field and the reason.
     """
     check_keys(document, ("duration", "seed", "sample_time", "substeps", "motion_source",
-                          "reference", "setpoint", "load", "noise", "thrusters", "fault"),
+                          "reference", "setpoint", "load", "noise", "thrusters", "fault",
+                          "position_reference"),
                source)
     defaults = Scenario()
     fields = {}
@@ -241,10 +248,44 @@ def scenario_from_dict(document, source, vessel):
             math.radians(positive_float(
                 thrusters.get("slew_rate", math.degrees(defaults.thrusters.slew_rate)),
                 f"{source}: [thrusters] slew_rate", "deg/s")))
+    if "position_reference" in document:
+        fields["position_references"] = _position_references(
+            _tables(document["position_reference"], source, "position_reference"), source,
+            fields.get("eta_noise", defaults.eta_noise)[0], sample_time)
     if "fault" in document:
         fields["faults"] = tuple(_fault(entry, f"{source}: fault {i}") for i, entry in
                                  enumerate(_tables(document["fault"], source, "fault"), start=1))
     return replace(defaults, **fields)
+
+
+def _position_references(tables, source, default_noise, sample_time):
+    """The [[position_reference]] tables as PositionReferences (module docstring)."""
+    if len(tables) > MAX_REFERENCES:
+        raise ConfigError(f"{source}: position_reference: {len(tables)} references; the DP "
+                          f"computer reads at most {MAX_REFERENCES}")
+    references = []
+    for index, table in enumerate(tables, start=1):
+        where = f"{source}: position_reference {index}"
+        check_keys(table, ("name", "noise", "latency"), where)
+        name = table.get("name", f"position:{index}")
+        if not (isinstance(name, str) and name.startswith("position:") and len(name) > 9):
+            raise ConfigError(f"{where}: name: expected \"position:SOMETHING\" (what a fault's "
+                              f"sensor names), got {name!r}")
+        if any(reference.name == name for reference in references):
+            raise ConfigError(f"{where}: name: {name!r} is used twice")
+        noise = table.get("noise", default_noise)
+        noise = finite_vector(noise if isinstance(noise, list) else [noise, noise], 2,
+                              f"{where}: noise", "x, y in m")
+        if min(noise) < 0.0 or max(noise) > FAULT_LIMITS["position"][0]:
+            raise ConfigError(f"{where}: noise: expected 0 to {FAULT_LIMITS['position'][0]:g} m, "
+                              f"got {list(noise)}")
+        latency = finite_float(table.get("latency", 0.0), f"{where}: latency")
+        if not 0.0 <= latency <= MAX_LATENCY:
+            raise ConfigError(f"{where}: latency: expected 0 to {MAX_LATENCY:g} s, got "
+                              f"{latency:g}")
+        references.append(PositionReference(name, noise,
+                                            round(latency / sample_time) * sample_time))
+    return tuple(references)
 
 
 def _fault(table, where):
@@ -253,11 +294,12 @@ def _fault(table, where):
                required=("sensor", "kind", "start"))
     sensor, kind = table["sensor"], table["kind"]
     signal = sensor.split(":", 1)[0] if isinstance(sensor, str) else None
-    if not (sensor in ("gyro", "compass", "position:1") or (
-            signal == "accelerometer" and sensor.split(":", 1)[1:] not in ([], [""]))):
+    if not (sensor in ("gyro", "compass") or (
+            signal in ("accelerometer", "position") and sensor.split(":", 1)[1:] not in (
+                [], [""]))):
         raise ConfigError(f"{where}: sensor: expected \"accelerometer:NAME\", \"gyro\", "
-                          f"\"compass\" or \"position:1\" (one position reference), got "
-                          f"{sensor!r}")
+                          f"\"compass\" or \"position:NAME\" (\"position:1\": the first "
+                          f"position reference), got {sensor!r}")
     if kind not in FAULT_KINDS:
         raise ConfigError(f"{where}: kind: expected one of {', '.join(FAULT_KINDS)}, got {kind!r}")
     start = finite_float(table["start"], f"{where}: start")

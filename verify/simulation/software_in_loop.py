@@ -144,9 +144,11 @@ class CStepComputer:
 
         class Input(ctypes.Structure):
             _fields_ = [("accelerations", ctypes.c_double * max(sizes.get("accelerations", 0), 1)),
-                        ("position", ctypes.c_double * 2), ("heading", ctypes.c_double),
+                        ("position", ctypes.c_double * sizes["position"]),
+                        ("heading", ctypes.c_double),
                         ("gyro", ctypes.c_double * 3), ("reference", ctypes.c_double * 9),
-                        ("thrust_feedback", ctypes.c_double * 3), ("engaged", ctypes.c_int)]
+                        ("thrust_feedback", ctypes.c_double * 3), ("engaged", ctypes.c_int),
+                        ("references", ctypes.c_int)]
 
         class Controller(ctypes.Structure):        # the leading members of NAME_controller
             _fields_ = [("state", ctypes.c_double * sizes["state"]),
@@ -183,15 +185,13 @@ class CStepComputer:
     def step(self, measurement, reference, thrust_feedback, engaged=True):
         """One sample through the C step; the interface of ``DpComputer.step``."""
         views = self._views
-        if hasattr(measurement, "accelerations"):
-            if self._has_accelerations:
-                views["accelerations"][:] = measurement.accelerations
-            views["position"][:] = measurement.position
-            self._input.heading = measurement.heading
-            views["gyro"][:] = measurement.gyro
-        else:                                       # the nPID's measured eta
-            views["position"][:] = measurement.eta[:2]
-            self._input.heading = measurement.eta[2]
+        if self._has_accelerations:
+            views["accelerations"][:] = measurement.accelerations
+        fixes = np.asarray(measurement.position, dtype=float)
+        views["position"][:fixes.size] = fixes
+        self._input.references = fixes.size // 2
+        self._input.heading = measurement.heading
+        views["gyro"][:] = measurement.gyro
         views["reference"][:] = np.asarray(reference, dtype=float).ravel()
         views["thrust_feedback"][:] = thrust_feedback
         self._input.engaged = int(bool(engaged))

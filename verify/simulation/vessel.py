@@ -19,12 +19,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aff.design.dp.computer import (STATUS, DpComputer, ObserverFrontEnd, PositionFrontEnd,
-                                    accelerometer_bit)
+                                    accelerometer_bit, reference_bit)
 from aff.design.sensing.motion_source import NoisyDelayedTruth
 from aff.models.buffered_function import BufferedFunction
 from aff.models.errors import ConfigError, SimulationError
-from aff.models.sensors.dp_sensors import SAMPLE_TIME, DpSensors
+from aff.models.sensors.dp_sensors import SAMPLE_TIME, DpMeasurement, DpSensors
 from aff.models.sensors.faults import FaultInjector
+from aff.models.sensors.position_references import PositionReference, PositionReferenceSet
 from aff.models.vessel.dynamics import vessel_dynamics, vessel_interval
 from aff.models.vessel.loads import IceLoad
 from aff.models.vessel.references import SetpointReference
@@ -51,8 +52,44 @@ class Scenario:
     nu_noise: tuple = (0.002, 0.002, math.radians(0.05))     # "truth" only
     nu_dot_noise: tuple = (0.01, 0.01, math.radians(0.2))    # "truth" only
     faults: tuple = ()                           # aff.models.sensors.faults.SensorFault
+    position_references: tuple = ()              # PositionReference; none: one, eta_noise's
     thrusters: ThrusterDynamics = field(
         default_factory=lambda: ThrusterDynamics(time_constant=0.3, slew_rate=math.radians(60)))
+
+
+def position_references(scenario):
+    """The scenario's position references: its own, or one ``position:1`` with the position
+    noise of ``eta_noise``."""
+    return scenario.position_references or (
+        PositionReference("position:1", tuple(scenario.eta_noise[:2])),)
+
+
+def reference_names(scenario):
+    """The names of the scenario's position references, in the order of the stacked fixes."""
+    return [reference.name for reference in position_references(scenario)]
+
+
+class EtaSensors:
+    """What the nPID reads: the position references and the compass, from the noisy truth.
+
+    The first reference's fix and the heading are those of
+    ``aff.design.sensing.motion_source.NoisyDelayedTruth``; the other
+    references add their own (``aff.models.sensors.position_references``).
+    """
+
+    def __init__(self, scenario):
+        references = position_references(scenario)
+        eta_noise = (*references[0].noise, scenario.eta_noise[2])
+        self.truth = NoisyDelayedTruth(eta_noise, scenario.nu_noise, scenario.nu_dot_noise,
+                                       seed=scenario.seed + 1)
+        self.references = PositionReferenceSet(references, scenario.sample_time,
+                                               scenario.seed + 3)
+
+    def measure(self, eta, nu, nu_dot):
+        """A DpMeasurement of the fixes and the heading (no accelerometers, no gyro)."""
+        eta_measured = self.truth.measure(eta, nu, nu_dot).eta
+        return DpMeasurement(np.zeros(0), self.references.measure(eta[:2], eta_measured[:2]),
+                             float(eta_measured[2]), np.full(3, np.nan))
 
 
 @dataclass(frozen=True)
@@ -169,15 +206,22 @@ def dp_computer(design, scenario):
         if design.suite is None:
             raise ConfigError(f"{design.name}: the observer needs the design's accelerometer "
                               "suite ([sensors] suite = ...), or use motion_source = \"truth\"")
+        references = position_references(scenario)
         sensors = DpSensors(design.suite.levers, scenario.accelerometer_noise,
                             scenario.accelerometer_bias, scenario.eta_noise,
-                            scenario.gyro_noise, seed=scenario.seed + 1)
-        return sensors, DpComputer(design, h, ObserverFrontEnd(design.suite.levers, h,
-                                                               design.observer_noise))
+                            scenario.gyro_noise, seed=scenario.seed + 1, references=references,
+                            sample_time=h)
+        return sensors, DpComputer(design, h, ObserverFrontEnd(
+            design.suite.levers, h, design.observer_noise, references=len(references)))
+    if not feedforward:
+        return EtaSensors(scenario), DpComputer(design, h, PositionFrontEnd(
+            len(position_references(scenario)), h))
+    if len(position_references(scenario)) > 1:
+        raise ConfigError(f"{design.name}: motion_source = \"truth\" measures one position; "
+                          "several position references need the observer")
     sensors = NoisyDelayedTruth(scenario.eta_noise, scenario.nu_noise, scenario.nu_dot_noise,
                                 seed=scenario.seed + 1)
-    front_end = None if feedforward else PositionFrontEnd()
-    return sensors, DpComputer(design, h, front_end)
+    return sensors, DpComputer(design, h, None)
 
 
 def fault_injector(design, scenario, sensors):
@@ -191,7 +235,11 @@ def fault_injector(design, scenario, sensors):
     """
     measured = isinstance(sensors, DpSensors)
     names = [sensor.name for sensor in design.suite.sensors] if measured else []
+    references = reference_names(scenario)
     for index, fault in enumerate(scenario.faults, start=1):
+        if fault.signal == "position" and fault.sensor not in references:
+            raise ConfigError(f"fault {index}: sensor {fault.sensor!r}: the scenario's position "
+                              f"references are {', '.join(references)}")
         if fault.signal in ("accelerometer", "gyro") and not measured:
             raise ConfigError(f"fault {index}: sensor {fault.sensor!r}: {design.name} does not "
                               "read it here (the nPID, or motion_source = \"truth\", uses eta "
@@ -199,7 +247,8 @@ def fault_injector(design, scenario, sensors):
         if fault.signal == "accelerometer" and fault.sensor.split(":", 1)[1] not in names:
             raise ConfigError(f"fault {index}: sensor {fault.sensor!r}: the suite of "
                               f"{design.name} has {', '.join(names)}")
-    return FaultInjector(scenario.faults, names, scenario.sample_time, seed=scenario.seed + 2)
+    return FaultInjector(scenario.faults, names, scenario.sample_time, seed=scenario.seed + 2,
+                         references=references)
 
 
 def simulate_design(design, scenario=Scenario(), progress=None, computer=None, plant=None):
@@ -283,23 +332,31 @@ FAULT_AFTERMATH = 10.0
 """How long [s] after a fault ends its signal's flags are still its doing (a reacquired fix)."""
 
 
-def _fault_bits(run, fault):
-    """(the status bits of the fault's kind of signal, the bit that names its very sensor)."""
-    if fault.signal != "accelerometer":
-        bit = STATUS[FAULT_STATUS[fault.signal]]
-        return bit, bit
-    names = [sensor.name for sensor in run.design.suite.sensors]
-    family = STATUS["accelerometers"] | sum(accelerometer_bit(i) for i in range(len(names)))
-    return family, accelerometer_bit(names.index(fault.sensor.split(":", 1)[1]))
+def _fault_bits(run, fault, references):
+    """(the status bits of the fault's kind of signal, the bits that name one sensor of that
+    kind, the bit of the fault's very sensor)."""
+    if fault.signal == "accelerometer":
+        names = [sensor.name for sensor in run.design.suite.sensors]
+        sensors = sum(accelerometer_bit(i) for i in range(len(names)))
+        return (STATUS["accelerometers"] | sensors, sensors,
+                accelerometer_bit(names.index(fault.sensor.split(":", 1)[1])))
+    if fault.signal == "position":
+        sensors = sum(reference_bit(k) for k in range(len(references)))
+        return (STATUS["position"] | sensors, sensors,
+                reference_bit(references.index(fault.sensor)))
+    bit = STATUS[FAULT_STATUS[fault.signal]]
+    return bit, bit, bit
 
 
-def fault_report(run, faults):
+def fault_report(run, faults, references=("position:1",)):
     """What the DP computer made of each injected fault, and its flags with none active.
 
     Parameters
     ----------
     run : VesselRun
     faults : sequence of aff.models.sensors.faults.SensorFault
+    references : sequence of str
+        The names of the run's position references (:func:`position_references`).
 
     Returns
     -------
@@ -308,8 +365,8 @@ def fault_report(run, faults):
         ``detected_at`` (the first sample [s] from its start to
         ``FAULT_AFTERMATH`` after its end at which a status bit of its kind
         of signal was set; None if never), ``isolated`` (at that sample the
-        status names that very sensor and no other of its kind: for an
-        accelerometer its own bit alone, not the suite's), and
+        status names that very sensor and no other of its kind: an
+        accelerometer's or a position reference's own bit alone), and
         ``excluded_for`` [s] (samples its own bit was set while it was
         active); ``false_alarms``: the times some bit was raised (a rise of
         a non-zero status) outside every fault's window.
@@ -319,7 +376,7 @@ def fault_report(run, faults):
     explained = np.zeros(t.size, dtype=bool)
     entries = []
     for fault in faults:
-        family, own = _fault_bits(run, fault)
+        family, sensors, own = _fault_bits(run, fault, list(references))
         flagged = (run.status & family) != 0
         end = fault.start + (h if fault.kind == "spike" else fault.duration)
         active = (t >= fault.start) & (t < end)
@@ -328,7 +385,7 @@ def fault_report(run, faults):
         hits = np.flatnonzero(flagged & window)
         entries.append({"sensor": fault.sensor, "kind": fault.kind, "start": fault.start,
                         "detected_at": float(t[hits[0]]) if hits.size else None,
-                        "isolated": bool(hits.size) and int(run.status[hits[0]] & family) == own,
+                        "isolated": bool(hits.size) and int(run.status[hits[0]] & sensors) == own,
                         "excluded_for": float(h * np.count_nonzero(
                             ((run.status & own) != 0) & active))})
     raised = run.status != 0

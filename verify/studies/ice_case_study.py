@@ -26,7 +26,7 @@ from aff.design.vessel.controllers import check_filter_step
 from aff.models.errors import ConfigError, DesignError, SimulationError
 from aff.verify.runtime import available_cores, run_tasks
 from aff.verify.simulation.software_in_loop import CStepComputer, build_exports
-from aff.verify.simulation.vessel import run_metrics, simulate_design
+from aff.verify.simulation.vessel import fault_report, run_metrics, simulate_design
 
 COMPARED = ("rms_position_error", "max_position_error", "max_heading_error")
 """Figures on which AFF should beat the nPID (Section V-C, Figure 10)."""
@@ -84,7 +84,7 @@ def disturbance_tracking(run, bandwidth):
 def ice_metrics(run, bandwidth):
     """The figures of ``aff simulate``, the ice load and Delta's tracking of it (JSON-ready)."""
     load = run.d[:-1]
-    return {**run_metrics(run),
+    return {**run_metrics(run), "false_alarms": fault_report(run, ())["false_alarms"],
             "disturbance_tracking": disturbance_tracking(run, bandwidth),
             "mean_ice_load": [float(v) for v in np.mean(load, axis=0)],
             "rms_ice_load": [float(v) for v in np.sqrt(np.mean(load ** 2, axis=0))]}
@@ -253,8 +253,10 @@ def run_case_study(designs, scenario, seeds, backend="c", workers=None,
     -------
     dict
         ``{"aff": {...}, "npid": {...}, "comparison": {...}, ...}``; each design
-        has ``design``, ``digest``, ``per_seed`` (metric dicts) and ``median``
-        and ``spread``; ``series`` holds the first seed's time series per design.
+        has ``design``, ``digest``, ``per_seed`` (metric dicts), ``median``
+        and ``spread``, and ``false_alarms``: how often its DP computer raised a
+        status bit over all these fault-free runs (``fault_report``);
+        ``series`` holds the first seed's time series per design.
 
     Raises
     ------
@@ -292,7 +294,8 @@ def run_case_study(designs, scenario, seeds, backend="c", workers=None,
         per_seed = [r[2] for r in mine]
         median, spread = summarise(per_seed)
         report[label] = {"design": design.name, "digest": design.digest, "per_seed": per_seed,
-                         "median": median, "spread": spread}
+                         "median": median, "spread": spread,
+                         "false_alarms": sum(record["false_alarms"] for record in per_seed)}
         report["series"][label] = mine[0][3]
     report["comparison"] = compare(report["aff"]["per_seed"], report["npid"]["per_seed"])
     return report

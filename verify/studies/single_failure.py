@@ -21,8 +21,9 @@ heading and position entries of ``eta_noise``), on every axis of the signal:
 - ``jump`` (position references only): ``JUMP`` m in x, held ``JUMP_DURATION`` s.
 
 The sensors are those the design's DP computer reads: an AFF design each
-accelerometer of its suite, the gyro, the compass and the position
-reference; the nPID the compass and the position reference.
+accelerometer of its suite, the gyro, the compass and each position
+reference; the nPID the compass and the position references. The table's
+scenario has ``TABLE_REFERENCES`` references unless told otherwise.
 
 The footprint is the design file's ``[footprint]`` table (``position`` [m],
 ``heading`` [deg]); without one, twice the fault-free run's largest errors
@@ -39,10 +40,11 @@ import numpy as np
 from aff.models.errors import SimulationError
 from aff.models.sensors.dp_sensors import DpSensors
 from aff.models.sensors.faults import MAGNITUDE_FREE, SIGNAL_SIZES, SensorFault
+from aff.models.sensors.position_references import PositionReference
 from aff.verify.runtime import run_tasks
 from aff.verify.simulation.software_in_loop import CStepComputer, build_exports
-from aff.verify.simulation.vessel import (Scenario, dp_computer, fault_report, simulate_design,
-                                          tracking_errors)
+from aff.verify.simulation.vessel import (Scenario, dp_computer, fault_report, reference_names,
+                                          simulate_design, tracking_errors)
 
 TABLE_DURATION = 60.0
 """Length of each run of the table [s]."""
@@ -72,12 +74,24 @@ def noise_sigma(scenario, signal):
             "compass": scenario.eta_noise[2], "position": scenario.eta_noise[0]}[signal]
 
 
+TABLE_REFERENCES = 3
+"""Position references of the table's scenario: three, as DP class 3 (and most class 2) run."""
+
+
+def table_scenario(duration=TABLE_DURATION, references=TABLE_REFERENCES):
+    """The default scenario over ``duration`` s with ``references`` position references
+    (``position:1`` ...), each with the default position noise."""
+    noise = Scenario().eta_noise[:2]
+    return Scenario(duration=duration, position_references=tuple(
+        PositionReference(f"position:{k}", tuple(noise)) for k in range(1, references + 1)))
+
+
 def read_sensors(design, scenario):
     """The signals the design's DP computer reads in ``scenario``, as fault ``sensor`` names."""
     sensors, _ = dp_computer(design, scenario)
     measured = (["accelerometer:" + sensor.name for sensor in design.suite.sensors]
                 + ["gyro"] if isinstance(sensors, DpSensors) else [])
-    return measured + ["compass", "position:1"]
+    return measured + ["compass"] + reference_names(scenario)
 
 
 def single_failures(design, scenario):
@@ -122,7 +136,7 @@ def _run(task):
     finite = bool(np.isfinite(run.tau_command).all() and np.isfinite(run.tau_applied).all())
     return {"max_position_error": float(np.max(distance)),
             "max_heading_error": float(np.max(np.abs(heading))), "finite_thrust": finite,
-            **fault_report(run, scenario.faults)}
+            **fault_report(run, scenario.faults, reference_names(scenario))}
 
 
 def run_single_failure_table(design, scenario=None, backend="python", workers=None,
@@ -135,7 +149,7 @@ def run_single_failure_table(design, scenario=None, backend="python", workers=No
     design : aff.design.design_file.Design
     scenario : aff.verify.simulation.vessel.Scenario, optional
         What every run faces (its faults replaced by the table's); default:
-        the default scenario over ``TABLE_DURATION`` s.
+        :func:`table_scenario`.
     backend : {"python", "c"}
         The Python DP computer, or its exported C step (built once).
     workers : int, optional
@@ -160,7 +174,7 @@ def run_single_failure_table(design, scenario=None, backend="python", workers=No
         and ``passed`` false, for a run that diverged); ``passed`` and
         ``failed`` (counts) and ``all_passed``.
     """
-    scenario = scenario or Scenario(duration=TABLE_DURATION)
+    scenario = scenario or table_scenario()
     faults = list(single_failures(design, scenario) if faults is None else faults)
     if not faults or scenario.duration <= FAULT_START:
         raise ValueError(f"a table needs faults and runs longer than {FAULT_START:g} s")
@@ -181,6 +195,7 @@ def run_single_failure_table(design, scenario=None, backend="python", workers=No
     passed = sum(row["passed"] for row in rows)
     return {"design": design.name, "digest": design.digest, "backend": backend,
             "duration": scenario.duration, "fault_start": FAULT_START,
+            "position_references": len(reference_names(scenario)),
             "fault_free": fault_free, "footprint": limit, "runs": rows, "passed": passed,
             "failed": len(rows) - passed, "all_passed": passed == len(rows)}
 
@@ -205,7 +220,9 @@ def format_single_failure_table(report):
     """Text of ``aff faults``: one line per single failure, then the verdict."""
     limit = report["footprint"]
     free = report["fault_free"]
-    lines = [f"single-failure table of {report['design']} ({report['backend']}): faults at "
+    lines = [f"single-failure table of {report['design']} ({report['backend']}, "
+             f"{report['position_references']} position reference"
+             f"{'s' * (report['position_references'] > 1)}): faults at "
              f"{report['fault_start']:g} s of {report['duration']:g} s runs; footprint "
              f"{limit['position']:.3g} m, {limit['heading']:.3g} deg ({limit['source']}); "
              f"fault-free: {free['max_position_error']:.3g} m, "

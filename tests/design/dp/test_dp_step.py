@@ -11,14 +11,15 @@ from scipy.integrate import quad_vec
 from scipy.linalg import expm
 
 from aff.design.design_file import load_design
-from aff.design.dp.computer import GYRO_REACQUIRE, REACQUIRE_FIXES, STATUS, accelerometer_bit
+from aff.design.dp.computer import (GYRO_REACQUIRE, POSITION_STALE_TIME, REACQUIRE_FIXES, STATUS,
+                                    accelerometer_bit, reference_bit)
 from aff.design.dp.step import (allocation_expressions, lower_entries, observer_step, pack_state,
                                 reference_computer, state_layout, step_function,
                                 symmetric_from_lower)
 from aff.design.sensing.accelerometer_monitor import RETURN_TIME, STALE_LIMIT
-from aff.design.sensing.motion_source import MotionEstimate
 from aff.design.sensing.observer import rotation_integral
 from aff.models.sensors.dp_sensors import DpMeasurement, DpSensors
+from aff.models.sensors.position_references import MAX_REFERENCES, PositionReference
 from aff.models.vessel.presets import ads, supply
 from aff.models.vessel.thrusters import allocate_pseudo_inverse
 
@@ -161,16 +162,17 @@ def _sample(design, sensors, rng, k):
     if 400 <= k < 470:
         gyro = gyro + np.array([0.6, 0.0, 0.0])      # gated, then reacquired, twice
     if design.law == "npid":
-        return MotionEstimate(np.append(position, heading), None, None)
+        return DpMeasurement(np.zeros(0), position, heading, gyro)
     return DpMeasurement(accelerations, position, heading, gyro)
 
 
 def _arguments(state, measurement, reference, feedback, engaged):
-    if isinstance(measurement, MotionEstimate):
-        return [state, np.zeros(0), measurement.eta[:2], measurement.eta[2], np.zeros(3),
-                reference.ravel(), feedback, float(engaged)]
-    return [state, measurement.accelerations, measurement.position, measurement.heading,
-            measurement.gyro, reference.ravel(), feedback, float(engaged)]
+    """The step's inputs for a measurement of as many references as it has fixes."""
+    fixes = np.asarray(measurement.position, dtype=float)
+    position = np.full(2 * MAX_REFERENCES, np.nan)             # unused slots: anything
+    position[:fixes.size] = fixes
+    return [state, measurement.accelerations, position, measurement.heading, measurement.gyro,
+            reference.ravel(), feedback, float(engaged), float(fixes.size // 2)]
 
 
 @pytest.mark.parametrize("variant", list(_designs()))
@@ -205,18 +207,23 @@ def test_step_function_reproduces_the_python_dp_computer(variant):
         assert int(out[4][0]) == command.status, f"status at sample {k}"
         assert_allclose(out[5][6:9], computer.delta, rtol=1e-9, atol=1e-9)
         statuses.add(command.status)
-        jumps.append(computer.front_end.jumps)
         if "origin" in layout.offsets:
             origins.add(tuple(np.round(state[layout.slice("origin")], 6)))
             gyro_jumps.append(computer.front_end.gyro_jumps)
+            jumps.append(bool(computer.front_end.references.excluded[0]))
         else:
             held.append(computer.front_end.eta[:2].copy())
+            jumps.append(computer.front_end.jumps)
     assert len(statuses) >= 5              # the lost-signal branches were taken
-    assert max(jumps) == REACQUIRE_FIXES and jumps[570] == 0    # rejected, then reacquired
     if "origin" in layout.offsets:
         assert len(origins) > 10             # the local origin moved with the vessel
         assert max(gyro_jumps) == GYRO_REACQUIRE     # gated, then reacquired
+        # the 40 m jump is beyond the NIS gate: none of its fixes is used, the reference
+        # is excluded (it is excluded now and then before: this vessel's accelerations are
+        # random numbers, not those of its positions)
+        assert all(jumps[303:580]) and not any(jumps[:50])
     else:                                    # the nPID held its fix through the 40 m jump
+        assert max(jumps) == REACQUIRE_FIXES and jumps[570] == 0    # rejected, reacquired
         assert np.array_equal(held[540], held[299])      # the jumped fixes were not used
         assert np.max(held[560] - held[299]) > 30.0       # after 250 of them, the next one was
 
@@ -282,6 +289,98 @@ def test_step_function_follows_the_accelerometer_monitor_through_its_faults():
     assert lost == list(range(720, 730)) + [1450]         # point while 4 is out: no isolation
 
 
+def test_the_position_gate_drops_what_the_inertial_prediction_contradicts():
+    """A vessel at rest: a 1 m wild point is dropped alone; a 5 m jump for 2 s excludes the
+    reference within three fixes, which comes back RETURN_TIME after it agrees again; a fix
+    frozen for longer than POSITION_STALE_TIME is lost. Step and Python alike."""
+    design = load_design("ads-aff")
+    function = step_function(design, H)
+    computer = reference_computer(design, H)
+    sensors = DpSensors(design.suite.levers, 0.01, 0.02, (0.002, 0.002, 0.002), 0.001, seed=8)
+    frozen, flags, excluded = None, [], []
+    for k in range(1300):
+        measurement = sensors.measure(np.zeros(3), np.zeros(3), np.zeros(3))
+        position = measurement.position.copy()
+        if k == 100:
+            position[0] += 1.0
+        if 200 <= k < 300:
+            position += 5.0
+        if 1000 <= k < 1250:
+            frozen = position if frozen is None else frozen
+            position = frozen
+        measurement = replace(measurement, position=position)
+        out = [np.asarray(v).ravel() for v in
+               function(*_arguments(pack_state(computer), measurement, np.zeros((3, 3)),
+                                    np.zeros(3), k >= 50))]
+        command = computer.step(measurement, np.zeros((3, 3)), np.zeros(3), k >= 50)
+        state = pack_state(computer)
+        scale = np.ones_like(state)
+        scale[state_layout(design).slice("P")] = np.max(np.abs(state[state_layout(design).slice(
+            "P")]))
+        assert_allclose(out[0] / scale, state / scale, rtol=1e-9, atol=1e-9,
+                        err_msg=f"state at sample {k}")
+        assert int(out[4][0]) == command.status, f"status at sample {k}"
+        flags.append(bool(command.status & STATUS["position"]))
+        excluded.append(bool(computer.front_end.references.excluded[0]))
+    flagged = np.flatnonzero(flags)
+    back = 300 + round(RETURN_TIME / H)
+    stale = 1000 + round(POSITION_STALE_TIME / H)
+    assert flagged.tolist() == [100] + list(range(200, back)) + list(range(stale, 1250))
+    assert np.flatnonzero(excluded).tolist() == list(range(202, back - 1))
+
+
+@pytest.mark.parametrize("name", ["ads-aff", "ads-npid"])
+def test_step_function_votes_among_three_position_references_as_the_python_computer(name):
+    """Three references at rest: the second jumps 5 m, the third is lost meanwhile, the first
+    freezes. The AFF observer gates and excludes the jumping one, the nPID takes the median
+    and names the outlier; every sample's state and status as the Python computer's."""
+    design = load_design(name)
+    function = step_function(design, H)
+    computer = reference_computer(design, H, references=3)
+    levers = design.suite.levers if design.suite is not None else np.zeros((4, 3))
+    references = [PositionReference(f"position:{k}", (0.002, 0.002)) for k in (1, 2, 3)]
+    sensors = DpSensors(levers, 0.01, 0.02, (0.002, 0.002, 0.002), 0.001, seed=9,
+                        references=references)
+    frozen, statuses = None, []
+    for k in range(900):
+        measurement = sensors.measure(np.zeros(3), np.zeros(3), np.zeros(3))
+        position = measurement.position.copy()
+        if 100 <= k < 300:
+            position[2:4] += 5.0
+        if 150 <= k < 200:
+            position[4:6] = np.nan
+        if k >= 400:
+            frozen = position[0:2] if frozen is None else frozen
+            position[0:2] = frozen
+        measurement = replace(measurement, position=position)
+        if name == "ads-npid":
+            measurement = replace(measurement, accelerations=np.zeros(0))
+        out = [np.asarray(v).ravel() for v in
+               function(*_arguments(pack_state(computer), measurement, np.zeros((3, 3)),
+                                    np.zeros(3), k >= 50))]
+        command = computer.step(measurement, np.zeros((3, 3)), np.zeros(3), k >= 50)
+        state = pack_state(computer)
+        scale = np.ones_like(state)
+        if "P" in state_layout(design).offsets:
+            covariance = state_layout(design).slice("P")
+            scale[covariance] = np.max(np.abs(state[covariance]))
+        assert_allclose(out[0] / scale, state / scale, rtol=1e-9, atol=1e-9,
+                        err_msg=f"state at sample {k}")
+        assert int(out[4][0]) == command.status, f"status at sample {k}"
+        assert_allclose(out[1], command.tau, rtol=1e-9, atol=1e-9)
+        statuses.append(command.status)
+    named = np.array([[bool(status & reference_bit(r)) for r in range(3)] for status in statuses])
+    lost = np.array([bool(status & STATUS["position"]) for status in statuses])
+    assert not lost.any()                                 # a fix was used at every sample
+    assert named[150:200, 2].all() and not named[:150, 2].any()          # the lost one
+    assert named[400 + round(POSITION_STALE_TIME / H):, 0].all()         # the frozen one
+    jumped = np.flatnonzero(named[:, 1])
+    if name == "ads-aff":         # gated, excluded, back RETURN_TIME after it agrees again
+        assert jumped[0] == 100 and jumped[-1] == 300 + round(RETURN_TIME / H) - 1
+    else:                         # beyond POSITION_GATE? no: 5 m is within it, not named
+        assert jumped.size == 0
+
+
 @pytest.mark.parametrize("group, value", [("accelerations", np.nan), ("position", np.inf),
                                           ("heading", np.nan), ("gyro", -np.inf),
                                           ("reference", np.nan), ("thrust_feedback", 1e300)])
@@ -290,7 +389,8 @@ def test_each_lost_input_sets_its_own_status_bit_and_the_command_stays_finite(gr
     function = step_function(design, H)
     computer = reference_computer(design, H)
     good = {"accelerations": np.tile([0.0, 0.0, -9.81], design.suite.levers.size // 3),
-            "position": np.zeros(2), "heading": np.zeros(1), "gyro": np.zeros(3),
+            "position": np.zeros(2 * MAX_REFERENCES), "heading": np.zeros(1),
+            "gyro": np.zeros(3),
             "reference": np.zeros(9), "thrust_feedback": np.zeros(3)}
     rng = np.random.default_rng(0)
 
@@ -299,13 +399,15 @@ def test_each_lost_input_sets_its_own_status_bit_and_the_command_stays_finite(gr
                     + rng.normal(0.0, 0.01, inputs["accelerations"].size))
     state = pack_state(computer)
     for _ in range(3):                     # engaged, so that the filter has a previous sample
-        state = function(state, *live(good).values(), 1.0)[0]
+        state = function(state, *live(good).values(), 1.0, 1.0)[0]
     inputs = live(good)
     inputs[group] = np.full_like(good[group], value)
-    out = [np.asarray(v).ravel() for v in function(state, *inputs.values(), 1.0)]
+    out = [np.asarray(v).ravel() for v in function(state, *inputs.values(), 1.0, 1.0)]
     bit = STATUS["gyro" if group == "gyro" else group.replace("accelerations",
                                                               "accelerometers")]
     if group == "accelerations":           # every sensor lost, each named
         bit += sum(accelerometer_bit(i) for i in range(len(design.suite.sensors)))
+    if group == "position":                # the one reference connected, named
+        bit += reference_bit(0)
     assert int(out[4][0]) == bit
     assert np.all(np.isfinite(np.concatenate(out)))

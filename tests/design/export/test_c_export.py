@@ -16,7 +16,6 @@ from aff.design.dp.computer import REACQUIRE_FIXES, STATUS, TAU_LIMIT
 from aff.design.dp.step import reference_computer
 from aff.design.export.c_code import C_TEMPLATES, export_design, template_fields
 from aff.design.export.rendering import template_text
-from aff.design.sensing.motion_source import MotionEstimate
 from aff.models.errors import BuildError, ExportError
 from aff.models.sensors.dp_sensors import DpMeasurement
 from aff.verify.cli import main
@@ -110,8 +109,8 @@ def test_two_controllers_link_into_one_binary(exports, tmp_path):
 static ads_aff_controller a;
 static ads_npid_controller b;
 int main(void) {
-  ads_aff_input x = {{0}, {0.1, 0}, 0, {0}, {0}, {0}, 1};
-  ads_npid_input y = {{0}, {0.1, 0}, 0, {0}, {0}, {0}, 1};
+  ads_aff_input x = {{0}, {0.1, 0}, 0, {0}, {0}, {0}, 1, 1};
+  ads_npid_input y = {{0}, {0.1, 0}, 0, {0}, {0}, {0}, 1, 1};
   ads_aff_init(&a);
   ads_npid_init(&b);
   if (ads_aff_update(&a, &x) < 0 || ads_npid_update(&b, &y) < 0) return 1;
@@ -215,8 +214,8 @@ def test_the_npid_step_gates_a_jumping_position_fix_as_the_python_reference_does
     rng = np.random.default_rng(6)
     statuses = []
     for k in range(400):
-        eta = np.append(rng.normal(0.0, 0.01, 2) + (1000.0 if 50 <= k < 350 else 0.0), 0.01)
-        measurement = MotionEstimate(eta, None, None)
+        fix = rng.normal(0.0, 0.01, 2) + (1000.0 if 50 <= k < 350 else 0.0)
+        measurement = DpMeasurement(np.zeros(0), fix, 0.01, np.full(3, np.nan))
         ours = c_step.step(measurement, np.zeros((3, 3)), np.zeros(3), engaged=k > 20)
         theirs = python.step(measurement, np.zeros((3, 3)), np.zeros(3), engaged=k > 20)
         assert ours.status == theirs.status, f"sample {k}"

@@ -16,6 +16,8 @@ from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.laws import iss_constants, prop1_law, prop2_law
 from aff.design.vessel.rejection import injection
 from aff.models.errors import ConfigError
+from aff.models.sensors.dp_sensors import DpSensors
+from aff.models.sensors.position_references import PositionReference
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
 from aff.models.vessel.loads import RampLoad, StepLoad
 from aff.models.vessel.presets import ads
@@ -227,6 +229,48 @@ def _faults(*tables):
     return scenario_from_dict({"fault": list(tables)}, "s.toml", ads()).faults
 
 
+def test_position_references_are_read_and_bad_ones_refused():
+    """Names default to position:K, noise to [noise] eta's, latency rounds to samples; a fault
+    on a reference the scenario lacks is refused when the run is set up."""
+    document = {"noise": {"eta": [0.003, 0.003, 0.1]},
+                "position_reference": [{}, {"name": "position:acoustic", "noise": [0.05, 0.02],
+                                            "latency": 0.51}]}
+    first, second = scenario_from_dict(document, "s.toml", ads()).position_references
+    assert (first.name, first.noise, first.latency) == ("position:1", (0.003, 0.003), 0.0)
+    assert second.name == "position:acoustic" and second.noise == (0.05, 0.02)
+    assert second.latency == pytest.approx(0.52)              # 26 samples of 20 ms
+    for tables, fragment in (([{"name": "gps"}], "expected \"position:SOMETHING\""),
+                             ([{}, {"name": "position:1"}], "used twice"),
+                             ([{"noise": -1.0}], "noise: expected 0 to"),
+                             ([{"latency": 2.0}], "latency: expected 0 to 1 s"),
+                             ([{"range": 1.0}], "range"),
+                             ([{}, {}, {}, {}], "at most 3")):
+        with pytest.raises(ConfigError, match=fragment):
+            scenario_from_dict({"position_reference": tables}, "s.toml", ads())
+    scenario = replace(Scenario(duration=1.0), faults=_faults(
+        {"sensor": "position:2", "kind": "dropout", "start": 0}))
+    with pytest.raises(ConfigError, match="position references are position:1"):
+        simulate_design(load_design("ads-aff"), scenario)
+
+
+def test_the_first_reference_keeps_its_noise_and_the_others_their_latency():
+    """Three references measure the same truth: the first as the single reference would (the
+    same noise draws), the third 0.1 s late."""
+    levers = load_design("ads-aff").suite.levers
+    single = DpSensors(levers, 0.01, 0.02, (0.002, 0.002, 0.002), 0.001, seed=4)
+    three = DpSensors(levers, 0.01, 0.02, (0.002, 0.002, 0.002), 0.001, seed=4, references=[
+        PositionReference("position:1", (0.002, 0.002)),
+        PositionReference("position:2", (0.0, 0.0)),
+        PositionReference("position:3", (0.0, 0.0), latency=0.1)])
+    for k in range(10):
+        eta = np.array([0.1 * k, -0.05 * k, 0.0])
+        one, all_three = (sensors.measure(eta, np.zeros(3), np.zeros(3)).position
+                          for sensors in (single, three))
+        assert np.array_equal(one, all_three[0:2])
+        assert np.array_equal(all_three[2:4], eta[:2])                       # noise-free
+        assert np.array_equal(all_three[4:6], np.array([0.1, -0.05]) * max(k - 5, 0))
+
+
 def test_scenario_faults_are_read_in_si_units_and_bad_ones_refused():
     bias, spike, stuck = _faults(
         {"sensor": "accelerometer:bow", "kind": "bias", "start": 5, "magnitude": [0.5, 0, 0]},
@@ -239,8 +283,8 @@ def test_scenario_faults_are_read_in_si_units_and_bad_ones_refused():
                     "magnitude": 90})[0].magnitude == pytest.approx((math.pi / 2,))
     for table, fragment in (
             ({"sensor": "sonar", "kind": "bias", "start": 0, "magnitude": 1}, "sensor: expected"),
-            ({"sensor": "position:2", "kind": "jump", "start": 0, "magnitude": [1, 0]},
-             "one position reference"),
+            ({"sensor": "position:", "kind": "jump", "start": 0, "magnitude": [1, 0]},
+             "sensor: expected"),
             ({"sensor": "accelerometer:", "kind": "stuck", "start": 0}, "sensor: expected"),
             ({"sensor": "gyro", "kind": "freeze", "start": 0}, "kind: expected one of"),
             ({"sensor": "gyro", "kind": "dropout", "start": 0, "magnitude": [1, 0, 0]},
