@@ -33,7 +33,7 @@ never reaches the arithmetic; per signal group:
   exclude the reference (a jump that stays, a bias, a noisy reference),
   and it comes back once its fixes have passed the gate for
   ``RETURN_TIME``. A fix identical to the one before for
-  ``POSITION_STALE_TIME`` (a frozen reference) is lost until it changes;
+  ``STALE_TIME`` (a frozen reference) is lost until it changes;
 - heading: the last good heading is used;
 - gyro (any entry, or a rate beyond ``GYRO_RANGE`` radians per sample, where
   the step's series for the rotation would lose accuracy): the last good rate
@@ -71,8 +71,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from aff.design.sensing.accelerometer_monitor import RANGE as ACCELERATION_RANGE
-from aff.design.sensing.accelerometer_monitor import (RETURN_TIME, WILD_LIMIT, WILD_MEMORY,
-                                                      AccelerometerMonitor)
+from aff.design.sensing.accelerometer_monitor import AccelerometerMonitor
+from aff.design.sensing.measurement_gate import MeasurementGate
 from aff.design.sensing.motion_source import MotionEstimate
 from aff.design.sensing.observer import AccelerationObserver
 from aff.design.vessel.controllers import make_controller
@@ -157,11 +157,7 @@ def position_nis_gate(sample_time):
     whose tail is ``FALSE_ALARMS_PER_HOUR`` per sample of ``sample_time`` [s]."""
     return detection_threshold(2, FALSE_ALARMS_PER_HOUR, sample_time)
 
-POSITION_STALE_TIME = 2.0
-"""How long [s] a fix may repeat exactly before the reference counts as frozen.
 
-Longer than the update period of any position reference (a 1 Hz DGNSS
-repeats its fix 49 times at 50 Hz)."""
 
 TAU_LIMIT = 1e12
 """Largest |tau| entry [N, N m] of a command; a larger one is scaled down to it."""
@@ -301,31 +297,20 @@ class ObserverFrontEnd:
         The first fix of all sets the local origin (p_v restarts at zero there);
         later references of that sample are gated against it.
         """
-        h, refs = self.observer.h, self.references
-        refs.wild *= 1.0 - h / WILD_MEMORY
+        h = self.observer.h
         fixes = np.asarray(position, dtype=float).reshape(-1, 2)
-        used = np.zeros(refs.count, dtype=bool)
-        for k in range(refs.count):
+        used = np.zeros(self.references.count, dtype=bool)
+        for k, gate in enumerate(self.references.gates):
+            gate.decay(h)
             fix = fixes[k].copy()
-            if not _good(fix, "position"):
-                continue
-            if refs.frozen(k, fix, h):
-                refs.agreeing[k] = 0
+            if not (_good(fix, "position") and gate.fresh(fix, h)):
                 continue
             if not self.started:
                 self.origin, self.started = fix, True
                 self.observer.x[0:3] = 0.0
                 used[k] = True
                 continue
-            agrees = bool(self.position_nis(fix, rotation) <= self.position_gate)
-            used[k] = agrees and not refs.excluded[k]
-            if not agrees:
-                refs.wild[k] += 1.0
-                refs.excluded[k] = refs.excluded[k] or refs.wild[k] >= WILD_LIMIT
-            if refs.excluded[k]:
-                refs.agreeing[k] = refs.agreeing[k] + 1 if agrees else 0
-                if refs.agreeing[k] >= round(RETURN_TIME / h):
-                    refs.excluded[k], refs.wild[k], refs.agreeing[k] = False, 0.0, 0
+            used[k] = gate.judge(bool(self.position_nis(fix, rotation) <= self.position_gate), h)
         return used
 
     def position_nis(self, fix, rotation):
@@ -340,31 +325,25 @@ class ObserverFrontEnd:
 
 
 class References:
-    """What the DP computer keeps of each position reference from sample to sample."""
+    """The gates (``aff.design.sensing.measurement_gate``) of the position references."""
 
     def __init__(self, count):
         if not 1 <= count <= MAX_REFERENCES:
             raise ValueError(f"{count} position references; the DP computer reads 1 to "
                              f"{MAX_REFERENCES}")
-        self.count = count
-        self.previous = np.zeros((count, 2))        # last finite fix [m]
-        self.stale = np.zeros(count, dtype=int)     # fixes in a row identical to the one before
-        self.wild = np.zeros(count)                 # decaying count of fixes beyond the gate
-        self.excluded = np.zeros(count, dtype=bool)
-        self.agreeing = np.zeros(count, dtype=int)  # fixes within the gate in a row, excluded
+        self.gates = [MeasurementGate(2) for _ in range(count)]
 
-    def frozen(self, k, fix, sample_time):
-        """Note reference k's finite ``fix``; whether it has repeated for POSITION_STALE_TIME."""
-        self.stale[k] = self.stale[k] + 1 if np.array_equal(fix, self.previous[k]) else 0
-        self.previous[k] = fix
-        return self.stale[k] * sample_time >= POSITION_STALE_TIME
+    @property
+    def count(self):
+        """K, the references read."""
+        return len(self.gates)
 
 
 class PositionFrontEnd:
     """The nPID's measurement: eta from the position references and compass, held when lost.
 
     The fix is the median, per axis, of the references whose fix is finite
-    and not frozen (``POSITION_STALE_TIME``): with three references one
+    and not frozen (``STALE_TIME``): with three references one
     faulty fix cannot move it beyond the other two; with two it is their
     mean. A reference more than ``POSITION_GATE`` from the median (per axis)
     has its status bit set, though the median stands. A fix that jumps more
@@ -390,9 +369,8 @@ class PositionFrontEnd:
         fixes and heading (``aff.models.sensors.dp_sensors.DpMeasurement``)."""
         status = 0
         fixes = np.asarray(measurement.position, dtype=float).reshape(-1, 2)
-        usable = np.array([_good(fixes[k], "position")
-                           and not self.references.frozen(k, fixes[k].copy(), self.h)
-                           for k in range(self.references.count)])
+        usable = np.array([_good(fixes[k], "position") and gate.fresh(fixes[k], self.h)
+                           for k, gate in enumerate(self.references.gates)])
         status |= sum(reference_bit(k) for k in np.flatnonzero(~usable))
         fix = np.median(fixes[:usable.size][usable], axis=0) if usable.any() else None
         if fix is not None:                       # a reference far from the others is named

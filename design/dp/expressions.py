@@ -35,3 +35,11 @@ def first_largest(values):
         better = value > best
         index, best = select(better, i, index), select(better, value, best)
     return index, best
+
+
+def identical(value, before):
+    """1 if every entry of ``value`` equals that of ``before`` (NaN never does)."""
+    result = ca.SX(1)
+    for i in range(value.numel()):
+        result = ca.logic_and(result, value[i] == before[i])
+    return result

@@ -10,7 +10,7 @@ i and -1 for none, as in the Python reference.
 
 import casadi as ca
 
-from aff.design.dp.expressions import all_within, first_largest, select
+from aff.design.dp.expressions import all_within, first_largest, identical, select
 from aff.design.sensing.accelerometer_monitor import (BASELINE_TIME, RANGE, RETURN_TIME,
                                                       STALE_LIMIT, WILD_LIMIT, WILD_MEMORY)
 
@@ -106,7 +106,7 @@ def monitor_step(monitor, state, accelerations, omega):
     readings = [accelerations[3 * i:3 * i + 3] for i in range(count)]
     previous = [state["previous"][3 * i:3 * i + 3] for i in range(count)]
     good = [all_within(reading, RANGE) for reading in readings]
-    fresh = [ca.logic_and(g, ca.logic_not(_identical(reading, before)))
+    fresh = [ca.logic_and(g, ca.logic_not(identical(reading, before)))
              for g, reading, before in zip(good, readings, previous)]
     self.previous = ca.vertcat(*[select(g, reading, before)
                                  for g, reading, before in zip(good, readings, previous)])
@@ -188,11 +188,3 @@ def monitor_step(monitor, state, accelerations, omega):
            "wild": ca.vertcat(*self.wild), "stale": ca.vertcat(*stale),
            "agreeing": self.agreeing, "previous": self.previous}
     return new, u, config, out
-
-
-def _identical(reading, before):
-    """1 if every entry of ``reading`` equals that of ``before`` (NaN never does)."""
-    result = ca.SX(1)
-    for i in range(reading.numel()):
-        result = ca.logic_and(result, reading[i] == before[i])
-    return result

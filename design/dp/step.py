@@ -36,13 +36,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSITION_GATE,
-                                    POSITION_STALE_TIME, RANGES, REACQUIRE_FIXES, REBASE_DISTANCE,
-                                    STATUS, TAU_LIMIT, DpComputer, ObserverFrontEnd,
-                                    PositionFrontEnd, accelerometer_bit, reference_bit)
+from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSITION_GATE, RANGES,
+                                    REACQUIRE_FIXES, REBASE_DISTANCE, STATUS, TAU_LIMIT, DpComputer,
+                                    ObserverFrontEnd, PositionFrontEnd, accelerometer_bit,
+                                    reference_bit)
 from aff.design.dp.expressions import all_finite, all_within, select
+from aff.design.dp.gate_expressions import gate_fresh, gate_judge
 from aff.design.dp.monitor_expressions import monitor_sizes, monitor_step, monitor_values
-from aff.design.sensing.accelerometer_monitor import RETURN_TIME, WILD_LIMIT, WILD_MEMORY
 from aff.design.sensing.observer import OUTPUT_MATRIX, transition_blocks
 from aff.design.vessel.controllers import aff_law_function, npid_function
 from aff.models.kinematics import rotation_yaw, skew
@@ -440,16 +440,14 @@ def _accept_gyro(state, gyro, h, new):
     return ca.logic_and(in_range, ca.logic_not(rejected)), ca.logic_and(far, ca.logic_not(rejected))
 
 
-def _reference_slot(state, k, fix, in_range, new):
-    """References.frozen for slot k: (1 if the fix repeated for POSITION_STALE_TIME); the slot's
-    last fix and stale count go into ``new``."""
-    previous = state["previous_fix"][2 * k:2 * k + 2]
-    repeated = ca.logic_and(fix[0] == previous[0], fix[1] == previous[1])
-    stale = select(in_range, select(repeated, state["fix_stale"][k] + 1, 0),
-                   state["fix_stale"][k])
-    new.setdefault("previous_fix", []).append(select(in_range, fix, previous))
+def _reference_fresh(state, k, fix, in_range, h, new):
+    """gate_fresh for reference slot k: (fresh, frozen); the slot's last fix and stale count
+    are appended to ``new``."""
+    fresh, previous, stale, frozen = gate_fresh(state["previous_fix"][2 * k:2 * k + 2],
+                                                state["fix_stale"][k], fix, in_range, h)
+    new.setdefault("previous_fix", []).append(previous)
     new.setdefault("fix_stale", []).append(stale)
-    return stale
+    return fresh, frozen
 
 
 def _accept_fixes(front, state, position, references, rotation, new):
@@ -464,32 +462,22 @@ def _accept_fixes(front, state, position, references, rotation, new):
     used, fixes, wilds, excludeds, agreeings = [], [], [], [], []
     for k in range(MAX_REFERENCES):
         connected = k < references
-        wild = state["fix_wild"][k] * select(connected, 1.0 - h / WILD_MEMORY, 1.0)
         raw = position[2 * k:2 * k + 2]
         in_range = ca.logic_and(connected, _good(raw, "position"))
         fix = select(in_range, raw, 0)
         fixes.append(fix)
-        stale = _reference_slot(state, k, fix, in_range, new)
-        fresh = ca.logic_and(in_range, stale * h < POSITION_STALE_TIME)
+        fresh, frozen = _reference_fresh(state, k, fix, in_range, h, new)
         first = ca.logic_and(fresh, ca.logic_not(started))
-        checked = ca.logic_and(fresh, started)
         innovation = fix - origin - (rotation @ x[0:3])[0:2]
         nis = (covariance[1, 1] * innovation[0] ** 2 + covariance[0, 0] * innovation[1] ** 2
                - 2.0 * covariance[0, 1] * innovation[0] * innovation[1]) / determinant
-        agrees = ca.logic_and(checked, nis <= front.position_gate)
-        rejected = ca.logic_and(checked, ca.logic_not(agrees))
-        excluded = state["fix_excluded"][k]
-        used.append(ca.logic_or(first, ca.logic_and(agrees, ca.logic_not(excluded))))
-        wild = select(rejected, wild + 1.0, wild)
-        excluded = ca.logic_or(excluded, ca.logic_and(rejected, wild >= WILD_LIMIT))
-        counting = ca.logic_and(excluded, checked)
-        frozen = ca.logic_and(in_range, ca.logic_not(fresh))
-        agreeing = select(counting, select(agrees, state["fix_agreeing"][k] + 1, 0),
-                          select(frozen, 0, state["fix_agreeing"][k]))
-        back = ca.logic_and(counting, agreeing >= round(RETURN_TIME / h))
-        agreeings.append(select(back, 0, agreeing))
-        excludeds.append(ca.logic_and(excluded, ca.logic_not(back)))
-        wilds.append(select(back, 0, wild))
+        judged, wild, excluded, agreeing = gate_judge(
+            state["fix_wild"][k], state["fix_excluded"][k], state["fix_agreeing"][k],
+            ca.logic_and(fresh, started), nis <= front.position_gate, frozen, h, connected)
+        used.append(ca.logic_or(first, judged))
+        wilds.append(wild)
+        excludeds.append(excluded)
+        agreeings.append(agreeing)
         origin = select(first, fix, origin)             # the first fix of all: a new origin
         x = ca.vertcat(select(first, 0, x[0:3]), x[3:])
         started = ca.logic_or(started, fresh)
@@ -531,8 +519,7 @@ def _npid_controller(computer, state, position, heading, reference, feedback, en
         raw = position[2 * k:2 * k + 2]
         in_range = ca.logic_and(k < references, _good(raw, "position"))
         fixes.append(select(in_range, raw, 0))
-        stale = _reference_slot(state, k, fixes[-1], in_range, new)
-        usable.append(ca.logic_and(in_range, stale * h < POSITION_STALE_TIME))
+        usable.append(_reference_fresh(state, k, fixes[-1], in_range, h, new)[0])
     new["previous_fix"] = ca.vertcat(*new["previous_fix"])
     new["fix_stale"] = ca.vertcat(*new["fix_stale"])
     available = functools.reduce(ca.logic_or, usable)
@@ -702,12 +689,14 @@ def pack_state(computer):
 
 
 def _reference_values(references):
-    """The state blocks of ``aff.design.dp.computer.References``, padded to MAX_REFERENCES."""
+    """The state blocks of the reference gates (``aff.design.dp.computer.References``), padded
+    to MAX_REFERENCES."""
     def padded(values, size):
         values = np.asarray(values, dtype=float).ravel()
         return np.concatenate([values, np.zeros(size - values.size)])
-    return {"previous_fix": padded(references.previous, 2 * MAX_REFERENCES),
-            "fix_stale": padded(references.stale, MAX_REFERENCES),
-            "fix_wild": padded(references.wild, MAX_REFERENCES),
-            "fix_excluded": padded(references.excluded, MAX_REFERENCES),
-            "fix_agreeing": padded(references.agreeing, MAX_REFERENCES)}
+    gates = references.gates
+    return {"previous_fix": padded([g.previous for g in gates], 2 * MAX_REFERENCES),
+            "fix_stale": padded([g.stale for g in gates], MAX_REFERENCES),
+            "fix_wild": padded([g.wild for g in gates], MAX_REFERENCES),
+            "fix_excluded": padded([g.excluded for g in gates], MAX_REFERENCES),
+            "fix_agreeing": padded([g.agreeing for g in gates], MAX_REFERENCES)}

@@ -36,13 +36,13 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSITION_GATE,
-                                    POSITION_STALE_TIME, RANGES, REACQUIRE_FIXES, TAU_LIMIT,
-                                    status_bits)
+from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSITION_GATE, RANGES,
+                                    REACQUIRE_FIXES, TAU_LIMIT, status_bits)
 from aff.design.dp.step import (input_layout, output_layout, pack_state, reference_computer,
                                 state_layout, step_function)
 from aff.design.export.rendering import render_templates
 from aff.design.sensing import accelerometer_monitor
+from aff.design.sensing.measurement_gate import STALE_TIME
 from aff.models.errors import ExportError
 from aff.models.sensors.position_references import MAX_REFERENCES
 
@@ -129,7 +129,7 @@ STATUS_TEXT = {
                 "the last fix used; after the reacquire count of such fixes in a row, the next "
                 "one is used)",
     "position:": "this position reference's fix is not used: lost, frozen (repeated for the "
-                 "position stale time), beyond the observer's NIS gate against its prediction "
+                 "stale time), beyond the observer's NIS gate against its prediction "
                  "(three such fixes within about a second exclude the reference until its "
                  "fixes have passed the gate for the return time), or, for the nPID, more "
                  "than the position gate from the median of the references",
@@ -159,7 +159,7 @@ def limits():
     values.update(gyro_range=GYRO_RANGE, gyro_gate=GYRO_GATE, gyro_reacquire=GYRO_REACQUIRE,
                   position_gate=POSITION_GATE, reacquire_fixes=REACQUIRE_FIXES,
                   tau_limit=TAU_LIMIT)
-    values.update(position_stale_time=POSITION_STALE_TIME)
+    values.update(stale_time=STALE_TIME)
     values.update({f"monitor_{key.lower()}": getattr(accelerometer_monitor, key) for key in (
         "BASELINE_TIME", "WINDOW_TIME", "WILD_MEMORY", "WILD_LIMIT", "STALE_LIMIT",
         "RETURN_TIME")})

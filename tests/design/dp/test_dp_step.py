@@ -11,12 +11,13 @@ from scipy.integrate import quad_vec
 from scipy.linalg import expm
 
 from aff.design.design_file import load_design
-from aff.design.dp.computer import (GYRO_REACQUIRE, POSITION_STALE_TIME, REACQUIRE_FIXES, STATUS,
-                                    accelerometer_bit, reference_bit)
+from aff.design.dp.computer import (GYRO_REACQUIRE, REACQUIRE_FIXES, STATUS, accelerometer_bit,
+                                    reference_bit)
 from aff.design.dp.step import (allocation_expressions, lower_entries, observer_step, pack_state,
                                 reference_computer, state_layout, step_function,
                                 symmetric_from_lower)
 from aff.design.sensing.accelerometer_monitor import RETURN_TIME, STALE_LIMIT
+from aff.design.sensing.measurement_gate import STALE_TIME
 from aff.design.sensing.observer import rotation_integral
 from aff.models.sensors.dp_sensors import DpMeasurement, DpSensors
 from aff.models.sensors.position_references import MAX_REFERENCES, PositionReference
@@ -210,7 +211,7 @@ def test_step_function_reproduces_the_python_dp_computer(variant):
         if "origin" in layout.offsets:
             origins.add(tuple(np.round(state[layout.slice("origin")], 6)))
             gyro_jumps.append(computer.front_end.gyro_jumps)
-            jumps.append(bool(computer.front_end.references.excluded[0]))
+            jumps.append(bool(computer.front_end.references.gates[0].excluded))
         else:
             held.append(computer.front_end.eta[:2].copy())
             jumps.append(computer.front_end.jumps)
@@ -292,7 +293,7 @@ def test_step_function_follows_the_accelerometer_monitor_through_its_faults():
 def test_the_position_gate_drops_what_the_inertial_prediction_contradicts():
     """A vessel at rest: a 1 m wild point is dropped alone; a 5 m jump for 2 s excludes the
     reference within three fixes, which comes back RETURN_TIME after it agrees again; a fix
-    frozen for longer than POSITION_STALE_TIME is lost. Step and Python alike."""
+    frozen for longer than STALE_TIME is lost. Step and Python alike."""
     design = load_design("ads-aff")
     function = step_function(design, H)
     computer = reference_computer(design, H)
@@ -321,10 +322,10 @@ def test_the_position_gate_drops_what_the_inertial_prediction_contradicts():
                         err_msg=f"state at sample {k}")
         assert int(out[4][0]) == command.status, f"status at sample {k}"
         flags.append(bool(command.status & STATUS["position"]))
-        excluded.append(bool(computer.front_end.references.excluded[0]))
+        excluded.append(bool(computer.front_end.references.gates[0].excluded))
     flagged = np.flatnonzero(flags)
     back = 300 + round(RETURN_TIME / H)
-    stale = 1000 + round(POSITION_STALE_TIME / H)
+    stale = 1000 + round(STALE_TIME / H)
     assert flagged.tolist() == [100] + list(range(200, back)) + list(range(stale, 1250))
     assert np.flatnonzero(excluded).tolist() == list(range(202, back - 1))
 
@@ -373,7 +374,7 @@ def test_step_function_votes_among_three_position_references_as_the_python_compu
     lost = np.array([bool(status & STATUS["position"]) for status in statuses])
     assert not lost.any()                                 # a fix was used at every sample
     assert named[150:200, 2].all() and not named[:150, 2].any()          # the lost one
-    assert named[400 + round(POSITION_STALE_TIME / H):, 0].all()         # the frozen one
+    assert named[400 + round(STALE_TIME / H):, 0].all()         # the frozen one
     jumped = np.flatnonzero(named[:, 1])
     if name == "ads-aff":         # gated, excluded, back RETURN_TIME after it agrees again
         assert jumped[0] == 100 and jumped[-1] == 300 + round(RETURN_TIME / H) - 1
