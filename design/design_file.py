@@ -75,7 +75,8 @@ DEFAULT_OBSERVER_NOISE = ObserverNoise(accelerometer=0.01, position=0.002,
                                        gyro=math.radians(0.05))
 """The noise the observer is tuned for when [sensors] does not say (the default scenario's)."""
 OBSERVER_NOISE_KEYS = {"accelerometer_noise": ("accelerometer", "m/s^2"),
-                       "position_noise": ("position", "m"), "gyro_noise": ("gyro", "rad/s")}
+                       "position_noise": ("position", "m"), "gyro_noise": ("gyro", "rad/s"),
+                       "heading_noise": ("heading", "rad")}
 
 LIMIT_KEYS = ("bandwidth", "noise_thrust", "error_range", "thrust", "decay_rate",
               "max_heading_error")

@@ -34,7 +34,15 @@ never reaches the arithmetic; per signal group:
   and it comes back once its fixes have passed the gate for
   ``RETURN_TIME``. A fix identical to the one before for
   ``STALE_TIME`` (a frozen reference) is lost until it changes;
-- heading: the last good heading is used;
+- heading and gyro: the heading filter of ``aff.design.sensing.heading_filter``
+  tests the compass and the gyro's yaw rate against each other and the
+  accelerometers' alpha_z. A compass heading it does not take (lost,
+  frozen, beyond its gate, excluded) is replaced by the filter's heading,
+  the gyro's yaw rate likewise by the filter's rate (the roll and pitch
+  rates hold their last good value: only the yaw axis has a second and a
+  third sensor here). A gyro whose bias estimate has left its error (a
+  drift) is still used, less that bias, with its bit set. The gyro is first
+  checked as below;
 - gyro (any entry, or a rate beyond ``GYRO_RANGE`` radians per sample, where
   the step's series for the rotation would lose accuracy): the last good rate
   is used, and no rate update. A reading more than ``GYRO_GATE`` from the
@@ -54,8 +62,10 @@ bit per sensor besides); a status of 0 means every input was good. Should
 the command itself come out non-finite (an overflow), the last good command
 is repeated and the ``output`` bit is set;
 a command beyond ``TAU_LIMIT`` is scaled down to it. Should the observer's
-state or covariance hold a non-finite value, or its innovation covariance
-not be positive definite (rounding after extreme inputs), it restarts from
+state or covariance hold a non-finite value, or one beyond ``STATE_LIMIT``
+or ``COVARIANCE_LIMIT`` of ``aff.design.sensing.observer`` (no vessel moves
+so), or its innovation covariance not be positive definite (rounding after
+extreme inputs), it restarts from
 its initial state or covariance and the ``observer`` bit is set. Before the
 first good position fix the observer dead-reckons from a local origin at
 (0, 0); the first fix moves the origin there and zeroes p_v.
@@ -72,6 +82,7 @@ import numpy as np
 
 from aff.design.sensing.accelerometer_monitor import RANGE as ACCELERATION_RANGE
 from aff.design.sensing.accelerometer_monitor import AccelerometerMonitor
+from aff.design.sensing.heading_filter import HeadingFilter
 from aff.design.sensing.measurement_gate import MeasurementGate
 from aff.design.sensing.motion_source import MotionEstimate
 from aff.design.sensing.observer import AccelerationObserver
@@ -223,20 +234,31 @@ class ObserverFrontEnd:
         self.input_covariances = (noise.accelerometer ** 2
                                   * estimation @ estimation.transpose(0, 2, 1))
         self.heading, self.gyro = 0.0, np.zeros(3)
+        self.heading_filter = HeadingFilter(sample_time, noise)
         self.previous_nu_dot = np.full(3, np.nan)
 
     def estimate(self, measurement):
         """Return (MotionEstimate, status bits) of this sample's measurement."""
         status = 0
-        if _good(measurement.heading, "heading"):
+        heading_good = _good(measurement.heading, "heading")
+        gyro_good = self._accept_gyro(measurement.gyro)
+        compass_used, gyro_used = self.heading_filter.update(
+            float(measurement.heading) if heading_good else 0.0, heading_good,
+            np.array(measurement.gyro, dtype=float) if gyro_good else np.zeros(3), gyro_good)
+        if compass_used:
             self.heading = float(measurement.heading)
         else:
             status |= STATUS["heading"]
-        gyro_good = self._accept_gyro(measurement.gyro)
-        if gyro_good:
+            if self.heading_filter.started:
+                self.heading = self.heading_filter.heading
+        if gyro_used:
             self.gyro = np.array(measurement.gyro, dtype=float)
+            if self.heading_filter.gyro_biased:          # a drift: flagged, and taken off
+                status |= STATUS["gyro"]
+                self.gyro[2] -= self.heading_filter.bias
         else:
             status |= STATUS["gyro"]
+            self.gyro[2] = self.heading_filter.rate
         checked = self.monitor.check(measurement.accelerations, self.gyro)
         readings_good = checked.config >= 0
         if not readings_good:
@@ -251,10 +273,11 @@ class ObserverFrontEnd:
         fixes = np.asarray(measurement.position, dtype=float).reshape(-1, 2)[:used.size]
         local = (np.append(np.mean(fixes[used], axis=0) - self.origin, 0.0) if position_good
                  else np.zeros(3))
+        input_covariance = self.input_covariances[max(checked.config, 0)]
         estimate = self.observer.step_input(
-            checked.u, rotation.T @ local, self.gyro, measured=(position_good, gyro_good),
-            input_covariance=self.input_covariances[max(checked.config, 0)],
-            position_count=max(int(used.sum()), 1))
+            checked.u, rotation.T @ local, self.gyro, measured=(position_good, gyro_used),
+            input_covariance=input_covariance, position_count=max(int(used.sum()), 1))
+        self.heading_filter.predict(estimate.alpha[2], input_covariance[5, 5])
         if self.observer.reset:
             status |= STATUS["observer"]
         position = (rotation @ estimate.p_v)[:2]

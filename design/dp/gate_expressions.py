@@ -11,19 +11,19 @@ innovation gate for a fresh measurement that was tested.
 import casadi as ca
 
 from aff.design.dp.expressions import identical, select
-from aff.design.sensing.measurement_gate import (RETURN_TIME, STALE_TIME, WILD_LIMIT,
-                                                 WILD_MEMORY)
+from aff.design.sensing.measurement_gate import RETURN_TIME, STALE_TIME, WILD_LIMIT, WILD_MEMORY
 
 
-def gate_fresh(previous, stale, value, in_range, sample_time):
+def gate_fresh(previous, stale, value, in_range, sample_time, stale_time=STALE_TIME):
     """MeasurementGate.fresh for a measurement given when ``in_range`` is 1.
 
     Returns (fresh, previous, stale, frozen): frozen is 1 for an in-range
-    measurement that repeated for STALE_TIME (its agreeing count restarts).
+    measurement that repeated for the stale time (its agreeing count restarts).
     """
     stale = select(in_range, select(identical(value, previous), stale + 1, 0), stale)
     previous = select(in_range, value, previous)
-    fresh = ca.logic_and(in_range, stale * sample_time < STALE_TIME)
+    fresh = ca.logic_and(in_range, ca.logic_not(ca.logic_and(
+        stale > 0, stale * sample_time >= stale_time)))
     return fresh, previous, stale, ca.logic_and(in_range, ca.logic_not(fresh))
 
 

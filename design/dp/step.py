@@ -43,7 +43,8 @@ from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSIT
 from aff.design.dp.expressions import all_finite, all_within, select
 from aff.design.dp.gate_expressions import gate_fresh, gate_judge
 from aff.design.dp.monitor_expressions import monitor_sizes, monitor_step, monitor_values
-from aff.design.sensing.observer import OUTPUT_MATRIX, transition_blocks
+from aff.design.sensing.observer import (COVARIANCE_LIMIT, OUTPUT_MATRIX, STATE_LIMIT,
+                                         transition_blocks)
 from aff.design.vessel.controllers import aff_law_function, npid_function
 from aff.models.kinematics import rotation_yaw, skew
 from aff.models.sensors.position_references import MAX_REFERENCES
@@ -93,6 +94,16 @@ def _thruster_count(design):
     return len(design.vessel.thrusters)
 
 
+def _gate_fields(name, size, unit):
+    """The state blocks of one MeasurementGate (``aff.design.sensing.measurement_gate``)."""
+    return [Field(f"{name}_previous", size, unit, f"{name}: last finite reading"),
+            Field(f"{name}_stale", 1, "-", f"{name}: readings in a row identical to the last"),
+            Field(f"{name}_wild", 1, "-", f"{name}: decaying count of readings beyond the gate"),
+            Field(f"{name}_excluded", 1, "-", f"{name}: 1 while excluded"),
+            Field(f"{name}_agreeing", 1, "-", f"{name}: readings within the gate in a row, "
+                                              "excluded")]
+
+
 def _reference_fields():
     """The state blocks every DP computer keeps per position reference slot."""
     return [Field("previous_fix", 2 * MAX_REFERENCES, "m", "last finite fix of each reference"),
@@ -134,6 +145,10 @@ def state_layout(design):
         *monitor_fields(design),
         Field("heading", 1, "rad", "last good heading"),
         Field("gyro", 3, "rad/s", "last good angular rate"),
+        Field("heading_x", 3, "rad, rad/s, rad/s", "heading filter state (psi, r, gyro bias)"),
+        Field("heading_P", 6, "(units of heading_x)^2", "its covariance, lower triangle"),
+        Field("heading_started", 1, "-", "1 once a compass heading set psi"),
+        *_gate_fields("compass", 1, "rad"), *_gate_fields("gyro_gate", 3, "rad/s"),
         Field("gyro_jumps", 1, "-", "gyro readings gated in a row as wild points"),
         Field("nu_dot", 3, "m/s^2, m/s^2, rad/s^2", "acceleration of the previous sample"),
         Field("nu_dot_valid", 1, "-", "1 if the previous sample's readings were good"),
@@ -274,12 +289,14 @@ def observer_step(front, x, p, u, input_covariance, position_body, omega, measur
 
     Returns (x_updated, v_dot, alpha, x_next, P_next, Q, reset): P_next as a
     full matrix, Q = e^{-S h} (the p_v block of Phi), and reset = 1 when x or
-    P held a non-finite value (both restart from their initial values) or
-    the innovation covariance was not positive definite (the update is
-    skipped and P restarts from the initial covariance).
+    P held a non-finite value or one beyond STATE_LIMIT or COVARIANCE_LIMIT
+    (both restart from their initial values) or the innovation covariance was
+    not positive definite (the update is skipped and P restarts from the
+    initial covariance).
     """
     observer, h = front.observer, front.observer.h
-    healthy = ca.logic_and(all_finite(x), all_finite(lower_entries(p)))
+    healthy = ca.logic_and(all_within(x, STATE_LIMIT),
+                           all_within(lower_entries(p), COVARIANCE_LIMIT))
     x = select(healthy, x, ca.DM(observer.initial_state))
     p = symmetric_from_lower(select(healthy, lower_entries(p),
                            lower_entries(ca.DM(observer.initial_covariance))))
@@ -387,9 +404,15 @@ def _aff_front_end(computer, state, accelerations, position, heading, gyro, refe
     front, new, status = computer.front_end, {}, ca.SX(0)
     h = front.observer.h
     heading_good = _good(heading, "heading")
-    new["heading"] = select(heading_good, heading, state["heading"])
-    gyro_good, reacquired = _accept_gyro(state, gyro, h, new)
-    new["gyro"] = select(gyro_good, gyro, state["gyro"])
+    gyro_checked, reacquired = _accept_gyro(state, gyro, h, new)
+    filtered, compass_used, gyro_good = _heading_update(
+        front.heading_filter, state, select(heading_good, heading, 0), heading_good,
+        select(gyro_checked, gyro, 0), gyro_checked, new)
+    new["heading"] = select(compass_used, heading, select(new["heading_started"], filtered[0],
+                                                          state["heading"]))
+    biased = filtered[2] ** 2 > front.heading_filter.gate * new["heading_P"][5]
+    new["gyro"] = select(gyro_good, ca.vertcat(gyro[0:2], gyro[2] - select(
+        biased, filtered[2], 0)), ca.vertcat(state["gyro"][0:2], filtered[1]))
     monitored, u, config, out = monitor_step(front.monitor, state, accelerations, new["gyro"])
     new.update(monitored)
     readings_good = config >= 0
@@ -401,13 +424,14 @@ def _aff_front_end(computer, state, accelerations, position, heading, gyro, refe
     count = sum(used)
     position_good = count > 0
     fused = sum(u_k * fix for u_k, fix in zip(used, fixes)) / ca.fmax(count, 1)
-    x = ca.vertcat(x[0:12], select(reacquired, new["gyro"], x[12:15]), x[15:])
+    x = ca.vertcat(x[0:12], select(reacquired, gyro, x[12:15]), x[15:])         # the reading
     x_updated, v_dot, alpha, x_next, p_next, turn, reset = observer_step(
         front, x, symmetric_from_lower(state["P"]), u, covariance,
         rotation.T @ ca.vertcat(select(position_good, fused - origin, 0), 0),
         new["gyro"], position_good, gyro_good, ca.fmax(count, 1))
     status += (STATUS["accelerometers"] * (1 - readings_good) + STATUS["heading"] * (
-        1 - heading_good) + STATUS["gyro"] * (1 - gyro_good) + STATUS["position"] * (
+        1 - compass_used) + STATUS["gyro"] * ca.logic_or(1 - gyro_good, ca.logic_and(
+            gyro_good, biased)) + STATUS["position"] * (
         1 - position_good) + STATUS["observer"] * reset
         + sum(accelerometer_bit(i) * left_out for i, left_out in enumerate(out))
         + sum(reference_bit(k) * ca.logic_and(k < references, 1 - u_k)
@@ -418,11 +442,67 @@ def _aff_front_end(computer, state, accelerations, position, heading, gyro, refe
     new["origin"] = select(rebase, origin + planar, origin)
     here = new["origin"] + select(rebase, 0, planar)
     new["x"], new["P"] = x_next, lower_entries(p_next)
+    _heading_predict(front.heading_filter, new, alpha[2], covariance[5, 5])
     eta = ca.vertcat(here, new["heading"])
     nu = ca.vertcat(x_updated[3:5], new["gyro"][2])
     new["nu_dot"] = select(readings_good, ca.vertcat(v_dot[0:2], alpha[2]), 0)
     new["nu_dot_valid"] = readings_good
     return new, eta, nu, state["nu_dot"], state["nu_dot_valid"], status
+
+
+def _heading_update(heading_filter, state, heading, heading_good, gyro, gyro_good, new):
+    """HeadingFilter.update: (x after the updates, compass used, gyro used); the filter's and
+    its gates' new state go into ``new`` (the covariance as its lower triangle)."""
+    h = heading_filter.h
+    x = state["heading_x"]
+    p = symmetric_from_lower(state["heading_P"], 3)
+    compass_fresh, new["compass_previous"], new["compass_stale"], compass_frozen = gate_fresh(
+        state["compass_previous"], state["compass_stale"], heading, heading_good, h,
+        heading_filter.compass.stale_time)
+    started = state["heading_started"]
+    first = ca.logic_and(compass_fresh, ca.logic_not(started))
+    x, p, compass_used, new["compass_wild"], new["compass_excluded"], new[
+        "compass_agreeing"] = _heading_take(
+        heading_filter, x, p, ca.DM([1.0, 0.0, 0.0]), heading, heading_filter.compass_noise,
+        state, "compass", ca.logic_and(compass_fresh, started), compass_frozen)
+    seeded = p * ca.DM([[0, 0, 0], [0, 1, 1], [0, 1, 1]])
+    seeded[0, 0] = heading_filter.compass_noise
+    x = select(first, ca.vertcat(heading, x[1:]), x)
+    p = select(first, seeded, p)
+    new["heading_started"] = ca.logic_or(started, compass_fresh)
+    gyro_fresh, new["gyro_gate_previous"], new["gyro_gate_stale"], gyro_frozen = gate_fresh(
+        state["gyro_gate_previous"], state["gyro_gate_stale"], gyro, gyro_good, h,
+        heading_filter.gyro.stale_time)
+    x, p, gyro_used, new["gyro_gate_wild"], new["gyro_gate_excluded"], new[
+        "gyro_gate_agreeing"] = _heading_take(
+        heading_filter, x, p, ca.DM([0.0, 1.0, 1.0]), gyro[2], heading_filter.gyro_noise, state,
+        "gyro_gate", gyro_fresh, gyro_frozen)
+    new["heading_x"], new["heading_P"] = x, lower_entries(p)
+    return x, ca.logic_or(first, compass_used), gyro_used
+
+
+def _heading_take(heading_filter, x, p, row, measured, noise, state, gate, checked, frozen):
+    """HeadingFilter._take: (x, P, used, the gate's wild, excluded and agreeing)."""
+    innovation = measured - ca.dot(row, x)
+    shared = p @ row
+    variance = ca.dot(row, shared) + noise
+    used, wild, excluded, agreeing = gate_judge(
+        state[f"{gate}_wild"], state[f"{gate}_excluded"], state[f"{gate}_agreeing"], checked,
+        innovation * innovation <= heading_filter.gate * variance, frozen, heading_filter.h)
+    gain = shared / variance
+    x = select(used, x + gain * innovation, x)
+    p = select(used, p - gain @ shared.T, p)
+    return x, p, used, wild, excluded, agreeing
+
+
+def _heading_predict(heading_filter, new, alpha, alpha_variance):
+    """HeadingFilter.predict on the filter's state in ``new``."""
+    transition, given = ca.DM(heading_filter.transition), ca.DM(heading_filter.input)
+    x = transition @ new["heading_x"] + given * alpha
+    p = (transition @ symmetric_from_lower(new["heading_P"], 3) @ transition.T
+         + alpha_variance * (given @ given.T))
+    p[2, 2] = p[2, 2] + heading_filter.bias_walk
+    new["heading_x"], new["heading_P"] = x, lower_entries(p)
 
 
 def _accept_gyro(state, gyro, h, new):
@@ -677,6 +757,7 @@ def pack_state(computer):
             x=front.observer.x, P=front.observer.p[np.triu_indices(18)], origin=front.origin,
             started=[float(front.started)], **_reference_values(front.references),
             **monitor_values(front.monitor), heading=[front.heading], gyro=front.gyro,
+            **_heading_values(front.heading_filter),
             gyro_jumps=[float(front.gyro_jumps)],
             nu_dot=front.previous_nu_dot if valid else np.zeros(3), nu_dot_valid=[float(valid)],
             rho=previous[0] if previous else np.zeros(3),
@@ -700,3 +781,14 @@ def _reference_values(references):
             "fix_wild": padded([g.wild for g in gates], MAX_REFERENCES),
             "fix_excluded": padded([g.excluded for g in gates], MAX_REFERENCES),
             "fix_agreeing": padded([g.agreeing for g in gates], MAX_REFERENCES)}
+
+
+def _heading_values(heading_filter):
+    """The state blocks of ``aff.design.sensing.heading_filter.HeadingFilter`` and its gates."""
+    values = {"heading_x": heading_filter.x, "heading_P": heading_filter.p[np.triu_indices(3)],
+              "heading_started": [float(heading_filter.started)]}
+    for name, gate in (("compass", heading_filter.compass), ("gyro_gate", heading_filter.gyro)):
+        values.update({f"{name}_previous": gate.previous, f"{name}_stale": [gate.stale],
+                       f"{name}_wild": [gate.wild], f"{name}_excluded": [float(gate.excluded)],
+                       f"{name}_agreeing": [gate.agreeing]})
+    return values

@@ -141,9 +141,10 @@ STATUS_TEXT = {
     "reference": "the reference is lost: the last good reference is used",
     "thrust_feedback": "the thrust feedback is lost: the last command stands in for it",
     "output": "the command came out non-finite: the last good command is repeated",
-    "observer": "the observer's innovation covariance was not positive definite: its "
-                "covariance restarted from the initial one, and this sample's update was "
-                "skipped",
+    "observer": "the observer's state or covariance held a non-finite value or one beyond "
+                "any vessel's motion (both restarted from their initial values), or its "
+                "innovation covariance was not positive definite (its covariance restarted "
+                "from the initial one, and this sample's update was skipped)",
 }
 """What the step does when each status bit is set, for the export's README."""
 

@@ -5,7 +5,10 @@ for a sensor whose measurements are tested one by one against an estimator's
 prediction (a position reference, the compass, the gyro):
 
 - stale: a finite measurement identical to the one before, in every entry,
-  for ``STALE_TIME`` (a frozen sensor) is not used until it changes;
+  for the gate's stale time (a frozen sensor) is not used until it changes:
+  ``STALE_TIME`` for a position reference, which repeats its fix between
+  updates, and one sample for a sensor read fresh every sample (the compass,
+  the gyro);
 - wild points: a measurement beyond the gate is not used, and counts;
   ``WILD_LIMIT`` of them within about ``WILD_MEMORY`` exclude the sensor;
 - return: an excluded sensor comes back once its measurements have passed
@@ -30,9 +33,12 @@ class MeasurementGate:
     ----------
     size : int
         Entries of one measurement.
+    stale_time : float, optional
+        How long [s] it may repeat exactly; default ``STALE_TIME``. 0: not at all.
     """
 
-    def __init__(self, size):
+    def __init__(self, size, stale_time=STALE_TIME):
+        self.stale_time = stale_time
         self.previous = np.zeros(size)    # last finite measurement
         self.stale = 0                    # measurements in a row identical to the one before
         self.wild = 0.0                   # decaying count of measurements beyond the gate
@@ -44,11 +50,11 @@ class MeasurementGate:
         self.wild *= 1.0 - sample_time / WILD_MEMORY
 
     def fresh(self, value, sample_time):
-        """Note a finite measurement; whether it is fresh (not repeated for STALE_TIME)."""
+        """Note a finite measurement; whether it is fresh (not repeated for the stale time)."""
         value = np.asarray(value, dtype=float)
         self.stale = self.stale + 1 if np.array_equal(value, self.previous) else 0
         self.previous = value.copy()
-        if self.stale * sample_time >= STALE_TIME:
+        if self.stale > 0 and self.stale * sample_time >= self.stale_time:
             self.agreeing = 0
             return False
         return True

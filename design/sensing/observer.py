@@ -215,6 +215,15 @@ def transition_function(h):
                        [ca.densify(turn @ shear), ca.densify(ca.horzcat(input_gain, gyro_gain))])
 
 
+STATE_LIMIT = 1e6
+"""Largest |entry| of a sound observer state (SI units: m, m/s, m/s^2, rad/s, rad/s^2).
+
+No vessel moves so: a state beyond it (dead reckoning through absurd
+accelerations, say) is corrupt, and the filter restarts as for a non-finite one."""
+
+COVARIANCE_LIMIT = 1e12
+"""Largest |entry| of a sound covariance (a standard deviation of 10^6 SI units)."""
+
 OUTPUT_MATRIX = np.vstack([np.eye(18)[_P_V], np.eye(18)[_OMEGA]])
 """C of eq. (32): y = (p_v, omega)."""
 
@@ -349,7 +358,8 @@ class AccelerationObserver:
             As for :meth:`step`.
         """
         omega, u = np.asarray(omega, dtype=float), np.asarray(u, dtype=float)
-        self.reset = not (np.isfinite(self.x).all() and np.isfinite(self.p).all())
+        self.reset = not (np.all(np.abs(self.x) <= STATE_LIMIT)
+                          and np.all(np.abs(self.p) <= COVARIANCE_LIMIT))     # NaN fails too
         if self.reset:                     # a corrupted state: start again
             self.x, self.p = self.initial_state.copy(), self.initial_covariance.copy()
         flags = (bool(measured[0]), bool(measured[1]))

@@ -44,20 +44,24 @@ def test_an_in_range_gyro_wild_point_does_not_turn_the_gravity_estimate():
     assert np.max(np.abs(tilts - runs[False][1])) < 0.5      # a rate update skipped, no more
 
 
-def test_a_gyro_that_stays_off_the_prediction_is_taken_back_after_the_reacquire_count():
-    """A 0.5 rad/s yaw-rate offset that persists: gated GYRO_REACQUIRE times, then used.
-
-    The rate estimate restarts at the reading taken, so the next ones pass the gate.
-    """
+def test_a_gyro_that_stays_off_the_prediction_passes_the_range_gate_but_not_the_heading_filter():
+    """A 0.5 rad/s yaw-rate offset that persists: the observer's range gate holds it off
+    GYRO_REACQUIRE times, then restarts its rate estimate at the reading; the heading filter,
+    whose compass and alpha say the vessel does not turn, keeps the gyro excluded."""
     design = load_design("ads-aff")
     computer = reference_computer(design, H)
     sensors = DpSensors(design.suite.levers, 0.01, 0.0, (0.01, 0.01, 0.001), 0.001, seed=4)
     rest, reference = np.zeros(3), np.zeros((3, 3))
-    gated = []
+    gated, jumps = [], []
     for k in range(450):
         measurement = sensors.measure(rest, rest, rest)
         if k >= 300:
             measurement = replace(measurement, gyro=measurement.gyro + (0.0, 0.0, 0.5))
         status = computer.step(measurement, reference, rest, engaged=False).status
         gated.append(bool(status & STATUS["gyro"]))
-    assert [k for k, flag in enumerate(gated) if flag] == list(range(300, 300 + GYRO_REACQUIRE))
+        jumps.append(computer.front_end.gyro_jumps)
+    assert [k for k, flag in enumerate(gated) if flag] == list(range(300, 450))
+    assert max(jumps) == GYRO_REACQUIRE and jumps[300 + GYRO_REACQUIRE + 1:] == [0] * (
+        450 - 301 - GYRO_REACQUIRE)                      # reacquired by the range gate
+    assert computer.front_end.heading_filter.gyro.excluded
+    assert abs(computer.front_end.gyro[2]) < 0.05      # the filter's rate, not the reading

@@ -246,9 +246,9 @@ def _faulty_readings(k, readings, rng, held):
 
 
 def test_step_function_follows_the_accelerometer_monitor_through_its_faults():
-    """1500 samples of a turning vessel: a noisy sensor excluded and back after agreeing for
-    RETURN_TIME, a bias step with a second sensor lost meanwhile, a freeze, a wild point;
-    every output and the whole state against the Python computer."""
+    """1500 samples of a vessel turning on the spot: a noisy sensor excluded and back after
+    agreeing for RETURN_TIME, a bias step with a second sensor lost meanwhile, a freeze, a
+    wild point; every output and the whole state against the Python computer."""
     design = load_design("ads-aff")
     function = step_function(design, H)
     computer = reference_computer(design, H)
@@ -256,10 +256,10 @@ def test_step_function_follows_the_accelerometer_monitor_through_its_faults():
     rng, held = np.random.default_rng(2), {}
     suite, excluded = [], []
     for k in range(1500):
-        eta = np.array([0.5 * math.sin(0.004 * k), 0.3 * math.sin(0.003 * k), 0.4 * math.sin(
-            0.002 * k)])
-        truth = sensors.measure(eta, [0.02, -0.01, 0.03 * math.cos(0.01 * k)],
-                                [0.01 * math.sin(0.02 * k), 0.0, 0.005 * math.cos(0.01 * k)])
+        rate = 0.002 / H                                 # psi = 0.4 sin(rate t)
+        truth = sensors.measure([0.0, 0.0, 0.4 * math.sin(0.002 * k)],
+                                [0.0, 0.0, 0.4 * rate * math.cos(0.002 * k)],
+                                [0.0, 0.0, -0.4 * rate ** 2 * math.sin(0.002 * k)])
         measurement = replace(truth, accelerations=_faulty_readings(k, truth.accelerations, rng,
                                                                     held))
         reference, feedback = np.zeros((3, 3)), np.array([10.0, -5.0, 2.0])
@@ -330,6 +330,54 @@ def test_the_position_gate_drops_what_the_inertial_prediction_contradicts():
     assert np.flatnonzero(excluded).tolist() == list(range(202, back - 1))
 
 
+def test_the_heading_filter_names_the_compass_or_the_gyro_as_the_python_computer_does():
+    """A vessel turning slowly: a compass wild point, a 2 deg compass step for 2 s (excluded,
+    back after agreeing), a gyro drift (its bias taken off, flagged), a frozen compass."""
+    design = load_design("ads-aff")
+    function = step_function(design, H)
+    computer = reference_computer(design, H)
+    sensors = DpSensors(design.suite.levers, 0.01, 0.02, (0.002, 0.002, 0.002), 0.001, seed=12)
+    heading_flags, gyro_flags, compass_excluded = [], [], []
+    for k in range(2200):
+        rate = 0.001 / H
+        truth = sensors.measure([0.0, 0.0, 0.3 * math.sin(0.001 * k)],
+                                [0.0, 0.0, 0.3 * rate * math.cos(0.001 * k)],
+                                [0.0, 0.0, -0.3 * rate ** 2 * math.sin(0.001 * k)])
+        heading, gyro = truth.heading, truth.gyro.copy()
+        if k == 100:
+            heading += 0.5
+        if 200 <= k < 300:
+            heading += math.radians(2.0)
+        if 1200 <= k < 1700:
+            gyro[2] += 0.002 * (k - 1200) * H               # 2 mrad/s per second
+        if k >= 2000:
+            heading = 0.1
+        measurement = replace(truth, heading=heading, gyro=gyro)
+        out = [np.asarray(v).ravel() for v in
+               function(*_arguments(pack_state(computer), measurement, np.zeros((3, 3)),
+                                    np.zeros(3), k >= 50))]
+        command = computer.step(measurement, np.zeros((3, 3)), np.zeros(3), k >= 50)
+        state = pack_state(computer)
+        scale = np.ones_like(state)
+        scale[state_layout(design).slice("P")] = np.max(np.abs(state[state_layout(design).slice(
+            "P")]))
+        assert_allclose(out[0] / scale, state / scale, rtol=1e-9, atol=1e-9,
+                        err_msg=f"state at sample {k}")
+        assert int(out[4][0]) == command.status, f"status at sample {k}"
+        heading_flags.append(bool(command.status & STATUS["heading"]))
+        gyro_flags.append(bool(command.status & STATUS["gyro"]))
+        compass_excluded.append(computer.front_end.heading_filter.compass.excluded)
+    heading_flags, gyro_flags = np.array(heading_flags), np.array(gyro_flags)
+    back = 300 + round(RETURN_TIME / H)
+    assert np.flatnonzero(heading_flags[:1000]).tolist() == [100] + list(range(200, back))
+    assert heading_flags[2001:].all()                                 # frozen: stale at once
+    # while the gyro drifts, a compass reading may fall outside its gate now and then, but
+    # the compass is not excluded: the drift goes into the gyro's bias
+    assert not any(compass_excluded[back:2000]) and heading_flags[back:2000].sum() <= 3
+    drifted = np.flatnonzero(gyro_flags)
+    assert not gyro_flags[:1200].any() and 1200 < drifted[0] < 1700     # the bias taken off
+
+
 @pytest.mark.parametrize("name", ["ads-aff", "ads-npid"])
 def test_step_function_votes_among_three_position_references_as_the_python_computer(name):
     """Three references at rest: the second jumps 5 m, the third is lost meanwhile, the first
@@ -396,8 +444,8 @@ def test_each_lost_input_sets_its_own_status_bit_and_the_command_stays_finite(gr
     rng = np.random.default_rng(0)
 
     def live(inputs):                      # readings with noise: identical ones would be stale
-        return dict(inputs, accelerations=inputs["accelerations"]
-                    + rng.normal(0.0, 0.01, inputs["accelerations"].size))
+        return {**inputs, **{key: inputs[key] + rng.normal(0.0, 1e-3, inputs[key].size)
+                             for key in ("accelerations", "heading", "gyro")}}
     state = pack_state(computer)
     for _ in range(3):                     # engaged, so that the filter has a previous sample
         state = function(state, *live(good).values(), 1.0, 1.0)[0]

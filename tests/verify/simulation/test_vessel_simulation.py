@@ -331,7 +331,7 @@ def test_the_fault_report_names_what_the_dp_computer_flagged_and_when():
     assert spike["excluded_for"] == pytest.approx(0.02)
     assert jump["detected_at"] == pytest.approx(10.0) and jump["isolated"]
     assert jump["excluded_for"] == pytest.approx(2.0)              # under the 5 s reacquire
-    assert stuck["detected_at"] is None                            # a freeze is not detected
+    assert stuck["detected_at"] == pytest.approx(13.02) and stuck["isolated"]   # repeated
     assert report["false_alarms"] == 0
     quiet = simulate_design(load_design("ads-aff"), Scenario(duration=16.0))
     assert fault_report(quiet, ())["false_alarms"] == 0 and not np.any(quiet.status)

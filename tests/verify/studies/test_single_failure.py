@@ -148,7 +148,7 @@ def test_the_c_step_meets_each_signal_s_fault_as_the_python_reference_does():
 def test_faults_command_reports_the_whole_table(tmp_path):
     plot = tmp_path / "table.png"
     result = aff_here("faults", "ads-npid", "--duration", "21", "--workers", "1", "--json",
-                      "--plot", plot)
+                      "--references", "1", "--plot", plot)
     report = json.loads(result.stdout)
     assert result.returncode == (0 if report["all_passed"] else 1), result.stderr
     assert len(report["runs"]) == 2 * len(KINDS) + 1 and report["backend"] == "python"
