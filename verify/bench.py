@@ -20,6 +20,7 @@ from aff.design.sensing.placement import optimise_placement
 from aff.design.sensing.placement_file import load_placement
 from aff.models.errors import CertificationError
 from aff.models.sensors.dp_sensors import DpMeasurement
+from aff.models.sensors.position_references import MAX_REFERENCES
 from aff.models.sensors.suites import load_suite
 from aff.models.vessel.loads import LoadSum
 from aff.verify.certificates.certificate import certify
@@ -242,7 +243,7 @@ def _fixed_inputs(design):
     return {"accelerations": np.tile([0.01, -0.02, -9.81], count // 3),
             "position": np.array([0.01, -0.02]), "heading": 0.01,
             "gyro": np.array([0.0, 0.0, 0.002]), "reference": np.zeros(9),
-            "thrust_feedback": np.array([1.0, -2.0, 0.5]), "engaged": 1}
+            "thrust_feedback": np.array([1.0, -2.0, 0.5]), "engaged": 1, "references": 1}
 
 
 def _per_call(call, calls):
@@ -279,8 +280,10 @@ def dp_step_timing(design, sample_time, directory, built):
     ctypes_us = _per_call(lambda: c_step.step(measurement, reference, feedback), 20000)
     function = step_function(design, sample_time)
     arguments = [pack_state(reference_computer(design, sample_time)),
-                 inputs["accelerations"], inputs["position"], inputs["heading"],
-                 inputs["gyro"], inputs["reference"], feedback, 1.0]
+                 inputs["accelerations"],
+                 np.concatenate([inputs["position"], np.zeros(2 * MAX_REFERENCES - 2)]),
+                 inputs["heading"],
+                 inputs["gyro"], inputs["reference"], feedback, 1.0, 1.0]
 
     def casadi_call():
         arguments[0] = function(*arguments)[0]
