@@ -239,26 +239,7 @@ class ObserverFrontEnd:
 
     def estimate(self, measurement):
         """Return (MotionEstimate, status bits) of this sample's measurement."""
-        status = 0
-        heading_good = _good(measurement.heading, "heading")
-        gyro_good = self._accept_gyro(measurement.gyro)
-        compass_used, gyro_used = self.heading_filter.update(
-            float(measurement.heading) if heading_good else 0.0, heading_good,
-            np.array(measurement.gyro, dtype=float) if gyro_good else np.zeros(3), gyro_good)
-        if compass_used:
-            self.heading = float(measurement.heading)
-        else:
-            status |= STATUS["heading"]
-            if self.heading_filter.started:
-                self.heading = self.heading_filter.heading
-        if gyro_used:
-            self.gyro = np.array(measurement.gyro, dtype=float)
-            if self.heading_filter.gyro_biased:          # a drift: flagged, and taken off
-                status |= STATUS["gyro"]
-                self.gyro[2] -= self.heading_filter.bias
-        else:
-            status |= STATUS["gyro"]
-            self.gyro[2] = self.heading_filter.rate
+        status, gyro_used = self._heading_and_rate(measurement)
         checked = self.monitor.check(measurement.accelerations, self.gyro)
         readings_good = checked.config >= 0
         if not readings_good:
@@ -294,6 +275,34 @@ class ObserverFrontEnd:
                                           estimate.alpha[2]])
                                 if readings_good else np.full(3, np.nan))
         return motion, status
+
+    def _heading_and_rate(self, measurement):
+        """Set this sample's heading and angular rate through the heading filter.
+
+        Returns (status bits of the compass and the gyro, whether the gyro's
+        reading is used).
+        """
+        status = 0
+        heading_good = _good(measurement.heading, "heading")
+        gyro_good = self._accept_gyro(measurement.gyro)
+        compass_used, gyro_used = self.heading_filter.update(
+            float(measurement.heading) if heading_good else 0.0, heading_good,
+            np.array(measurement.gyro, dtype=float) if gyro_good else np.zeros(3), gyro_good)
+        if compass_used:
+            self.heading = float(measurement.heading)
+        else:
+            status |= STATUS["heading"]
+            if self.heading_filter.started:
+                self.heading = self.heading_filter.heading
+        if gyro_used:
+            self.gyro = np.array(measurement.gyro, dtype=float)
+            if self.heading_filter.gyro_biased:          # a drift: flagged, and taken off
+                status |= STATUS["gyro"]
+                self.gyro[2] -= self.heading_filter.bias
+        else:
+            status |= STATUS["gyro"]
+            self.gyro[2] = self.heading_filter.rate
+        return status, gyro_used
 
     def _accept_gyro(self, gyro):
         """Whether a gyro reading is used: finite, within range and near the predicted rate.
