@@ -290,6 +290,25 @@ def test_step_function_follows_the_accelerometer_monitor_through_its_faults():
     assert lost == list(range(720, 730)) + [1450]         # point while 4 is out: no isolation
 
 
+def _step_both(function, computer, measurement, engaged, k):
+    """One sample at rest through the step and the Python computer, their states and status
+    compared; the Python command."""
+    out = [np.asarray(v).ravel() for v in
+           function(*_arguments(pack_state(computer), measurement, np.zeros((3, 3)),
+                                np.zeros(3), engaged))]
+    command = computer.step(measurement, np.zeros((3, 3)), np.zeros(3), engaged)
+    state = pack_state(computer)
+    scale = np.ones_like(state)
+    layout = state_layout(computer.design)
+    if "P" in layout.offsets:                 # the covariance at its own scale
+        scale[layout.slice("P")] = np.max(np.abs(state[layout.slice("P")]))
+    assert_allclose(out[0] / scale, state / scale, rtol=1e-9, atol=1e-9,
+                    err_msg=f"state at sample {k}")
+    assert int(out[4][0]) == command.status, f"status at sample {k}"
+    assert_allclose(out[1], command.tau, rtol=1e-9, atol=1e-9)
+    return command
+
+
 def test_the_position_gate_drops_what_the_inertial_prediction_contradicts():
     """A vessel at rest: a 1 m wild point is dropped alone; a 5 m jump for 2 s excludes the
     reference within three fixes, which comes back RETURN_TIME after it agrees again; a fix
@@ -310,17 +329,7 @@ def test_the_position_gate_drops_what_the_inertial_prediction_contradicts():
             frozen = position if frozen is None else frozen
             position = frozen
         measurement = replace(measurement, position=position)
-        out = [np.asarray(v).ravel() for v in
-               function(*_arguments(pack_state(computer), measurement, np.zeros((3, 3)),
-                                    np.zeros(3), k >= 50))]
-        command = computer.step(measurement, np.zeros((3, 3)), np.zeros(3), k >= 50)
-        state = pack_state(computer)
-        scale = np.ones_like(state)
-        scale[state_layout(design).slice("P")] = np.max(np.abs(state[state_layout(design).slice(
-            "P")]))
-        assert_allclose(out[0] / scale, state / scale, rtol=1e-9, atol=1e-9,
-                        err_msg=f"state at sample {k}")
-        assert int(out[4][0]) == command.status, f"status at sample {k}"
+        command = _step_both(function, computer, measurement, k >= 50, k)
         flags.append(bool(command.status & STATUS["position"]))
         excluded.append(bool(computer.front_end.references.gates[0].excluded))
     flagged = np.flatnonzero(flags)
@@ -353,17 +362,7 @@ def test_the_heading_filter_names_the_compass_or_the_gyro_as_the_python_computer
         if k >= 2000:
             heading = 0.1
         measurement = replace(truth, heading=heading, gyro=gyro)
-        out = [np.asarray(v).ravel() for v in
-               function(*_arguments(pack_state(computer), measurement, np.zeros((3, 3)),
-                                    np.zeros(3), k >= 50))]
-        command = computer.step(measurement, np.zeros((3, 3)), np.zeros(3), k >= 50)
-        state = pack_state(computer)
-        scale = np.ones_like(state)
-        scale[state_layout(design).slice("P")] = np.max(np.abs(state[state_layout(design).slice(
-            "P")]))
-        assert_allclose(out[0] / scale, state / scale, rtol=1e-9, atol=1e-9,
-                        err_msg=f"state at sample {k}")
-        assert int(out[4][0]) == command.status, f"status at sample {k}"
+        command = _step_both(function, computer, measurement, k >= 50, k)
         heading_flags.append(bool(command.status & STATUS["heading"]))
         gyro_flags.append(bool(command.status & STATUS["gyro"]))
         compass_excluded.append(computer.front_end.heading_filter.compass.excluded)
@@ -404,19 +403,7 @@ def test_step_function_votes_among_three_position_references_as_the_python_compu
         measurement = replace(measurement, position=position)
         if name == "ads-npid":
             measurement = replace(measurement, accelerations=np.zeros(0))
-        out = [np.asarray(v).ravel() for v in
-               function(*_arguments(pack_state(computer), measurement, np.zeros((3, 3)),
-                                    np.zeros(3), k >= 50))]
-        command = computer.step(measurement, np.zeros((3, 3)), np.zeros(3), k >= 50)
-        state = pack_state(computer)
-        scale = np.ones_like(state)
-        if "P" in state_layout(design).offsets:
-            covariance = state_layout(design).slice("P")
-            scale[covariance] = np.max(np.abs(state[covariance]))
-        assert_allclose(out[0] / scale, state / scale, rtol=1e-9, atol=1e-9,
-                        err_msg=f"state at sample {k}")
-        assert int(out[4][0]) == command.status, f"status at sample {k}"
-        assert_allclose(out[1], command.tau, rtol=1e-9, atol=1e-9)
+        command = _step_both(function, computer, measurement, k >= 50, k)
         statuses.append(command.status)
     named = np.array([[bool(status & reference_bit(r)) for r in range(3)] for status in statuses])
     lost = np.array([bool(status & STATUS["position"]) for status in statuses])
