@@ -29,8 +29,8 @@ never reaches the arithmetic; per signal group:
   lost; the observer dead-reckons on the accelerometers, its covariance
   grows, and a fix is taken again once it agrees with the prediction as far
   as that covariance says. Rejected fixes count as the accelerometer
-  monitor's wild points do: ``WILD_LIMIT`` within about ``WILD_MEMORY``
-  exclude the reference (a jump that stays, a bias, a noisy reference),
+  monitor's wild points do (four in a row exclude the reference: a jump
+  that stays, a bias, a noisy reference),
   and it comes back once its fixes have passed the gate for
   ``RETURN_TIME``. A fix identical to the one before for
   ``STALE_TIME`` (a frozen reference) is lost until it changes;

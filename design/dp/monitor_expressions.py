@@ -130,7 +130,7 @@ def monitor_step(monitor, state, accelerations, omega):
     first = ca.logic_and(testing, self.baseline_count == 0)
     error_parts = self.coefficients(error)
     rest_error = error - self.projection(left_out, error_parts)
-    self.absorb(first, rest_error)
+    self.absorb(ca.logic_and(first, config == 0), rest_error)    # the whole suite starts it
     testing = ca.logic_and(testing, ca.logic_not(first))
     whole = config == 0
     scale = sigma2 * (1.0 + self.baseline_variance)
@@ -169,7 +169,8 @@ def monitor_step(monitor, state, accelerations, omega):
     scale = sigma2 * (monitor.window_variance + self.baseline_variance)
     excluded_fresh = sum((self.excluded == i) * fresh[i] for i in range(count))
     agreement = sum((self.excluded == i) * ca.sumsqr(c) for i, c in enumerate(s_parts))
-    agrees = ca.logic_and(excluded_fresh, agreement <= scale * t.agreement)
+    agrees = ca.logic_and(ca.logic_and(config >= 0, excluded_fresh),
+                          agreement <= scale * t.agreement)
     agreeing = select(agrees, self.agreeing + 1, 0)
     back = ca.logic_and(self.excluded >= 0, agreeing >= round(RETURN_TIME / h))
     self.wild = [select(ca.logic_and(back, self.excluded == i), 0, w)

@@ -130,7 +130,7 @@ STATUS_TEXT = {
                 "one is used)",
     "position:": "this position reference's fix is not used: lost, frozen (repeated for the "
                  "stale time), beyond the observer's NIS gate against its prediction "
-                 "(three such fixes within about a second exclude the reference until its "
+                 "(four such fixes in a row exclude the reference until its "
                  "fixes have passed the gate for the return time), or, for the nPID, more "
                  "than the position gate from the median of the references",
     "heading": "the heading is lost: the last good heading is used",

@@ -4,9 +4,9 @@ The residual. With the gyro's omega the rotation terms of the readings are
 known, and the parity residual r = V (a_c - G_w omega_bar(omega)) of
 ``aff.models.sensors.parity`` is zero for every rigid motion: it is the sum
 of the sensors' errors as V sees them, m = 3N - 6 numbers per sample. The
-gyro's own noise d_omega enters as 2 |omega| |l| |d_omega|, below a
-thousandth of the accelerometer noise at DP rates (0.05 rad/s, 3 m, 1e-3
-rad/s), and is left out of the noise model.
+gyro's own noise d_omega enters as 2 |omega| |l| |d_omega|, 3e-4 m/s^2 at
+DP rates (0.05 rad/s, 3 m, 1e-3 rad/s): a thousandth of the accelerometer
+noise's variance, and left out of the noise model.
 
 Calibration. Each sensor carries a constant bias b_0 from calibration, and r
 a constant mean V b_0 with it. The baseline mu is the running mean of r: the
@@ -20,7 +20,7 @@ calibration.
 
 The tests (sigma: the accelerometer noise per axis the design's observer is
 tuned for; thresholds from the chi-square distribution at
-``FALSE_ALARMS_PER_HOUR``):
+``FALSE_ALARMS_PER_HOUR`` each, so at most twice that for the two):
 
 - wild point, every sample: d = |r - mu|^2 / (sigma^2 (1 + v)) against the
   chi-square quantile with m degrees of freedom whose tail is the rate per
@@ -49,9 +49,10 @@ excluded.
 What follows (the sensors' flags go into the DP computer's status):
 
 - a wild point: that sensor's reading is not used in this sample, and
-  neither r nor mu nor s take this sample in. ``WILD_LIMIT`` wild points of
-  one sensor within about ``WILD_MEMORY`` (a count that decays with that time
-  constant) exclude it (a noisy sensor);
+  neither r nor mu nor s take this sample in. Each adds one to the sensor's
+  count, which decays with the time constant ``WILD_MEMORY`` and excludes
+  the sensor on reaching ``WILD_LIMIT``: four wild points in a row, or more
+  spread over a second or two (a noisy sensor);
 - a change of mean isolated to sensor i excludes it from that sample on;
 - ``STALE_LIMIT`` stale readings in a row exclude the sensor (a drop-out or a
   freeze; shorter gaps just skip samples).
@@ -71,7 +72,12 @@ fire, the suite gives no acceleration: u holds its last value and the computer's
 Return to service. An excluded sensor whose readings are fresh keeps feeding
 s, and comes back once |P_i s|^2 / (sigma^2 (c + v)) stays within the
 quantile with 3 degrees of freedom for ``RETURN_TIME``: its readings again
-agree with the others' as they did before the fault.
+agree with the others' as they did before the fault. A sample in which the
+suite gives no acceleration (s not updated) restarts that count.
+
+The baseline starts with a sample of the whole suite: until one arrives, no
+sample is taken into it (a sensor missing then would never have its
+calibration learnt).
 """
 
 from dataclasses import dataclass
@@ -218,7 +224,7 @@ class AccelerometerMonitor:
         missing = np.flatnonzero(out)
         config = 0 if missing.size == 0 else (1 + int(missing[0]) if missing.size == 1 else -1)
         config = self._test(error, config, fresh, out)
-        self._restore(fresh)
+        self._restore(fresh, config)
         if config >= 0:
             self.u = (self.matrices.estimation @ zeroed
                       - self.matrices.bias_transfer[config] @ (residual - self.mu))
@@ -231,8 +237,9 @@ class AccelerometerMonitor:
         if config < 0:
             return config
         t, rest = self.thresholds, self._rests[config]     # the directions the tests use
-        if self.baseline_count == 0:                   # the first sample sets the baseline
-            self._absorb(error, rest)
+        if self.baseline_count == 0:          # a sample of the whole suite starts the baseline
+            if config == 0:
+                self._absorb(error, rest)
             return config
         scale = self.sigma2 * (1.0 + self.baseline_variance)
         if error @ rest @ error > scale * (t.sample if config == 0 else t.sample_rest):
@@ -275,13 +282,13 @@ class AccelerometerMonitor:
         if self.excluded < 0:
             self.excluded, self.agreeing = int(sensor), 0
 
-    def _restore(self, fresh):
+    def _restore(self, fresh, config):
         """Count the excluded sensor's agreement; bring it back after ``RETURN_TIME``."""
         i = self.excluded
         if i < 0:
             return
         scale = self.sigma2 * (self.window_variance + self.baseline_variance)
-        agrees = fresh[i] and self.s @ self._projectors[i] @ self.s <= (
+        agrees = config >= 0 and fresh[i] and self.s @ self._projectors[i] @ self.s <= (
             scale * self.thresholds.agreement)
         self.agreeing = self.agreeing + 1 if agrees else 0
         if self.agreeing >= round(RETURN_TIME / self.h):

@@ -23,8 +23,10 @@ DP computer's compass input is.
 A step of a gyro bias shows at once in the gyro's innovation, since the
 filter's r follows alpha and the compass; a step of the compass in the
 compass's. A slow drift of the gyro is taken into b: without a fault, b's
-estimate is its own estimation error, of variance P_bb, so b_hat^2 / P_bb
+estimate is its own estimation error, whose variance P_bb bounds (the
+random walk of b it assumes makes P_bb the larger), so b_hat^2 / P_bb
 beyond the same quantile (:attr:`gyro_biased`) says the gyro has drifted,
+at a false-alarm rate no higher than the stated one,
 and the DP computer then uses its rate less b_hat. A slow drift of the
 compass is followed until it leaves the gate.
 """
@@ -118,5 +120,5 @@ class HeadingFilter:
 
     @property
     def rate(self):
-        """r estimate [rad/s]: the gyro's rate less its bias."""
+        """r estimate [rad/s]: the filtered yaw rate."""
         return float(self.x[1])

@@ -9,8 +9,9 @@ prediction (a position reference, the compass, the gyro):
   ``STALE_TIME`` for a position reference, which repeats its fix between
   updates, and one sample for a sensor read fresh every sample (the compass,
   the gyro);
-- wild points: a measurement beyond the gate is not used, and counts;
-  ``WILD_LIMIT`` of them within about ``WILD_MEMORY`` exclude the sensor;
+- wild points: a measurement beyond the gate is not used, and adds one to a
+  count that decays with the time constant ``WILD_MEMORY``; the count
+  excludes the sensor on reaching ``WILD_LIMIT`` (four in a row);
 - return: an excluded sensor comes back once its measurements have passed
   the gate for ``RETURN_TIME`` in a row.
 """

@@ -167,7 +167,7 @@ def excluded_estimation(levers, sensor):
     keep = np.delete(np.arange(3 * len(levers)), np.arange(3 * sensor, 3 * sensor + 3))
     matrix = motion_matrix(levers)[keep]
     sigma = np.linalg.svd(matrix, compute_uv=False)
-    if sigma[-1] <= 1e-10 * sigma[0]:
+    if matrix.shape[0] < 6 or sigma[-1] <= 1e-10 * sigma[0]:       # two sensors: always
         raise GeometryError(f"without sensor {sensor + 1} the accelerometers are collinear")
     estimation = np.zeros((6, 3 * len(levers)))
     estimation[:, keep] = np.linalg.pinv(matrix)

@@ -186,3 +186,32 @@ def test_the_step_aff_sensors_check_states_is_detected_as_often_as_it_says():
                     break
         return hits / trials
     assert detected(step) >= 0.85 and detected(step / 2) <= 0.3    # measured: 0.97 and 0.04
+
+
+def test_a_sensor_missing_at_the_start_still_has_its_calibration_learnt():
+    """A 0.1 m/s^2 calibration bias on sensor 1, whose first reading is lost: the baseline
+    waits for a sample of the whole suite, so nothing is excluded."""
+    def late_start(t, readings):
+        readings = readings.copy()
+        readings[0:3] += 0.1
+        if t < H / 2:
+            readings[0:3] = np.nan
+        return readings
+    _, configs, out, _, _ = _run(20.0, late_start)
+    assert (configs[1:] == 0).all() and not out[1:].any()
+
+
+def test_agreement_only_counts_while_the_suite_gives_acceleration():
+    """Sensor 3 biased for 5 s, then sensor 4 lost for 2 s while 3 agrees again: the samples
+    with no acceleration restart the count, so 3 returns RETURN_TIME after 4 is back."""
+    end, lost = START + 5.0, (START + 8.0, START + 10.0)
+
+    def faults(t, readings):
+        readings = _on(2, lambda t, r: r + (0.1 if t < end else 0.0))(t, readings)
+        if lost[0] <= t < lost[1]:
+            readings[9:12] = np.nan
+        return readings
+    t, configs, out, _, _ = _run(lost[1] + RETURN_TIME + 3.0, faults)
+    assert (configs[(t >= lost[0]) & (t < lost[1])] == -1).all()
+    back = t[np.flatnonzero(out[:, 2])[-1]] + H
+    assert lost[1] + RETURN_TIME <= back < lost[1] + RETURN_TIME + 0.5
