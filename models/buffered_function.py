@@ -47,3 +47,8 @@ class BufferedFunction:
         return tuple(output.copy() if columns == 1 else
                      output.reshape((rows, columns), order="F").copy()
                      for output, (rows, columns) in zip(self._outputs, self._shapes_out))
+
+    def __deepcopy__(self, memo):
+        """The function itself: it keeps nothing between calls (each call fills every input
+        and copies every output), so copies of what holds it may share it."""
+        return self

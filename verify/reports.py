@@ -6,7 +6,8 @@ from aff.design.sensing.accelerometer_monitor import WINDOW_TIME, window_varianc
 from aff.design.sensing.geometry import UNIT_NOTE, assess_suite
 from aff.design.sensing.observer_noise import ObserverNoise
 from aff.design.sensing.placement import is_feasible, objective_value, random_placements
-from aff.design.vessel.closed_loop import closed_loop_poles
+from aff.design.vessel.closed_loop import closed_loop_poles, fallback_matrix
+from aff.design.vessel.rejection import fallback_gain
 from aff.models.errors import GeometryError
 from aff.models.sensors.accelerometers import QUANTITIES, QUANTITY_UNITS
 from aff.models.sensors.dp_sensors import SAMPLE_TIME
@@ -148,6 +149,12 @@ def design_report(design):
         "poles_r0": [{"re": float(p.real), "im": float(p.imag)} for p in poles],
         "slowest_pole_r0": float(poles[0].real),
     }
+    if design.law_family.feedforward:
+        fallback = np.linalg.eigvals(fallback_matrix(design))
+        report["fallback"] = {
+            "K_I": _matrix(fallback_gain(design.vessel.mass, design.k2)),
+            "poles_r0": [{"re": float(p.real), "im": float(p.imag)}
+                         for p in fallback[np.argsort(-fallback.real)]]}
     report.update(design.law_family.report(design))
     return report
 
@@ -157,6 +164,14 @@ def _format_matrix(name, matrix):
     if np.count_nonzero(rows - np.diag(np.diag(rows))) == 0:
         return f"  {name} = diag({', '.join(f'{v:.4g}' for v in np.diag(rows))})"
     return f"  {name} = [" + "; ".join(", ".join(f"{v:.4g}" for v in row) for row in rows) + "]"
+
+
+def _format_poles(poles):
+    """Poles as text; an imaginary part below 1e-6 of the modulus (a double real pole's
+    rounding) is left out."""
+    return ", ".join(f"{p['re']:.3g}" + (f"{p['im']:+.3g}j"
+                                         if abs(p["im"]) > 1e-6 * abs(complex(p["re"], p["im"]))
+                                         else "") for p in poles)
 
 
 def format_design_report(report):
@@ -175,9 +190,12 @@ def format_design_report(report):
         a = report["analytic"]
         lines.append(f"  analytic ISS constants (38): k = {a['k']:.4g}, lambda = {a['lambda']:.4g}"
                      f" 1/s, gamma = {a['gamma']:.4g} (|x~| per unit |eps|)")
-    poles = ", ".join(f"{p['re']:.3g}" + (f"{p['im']:+.3g}j" if abs(p["im"]) > 1e-12 else "")
-                      for p in report["poles_r0"])
-    lines.append(f"  closed-loop poles at r = 0 [1/s]: {poles}")
+    lines.append(f"  closed-loop poles at r = 0 [1/s]: {_format_poles(report['poles_r0'])}")
+    if report.get("fallback"):
+        lines.append(_format_matrix("K_I", report["fallback"]["K_I"])
+                     + " (integral fallback without acceleration: Delta' = K_I z_2)")
+        lines.append("  fallback poles at r = 0 [1/s]: "
+                     f"{_format_poles(report['fallback']['poles_r0'])}")
     lines.append(f"  digest: {report['digest']}")
     return "\n".join(lines)
 

@@ -16,8 +16,9 @@ never reaches the arithmetic; per signal group:
   (a_co, alpha) then come from the other sensors and the gyro. Each sensor
   left out sets its own bit (``accelerometer_bit``). When the suite gives no
   acceleration (two sensors out, or a fault it cannot isolate), the last u is
-  used again for the observer's prediction, and this sample's acceleration
-  is not given to the rejection filter, so Delta keeps its last value;
+  used again for the observer's prediction, and the controller falls back
+  to integral action: Delta advances by K_I z_2 instead of by the rejection
+  filter (``aff.design.vessel.rejection``), bumplessly both ways;
 - position (x or y): no position update (the observer predicts). After the
   first fix, a fix is tested against the observer's prediction by its
   normalised innovation squared (NIS) nu^T S^-1 nu, nu the fix less the

@@ -576,11 +576,15 @@ def _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid, reference, f
     law = aff_law_function(design)
     filter_state = state[rejection.state_name]
     delta = rejection.delta(filter_state)
-    update = ca.logic_and(engaged, ca.logic_and(state["has_previous"], nu_dot_valid))
+    paired = ca.logic_and(engaged, state["has_previous"])
+    update = ca.logic_and(paired, nu_dot_valid)
     eps = (ca.DM(controller.mass) @ select(update, nu_dot, 0) - state["thrust_previous"]
            - state["rho"] - delta)
+    fallback = rejection.fallback_step(filter_state, state["z2"], controller.fallback_gain,
+                                       controller.dt)
     new[rejection.state_name] = select(
-        update, rejection.step(filter_state, eps, state["z2"], controller.dt), filter_state)
+        update, rejection.step(filter_state, eps, state["z2"], controller.dt),
+        select(paired, fallback, filter_state))
     delta = rejection.delta(new[rejection.state_name])
     gamma, rho, z2 = law(eta, nu, reference[0:3], reference[3:6], reference[6:9])
     new["rho"], new["z2"] = select(engaged, rho, 0), select(engaged, z2, 0)

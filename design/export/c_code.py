@@ -118,7 +118,9 @@ C_TEMPLATES = (("controller.h.in", "{name}_controller.h"),
 STATUS_TEXT = {
     "accelerometers": "the suite gives no acceleration (two accelerometers out, or a second "
                       "fault the others cannot isolate): the last (a_co, alpha) is reused, and "
-                      "the rejection filter does not advance with this sample (Delta holds)",
+                      "AFF falls back to integral action: Delta advances by K_I z_2 instead of "
+                      "the rejection filter's injection (bumpless; the filter takes over again "
+                      "from the Delta reached)",
     "accelerometer:": "this accelerometer is left out of the sample: its reading is lost, stale "
                      "(identical to the last), a wild point, or it is excluded as faulty (until "
                      "it has agreed with the others for the return time); (a_co, alpha) come "

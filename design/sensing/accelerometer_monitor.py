@@ -66,8 +66,8 @@ estimate holds across the switch). The tests then run on the others'
 parity space (I - P_i) alone, where a second fault is detected but cannot be
 isolated; mu is updated there only, so that its P_i part keeps what sensor
 i read before its fault. While a second sensor is out, or the others' tests
-fire, the suite gives no acceleration: u holds its last value and the computer's AFF holds Delta
-(``STATUS["accelerometers"]``).
+fire, the suite gives no acceleration: u holds its last value and the computer's AFF falls
+back to integral action (``STATUS["accelerometers"]``).
 
 Return to service. An excluded sensor whose readings are fresh keeps feeding
 s, and comes back once |P_i s|^2 / (sigma^2 (c + v)) stays within the

@@ -31,7 +31,7 @@ import numpy as np
 
 from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.laws import backstepping_state
-from aff.design.vessel.rejection import injection
+from aff.design.vessel.rejection import fallback_gain, injection
 from aff.models.kinematics import rotation_yaw
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
 
@@ -173,6 +173,18 @@ def nominal_matrices(design, yaw_rate=0.0):
     """A(r) and B of eq. (53), in x~ = (eta~_v, nu~) coordinates, as ndarrays."""
     a, b = error_system(design).nominal(yaw_rate)
     return np.asarray(a), np.asarray(b)
+
+
+def fallback_matrix(design, yaw_rate=0.0):
+    """The loop (53) of an AFF design under its integral fallback, in (x~, eps), at yaw rate r.
+
+    eps' = -Delta' = -K_I z_2 for a constant load (``aff.design.vessel.rejection``),
+    with z_2 = K_1 eta~_v + nu~: the loop the DP computer runs while the
+    accelerometers give no acceleration. (9, 9) ndarray.
+    """
+    a, b = nominal_matrices(design, yaw_rate)
+    gain = fallback_gain(design.vessel.mass, design.k2)
+    return np.block([[a, b], [-gain @ np.hstack([design.k1, np.eye(3)]), np.zeros((3, 3))]])
 
 
 def closed_loop_matrix(design, yaw_rate=0.0):

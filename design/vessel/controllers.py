@@ -10,7 +10,10 @@ The AFF injection uses the applied thrust: eps_{k-1} = M a_{k-1} - tau_o,{k-1}
 - rho_{k-1} - Delta_{k-1}, which is eq. (57) whenever the thrusters deliver
 tau = Gamma - Delta, and stays the true d - Delta when they lag or saturate.
 The filter state advances by forward Euler with step h
-(``RejectionFilter.step`` of ``aff.design.vessel.rejection``).
+(``RejectionFilter.step`` of ``aff.design.vessel.rejection``). A sample
+without acceleration (nu'_{k-1} not finite: the accelerometers give none)
+advances it by the integral fallback Delta' = K_I z_2 instead
+(``RejectionFilter.fallback_step``), with z_2 of sample k - 1.
 """
 
 import casadi as ca
@@ -19,6 +22,7 @@ import numpy as np
 from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.laws import backstepping_state
 from aff.design.vessel.npid import npid_law, observer_rates
+from aff.design.vessel.rejection import fallback_gain
 from aff.models.buffered_function import BufferedFunction
 from aff.models.errors import DesignError
 from aff.models.kinematics import rotation_yaw, wrap_heading, yaw_matrix
@@ -58,6 +62,8 @@ class AFFController:
     previous : tuple or None
         (rho, z_2, thrust feedback) of the last sample, which the next
         sample's acceleration pairs with; None after a pause.
+    fallback_gain : ndarray
+        K_I of the integral fallback (``aff.design.vessel.rejection.fallback_gain``).
     """
 
     def __init__(self, design, dt):
@@ -69,6 +75,7 @@ class AFFController:
         self.rejection = design.rejection_filter
         check_filter_step(design, dt)
         self.filter_state = self.rejection.initial_state()
+        self.fallback_gain = fallback_gain(self.mass, design.k2)
         self.delta = np.zeros(3)
         self.previous = None
 
@@ -76,12 +83,17 @@ class AFFController:
         """Return tau_k; advance Delta with the acceleration of the previous sample.
 
         The acceleration nu'_{k-1} is paired with the thrust and rho of sample
-        k - 1, which the controller kept from its last call.
+        k - 1, which the controller kept from its last call; without it, Delta
+        advances by the integral fallback on z_2 of sample k - 1.
         """
-        if self.previous is not None and np.isfinite(estimate.nu_dot).all():
+        if self.previous is not None:
             rho, z2, previous_thrust = self.previous
-            eps = self.mass @ estimate.nu_dot - previous_thrust - rho - self.delta
-            self.filter_state = self.rejection.step(self.filter_state, eps, z2, self.dt)
+            if np.isfinite(estimate.nu_dot).all():
+                eps = self.mass @ estimate.nu_dot - previous_thrust - rho - self.delta
+                self.filter_state = self.rejection.step(self.filter_state, eps, z2, self.dt)
+            else:
+                self.filter_state = self.rejection.fallback_step(
+                    self.filter_state, z2, self.fallback_gain, self.dt)
             self.delta = self.rejection.delta(self.filter_state)
         gamma, rho, z2 = self.law(estimate.eta, estimate.nu, *reference)
         self.previous = (rho, z2, np.asarray(thrust, dtype=float))

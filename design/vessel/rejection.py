@@ -17,11 +17,35 @@ filter (61) adds the backstepping state z_2 = nu~ + K_1 eta~_v to the
 injection (Z = I). As printed, (61c) drops the factor mu on z_2; (61a), (61b)
 and (63) agree with Delta' = mu (eps + z_2), which is what is implemented.
 
+Without acceleration. When the accelerometers give no acceleration (two
+sensors out), eps is not available and the filter cannot run; holding Delta
+would leave a load that changes meanwhile to the nominal law alone, with a
+standing position error. Delta then falls back to integral action on the
+backstepping state,
+
+    Delta' = K_I z_2,   K_I = K_I^T > 0,
+
+the CLF filter (61) with the injection eps left out and the gain K_I in place
+of mu I. Its argument is the paper's: both nominal laws give (55), V' <=
+-z^T Q z + z_2^T eps (P B = col(0, I) / 2), and for a constant load eps' =
+-Delta' = -K_I z_2, so W = V + eps^T K_I^-1 eps / 2 has W' <= -z^T Q z, the
+cross terms cancelling as in (60)-(62). W does not grow, z tends to zero, and
+with z = 0, (40b) or (51b) leave eps = 0: Delta converges to the load as an
+integral action does. The default K_I = K_2 M^-1 K_2 / 4 (:func:`fallback_gain`)
+places the pair (z_2, eps) of the cascade (51) at critical damping: there
+M z_2'' + K_2 z_2' + K_I z_2 = 0, whose polynomial M s^2 + K_2 s + K_I factors
+as (s M + K_2 / 2) M^-1 (s M + K_2 / 2), with the eigenvalues of -M^-1 K_2 / 2,
+each twice (-0.13 to -0.17 1/s on ads-aff: time constants of 6 to 8 s, where
+the nPID's integral action has 27 s).
+The switch is bumpless: Delta is continuous, only its rate changes, and when
+the acceleration returns the filter starts from the Delta reached.
+
 A :class:`RejectionFilter` holds the matrices of one filter and is the one
 place that knows it: its continuous rate (the paper's equation), its sampled
-(forward Euler) step in numbers and in CasADi expressions, its state (size,
-name, unit), the disturbance model whose error it drives to zero (the
-closed-loop block of ``aff.design.vessel.closed_loop``) and its fastest pole.
+(forward Euler) step in numbers and in CasADi expressions, its fallback step,
+its state (size, name, unit), the disturbance model whose error it drives to
+zero (the closed-loop block of ``aff.design.vessel.closed_loop``) and its
+fastest pole.
 A new filter is one subclass and one entry in :data:`REJECTION_FILTERS`
 (:func:`register_filter`); the design file, the controllers, the DP step,
 the certificates and the export find it there by its ``kind``.
@@ -56,6 +80,21 @@ def open_loop_rate(mu, mass, acceleration, measured_thrust, delta):
     return mu * (ca.DM(mass) @ acceleration - measured_thrust - delta)
 
 
+def fallback_gain(mass, k2):
+    """K_I = K_2 M^-1 K_2 / 4 of the integral fallback (module docstring) [N/m, N/m, N m/rad].
+
+    Parameters
+    ----------
+    mass : (3, 3) array_like
+        M, the vessel's mass matrix with added mass [kg, kg, kg m^2].
+    k2 : (3, 3) array_like
+        K_2 of the nominal law (Proposition 1 or 2) [N s/m, N s/m, N m s/rad].
+    """
+    k2 = np.asarray(k2, dtype=float)
+    gain = 0.25 * k2 @ np.linalg.solve(np.asarray(mass, dtype=float), k2)
+    return 0.5 * (gain + gain.T)
+
+
 def _product(matrix, vector):
     """matrix @ vector, as CasADi for a CasADi vector (zeros dropped), else as an ndarray."""
     if isinstance(vector, (ca.SX, ca.MX, ca.DM)):
@@ -79,6 +118,8 @@ class RejectionFilter(ABC):
         A_d (q x q), L_d (q x 3) and C_d (3 x q); F_d = A_d - L_d C_d is Hurwitz.
     e_d : ndarray
         E_d (q x 3): how the disturbance model's input w drives xi, eq. (64).
+    c_d_inverse : ndarray
+        C_d^+ (q x 3), the pseudo-inverse of C_d: how the fallback moves s.
     """
 
     kind = None
@@ -99,6 +140,7 @@ class RejectionFilter(ABC):
         self.mu = float(mu)
         self.a_d, self.l_d, self.c_d, self.e_d = (np.asarray(m, dtype=float)
                                                   for m in self.matrices())
+        self.c_d_inverse = np.linalg.pinv(self.c_d)
         poles = np.linalg.eigvals(self.a_d - self.l_d @ self.c_d)
         if not np.all(poles.real < 0.0):
             raise ValueError(f"{self.kind} filter: F_d = A_d - L_d C_d is not Hurwitz "
@@ -142,6 +184,23 @@ class RejectionFilter(ABC):
     def step(self, state, eps, z2, sample_time):
         """s after one sample h [s] by forward Euler, as the sampled controller runs it."""
         return state + sample_time * self.rate(state, eps, z2)
+
+    def fallback_step(self, state, z2, gain, sample_time):
+        """s after one sample h [s] of the integral fallback Delta' = K_I z_2, by forward Euler.
+
+        Delta = C_d s moves by h K_I z_2 through s + C_d^+ h K_I z_2 (C_d^+ the
+        pseudo-inverse); the rest of s (the model filter's d') is kept.
+
+        Parameters
+        ----------
+        state : (q,) ndarray or casadi
+            s.
+        z2 : (3,) ndarray or casadi
+            nu~ + K_1 eta~_v [m/s, m/s, rad/s].
+        gain : (3, 3) ndarray
+            K_I (:func:`fallback_gain`).
+        """
+        return state + _product(sample_time * self.c_d_inverse @ gain, z2)
 
     def fastest_pole(self):
         """The largest |eigenvalue| of the filter's own dynamics [1/s].

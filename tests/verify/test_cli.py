@@ -315,8 +315,14 @@ def test_design_json_holds_the_derived_gains_and_constants(capsys):
     assert set(report["analytic"]) >= {"k", "lambda", "gamma"}
     assert np.allclose(np.array(report["K1"]), np.array(report["C1"]) + 0.1 * np.eye(3))
     assert max(p["re"] for p in report["poles_r0"]) < 0.0
+    # the integral fallback: K_I = K_2 M^-1 K_2 / 4, its loop slower than AFF's and stable
+    mass, k2 = np.array(report["M"]), np.array(report["K2"])
+    assert np.allclose(report["fallback"]["K_I"], k2 @ np.linalg.solve(mass, k2) / 4.0)
+    fallback = [p["re"] for p in report["fallback"]["poles_r0"]]
+    assert report["poles_r0"][0]["re"] < max(fallback) < 0.0
     assert main(["design", "ads-npid"]) == 0
-    assert "Kp" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "Kp" in text and "fallback" not in text
 
 
 def test_bad_design_exits_2(tmp_path):

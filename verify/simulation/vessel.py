@@ -13,8 +13,10 @@ is engaged, as it would before a DP operation starts, so that the collective
 bias b_l + g has settled.
 """
 
+import copy
 import math
-from dataclasses import dataclass, field
+from collections import OrderedDict
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -224,6 +226,45 @@ def dp_computer(design, scenario):
     return sensors, DpComputer(design, h, None)
 
 
+def warm_up(computer, sensors, pose, sample_time):
+    """Run a DP computer, not engaged, for ``OBSERVER_WARMUP`` on a vessel at rest in ``pose``
+    [m, m, rad], if its sensors feed the observer (``DpSensors``); else do nothing."""
+    if not isinstance(sensors, DpSensors):
+        return
+    at_rest = np.zeros(3)
+    for _ in range(int(round(OBSERVER_WARMUP / sample_time))):
+        computer.step(sensors.measure(pose, at_rest, at_rest), np.zeros((3, 3)), at_rest,
+                      engaged=False)
+
+
+WARMED_UP = OrderedDict()
+"""The last ``WARMED_UP_KEPT`` warmed-up (sensors, Python DP computer) pairs, by
+(design digest, scenario without faults, load and duration, first pose)."""
+
+WARMED_UP_KEPT = 4
+
+
+def warmed_up(design, scenario, pose):
+    """:func:`dp_computer` after :func:`warm_up` in ``pose``, as fresh copies.
+
+    The warm-up depends on the design, the sensors and the first pose, not on
+    the scenario's faults (applied from t = 0), load or duration, so runs that
+    differ only in those (the rows of a single-failure table) share one: it
+    runs once, and each run gets a deep copy of the sensors (their noise
+    generator included) and the computer as it left them.
+    """
+    key = (design.digest, repr(replace(scenario, faults=(), load=None, duration=0.0)),
+           tuple(np.asarray(pose, dtype=float)))
+    if key not in WARMED_UP:
+        sensors, computer = dp_computer(design, scenario)
+        warm_up(computer, sensors, pose, scenario.sample_time)
+        WARMED_UP[key] = (sensors, computer)
+        while len(WARMED_UP) > WARMED_UP_KEPT:
+            WARMED_UP.popitem(last=False)
+    WARMED_UP.move_to_end(key)
+    return copy.deepcopy(WARMED_UP[key], {id(design): design})
+
+
 def fault_injector(design, scenario, sensors):
     """The injector of the scenario's faults, checked against what the design measures.
 
@@ -288,9 +329,12 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None, p
         load = scenario.load or IceLoad(scenario.duration, vessel.length, seed=scenario.seed)
         plant = PrescribedLoadPlant(vessel, load, t, m)
     dynamics = BufferedFunction(vessel_dynamics(vessel))
-    sensors, python_computer = dp_computer(design, scenario)
+    if computer is None:
+        sensors, computer = warmed_up(design, scenario, eta_d[0])
+    else:
+        sensors, _ = dp_computer(design, scenario)
+        warm_up(computer, sensors, eta_d[0], h)
     faults = fault_injector(design, scenario, sensors)
-    computer = computer or python_computer
     actuators = (ThrusterActuators(vessel.thrusters, scenario.thrusters) if vessel.thrusters
                  else IdealActuators())
 
@@ -302,11 +346,6 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None, p
     delta = np.zeros((samples, 3))
     status = np.zeros(samples, dtype=int)
     report_every = max(1, samples // 20)
-    if isinstance(sensors, DpSensors):
-        at_rest = np.zeros(3)
-        for _ in range(int(round(OBSERVER_WARMUP / h))):
-            computer.step(sensors.measure(eta[0], at_rest, at_rest), reference_at(0), at_rest,
-                          engaged=False)
     for k in range(samples):
         applied[k] = actuators.force()
         nu_dot = dynamics(eta[k], nu[k], applied[k], plant.load_now(k))[1]

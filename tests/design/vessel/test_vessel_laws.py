@@ -5,11 +5,13 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from aff.design.design_file import design_from_dict, load_design
+from aff.design.vessel.closed_loop import fallback_matrix, nominal_matrices
 from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.laws import (backstepping_state, iss_constants, prop1_law, prop2_gains,
                                     prop2_law)
 from aff.design.vessel.rejection import (REJECTION_FILTERS, ClfFilter, DirectFilter, ModelFilter,
-                                         injection, open_loop_rate)
+                                         fallback_gain, injection, open_loop_rate)
 from aff.models.kinematics import rotation_yaw, yaw_skew
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
 from aff.models.vessel.presets import ads
@@ -139,6 +141,66 @@ def test_direct_and_clf_filters_are_the_model_filter_of_a_constant_load_eq67():
         step = ca.Function("step", symbols, [rejection.step(*symbols, 0.02)])
         assert_allclose(np.asarray(step(xi, eps, z2)).ravel(), rejection.step(xi, eps, z2, 0.02))
         assert_allclose(rejection.step(xi, eps, z2, 0.02), xi + 0.02 * 0.7 * drive)
+
+
+def _fallback_designs():
+    """ads-aff (Prop. 2) and a Prop. 1 design on the same vessel."""
+    aff = load_design("ads-aff")
+    prop1 = dict(aff.document, law={"kind": "prop1", "K1": [0.4, 0.5, 0.3],
+                                    "K2": [900.0, 1500.0, 3000.0]})
+    return aff, design_from_dict(prop1, "prop1")
+
+
+@pytest.mark.parametrize("law", ["prop2", "prop1"])
+def test_the_integral_fallback_keeps_the_clf_of_the_nominal_law(law):
+    """With eps' = -Delta' = -K_I z_2, W = z^T P z + eps^T K_I^-1 eps / 2 has W' = -z^T Q z
+    exactly (no eps terms), on the loop (53) the CasADi Jacobians derive, at r != 0; and the
+    loop is Hurwitz."""
+    design = dict(zip(("prop2", "prop1"), _fallback_designs()))[law]
+    mass, k1, k2 = design.vessel.mass, design.k1, design.k2
+    gain = fallback_gain(mass, k2)
+    identity, zero = np.eye(3), np.zeros((3, 3))
+    transform = np.block([[identity, zero], [k1, identity]])            # z = T x~, eq. (44)
+    for r in (0.03, -0.05):
+        a, b = nominal_matrices(design, r)
+        a_z, b_z = transform @ a @ np.linalg.inv(transform), transform @ b
+        loop = np.block([[a_z, b_z], [np.hstack([zero, -gain]), zero]])
+        lyapunov = 0.5 * np.block([[identity, zero, zero], [zero, mass, zero],
+                                   [zero, zero, np.linalg.inv(gain)]])
+        cross = -0.5 * identity if law == "prop2" else zero             # z_1^T z_2 of (51a)
+        q = np.block([[k1, cross, zero], [cross, k2, zero], [zero, zero, zero]])
+        assert_allclose(loop.T @ lyapunov + lyapunov @ loop, -q, atol=1e-9 * np.max(k2))
+        assert np.max(np.linalg.eigvals(loop).real) < 0.0
+
+
+def test_the_fallback_gain_makes_the_cascade_critically_damped():
+    """Prop. 2 at r = 0: the loop's poles are those of -K_1 and, twice, those of -M^-1 K_2 / 2
+    (M s^2 + K_2 s + K_I factors as (s M + K_2/2) M^-1 (s M + K_2/2))."""
+    design, _ = _fallback_designs()
+    mass, k1, k2 = design.vessel.mass, design.k1, design.k2
+    gain = fallback_gain(mass, k2)
+    half = np.linalg.eigvals(-0.5 * np.linalg.solve(mass, k2))
+    expected = np.sort(np.concatenate([np.linalg.eigvals(-k1), half, half]).real)
+    poles = np.linalg.eigvals(fallback_matrix(design, 0.0))
+    assert_allclose(np.sort(poles.real), expected, rtol=1e-5)
+    assert np.max(np.abs(poles.imag)) < 1e-5 * np.max(np.abs(poles))  # double, not complex
+    assert_allclose(gain, gain.T) and np.all(np.linalg.eigvalsh(gain) > 0.0)
+
+
+@pytest.mark.parametrize("kind", sorted(REJECTION_FILTERS))
+def test_the_fallback_step_moves_delta_by_h_k_i_z2_and_keeps_the_rest(kind):
+    rejection = REJECTION_FILTERS[kind](0.7)
+    rng = np.random.default_rng(7)
+    state, z2 = rng.normal(size=rejection.order), rng.normal(size=3)
+    gain = fallback_gain(MASS, np.diag([850.0, 1400.0, 3600.0]))
+    moved = rejection.fallback_step(state, z2, gain, 0.02)
+    assert_allclose(rejection.delta(moved) - rejection.delta(state), 0.02 * gain @ z2,
+                    rtol=1e-12)
+    null = np.eye(rejection.order) - np.linalg.pinv(rejection.c_d) @ rejection.c_d
+    assert_allclose(null @ moved, null @ state, atol=1e-12)            # a model filter's d'
+    symbols = [ca.SX.sym("s", rejection.order), ca.SX.sym("z2", 3)]
+    step = ca.Function("fallback", symbols, [rejection.fallback_step(*symbols, gain, 0.02)])
+    assert_allclose(np.asarray(step(state, z2)).ravel(), moved, rtol=1e-12)
 
 
 def test_ramp_model_observer_tracks_a_ramp_without_lag():

@@ -10,7 +10,7 @@ from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
 from aff.design.design_file import design_from_dict, load_design
-from aff.design.dp.computer import accelerometer_bit
+from aff.design.dp.computer import STATUS, accelerometer_bit
 from aff.design.sensing.accelerometer_monitor import RETURN_TIME
 from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.laws import iss_constants, prop1_law, prop2_law
@@ -23,7 +23,8 @@ from aff.models.vessel.loads import RampLoad, StepLoad
 from aff.models.vessel.presets import ads
 from aff.models.vessel.thrusters import ThrusterDynamics
 from aff.verify.simulation.scenario_file import scenario_from_dict
-from aff.verify.simulation.vessel import Scenario, fault_report, run_metrics, simulate_design
+from aff.verify.simulation.vessel import (WARMED_UP, Scenario, fault_report, run_metrics,
+                                          simulate_design)
 
 SMALL = {"vessel": {"M": [1.0, 1.2, 0.8], "D": [0.3, 0.4, 0.2], "D_quadratic": [0.1, 0.1, 0.1]},
          "law": {"kind": "prop2", "C1": [0.5, 0.5, 0.5], "C2": [0.8, 0.8, 0.8], "kappa1": 0.5},
@@ -176,11 +177,46 @@ def test_acceleration_is_paired_with_the_thrust_of_its_own_sample():
 
 
 def test_npid_removes_a_constant_load_by_integral_action():
-    scenario = replace(Scenario(), duration=300.0, load=StepLoad(5.0, (-30.0, 10.0, 5.0)),
+    scenario = replace(Scenario(), duration=150.0, load=StepLoad(5.0, (-30.0, 10.0, 5.0)),
                        eta_noise=(0, 0, 0), nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0))
     run = simulate_design(load_design("ads-npid"), scenario)
-    assert np.max(np.abs(run.eta[-1] - run.eta_d[-1])) < 2e-3
+    error = np.max(np.abs(run.eta - run.eta_d), axis=1)
+    assert error[-1] < 2e-3 and error[-1] < 0.2 * error[run.t <= 90.0][-1]   # and still falling
     assert_allclose(run.delta[-1], [-30.0, 10.0, 5.0], atol=0.5)   # the observer's bias
+
+
+def test_aff_falls_back_to_integral_action_with_two_accelerometers_lost():
+    """Two sensors out from 5 s: no acceleration, so Delta moves by K_I z_2 and removes a
+    load that arrives at 15 s, where a held Delta would leave K_1^-1 K_2^-1 d (cascade (51))."""
+    design, load = load_design("ads-aff"), np.array([-40.0, 15.0, 10.0])
+    document = {"duration": 60.0, "load": [{"kind": "step", "start": 15.0, "value": list(load)}],
+                "fault": [{"sensor": f"accelerometer:{name}", "kind": "dropout", "start": 5.0}
+                          for name in ("bow", "stern")]}
+    run = simulate_design(design, scenario_from_dict(document, "s.toml", ads()))
+    lost = (run.status & STATUS["accelerometers"]) != 0
+    assert lost[run.t[:-1] >= 5.0].all() and not lost[run.t[:-1] < 5.0].any()
+    held = np.linalg.solve(design.k2 @ design.k1, load)[0]            # -0.117 m in surge
+    error = (run.eta - run.eta_d)[:, 0]
+    assert np.max(np.abs(error)) < abs(held)
+    assert np.max(np.abs(error[run.t >= 55.0])) < 0.05 * abs(held)
+    assert_allclose(run.delta[-1], load, rtol=0.03)
+
+
+def test_runs_that_share_a_warm_up_are_the_runs_that_make_their_own():
+    """The warmed-up computer is copied, not shared: a run that meets it in the cache after a
+    faulty run is, bit for bit, the run that warms up afresh."""
+    design = load_design("ads-aff")
+    clean = replace(Scenario(), duration=3.0)
+    faulty = replace(clean, faults=_faults({"sensor": "gyro", "kind": "bias", "start": 1.0,
+                                            "magnitude": [0.0, 0.0, 1.0]}))
+    WARMED_UP.clear()
+    runs = [simulate_design(design, faulty), simulate_design(design, clean)]
+    assert len(WARMED_UP) == 1                       # one warm-up for both
+    WARMED_UP.clear()
+    runs.append(simulate_design(design, clean))
+    for name in ("eta", "tau_command", "delta", "status"):
+        assert np.array_equal(getattr(runs[1], name), getattr(runs[2], name)), name
+    assert not np.array_equal(runs[0].eta, runs[1].eta)
 
 
 def test_a_vessel_without_thrusters_gets_tau_at_once():
@@ -218,7 +254,7 @@ def test_the_observer_works_the_same_far_from_the_ned_origin():
     for name, setpoints in (("origin", ((0.0, (0.0, 0.0, 0.0)),)),
                             ("far", ((0.0, (100.0, -60.0, 0.0)),)),
                             ("moving", ((0.0, (0.0, 0.0, 0.0)), (10.0, (3.0, 3.0, 0.0))))):
-        runs[name] = run_metrics(simulate_design(design, replace(Scenario(), duration=40.0,
+        runs[name] = run_metrics(simulate_design(design, replace(Scenario(), duration=25.0,
                                                                  setpoints=setpoints)))
     assert math.isclose(runs["far"]["rms_position_error"], runs["origin"]["rms_position_error"],
                         rel_tol=0.05)
