@@ -112,7 +112,9 @@ class PseudoInverseAllocation:
     :func:`spans_three_dof`; at least one more has to saturate first). What
     is then missing of tau is unmet.
 
-    B, W and the limits are set up once; a call allocates one tau.
+    B, W and the limits are set up once, and the weighted pseudo-inverse
+    W^-1 B^T (B W^-1 B^T)^-1 of each set of free thrusters the first time
+    that set is met; a call allocates one tau.
 
     Parameters
     ----------
@@ -132,6 +134,21 @@ class PseudoInverseAllocation:
         self.limits = np.array([t.max_thrust for t in self.thrusters])
         self.scale = allocation_scale(self.thrusters)
         self.default_angle = [t.angle for t in self.thrusters]
+        self.pseudo_inverses = {}
+
+    def pseudo_inverse(self, free):
+        """W^-1 B^T (B W^-1 B^T)^-1 over the columns of the ``free`` thrusters ((n,) bool):
+        (m_free, 3) ndarray, or None if they do not span the three DOF (:func:`spans_three_dof`).
+        """
+        key = free.tobytes()
+        if key not in self.pseudo_inverses:
+            columns = free[self.owners]
+            sub = self.b[:, columns]
+            weighted = sub * self.column_gain[columns]          # B W^-1 of the free columns
+            matrix = weighted @ sub.T
+            self.pseudo_inverses[key] = (weighted.T @ np.linalg.inv(matrix)
+                                         if spans_three_dof(matrix, self.scale) else None)
+        return self.pseudo_inverses[key]
 
     def _largest_steps(self, start, step):
         """Per thruster, the largest s in [0, 1] with |f_i + s d_i| <= F_max,i (f_i inside).
@@ -167,14 +184,11 @@ class PseudoInverseAllocation:
         remaining = np.array(tau, dtype=float)
         tolerance = 1e-12 * (1.0 + np.abs(remaining).max())
         for _ in range(n):
-            columns = free[self.owners]
-            sub = self.b[:, columns]
-            weighted = sub * self.column_gain[columns]          # B W^-1 of the free columns
-            matrix = weighted @ sub.T
-            if not spans_three_dof(matrix, self.scale):
+            pseudo_inverse = self.pseudo_inverse(free)
+            if pseudo_inverse is None:
                 break
             direction = np.zeros_like(forces)
-            direction[columns] = weighted.T @ np.linalg.solve(matrix, remaining)
+            direction[free[self.owners]] = pseudo_inverse @ remaining
             step = float(np.min(self._largest_steps(forces, direction)[free]))
             forces += step * direction
             remaining = remaining - step * (self.b @ direction)
