@@ -29,7 +29,7 @@ from aff.verify.certificates.lmi import counted_solves, decay_feasible, decay_ra
 from aff.verify.certificates.recheck import vertex_systems
 from aff.verify.result_files import read_json, write_json
 from aff.verify.simulation.software_in_loop import CStepComputer, export_and_build, time_c_loop
-from aff.verify.simulation.vessel import Scenario, simulate_design
+from aff.verify.simulation.vessel import WARMED_UP, Scenario, simulate_design
 from aff.verify.studies.ice_scenario import IceScenario
 from aff.verify.studies.tuning import MAX_EVALUATIONS, tune
 
@@ -41,7 +41,9 @@ ICE_BENCH_DURATION = 200.0
 
 
 def _real_time_factor(design, scenario, computer=None):
-    """Simulated seconds per wall second of ``simulate_design`` (``computer``: its DP computer)."""
+    """Simulated seconds per wall second of ``simulate_design`` (``computer``: its DP computer),
+    its observer warm-up included, as in a new ``aff simulate``."""
+    WARMED_UP.clear()
     started = time.perf_counter()
     simulate_design(design, scenario, computer=computer)
     return scenario.duration / (time.perf_counter() - started)
