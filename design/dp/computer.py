@@ -42,8 +42,9 @@ never reaches the arithmetic; per signal group:
   the gyro's yaw rate likewise by the filter's rate (the roll and pitch
   rates hold their last good value: only the yaw axis has a second and a
   third sensor here). A gyro whose bias estimate has left its error (a
-  drift) is still used, less that bias, with its bit set. The gyro is first
-  checked as below;
+  drift) is still used, less that bias, with its bit set; once excluded, it
+  is judged against the bias it had before its fault, and returns at that
+  bias. The gyro is first checked as below;
 - gyro (any entry, or a rate beyond ``GYRO_RANGE`` radians per sample, where
   the step's series for the rotation would lose accuracy): the last good rate
   is used, and no rate update. A reading more than ``GYRO_GATE`` from the

@@ -149,6 +149,8 @@ def state_layout(design):
         Field("heading_P", 6, "(units of heading_x)^2", "its covariance, lower triangle"),
         Field("heading_started", 1, "-", "1 once a compass heading set psi"),
         *_gate_fields("compass", 1, "rad"), *_gate_fields("gyro_gate", 3, "rad/s"),
+        Field("gyro_healthy_bias", 1, "rad/s", "heading filter's gyro bias when last used "
+              "unflagged"),
         Field("gyro_jumps", 1, "-", "gyro readings gated in a row as wild points"),
         Field("nu_dot", 3, "m/s^2, m/s^2, rad/s^2", "acceleration of the previous sample"),
         Field("nu_dot_valid", 1, "-", "1 if the previous sample's readings were good"),
@@ -473,10 +475,17 @@ def _heading_update(heading_filter, state, heading, heading_good, gyro, gyro_goo
     gyro_fresh, new["gyro_gate_previous"], new["gyro_gate_stale"], gyro_frozen = gate_fresh(
         state["gyro_gate_previous"], state["gyro_gate_stale"], gyro, gyro_good, h,
         heading_filter.gyro.stale_time)
+    excluded, healthy = state["gyro_gate_excluded"], state["gyro_healthy_bias"]
+    measured = gyro[2] - select(excluded, healthy - x[2], 0)
     x, p, gyro_used, new["gyro_gate_wild"], new["gyro_gate_excluded"], new[
         "gyro_gate_agreeing"] = _heading_take(
-        heading_filter, x, p, ca.DM([0.0, 1.0, 1.0]), gyro[2], heading_filter.gyro_noise, state,
+        heading_filter, x, p, ca.DM([0.0, 1.0, 1.0]), measured, heading_filter.gyro_noise, state,
         "gyro_gate", gyro_fresh, gyro_frozen)
+    returned = ca.logic_and(excluded, ca.logic_not(new["gyro_gate_excluded"]))
+    x = ca.vertcat(x[0:2], select(returned, healthy, x[2]))
+    biased = x[2] ** 2 > heading_filter.gate * p[2, 2]
+    new["gyro_healthy_bias"] = select(ca.logic_and(gyro_used, ca.logic_not(biased)), x[2],
+                                      healthy)
     new["heading_x"], new["heading_P"] = x, lower_entries(p)
     return x, ca.logic_or(first, compass_used), gyro_used
 
@@ -790,7 +799,8 @@ def _reference_values(references):
 def _heading_values(heading_filter):
     """The state blocks of ``aff.design.sensing.heading_filter.HeadingFilter`` and its gates."""
     values = {"heading_x": heading_filter.x, "heading_P": heading_filter.p[np.triu_indices(3)],
-              "heading_started": [float(heading_filter.started)]}
+              "heading_started": [float(heading_filter.started)],
+              "gyro_healthy_bias": [heading_filter.healthy_bias]}
     for name, gate in (("compass", heading_filter.compass), ("gyro_gate", heading_filter.gyro)):
         values.update({f"{name}_previous": gate.previous, f"{name}_stale": [gate.stale],
                        f"{name}_wild": [gate.wild], f"{name}_excluded": [float(gate.excluded)],

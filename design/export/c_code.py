@@ -135,11 +135,15 @@ STATUS_TEXT = {
                  "(four such fixes in a row exclude the reference until its "
                  "fixes have passed the gate for the return time), or, for the nPID, more "
                  "than the position gate from the median of the references",
-    "heading": "the heading is lost: the last good heading is used",
+    "heading": "the compass heading is not used: lost, frozen, beyond the heading filter's "
+               "gate, or the compass excluded (AFF: the heading filter's heading is used; "
+               "nPID: the last good heading)",
     "gyro": "the rate is lost, its norm times h exceeds the gyro range, or it differs more "
             "than the gyro gate from the observer's predicted rate on some axis: the last good "
             "rate is used, with no rate update (after the gyro reacquire count of gated readings "
-            "in a row, the next one is used)",
+            "in a row, the next one is used); or the heading filter does not take its yaw rate "
+            "(beyond its gate, or the gyro excluded until it agrees again at its pre-fault "
+            "bias: the filter's rate is used), or takes it less a drift it has found",
     "reference": "the reference is lost: the last good reference is used",
     "thrust_feedback": "the thrust feedback is lost: the last command stands in for it",
     "output": "the command came out non-finite: the last good command is repeated",

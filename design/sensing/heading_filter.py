@@ -29,6 +29,13 @@ beyond the same quantile (:attr:`gyro_biased`) says the gyro has drifted,
 at a false-alarm rate no higher than the stated one,
 and the DP computer then uses its rate less b_hat. A slow drift of the
 compass is followed until it leaves the gate.
+
+Return of the gyro. While the gyro is excluded nothing measures b, so
+b_hat stays where the fault left it: after a drift that ends, the drifted
+value, against which a healthy gyro never agrees. An excluded gyro is
+therefore judged against the bias it had when it was last used unflagged,
+b_0 (:attr:`healthy_bias`): it returns once it has agreed with r_hat + b_0
+for the return time, as it did before its fault, and b_hat restarts at b_0.
 """
 
 import numpy as np
@@ -62,6 +69,7 @@ class HeadingFilter:
         self.input = np.array([h * h / 2.0, h, 0.0])
         self.compass, self.gyro = MeasurementGate(1, 0.0), MeasurementGate(3, 0.0)   # read anew
                                                                             # every sample
+        self.healthy_bias = 0.0     # b_hat when the gyro was last used unflagged [rad/s]
 
     def update(self, heading, heading_good, gyro, gyro_good):
         """Test and take this sample's compass heading [rad] and gyro rate (3,) [rad/s].
@@ -80,8 +88,16 @@ class HeadingFilter:
             else:
                 compass_used = self._take(np.array([1.0, 0.0, 0.0]), heading, self.compass_noise,
                                           self.compass)
-        gyro_used = bool(gyro_good and self.gyro.fresh(gyro, h)) and self._take(
-            np.array([0.0, 1.0, 1.0]), gyro[2], self.gyro_noise, self.gyro)
+        gyro_used = False
+        if gyro_good and self.gyro.fresh(gyro, h):
+            excluded = self.gyro.excluded             # then judged at its healthy bias
+            measured = gyro[2] - (self.healthy_bias - self.x[2] if excluded else 0.0)
+            gyro_used = self._take(np.array([0.0, 1.0, 1.0]), measured, self.gyro_noise,
+                                   self.gyro)
+            if excluded and not self.gyro.excluded:  # back: b_hat restarts at that bias
+                self.x[2] = self.healthy_bias
+            if gyro_used and not self.gyro_biased:
+                self.healthy_bias = float(self.x[2])
         return compass_used, gyro_used
 
     def _take(self, row, measured, noise, gate):

@@ -341,13 +341,14 @@ def test_the_position_gate_drops_what_the_inertial_prediction_contradicts():
 
 def test_the_heading_filter_names_the_compass_or_the_gyro_as_the_python_computer_does():
     """A vessel turning slowly: a compass wild point, a 2 deg compass step for 2 s (excluded,
-    back after agreeing), a gyro drift (its bias taken off, flagged), a frozen compass."""
+    back after agreeing), a gyro drift (its bias taken off, flagged) that ends at once
+    (excluded, back at its healthy bias after agreeing), a frozen compass."""
     design = load_design("ads-aff")
     function = step_function(design, H)
     computer = reference_computer(design, H)
     sensors = DpSensors(design.suite.levers, 0.01, 0.02, (0.002, 0.002, 0.002), 0.001, seed=12)
-    heading_flags, gyro_flags, compass_excluded = [], [], []
-    for k in range(2200):
+    heading_flags, gyro_flags, compass_excluded, gyro_excluded = [], [], [], []
+    for k in range(2300):
         rate = 0.001 / H
         truth = sensors.measure([0.0, 0.0, 0.3 * math.sin(0.001 * k)],
                                 [0.0, 0.0, 0.3 * rate * math.cos(0.001 * k)],
@@ -366,6 +367,7 @@ def test_the_heading_filter_names_the_compass_or_the_gyro_as_the_python_computer
         heading_flags.append(bool(command.status & STATUS["heading"]))
         gyro_flags.append(bool(command.status & STATUS["gyro"]))
         compass_excluded.append(computer.front_end.heading_filter.compass.excluded)
+        gyro_excluded.append(computer.front_end.heading_filter.gyro.excluded)
     heading_flags, gyro_flags = np.array(heading_flags), np.array(gyro_flags)
     back = 300 + round(RETURN_TIME / H)
     assert np.flatnonzero(heading_flags[:1000]).tolist() == [100] + list(range(200, back))
@@ -375,6 +377,12 @@ def test_the_heading_filter_names_the_compass_or_the_gyro_as_the_python_computer
     assert not any(compass_excluded[back:2000]) and heading_flags[back:2000].sum() <= 3
     drifted = np.flatnonzero(gyro_flags)
     assert not gyro_flags[:1200].any() and 1200 < drifted[0] < 1700     # the bias taken off
+    # the drift ends: the gyro's jump back excludes it; it returns at its healthy bias
+    excluded = np.flatnonzero(gyro_excluded)
+    assert 1700 <= excluded[0] < 1710 and excluded[-1] - excluded[0] < round(RETURN_TIME / H) + 50
+    assert not gyro_flags[excluded[-1] + 2:].any()
+    heading_filter = computer.front_end.heading_filter
+    assert abs(heading_filter.bias) < 5.0 * np.sqrt(heading_filter.p[2, 2])      # not the drift
 
 
 @pytest.mark.parametrize("name", ["ads-aff", "ads-npid"])
