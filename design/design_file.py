@@ -62,6 +62,7 @@ from aff.design.vessel.rejection import REJECTION_FILTERS
 from aff.models.config import (check_keys, finite_vector, load_named_or_file, matrix3,
                                positive_float, symmetric_positive_definite)
 from aff.models.errors import ConfigError
+from aff.models.sensors.accelerometers import singularity_reason
 from aff.models.sensors.suites import load_suite
 from aff.models.vessel.dynamics import Vessel
 from aff.models.vessel.presets import PRESETS
@@ -135,7 +136,7 @@ def _vessel(table, where):
         if set(table) != {"preset"}:
             raise ConfigError(f"{where}: give either preset or matrices, not both")
         preset = table["preset"]
-        if preset not in PRESETS:
+        if not isinstance(preset, str) or preset not in PRESETS:
             raise ConfigError(f"{where}: unknown preset {preset!r}; presets: "
                               f"{', '.join(sorted(PRESETS))}")
         return PRESETS[preset]()
@@ -224,6 +225,9 @@ def design_from_dict(document, source):
             fields["suite"] = load_suite(sensors["suite"])
         except ConfigError as error:
             raise ConfigError(f"{source}: [sensors] suite: {error}") from None
+        singular = singularity_reason(fields["suite"].levers)
+        if singular:                     # the observer's eq. (29) needs G(l_c) of rank 12
+            raise ConfigError(f"{source}: [sensors] suite: {singular}")
         tuning = {field_name: positive_float(sensors[key], f"{source}: [sensors] {key}", unit)
                   for key, (field_name, unit) in OBSERVER_NOISE_KEYS.items() if key in sensors}
         fields["observer_noise"] = replace(DEFAULT_OBSERVER_NOISE, **tuning)

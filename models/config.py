@@ -5,6 +5,7 @@ names the field, what was found and what was expected, so the command line can
 print it as it is and exit with status 2.
 """
 
+import csv
 import math
 import tomllib
 from pathlib import Path
@@ -30,6 +31,42 @@ def read_text(path):
         raise ConfigError(f"{path}: not a UTF-8 text file") from None
 
 
+def parse_file(path, kind, parse):
+    """``parse`` of a file's text; whatever the parser cannot take is a :class:`ConfigError`.
+
+    The reader boundary of every input file: besides a parser's own syntax
+    error, an integer of thousands of digits (Python's limit on integer
+    strings), nesting too deep for the parser, a CSV cell beyond the csv
+    module's field limit, or a size that exhausts memory.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, named in the message.
+    kind : str
+        What it should hold ("TOML", "JSON", "CSV").
+    parse : callable
+        From the file's text to its document.
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read or parsed, naming the file and the reason.
+    """
+    text = read_text(path)
+    try:
+        return parse(text)
+    except RecursionError:
+        raise ConfigError(f"{path}: malformed {kind}: nested too deeply") from None
+    except MemoryError:
+        raise ConfigError(f"{path}: malformed {kind}: too large to hold in memory") from None
+    except (ValueError, csv.Error) as error:
+        reason = " ".join(str(error).split())
+        if "integer string conversion" in reason:
+            reason = "an integer of more digits than any quantity needs"
+        raise ConfigError(f"{path}: malformed {kind}: {reason}") from None
+
+
 def load_toml(path):
     """Parse a TOML file into a dict.
 
@@ -46,13 +83,9 @@ def load_toml(path):
     Raises
     ------
     ConfigError
-        If the file is missing, unreadable or not valid TOML.
+        If the file is missing, unreadable or not valid TOML (:func:`parse_file`).
     """
-    text = read_text(path)
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"{path}: malformed TOML: {error}") from None
+    return parse_file(path, "TOML", tomllib.loads)
 
 
 def check_keys(table, allowed, where, required=()):

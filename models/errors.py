@@ -12,7 +12,8 @@ Every error the library raises on purpose is an :class:`AffError`. Two kinds:
   (:class:`CertificationError`), a simulation that left its envelope
   (:class:`SimulationError`), a compiler that refused the generated code
   (:class:`BuildError`), a placement the optimiser could not find
-  (:class:`PlacementError`).
+  (:class:`PlacementError`), a result that came out NaN or infinite
+  (:class:`NonFiniteResultError`: never printed as a number).
 
 Each refines the builtin it stands for (``ValueError`` or ``RuntimeError``),
 so code written against the builtins keeps working. The classes live in the
@@ -65,3 +66,7 @@ class BuildError(AffError, RuntimeError):
 
 class PlacementError(AffError, RuntimeError):
     """The placement optimiser found no feasible layout."""
+
+
+class NonFiniteResultError(AffError, ArithmeticError):
+    """A result that came out NaN or infinite; the message names the quantity."""

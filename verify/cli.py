@@ -11,8 +11,8 @@ matplotlib to load; only what the parser itself shows is imported here.
 """
 
 import argparse
-import json
 import math
+import os
 import sys
 import tempfile
 import time
@@ -31,11 +31,20 @@ from aff.verify.runtime import single_threaded_blas
 
 
 def _print_json(document):
-    print(json.dumps(document, indent=2, allow_nan=False))
+    from aff.verify.result_files import json_text
+
+    print(json_text(document))
 
 
 def _emit(args, report, render):
-    """Print ``report`` as JSON with --json, else as ``render(report)`` (and the plot path)."""
+    """Print ``report`` as JSON with --json, else as ``render(report)`` (and the plot path).
+
+    Either way, a NaN or infinite number in the report is a failed result
+    (``NonFiniteResultError``, exit 1, naming the entry), never printed.
+    """
+    from aff.verify.result_files import require_finite
+
+    require_finite(report)
     if args.json:
         _print_json(report)
         return
@@ -810,8 +819,29 @@ def build_parser():
     return parser
 
 
+INTERNAL_ERROR = 3
+"""The exit status of a command that met an unexpected exception: a bug in aff, not a verdict."""
+
+TRACEBACK_VARIABLE = "AFF_TRACEBACK"
+"""Set (to anything but empty) in the environment, an unexpected exception propagates."""
+
+
+def internal_error_line(error):
+    """The one line an unexpected exception becomes (at most 300 characters of its message)."""
+    message = " ".join(str(error).split())
+    message = message if len(message) <= 300 else message[:297] + "..."
+    return (f"aff: internal error: {type(error).__name__}: {message} (a bug in aff: please "
+            f"report it with the command line; {TRACEBACK_VARIABLE}=1 shows the traceback)")
+
+
 def main(argv=None):
-    """Entry point of the ``aff`` console script; returns the exit status."""
+    """Entry point of the ``aff`` console script; returns the exit status.
+
+    0 success; 1 a result that failed (not certified, singular, a failed
+    simulation or build, a table with a failure); 2 bad input; 3 an internal
+    error (an exception aff did not expect), so that a script can tell a crash
+    from a verdict; 130 interrupted.
+    """
     single_threaded_blas()
     args = build_parser().parse_args(argv)
     try:
@@ -822,6 +852,14 @@ def main(argv=None):
     except OSError as error:
         print(f"aff: error: {error.filename or ''}: {error.strerror or error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("aff: interrupted", file=sys.stderr)
+        return 130
+    except Exception as error:           # the last resort: one line, exit 3
+        if os.environ.get(TRACEBACK_VARIABLE):
+            raise
+        print(internal_error_line(error), file=sys.stderr)
+        return INTERNAL_ERROR
 
 
 if __name__ == "__main__":

@@ -2,14 +2,15 @@
 
 import contextlib
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
 
 import tomli_w
 
-from aff.models.config import read_text
-from aff.models.errors import ConfigError
+from aff.models.config import parse_file
+from aff.models.errors import ConfigError, NonFiniteResultError
 
 
 def prepare_folder(path):
@@ -87,10 +88,45 @@ def atomic_path(path):
         raise
 
 
+def non_finite_entry(document, where=""):
+    """The path (``"a.b[2]"``) of the first NaN or infinite number in a JSON-like document,
+    or None when every number is finite."""
+    if isinstance(document, float):
+        return None if math.isfinite(document) else (where or "the result")
+    if isinstance(document, dict):
+        items = ((f"{where}.{key}" if where else str(key), value)
+                 for key, value in document.items())
+    elif isinstance(document, (list, tuple)):
+        items = ((f"{where}[{index}]", value) for index, value in enumerate(document))
+    else:
+        return None
+    return next((path for path in (non_finite_entry(value, name) for name, value in items)
+                 if path is not None), None)
+
+
+def require_finite(document):
+    """Refuse a document holding a NaN or infinite number: a failed result, never a number.
+
+    Raises
+    ------
+    NonFiniteResultError
+        Naming the first such entry (:func:`non_finite_entry`).
+    """
+    path = non_finite_entry(document)
+    if path is not None:
+        raise NonFiniteResultError(f"{path}: the result is not a finite number")
+
+
+def json_text(document):
+    """``document`` as indented JSON, once :func:`require_finite` has passed it."""
+    require_finite(document)
+    return json.dumps(document, indent=2, allow_nan=False)
+
+
 def write_json(path, document):
-    """Write ``document`` as indented JSON to ``path``, atomically."""
+    """Write ``document`` as indented JSON to ``path``, atomically (:func:`json_text`)."""
+    text = json_text(document) + "\n"
     with atomic_path(path) as temporary:
-        text = json.dumps(document, indent=2, allow_nan=False) + "\n"
         Path(temporary).write_text(text, encoding="utf-8")
 
 
@@ -102,9 +138,6 @@ def write_toml(path, document, comment=""):
 
 
 def read_json(path):
-    """Parse a JSON file; a missing or malformed file is a :class:`ConfigError`."""
-    text = read_text(path)
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as error:
-        raise ConfigError(f"{path}: malformed JSON: {error}") from None
+    """Parse a JSON file; a missing or malformed file is a :class:`ConfigError`
+    (``aff.models.config.parse_file``)."""
+    return parse_file(path, "JSON", json.loads)

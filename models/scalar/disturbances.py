@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aff.models.config import read_text
+from aff.models.config import parse_file
 from aff.models.errors import ConfigError
 
 
@@ -110,7 +110,7 @@ def read_disturbance_csv(path):
     ConfigError
         Naming the line of a malformed row, or the file if it cannot be read.
     """
-    rows = list(csv.reader(read_text(path).splitlines()))
+    rows = parse_file(path, "CSV", lambda text: list(csv.reader(text.splitlines())))
     times, values = [], []
     for number, row in enumerate(rows, start=1):
         if not row or all(not cell.strip() for cell in row):

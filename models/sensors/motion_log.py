@@ -13,7 +13,8 @@ for a level vessel at low rates, the assumption of Section V-B), and either
 the yaw acceleration ``r_dot`` or the gyro rate ``r`` (then differentiated).
 Optional: ``x``, ``y``, ``psi`` (the position and heading, for the plot) and
 the true load ``d_x``, ``d_y``, ``d_n`` of a synthetic log. Angles and rates
-may be given in deg or rad. Time must increase strictly. A row with an empty
+may be given in deg or rad. Time must increase by at least
+``MIN_TIME_STEP`` from row to row. A row with an empty
 or non-finite cell is an error naming the row and the column, unless the gap
 policy ``hold`` is chosen: then the row is dropped and reported, and the
 estimate holds the last good sample across the gap.
@@ -25,8 +26,11 @@ import re
 
 import numpy as np
 
-from aff.models.config import read_text
+from aff.models.config import parse_file
 from aff.models.errors import ConfigError
+
+MIN_TIME_STEP = 1e-6
+"""Smallest time step [s] between rows: a microsecond, far below any sensor's sample time."""
 
 UNITS = {
     "t": {"s": 1.0},
@@ -97,7 +101,7 @@ def read_motion_log(path, gaps="error"):
     ConfigError
         Naming the line and the column of what is wrong.
     """
-    rows = [row for row in csv.reader(read_text(path).splitlines())]
+    rows = parse_file(path, "CSV", lambda text: list(csv.reader(text.splitlines())))
     if not rows:
         raise ConfigError(f"{path}: empty log")
     columns = _columns(rows[0], path)
@@ -128,6 +132,10 @@ def read_motion_log(path, gaps="error"):
         if values["t"] and parsed["t"] <= values["t"][-1]:
             raise ConfigError(f"{path}: line {number}: time {parsed['t']:g} s does not "
                               f"increase (previous {values['t'][-1]:g} s)")
+        if values["t"] and parsed["t"] - values["t"][-1] < MIN_TIME_STEP:
+            raise ConfigError(f"{path}: line {number}: time step "
+                              f"{parsed['t'] - values['t'][-1]:g} s; expected at least "
+                              f"{MIN_TIME_STEP:g} s")
         for name, value in parsed.items():
             values[name].append(value)
     if len(values["t"]) < 2:

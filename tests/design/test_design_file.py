@@ -64,6 +64,7 @@ def test_the_digest_names_the_design(tmp_path):
     (("r_max = 0.05", "r_max = 0.05\nv_max = 1.0"), "unknown key 'v_max'; allowed: r_max"),
     (("kind = \"direct\"", "kind = \"kalman\""), "unknown filter 'kalman'"),
     (("preset = \"ads\"", "preset = \"titanic\""), "unknown preset 'titanic'"),
+    (("preset = \"ads\"", "preset = [\"ads\"]"), "unknown preset ['ads']"),
     (("C2 = [500.0, 800.0, 2000.0]", "C2 = [500.0, 800.0]"), "C2 has 2 entries; expected 3"),
     (("mu = 1.0", "mu = nan"), "mu: expected a finite number"),
     (("r_max = 0.05", "r_max = 0.05\n[sensors]\nsuite = \"nowhere\""),
@@ -76,6 +77,15 @@ def test_invalid_designs_are_refused(tmp_path, change, fragment):
     with pytest.raises(ConfigError) as error:
         load_design(write(tmp_path, AFF.replace(*change)))
     assert fragment in str(error.value)
+
+
+def test_a_suite_the_observer_cannot_use_is_refused_with_the_design(tmp_path):
+    """Four sensors on a line: G(l_c) is singular, found when the design is read."""
+    suite = tmp_path / "line.toml"
+    suite.write_text("".join(f"[[sensor]]\nposition = [{x}.0, 0.0, 0.0]\n" for x in range(4)))
+    text = AFF.replace("r_max = 0.05", f"r_max = 0.05\n[sensors]\nsuite = \"{suite}\"")
+    with pytest.raises(ConfigError, match=r"\[sensors\] suite: G\(l_c\) has rank 6 < 12"):
+        load_design(write(tmp_path, text))
 
 
 def test_user_matrices_make_a_vessel(tmp_path):

@@ -11,8 +11,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import tomli_w
 from cli_helpers import aff_here, assert_bad_input
 
+from aff.design.design_file import load_design
 from aff.models.scalar.disturbances import (SEVERITY_DURATION, SampledDisturbance,
                                             increasing_severity)
 from aff.models.sensors.parity import minimum_detectable_bias
@@ -126,6 +128,37 @@ def test_bad_suite_files_exit_2_in_one_line(tmp_path, text, fragments):
     suite = tmp_path / "bad.toml"
     suite.write_text(text)
     assert_bad_input(aff_here("sensors", "check", suite), *fragments)
+
+
+HUGE_INTEGER = "9" * 5000
+"""Beyond Python's limit on integer strings (4300 digits)."""
+
+
+@pytest.mark.parametrize("kind, text, fragment", [
+    ("toml", f"duration = {HUGE_INTEGER}\n", "an integer of more digits"),
+    ("toml", "duration = " + "[" * 5000 + "]" * 5000 + "\n", "nested too deeply"),
+    ("json", f'{{"lmis": {HUGE_INTEGER}}}', "an integer of more digits"),
+    ("json", "[" * 100000 + "]" * 100000, "nested too deeply"),
+    ("csv", "t,d\n" + "1" * 200000 + ",2\n", "field larger than field limit"),
+])
+def test_what_a_parser_cannot_take_is_bad_input_naming_the_file(tmp_path, kind, text, fragment):
+    """The reader boundary: every command reading such a file refuses it in one line."""
+    path = tmp_path / f"bad.{kind}"
+    path.write_text(text)
+    commands = {"toml": [["design", path], ["sensors", "check", path],
+                         ["simulate", "ads-aff", "--scenario", path],
+                         ["case-study", "ice", "--scenario", path]],
+                "json": [["check-certificate", path]],
+                "csv": [["example", "scalar", "--disturbance", path], ["estimate", path]]}[kind]
+    for command in commands:
+        assert_bad_input(aff_here(*command), f"{path}: malformed {kind.upper()}", fragment)
+
+
+def test_a_value_of_the_wrong_type_is_refused_before_it_is_used(tmp_path):
+    design = tmp_path / "preset.toml"
+    document = load_design("ads-aff").document
+    design.write_text(tomli_w.dumps({**document, "vessel": {"preset": ["ads"]}}))
+    assert_bad_input(aff_here("design", design), "[vessel]: unknown preset ['ads']")
 
 
 def test_bad_disturbance_files_exit_2_in_one_line(tmp_path):
@@ -323,6 +356,38 @@ def test_design_json_holds_the_derived_gains_and_constants(capsys):
     assert main(["design", "ads-npid"]) == 0
     text = capsys.readouterr().out
     assert "Kp" in text and "fallback" not in text
+
+
+def test_an_unexpected_exception_is_one_line_and_exit_3(monkeypatch, capsys):
+    """The last resort: a bug is told apart from a verdict (1) and from bad input (2); with
+    AFF_TRACEBACK set it propagates with its traceback."""
+    import aff.verify.reports
+
+    def broken(design):
+        raise IndexError("index 7 is out of bounds\nfor axis 0 with size 3")
+
+    monkeypatch.setattr(aff.verify.reports, "design_report", broken)
+    monkeypatch.delenv("AFF_TRACEBACK", raising=False)
+    assert main(["design", "ads-aff"]) == 3
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("aff: internal error: IndexError: index 7")
+    assert "report it" in lines[0] and "AFF_TRACEBACK=1" in lines[0]
+    monkeypatch.setenv("AFF_TRACEBACK", "1")
+    with pytest.raises(IndexError):
+        main(["design", "ads-aff"])
+
+
+@pytest.mark.parametrize("flag", [[], ["--json"]])
+def test_a_non_finite_result_fails_naming_the_quantity(monkeypatch, flag):
+    """NaN or infinity never reaches the user as a number: exit 1, one line with its path."""
+    import aff.verify.reports
+
+    monkeypatch.setattr(aff.verify.reports, "design_report",
+                        lambda design: {"name": "x", "poles_r0": [{"re": -1.0},
+                                                                  {"re": float("nan")}]})
+    result = aff_here("design", "ads-aff", *flag)
+    assert result.returncode == 1 and result.stdout == ""
+    assert result.stderr.strip() == "aff: failed: poles_r0[1].re: the result is not a finite number"
 
 
 def test_bad_design_exits_2(tmp_path):

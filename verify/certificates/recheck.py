@@ -7,8 +7,11 @@ both by a margin of ``MARGIN`` (far above rounding) after the unit-removing
 scaling of ``aff.verify.certificates.inequalities``, and the stored gains follow
 from the stored matrices. Given the design, it also rebuilds the vertex
 matrices (:func:`vertex_systems`, CasADi's exact Jacobians) and compares
-them; for a sampled certificate it evaluates every inequality at 201 frozen
-yaw rates across the envelope (:func:`dense_check`).
+them, and the envelope it states (``r_max`` and the vertex ``yaw_rates``) must
+be the design's, at which the matrices are rebuilt; for a sampled certificate
+it evaluates every inequality at 201 frozen yaw rates across the envelope
+(:func:`dense_check`). Without the design, the envelope is a claim the stored
+matrices cannot confirm; ``aff check-certificate`` says so.
 """
 
 import math
@@ -194,6 +197,12 @@ def _check(document, design):
         else:
             rebuilt = vertex_systems(design, document.get("thrust_time_constant"), sample_time,
                                      len(document["yaw_rates"]))
+            if document.get("r_max") != design.r_max:
+                reasons.append(f"r_max: the certificate states {document.get('r_max')!r} rad/s, "
+                               f"its design's envelope is {design.r_max:g} rad/s")
+            if [float(r) for r in document["yaw_rates"]] != rebuilt["yaw_rates"]:
+                reasons.append(f"yaw_rates: {document['yaw_rates']} are not the vertices of "
+                               f"the design's envelope ({rebuilt['yaw_rates']})")
             for kind in ("nominal", "full"):
                 stored_a, stored_b = systems[kind]
                 same = (len(stored_a) == len(rebuilt[kind]["A"])

@@ -134,6 +134,17 @@ def test_sampled_inequalities_hold_between_the_vertices_they_were_solved_at():
             assert scaled_eigenvalues(block)[-1] < 0.0
 
 
+@pytest.mark.parametrize("envelope", [{"r_max": 10.0, "yaw_rates": [-10.0, 10.0]},
+                                      {"r_max": 10.0}, {"yaw_rates": [-0.05, 0.0, 0.05]}])
+def test_an_edited_envelope_is_not_certified(certificate, envelope):
+    """The LMIs were solved at |r| <= 0.05 rad/s: a certificate claiming more is INVALID,
+    with the claim named, though every matrix in it is untouched."""
+    forged = {**json.loads(json.dumps(certificate)), **envelope}
+    valid, reasons, _ = check_certificate(forged, load_design("ads-aff"))
+    assert not valid
+    assert {key for key in envelope} <= {reason.split(":")[0] for reason in reasons}
+
+
 @pytest.mark.parametrize("tamper", ["P", "rate", "A", "gain", "digest"])
 def test_tampered_certificates_fail(certificate, tamper):
     forged = copy.deepcopy(json.loads(json.dumps(certificate)))

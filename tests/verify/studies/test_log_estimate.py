@@ -84,6 +84,8 @@ HEAD = "t [s],u_dot [m/s^2],v_dot [m/s^2],r [deg/s],tau_x [N],tau_y [N],tau_n [N
     (HEAD + "\n0,0,0,0,0,0,0\n0.02,0,nan,0,0,0,0\n0.04,0,0,0,0,0,0\n",
      "line 3: column v_dot: expected a finite number"),
     (HEAD + "\n0,0,0,0,0,0\n", "line 2: expected 7 columns"),
+    (HEAD + "\n0,0,0,0,0,0,0\n1e-300,0,0,0,0,0,0\n",
+     "line 3: time step 1e-300 s; expected at least 1e-06 s"),
     ("t,u_dot\n", "line 1, column 1: expected 'name [unit]'"),
 ])
 def test_malformed_logs_name_the_line(tmp_path, text, message):
