@@ -171,6 +171,8 @@ def design(args):
     if not args.optimise:
         if args.out:
             raise ConfigError("--out: only with --optimise (it writes the tuned design)")
+        if args.duration is not None:
+            raise ConfigError("--duration: only with --optimise (it sets the simulated time)")
         _emit(args, design_report(chosen), format_design_report)
         return 0
     return _optimise(args, chosen)
@@ -189,6 +191,8 @@ def _optimise(args, chosen):
         prepare_output(args.out, ".toml")
     seeds = _whole_number(args.seeds)
     scenario = load_scenario(args.scenario, chosen.vessel) if args.scenario else Scenario()
+    if args.duration is not None:
+        scenario = replace(scenario, duration=_duration(args.duration))
     h = scenario.sample_time
     check_tunable(chosen)
     _progress(f"tuning {chosen.name}: minimising the certified l2 gain d' -> eta~ of the loop "
@@ -585,6 +589,9 @@ def build_parser():
     sub.add_argument("--seeds", default="3", metavar="N",
                      help="with --optimise: simulate start and tuned on seeds 0..N-1 "
                           "(default: 3; 0 skips the simulation)")
+    sub.add_argument("--duration", metavar="SECONDS",
+                     help="with --optimise: simulated time of each run [s] (default: the "
+                          "scenario's, 200 s for the simulate defaults)")
     sub.set_defaults(handler=design)
 
     sub = commands.add_parser(

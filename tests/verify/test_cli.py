@@ -390,6 +390,13 @@ def test_a_non_finite_result_fails_naming_the_quantity(monkeypatch, flag):
     assert result.stderr.strip() == "aff: failed: poles_r0[1].re: the result is not a finite number"
 
 
+def test_design_options_of_the_optimiser_are_refused_without_it():
+    assert_bad_input(aff_here("design", "ads-aff", "--duration", "60"),
+                     "--duration: only with --optimise")
+    assert_bad_input(aff_here("design", "ads-aff", "--optimise", "--duration", "0"),
+                     "--duration")
+
+
 def test_bad_design_exits_2(tmp_path):
     design = tmp_path / "bad.toml"
     design.write_text('[vessel]\npreset = "ads"\n[law]\nkind = "prop1"\nK1 = [1, 1, 1]\n'

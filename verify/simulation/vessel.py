@@ -239,7 +239,7 @@ def warm_up(computer, sensors, pose, sample_time):
 
 WARMED_UP = OrderedDict()
 """The last ``WARMED_UP_KEPT`` warmed-up (sensors, Python DP computer) pairs, by
-(design digest, scenario without faults, load and duration, first pose)."""
+(design digest, the scenario's sensor fields, first pose)."""
 
 WARMED_UP_KEPT = 4
 
@@ -248,13 +248,15 @@ def warmed_up(design, scenario, pose):
     """:func:`dp_computer` after :func:`warm_up` in ``pose``, as fresh copies.
 
     The warm-up depends on the design, the sensors and the first pose, not on
-    the scenario's faults (applied from t = 0), load or duration, so runs that
-    differ only in those (the rows of a single-failure table) share one: it
-    runs once, and each run gets a deep copy of the sensors (their noise
+    the scenario's faults (applied from t = 0), load, duration, later
+    setpoints, reference filter or plant (RK4 steps, thrusters), so runs
+    that differ only in those (the rows of a single-failure table) share one:
+    it runs once, and each run gets a deep copy of the sensors (their noise
     generator included) and the computer as it left them.
     """
-    key = (design.digest, repr(replace(scenario, faults=(), load=None, duration=0.0)),
-           tuple(np.asarray(pose, dtype=float)))
+    sensing = replace(scenario, faults=(), load=None, duration=0.0, setpoints=(),
+                      reference_bandwidth=0.0, drift_velocity=(), substeps=0, thrusters=None)
+    key = (design.digest, repr(sensing), tuple(np.asarray(pose, dtype=float)))
     if key not in WARMED_UP:
         sensors, computer = dp_computer(design, scenario)
         warm_up(computer, sensors, pose, scenario.sample_time)

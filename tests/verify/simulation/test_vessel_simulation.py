@@ -203,12 +203,15 @@ def test_aff_falls_back_to_integral_action_with_two_accelerometers_lost():
 
 
 def test_runs_that_share_a_warm_up_are_the_runs_that_make_their_own():
-    """The warmed-up computer is copied, not shared: a run that meets it in the cache after a
-    faulty run is, bit for bit, the run that warms up afresh."""
+    """The warmed-up computer is copied, not shared: a run that meets it in the cache after
+    another run (a fault, a load, a later setpoint, other RK4 steps) is, bit for bit, the run
+    that warms up afresh."""
     design = load_design("ads-aff")
     clean = replace(Scenario(), duration=3.0)
     faulty = replace(clean, faults=_faults({"sensor": "gyro", "kind": "bias", "start": 1.0,
-                                            "magnitude": [0.0, 0.0, 1.0]}))
+                                            "magnitude": [0.0, 0.0, 1.0]}),
+                     load=StepLoad(1.0, (5.0, 0.0, 0.0)), substeps=3,
+                     setpoints=((0.0, (0.0, 0.0, 0.0)), (1.0, (0.5, 0.0, 0.0))))
     WARMED_UP.clear()
     runs = [simulate_design(design, faulty), simulate_design(design, clean)]
     assert len(WARMED_UP) == 1                       # one warm-up for both
