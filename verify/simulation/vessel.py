@@ -238,33 +238,43 @@ def warm_up(computer, sensors, pose, sample_time):
 
 
 WARMED_UP = OrderedDict()
-"""The last ``WARMED_UP_KEPT`` warmed-up (sensors, Python DP computer) pairs, by
-(design digest, the scenario's sensor fields, first pose)."""
+"""The last ``WARMED_UP_KEPT`` warmed-up (sensors, observer front end) pairs, by what they
+depend on: the suite's levers, the observer's noise model, the scenario's sensor fields and
+the first pose."""
 
 WARMED_UP_KEPT = 4
+"""How many warm-ups :data:`WARMED_UP` keeps (the most recently used)."""
 
 
 def warmed_up(design, scenario, pose):
-    """:func:`dp_computer` after :func:`warm_up` in ``pose``, as fresh copies.
+    """:func:`dp_computer` after :func:`warm_up` in ``pose``, with fresh copies.
 
-    The warm-up depends on the design, the sensors and the first pose, not on
-    the scenario's faults (applied from t = 0), load, duration, later
-    setpoints, reference filter or plant (RK4 steps, thrusters), so runs
-    that differ only in those (the rows of a single-failure table) share one:
-    it runs once, and each run gets a deep copy of the sensors (their noise
-    generator included) and the computer as it left them.
+    Only the observer's front end and the sensors take part in the warm-up
+    (the computer is not engaged: its controller and allocation are as
+    built), and they depend on the suite, the observer's noise model, the
+    scenario's sensor fields and the first pose; not on the law, the filter
+    or the vessel, nor on the scenario's faults (applied from t = 0), load,
+    duration, later setpoints, reference filter or plant. Runs that differ
+    only in those (the rows of a single-failure table, a start and a tuned
+    design) share one warm-up: it runs once, and each run gets deep copies
+    of the sensors (their noise generator included) and the front end as it
+    left them, in a computer built for its own design.
     """
+    sensors, computer = dp_computer(design, scenario)
+    if not isinstance(sensors, DpSensors):
+        return sensors, computer                   # no observer: nothing to warm up
     sensing = replace(scenario, faults=(), load=None, duration=0.0, setpoints=(),
                       reference_bandwidth=0.0, drift_velocity=(), substeps=0, thrusters=None)
-    key = (design.digest, repr(sensing), tuple(np.asarray(pose, dtype=float)))
+    key = (repr(np.asarray(design.suite.levers, dtype=float).tolist()),
+           repr(design.observer_noise), repr(sensing), tuple(np.asarray(pose, dtype=float)))
     if key not in WARMED_UP:
-        sensors, computer = dp_computer(design, scenario)
         warm_up(computer, sensors, pose, scenario.sample_time)
-        WARMED_UP[key] = (sensors, computer)
+        WARMED_UP[key] = (sensors, computer.front_end)
         while len(WARMED_UP) > WARMED_UP_KEPT:
             WARMED_UP.popitem(last=False)
     WARMED_UP.move_to_end(key)
-    return copy.deepcopy(WARMED_UP[key], {id(design): design})
+    sensors, front_end = copy.deepcopy(WARMED_UP[key])
+    return sensors, DpComputer(design, scenario.sample_time, front_end)
 
 
 def fault_injector(design, scenario, sensors):

@@ -203,23 +203,27 @@ def test_aff_falls_back_to_integral_action_with_two_accelerometers_lost():
 
 
 def test_runs_that_share_a_warm_up_are_the_runs_that_make_their_own():
-    """The warmed-up computer is copied, not shared: a run that meets it in the cache after
-    another run (a fault, a load, a later setpoint, other RK4 steps) is, bit for bit, the run
-    that warms up afresh."""
+    """The warmed-up front end is copied, not shared: a run that meets it in the cache after
+    another run (a fault, a load, a later setpoint, other RK4 steps, another filter) is, bit
+    for bit, the run that warms up afresh."""
     design = load_design("ads-aff")
     clean = replace(Scenario(), duration=3.0)
     faulty = replace(clean, faults=_faults({"sensor": "gyro", "kind": "bias", "start": 1.0,
                                             "magnitude": [0.0, 0.0, 1.0]}),
                      load=StepLoad(1.0, (5.0, 0.0, 0.0)), substeps=3,
                      setpoints=((0.0, (0.0, 0.0, 0.0)), (1.0, (0.5, 0.0, 0.0))))
+    other = replace(design, rejection="clf")         # the same suite, another controller
     WARMED_UP.clear()
-    runs = [simulate_design(design, faulty), simulate_design(design, clean)]
-    assert len(WARMED_UP) == 1                       # one warm-up for both
-    WARMED_UP.clear()
-    runs.append(simulate_design(design, clean))
-    for name in ("eta", "tau_command", "delta", "status"):
-        assert np.array_equal(getattr(runs[1], name), getattr(runs[2], name)), name
+    runs = [simulate_design(design, faulty), simulate_design(design, clean),
+            simulate_design(other, clean)]
+    assert len(WARMED_UP) == 1                       # one warm-up for all three
+    for fresh, cached in ((design, runs[1]), (other, runs[2])):
+        WARMED_UP.clear()
+        run = simulate_design(fresh, clean)
+        for name in ("eta", "tau_command", "delta", "status"):
+            assert np.array_equal(getattr(run, name), getattr(cached, name)), name
     assert not np.array_equal(runs[0].eta, runs[1].eta)
+    assert not np.array_equal(runs[1].delta, runs[2].delta)
 
 
 def test_a_vessel_without_thrusters_gets_tau_at_once():
