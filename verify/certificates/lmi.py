@@ -29,7 +29,9 @@ inequality that holds at the vertices holds on their whole convex hull, as
 an affine one would. ``lmi_matrix`` of ``aff.verify.certificates.inequalities``
 builds the very same matrices in numpy, for the independent re-check. The
 decay and ellipsoid problems are built once with the rate or alpha as a
-cvxpy ``Parameter`` and re-solved along their searches.
+cvxpy ``Parameter`` and re-solved along their searches; the L2 problem once
+per shape, with its vertex matrices as Parameters (:class:`L2Problem`), so
+that a tuning re-solves it for each candidate loop without canonicalising.
 
 Only a solver status of ``optimal`` counts. Clarabel is tried first; SCS
 after it when Clarabel fails or is inaccurate (not when it proves the LMIs
@@ -398,9 +400,9 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
     of :class:`EllipsoidSearch` for a sampled loop, whose certificate is
     then solved in Q (:class:`EllipsoidProblem`) at the best alpha (or the
     next best, should that solve fail), and in Q throughout in continuous
-    time, where the two forms are of one size. Near w the LMIs approach infeasibility; an alpha whose
-    solve fails counts as worse the larger it is, which keeps the search on
-    the feasible side.
+    time, where the two forms are of one size. Near w the LMIs approach
+    infeasibility; an alpha whose solve fails counts as worse the larger it
+    is, which keeps the search on the feasible side.
 
     Parameters
     ----------
@@ -473,10 +475,85 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
             "rho": rho * (1.0 + SLACK) ** 2, "solver": solver, "status": status}
 
 
+def _duplication(n):
+    """D with vec(P) = D x for symmetric P (n, n): x its upper triangle, column by column
+    (vec stacks columns, as Fortran order does)."""
+    rows, columns = np.triu_indices(n)
+    duplication = np.zeros((n * n, rows.size))
+    entries = np.arange(rows.size)
+    duplication[rows + n * columns, entries] = 1.0
+    duplication[columns + n * rows, entries] = 1.0
+    return duplication
+
+
+class L2Problem:
+    """The bounded-real LMIs of ``count`` vertices of one shape, built once for any matrices.
+
+    For P and gamma^2, every vertex's block [[F^T P + P F + C^T C, P G],
+    [G^T P, -gamma^2 I]] + h [F G]^T P [F G] is linear in P: with S = [F G]
+    and E = [I 0], vec of its P part is (S^T (x) E^T + E^T (x) S^T + h S^T (x)
+    S^T) vec(P) (Kronecker products; the last term only in discrete time). That
+    operator on P's upper-triangle entries is a cvxpy ``Parameter`` per vertex,
+    as is C^T C, so the problem is canonicalised once and a tuning that solves
+    the same shape for many candidate loops re-solves it with new values.
+
+    Parameters
+    ----------
+    n, m, outputs : int
+        States, inputs and outputs of the loop.
+    count : int
+        Vertices.
+    """
+
+    def __init__(self, n, m, outputs, count):
+        size = n + m
+        self.n, self.m = n, m
+        self.duplication = _duplication(n)
+        self.x, self.gamma_squared = cp.Variable(self.duplication.shape[1]), cp.Variable()
+        self.operators = [cp.Parameter((size * size, self.x.size)) for _ in range(count)]
+        self.output = cp.Parameter((size, size))              # C^T C in the top-left corner
+        corner = np.zeros((size, size))
+        corner[n:, n:] = np.eye(m)
+        p = cp.reshape(self.duplication @ self.x, (n, n), order="F")
+        constraints = [p >> STRICT * np.eye(n)]
+        for operator in self.operators:
+            block = (cp.reshape(operator @ self.x, (size, size), order="F") + self.output
+                     - self.gamma_squared * corner)
+            constraints.append(block << -STRICT * np.eye(size))
+        self.problem = cp.Problem(cp.Minimize(self.gamma_squared), constraints)
+
+    def solve(self, f_vertices, g_vertices, c_bar, sample_time):
+        """(gamma^2, P) in scaled coordinates for the delta-form vertices (F_i, G_i) and C.
+
+        Raises
+        ------
+        CertificationError
+            If no solver reports optimal.
+        """
+        embedding = np.eye(self.n, self.n + self.m)                         # E = [I 0]
+        for operator, f, g in zip(self.operators, f_vertices, g_vertices, strict=True):
+            stacked = np.hstack([f, g])                                      # S = [F G]
+            kronecker = np.kron(stacked.T, embedding.T) + np.kron(embedding.T, stacked.T)
+            if sample_time is not None:
+                kronecker += sample_time * np.kron(stacked.T, stacked.T)
+            operator.value = kronecker @ self.duplication
+        output = np.zeros((self.n + self.m,) * 2)
+        output[:self.n, :self.n] = c_bar.T @ c_bar
+        self.output.value = output
+        solver, status = _solve(self.problem)
+        p = (self.duplication @ self.x.value).reshape(self.n, self.n, order="F")
+        return float(self.gamma_squared.value), p, solver, status
+
+
+L2_PROBLEMS = {}
+"""The :class:`L2Problem` of each shape (n, m, outputs, vertices) met so far."""
+
+
 def l2_gain(vertices, b, c, sample_time=None):
     """The bounded-real-lemma L2 (discrete: l2) gain from w to C x over the vertices.
 
     The arguments are those of :func:`ultimate_bound_gain`, without ``decay``.
+    The LMIs are those of :class:`L2Problem`, one per shape (``L2_PROBLEMS``).
 
     Returns
     -------
@@ -490,22 +567,14 @@ def l2_gain(vertices, b, c, sample_time=None):
     """
     vertices, b = delta_form(vertices, b, sample_time)
     scaling = Scaling(vertices, b, c)
-    n = vertices[0].shape[0]
-    p, gamma_squared = _symmetric(n), cp.Variable()
-    c_bar = scaling.output_matrix(c)
-    constraints = [p >> STRICT * np.eye(n)]
-    for a, b_i in zip(vertices, b):
-        f_bar, g_bar = scaling.system(a), scaling.input_matrix(b_i)
-        m = g_bar.shape[1]
-        block = (cp.bmat([[f_bar.T @ p + p @ f_bar + c_bar.T @ c_bar, p @ g_bar],
-                          [g_bar.T @ p, -gamma_squared * np.eye(m)]])
-                 + _sampling_term(np.hstack([f_bar, g_bar]), p, sample_time))
-        constraints.append(block << -STRICT * np.eye(n + m))
-    problem = cp.Problem(cp.Minimize(gamma_squared), constraints)
-    solver, status = _solve(problem)
+    shape = (vertices[0].shape[0], b[0].shape[1], c.shape[0], len(vertices))
+    if shape not in L2_PROBLEMS:
+        L2_PROBLEMS[shape] = L2Problem(*shape)
+    gamma_squared, p_bar, solver, status = L2_PROBLEMS[shape].solve(
+        [scaling.system(a) for a in vertices], [scaling.input_matrix(b_i) for b_i in b],
+        scaling.output_matrix(c), sample_time)
     scale = scaling.input * scaling.output
-    gain = math.sqrt(max(float(gamma_squared.value), 0.0)) / scale * (1.0 + SLACK)
+    gain = math.sqrt(max(gamma_squared, 0.0)) / scale * (1.0 + SLACK)
     # (1 + SLACK) P with (1 + SLACK) gamma adds -SLACK C^T C and -SLACK gamma^2 I to the LMI
-    p_user = ((1.0 + SLACK) / scaling.output ** 2
-              * scaling.lyapunov_back(0.5 * (p.value + p.value.T)))
+    p_user = (1.0 + SLACK) / scaling.output ** 2 * scaling.lyapunov_back(0.5 * (p_bar + p_bar.T))
     return {"gain": gain, "P": p_user, "solver": solver, "status": status}
