@@ -30,23 +30,29 @@ class BufferedFunction:
                                             for i, (rows, columns) in enumerate(shapes_out)):
             raise ValueError(f"{function.name()}: every input and output must be dense")
         self.function = function
-        self._inputs = [np.zeros(rows * columns) for rows, columns in shapes_in]
-        self._outputs = [np.zeros(rows * columns) for rows, columns in shapes_out]
-        self._shapes_out = shapes_out
+        inputs = [np.zeros(rows * columns) for rows, columns in shapes_in]
+        outputs = [np.zeros(rows * columns) for rows, columns in shapes_out]
+        # each buffer also seen in its shape, column-major: assigning a matrix to that view
+        # stores it in CasADi's order, and copying one gives the matrix back
+        self._input_views = [array if columns == 1 else array.reshape((rows, columns), order="F")
+                             for array, (rows, columns) in zip(inputs, shapes_in)]
+        self._output_views = [array if columns == 1 else array.reshape((rows, columns), order="F")
+                              for array, (rows, columns) in zip(outputs, shapes_out)]
         self._buffer, self._evaluate = function.buffer()
-        for index, array in enumerate(self._inputs):
+        for index, array in enumerate(inputs):
             self._buffer.set_arg(index, memoryview(array))
-        for index, array in enumerate(self._outputs):
+        for index, array in enumerate(outputs):
             self._buffer.set_res(index, memoryview(array))
 
     def __call__(self, *args):
-        """Evaluate; column vectors come back as 1-D arrays, matrices in their shape (copies)."""
-        for buffer, value in zip(self._inputs, args, strict=True):
-            buffer[:] = value if np.ndim(value) < 2 else np.ravel(value, order="F")
+        """Evaluate; column vectors come back as 1-D arrays, matrices in their shape (copies).
+
+        A column vector may be given 1-D or as a column, a matrix in its shape.
+        """
+        for view, value in zip(self._input_views, args, strict=True):
+            view[...] = value if view.ndim == 2 or np.ndim(value) < 2 else np.ravel(value)
         self._evaluate()
-        return tuple(output.copy() if columns == 1 else
-                     output.reshape((rows, columns), order="F").copy()
-                     for output, (rows, columns) in zip(self._outputs, self._shapes_out))
+        return tuple(view.copy() for view in self._output_views)
 
     def __deepcopy__(self, memo):
         """The function itself: it keeps nothing between calls (each call fills every input

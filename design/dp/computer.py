@@ -78,6 +78,7 @@ the nPID starts afresh at each engagement (its observer at the measured eta,
 velocity, bias and integral at zero).
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -181,8 +182,9 @@ def _finite(values):
 
 
 def _good(values, group):
-    """Whether every entry is finite and within RANGES[group] (NaN fails the test)."""
-    return bool((np.abs(np.asarray(values, dtype=float)) <= RANGES[group]).all())
+    """Whether every entry is finite and within RANGES[group] (the largest |entry| is NaN if
+    any entry is, and NaN fails the test)."""
+    return bool(np.abs(np.asarray(values, dtype=float)).max() <= RANGES[group])
 
 
 @dataclass(frozen=True)
@@ -264,7 +266,7 @@ class ObserverFrontEnd:
         if self.observer.reset:
             status |= STATUS["observer"]
         position = (rotation @ estimate.p_v)[:2]
-        if np.linalg.norm(position) > REBASE_DISTANCE:      # p_v moved on by Phi_pp = Q
+        if math.hypot(position[0], position[1]) > REBASE_DISTANCE:      # p_v moved on by Phi_pp = Q
             shift = rotation.T @ np.append(position, 0.0)
             self.observer.x[0:3] -= self.observer.transition[0:3, 0:3] @ shift
             self.origin = self.origin + position
@@ -312,7 +314,7 @@ class ObserverFrontEnd:
         A reading taken after ``GYRO_REACQUIRE`` gated ones restarts the
         observer's rate estimate at it, as a reacquired fix restarts p_v.
         """
-        if not (_finite(gyro) and np.linalg.norm(gyro) * self.observer.h <= GYRO_RANGE):
+        if not (_finite(gyro) and math.hypot(*gyro) * self.observer.h <= GYRO_RANGE):
             return False
         if np.max(np.abs(np.asarray(gyro) - self.observer.x[12:15])) <= GYRO_GATE:
             self.gyro_jumps = 0

@@ -53,7 +53,7 @@ class MeasurementGate:
     def fresh(self, value, sample_time):
         """Note a finite measurement; whether it is fresh (not repeated for the stale time)."""
         value = np.asarray(value, dtype=float)
-        self.stale = self.stale + 1 if np.array_equal(value, self.previous) else 0
+        self.stale = self.stale + 1 if (value == self.previous).all() else 0
         self.previous = value.copy()
         if self.stale > 0 and self.stale * sample_time >= self.stale_time:
             self.agreeing = 0

@@ -60,6 +60,7 @@ from functools import lru_cache
 
 import casadi as ca
 import numpy as np
+from scipy.linalg import lapack
 
 from aff.design.sensing.observer_noise import ObserverNoise
 from aff.models.buffered_function import BufferedFunction
@@ -358,8 +359,8 @@ class AccelerationObserver:
             As for :meth:`step`.
         """
         omega, u = np.asarray(omega, dtype=float), np.asarray(u, dtype=float)
-        self.reset = not (np.all(np.abs(self.x) <= STATE_LIMIT)
-                          and np.all(np.abs(self.p) <= COVARIANCE_LIMIT))     # NaN fails too
+        self.reset = not (np.abs(self.x).max() <= STATE_LIMIT
+                          and np.abs(self.p).max() <= COVARIANCE_LIMIT)       # NaN fails too
         if self.reset:                     # a corrupted state: start again
             self.x, self.p = self.initial_state.copy(), self.initial_covariance.copy()
         flags = (bool(measured[0]), bool(measured[1]))
@@ -394,15 +395,14 @@ class AccelerationObserver:
         """
         measured = self.p[states]                                    # C P
         innovation_covariance = measured[:, states] + noise
-        try:
-            definite = (np.isfinite(innovation_covariance).all()
-                        and np.isfinite(np.linalg.cholesky(innovation_covariance)).all())
-        except np.linalg.LinAlgError:
-            definite = False
-        if not definite:
+        if not np.isfinite(innovation_covariance).all():
             self.p, self.reset = self.initial_covariance.copy(), True
             return
-        gain = np.linalg.solve(innovation_covariance, measured).T
+        _, solved, info = lapack.dposv(innovation_covariance, measured)   # Cholesky, then solve
+        if info != 0 or not np.isfinite(solved).all():    # info > 0: not positive definite
+            self.p, self.reset = self.initial_covariance.copy(), True
+            return
+        gain = solved.T
         self.x = self.x + gain @ (measurement - self.x[states])
         updated = self.p - gain @ measured
         updated[_UPPER] = updated.T[_UPPER]

@@ -132,6 +132,7 @@ class PseudoInverseAllocation:
             weights = [1.0 / t.max_thrust ** 2 for t in self.thrusters]
         self.column_gain = np.array([1.0 / weights[i] for i in owners])     # W^-1 per column
         self.limits = np.array([t.max_thrust for t in self.thrusters])
+        self.limits_squared = self.limits ** 2
         self.scale = allocation_scale(self.thrusters)
         self.default_angle = [t.angle for t in self.thrusters]
         self.pseudo_inverses = {}
@@ -154,11 +155,15 @@ class PseudoInverseAllocation:
         """Per thruster, the largest s in [0, 1] with |f_i + s d_i| <= F_max,i (f_i inside).
 
         The positive root of |f_i + s d_i|^2 = F_max,i^2, a quadratic in s,
-        clipped to [0, 1]; 1 for a thruster the step does not move.
+        clipped to [0, 1]; 1 for a thruster the step does not move. When the whole
+        step ends inside every disk, s = 1 for all (the disks are convex), with no root taken.
         """
+        end = start + step
+        if (self.summation @ (end * end) <= self.limits_squared).all():
+            return np.ones(len(self.limits))
         a = self.summation @ (step * step)
         half_b = self.summation @ (start * step)
-        c = self.summation @ (start * start) - self.limits ** 2
+        c = self.summation @ (start * start) - self.limits_squared
         moving = a > 0.0
         root = ((-half_b + np.sqrt(np.maximum(half_b ** 2 - a * c, 0.0)))
                 / np.where(moving, a, 1.0))
@@ -189,7 +194,7 @@ class PseudoInverseAllocation:
                 break
             direction = np.zeros_like(forces)
             direction[free[self.owners]] = pseudo_inverse @ remaining
-            step = float(np.min(self._largest_steps(forces, direction)[free]))
+            step = float(self._largest_steps(forces, direction)[free].min())
             forces += step * direction
             remaining = remaining - step * (self.b @ direction)
             if step >= 1.0 or np.abs(remaining).max() <= tolerance:
@@ -264,7 +269,10 @@ class ThrusterBank:
         self.angle = np.array([t.angle for t in self.thrusters], dtype=float)
         self.max_thrust = np.array([t.max_thrust for t in self.thrusters])
         self.azimuth = np.array([t.azimuth for t in self.thrusters])
-        self._x, self._y = np.array([t.position for t in self.thrusters], dtype=float).T
+        x, y = np.array([t.position for t in self.thrusters], dtype=float).reshape(-1, 2).T
+        # tau = F_x @ (1, 0, -y_i) rows + F_y @ (0, 1, x_i) rows, summed over the thrusters
+        self._x_rows = np.column_stack([np.ones_like(x), np.zeros_like(x), -y])
+        self._y_rows = np.column_stack([np.zeros_like(x), np.ones_like(x), x])
 
     def advance(self, thrust_command, angle_command, dt):
         """Move the actual thrusts and angles over ``dt`` [s] towards the commands.
@@ -306,5 +314,4 @@ class ThrusterBank:
 
     def _force(self, thrust, angle):
         """tau of thrusts and angles (..., n): the last axis summed over the thrusters."""
-        fx, fy = thrust * np.cos(angle), thrust * np.sin(angle)
-        return np.stack([fx.sum(axis=-1), fy.sum(axis=-1), fy @ self._x - fx @ self._y], axis=-1)
+        return (thrust * np.cos(angle)) @ self._x_rows + (thrust * np.sin(angle)) @ self._y_rows
