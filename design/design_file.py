@@ -27,7 +27,7 @@ A design file reads::
     time_constant = 0.3               # first-order thrust lag T_t [s]
 
     [sensors]                         # AFF designs: the accelerometer suite of the observer
-    suite = "ads"                     # a suite preset or file (aff.models.sensors.suites)
+    suite = "ads"                     # a suite preset or file (beside this one)
     accelerometer_noise = 0.01        # optional: noise the observer is tuned for [m/s^2],
     position_noise = 0.002            # ... the position reference [m]
     gyro_noise = 0.00087              # ... and the rate gyro [rad/s] (defaults shown)
@@ -48,6 +48,7 @@ A gain written as a list of three numbers is a diagonal matrix; a list of three
 rows is a full matrix. Shipped designs live in ``design/designs/``.
 """
 
+import functools
 import hashlib
 import json
 import math
@@ -113,9 +114,11 @@ class Design:
         """The :class:`aff.design.vessel.law_families.LawFamily` of ``law``."""
         return LAW_FAMILIES[self.law]()
 
-    @property
+    @functools.cached_property
     def rejection_filter(self):
-        """The :class:`aff.design.vessel.rejection.RejectionFilter` at gain mu, or None."""
+        """The :class:`aff.design.vessel.rejection.RejectionFilter` at gain mu, or None.
+
+        Made once per design (it holds no state; the DP step's layout asks for it often)."""
         return REJECTION_FILTERS[self.rejection](self.mu) if self.rejection else None
 
     @property
@@ -222,7 +225,7 @@ def design_from_dict(document, source):
         if not family.feedforward:
             raise ConfigError(f"{source}: [sensors]: the {law} law uses no accelerometers")
         try:
-            fields["suite"] = load_suite(sensors["suite"])
+            fields["suite"] = load_suite(sensors["suite"], relative_to=Path(source).parent)
         except ConfigError as error:
             raise ConfigError(f"{source}: [sensors] suite: {error}") from None
         singular = singularity_reason(fields["suite"].levers)

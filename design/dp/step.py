@@ -111,26 +111,48 @@ def _reference_fields():
 
 
 def state_layout(design):
-    """The layout of the step's state vector for a design."""
-    n = _thruster_count(design)
-    common = [Field("reference", 9, "m, rad; m/s, rad/s; m/s^2, rad/s^2",
-                    "last good (eta_d, eta_d', eta_d'')"),
-              Field("tau", 3, "N, N, N m", "last command (stands in for lost thrust feedback)"),
-              Field("angle", n, "rad", "last commanded thruster angles")]
+    """The layout of the step's state vector for a design.
+
+    It depends on the thruster count, the law's kind, the suite's size and
+    the rejection filter's state; layouts are built once per such set
+    (``pack_state`` asks for one every sample).
+    """
     if not design.law_family.feedforward:
-        return Layout([Field("eta", 3, "m, m, rad", "last good measured eta"),
-                       *_reference_fields(),
-                       Field("fixed", 1, "-", "1 once a position fix was used"),
-                       Field("jumps", 1, "-", "position fixes rejected in a row as jumps"),
-                       Field("started", 1, "-", "1 once the nPID observer is initialised"),
-                       Field("eta_hat", 3, "m, m, rad", "passive observer position"),
-                       Field("nu_hat", 3, "m/s, m/s, rad/s", "passive observer velocity"),
-                       Field("b_hat", 3, "N, N, N m", "passive observer bias (NED)"),
-                       Field("integral", 3, "m s, m s, rad s", "integral of eta_hat - eta_d"),
-                       *common])
+        return _npid_state_layout(_thruster_count(design))
     rejection = design.rejection_filter
-    filter_state = Field(rejection.state_name, rejection.order, rejection.state_unit,
-                         rejection.state_description)
+    return _aff_state_layout(_thruster_count(design), len(design.suite.sensors),
+                             Field(rejection.state_name, rejection.order, rejection.state_unit,
+                                   rejection.state_description))
+
+
+def _common_fields(n):
+    """The state blocks of every DP computer with ``n`` thrusters: what stands in for lost
+    inputs."""
+    return [Field("reference", 9, "m, rad; m/s, rad/s; m/s^2, rad/s^2",
+                  "last good (eta_d, eta_d', eta_d'')"),
+            Field("tau", 3, "N, N, N m", "last command (stands in for lost thrust feedback)"),
+            Field("angle", n, "rad", "last commanded thruster angles")]
+
+
+@functools.lru_cache(maxsize=None)
+def _npid_state_layout(n):
+    """The nPID's state layout with ``n`` thrusters."""
+    return Layout([Field("eta", 3, "m, m, rad", "last good measured eta"),
+                   *_reference_fields(),
+                   Field("fixed", 1, "-", "1 once a position fix was used"),
+                   Field("jumps", 1, "-", "position fixes rejected in a row as jumps"),
+                   Field("started", 1, "-", "1 once the nPID observer is initialised"),
+                   Field("eta_hat", 3, "m, m, rad", "passive observer position"),
+                   Field("nu_hat", 3, "m/s, m/s, rad/s", "passive observer velocity"),
+                   Field("b_hat", 3, "N, N, N m", "passive observer bias (NED)"),
+                   Field("integral", 3, "m s, m s, rad s", "integral of eta_hat - eta_d"),
+                   *_common_fields(n)])
+
+
+@functools.lru_cache(maxsize=None)
+def _aff_state_layout(n, sensors, filter_state):
+    """An AFF design's state layout: ``n`` thrusters, ``sensors`` accelerometers, the rejection
+    filter's ``filter_state`` block."""
     return Layout([
         Field("x", 18, "m, m/s, m/s^2, m/s^2, rad/s, rad/s^2",
               "observer state (p_v, v, b_l, g, omega, b_omega) of eq. (30)"),
@@ -142,7 +164,7 @@ def state_layout(design):
         Field("fix_wild", MAX_REFERENCES, "-", "decaying count of fixes beyond the NIS gate"),
         Field("fix_excluded", MAX_REFERENCES, "-", "1 while the position reference is excluded"),
         Field("fix_agreeing", MAX_REFERENCES, "-", "fixes within the gate in a row, excluded"),
-        *monitor_fields(design),
+        *monitor_fields(sensors),
         Field("heading", 1, "rad", "last good heading"),
         Field("gyro", 3, "rad/s", "last good angular rate"),
         Field("heading_x", 3, "rad, rad/s, rad/s", "heading filter state (psi, r, gyro bias)"),
@@ -159,7 +181,7 @@ def state_layout(design):
         Field("z2", 3, "m/s, m/s, rad/s", "z_2 of the previous sample"),
         Field("thrust_previous", 3, "N, N, N m", "thrust feedback of the previous sample"),
         Field("has_previous", 1, "-", "1 once a sample has been controlled"),
-        *common])
+        *_common_fields(n)])
 
 
 _MONITOR_DESCRIPTIONS = {
@@ -176,9 +198,9 @@ _MONITOR_DESCRIPTIONS = {
 }
 
 
-def monitor_fields(design):
-    """The state blocks of the accelerometer monitor of an AFF design."""
-    sizes = monitor_sizes(len(design.suite.sensors))
+def monitor_fields(sensors):
+    """The state blocks of the accelerometer monitor of a suite of ``sensors`` accelerometers."""
+    sizes = monitor_sizes(sensors)
     return [Field(name, sizes[name], *_MONITOR_DESCRIPTIONS[name]) for name in sizes]
 
 
