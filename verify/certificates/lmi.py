@@ -64,9 +64,11 @@ from aff.verify.certificates.inequalities import (decay_weight, delta_form, lyap
 SOLVERS = ("CLARABEL", "SCS")
 """Solvers in the order they are tried (see :func:`solvers_tried`)."""
 
-SOLVER_OPTIONS = {"SCS": {"max_iters": 20000}}
+SOLVER_OPTIONS = {"SCS": {"max_iters": 20000}, "CLARABEL": {"input_sparse_dropzeros": True}}
 """Per-solver options: SCS, a first-order method, is capped so that a problem it
-cannot settle (near the edge of feasibility) costs about a second, not minutes."""
+cannot settle (near the edge of feasibility) costs about a second, not minutes; Clarabel
+drops the explicit zeros a parametrised problem's data carries (:class:`L2Problem`), which
+would otherwise change its factorisation, and near the edge of feasibility its status."""
 
 _order = list(SOLVERS)
 
@@ -258,7 +260,7 @@ def decay_rate(vertices, tolerance=1e-3, sample_time=None):
     ------
     CertificationError
         If not even lambda = 0 is feasible (some vertex is unstable, or no
-        common P exists).
+        common P exists), or no rate above 0 is.
     """
     upper = min(spectral_decay(a, sample_time) for a in vertices)
     if upper <= 0.0:
@@ -280,6 +282,10 @@ def decay_rate(vertices, tolerance=1e-3, sample_time=None):
                 low = min(upper, max(middle, lyapunov_decay(vertices, found[0],
                                                             sample_time)))
                 best = found
+    if low <= 0.0:
+        raise CertificationError("a common quadratic Lyapunov function exists at lambda = 0 "
+                                 "only: no positive decay rate is certified (the loop is "
+                                 "marginal between its vertices)")
     p, solver, status = best
     return low * (1.0 - SLACK), p, solver, status
 
