@@ -110,7 +110,7 @@ def check_keys(table, allowed, where, required=()):
     """
     if not isinstance(table, dict):
         raise ConfigError(f"{where}: expected a table, got {type(table).__name__}")
-    allowed = list(allowed)
+    allowed = list(dict.fromkeys(allowed))          # each named once, in order
     for key in table:
         if key not in allowed:
             raise ConfigError(
@@ -226,7 +226,7 @@ def symmetric_positive_definite(value, where):
     return matrix
 
 
-def load_named_or_file(spec, folder, what, listing, build):
+def load_named_or_file(spec, folder, what, listing, build, relative_to=None):
     """Load ``spec`` as the name of a shipped TOML file in ``folder``, or as a path.
 
     Parameters
@@ -239,6 +239,9 @@ def load_named_or_file(spec, folder, what, listing, build):
         How to call one item and the list of names in messages ("suite", "presets").
     build : callable
         ``build(document, source)`` validates the parsed document.
+    relative_to : Path, optional
+        The folder a relative path is taken from: that of the file that names
+        ``spec`` (a design naming its suite); default the working directory.
 
     Raises
     ------
@@ -250,6 +253,8 @@ def load_named_or_file(spec, folder, what, listing, build):
     if spec in names:
         return build(load_toml(Path(folder) / f"{spec}.toml"), spec)
     path = Path(spec)
+    if relative_to is not None and not path.is_absolute():
+        path = Path(relative_to) / path
     if not path.exists():
         raise ConfigError(f"{what} '{spec}': no such file, and not a shipped one "
                           f"({listing}: {', '.join(names)})")

@@ -82,13 +82,12 @@ def sensors_place(args):
     placement = load_placement(args.problem)
     if args.plot:
         prepare_output(args.plot, ".png")
-    baseline = load_suite(placement.baseline) if placement.baseline else None
     problem = placement.problem
     _progress(f"placing {problem.sensors} accelerometers ({problem.criterion}"
               f"{', fault tolerant' if problem.fault_tolerant else ''}) with IPOPT from "
               f"{problem.starts} starts ...")
     result = optimise_placement(problem, progress=_progress)
-    report = placement_report(placement, result, baseline)
+    report = placement_report(placement, result, placement.baseline)
     _plot(args, report, lambda figures, path: figures.plot_placement(
         report, (problem.lower, problem.upper), path))
     _emit(args, report, format_placement_report)
@@ -818,7 +817,8 @@ def build_parser():
                     "with k = (2, 5), from rest at x = 0.")
     _add_report_arguments(sub, "the results", "the Figure 2 style plot")
     sub.add_argument("--disturbance", metavar="FILE.csv",
-                     help="use d(t) from a CSV of t [s], d [N] rows (header optional; "
+                     help="use d(t) from a CSV of t [s], d [N] rows (header optional, "
+                          "and its units honoured, e.g. 't [min],d [kN]'; "
                           "linearly interpolated; its time span is simulated) instead of the "
                           f"default profile of increasing severity over {SEVERITY_DURATION:g} s: "
                           f"{describe_profile()}")

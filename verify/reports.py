@@ -318,7 +318,8 @@ def tuning_report(design, result, certificate, simulation, sample_time):
         "improvement": start["l2_gain"] / tuned["l2_gain"],
         "certificate": {key: certificate.get(key) for key in
                         ("certified", "reason", "decay_rate", "iss_gain_d_dot", "l2_gain_d_dot",
-                         "min_eig_margin", "max_gain_scale")},
+                         "min_eig_margin", "max_gain_scale",
+                         "stability_gain_scale")},
         "simulation": simulation,
     })
 
@@ -433,8 +434,10 @@ def placement_report(placement, result, baseline=None):
     report["beats_random"] = bool(report["criterion_value"] <= random_best)
     if baseline is not None:
         figures = _placement_figures(problem, baseline.levers)
+        same_size = len(baseline.levers) == problem.sensors     # else no regions to compare
         report["baseline"] = {"suite": baseline.name, **figures,
-                              "inside_regions": is_feasible(problem, baseline.levers),
+                              "inside_regions": (is_feasible(problem, baseline.levers)
+                                                 if same_size else None),
                               "improvement": _improvement(problem.criterion,
                                                           figures["criterion_value"],
                                                           report["criterion_value"])}
@@ -464,8 +467,10 @@ def format_placement_report(report):
         lines.append(f"  baseline {baseline['suite']}: criterion {baseline['criterion_value']:.6g},"
                      f" condition number {baseline['condition_number']:.4g}; the optimum is "
                      + (f"{improvement:.3g} x better" if improvement else "not comparable")
-                     + ("" if baseline["inside_regions"] else
-                        " (the baseline lies outside the regions or spacing)"))
+                     + {True: "", False: " (the baseline lies outside the regions or spacing)",
+                        None: f" (the baseline has {len(baseline['positions'])} sensors, the "
+                              f"problem {report['sensors']}: its regions do not apply)"}[
+                         baseline["inside_regions"]])
     return "\n".join(lines)
 
 

@@ -33,6 +33,13 @@ def prepare_folder(path):
     return path
 
 
+def _refuse_locked(path):
+    """Refuse to replace an existing file that is write-protected: not writable for this
+    user, or with no write permission for anyone (which even root is held to here)."""
+    if path.is_file() and not (os.access(path, os.W_OK) and path.stat().st_mode & 0o222):
+        raise ConfigError(f"{path}: exists and is write-protected; not replaced")
+
+
 def prepare_output(path, suffix):
     """Check, before any work is done, that a result can be written to ``path``.
 
@@ -46,8 +53,9 @@ def prepare_output(path, suffix):
     Raises
     ------
     ConfigError
-        For a wrong suffix, a path that is a folder, or a folder that cannot
-        be created or written. Nothing is created: a missing folder is made
+        For a wrong suffix, a path that is a folder or an existing file that
+        is not writable, or a folder that cannot be created or written.
+        Nothing is created: a missing folder is made
         when the result is written (:func:`atomic_path`), so a run refused
         later leaves none behind.
     """
@@ -57,6 +65,7 @@ def prepare_output(path, suffix):
                           f"{suffix[1:].upper()})")
     if path.is_dir():
         raise ConfigError(f"{path}: is a folder; expected a file name")
+    _refuse_locked(path)
     existing = path.parent.absolute()
     while not existing.exists() and existing != existing.parent:
         existing = existing.parent                  # the folders up to here will be made
@@ -72,16 +81,21 @@ def atomic_path(path):
     """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
 
     If the body raises, the temporary file is removed and ``path`` is left as
-    it was, so a reader never sees a half-written result.
+    it was, so a reader never sees a half-written result. A ``path`` that
+    cannot be replaced is named (ConfigError), not the temporary file.
     """
     path = Path(path)
     prepare_folder(path.parent)
+    _refuse_locked(path)
     handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     os.close(handle)
     try:
         yield temporary
         os.chmod(temporary, 0o644)
-        os.replace(temporary, path)
+        try:
+            os.replace(temporary, path)
+        except OSError as error:
+            raise ConfigError(f"{path}: cannot be written ({error.strerror})") from None
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(temporary)

@@ -1,7 +1,9 @@
 """Export a design's DP computer step as C: CasADi's generated code plus a small wrapper.
 
 ``export_design`` writes, into one directory (built in a temporary sibling
-and renamed into place, so a failed export leaves nothing behind):
+and renamed into place, so a failed export leaves nothing behind; of an
+earlier export there only the files it wrote are replaced, and anything
+else in the folder is kept):
 
 - ``NAME.c``, ``NAME.h``: CasADi's code of the step of ``aff.design.dp.step``,
   entry point ``NAME_step`` with its ``_work``, sparsity and name queries;
@@ -15,7 +17,8 @@ and renamed into place, so a failed export leaves nothing behind):
   (NaN, infinities, huge values), checking every output stays finite;
 - ``Makefile`` and ``CMakeLists.txt``; ``manifest.json`` (design and its
   hash, certificate figures when given one, sample time, the layouts with
-  units, status bits, input limits, operation counts, generator versions);
+  units, status bits, input limits, operation counts, generator versions,
+  the files written);
   ``README.md``.
 
 Every file but CasADi's two and the manifest is a template of
@@ -269,17 +272,37 @@ def staging_folder(directory):
     return Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
 
 
+def _written_files(directory):
+    """The files the export in ``directory`` wrote: its manifest's ``files`` (none if it
+    lists none)."""
+    try:
+        listed = json.loads((Path(directory) / "manifest.json").read_text()).get("files", [])
+    except (OSError, ValueError, AttributeError):
+        return set()
+    return {name for name in listed if isinstance(name, str)} if isinstance(listed, list) else set()
+
+
 def move_into_place(staging, directory):
-    """Put a finished folder at ``directory``, replacing an earlier export there."""
+    """Put a finished folder at ``directory``, replacing an earlier export there.
+
+    Only what the earlier export wrote (its manifest's ``files``) goes with
+    it: anything else in its folder (a user's notes, a build's products) is
+    moved into the new one, unless the new export writes a file of that
+    name. Nothing the export did not write is deleted.
+    """
     target = Path(directory).resolve()
     check_target(target)
     os.chmod(staging, 0o755)
     if not target.exists():
         Path(staging).rename(target)
         return
+    written = _written_files(target)
     retired = Path(tempfile.mkdtemp(prefix=f".{target.name}.old.", dir=target.parent))
     target.rename(retired / "export")          # the earlier export is out of the way ...
     Path(staging).rename(target)               # ... for as short a time as two renames take
+    for entry in (retired / "export").iterdir():
+        if entry.name not in written and not (target / entry.name).exists():
+            entry.rename(target / entry.name)
     shutil.rmtree(retired)
 
 
@@ -346,6 +369,7 @@ def export_design(design, sample_time, directory, name=None, certificate=None):
                              certificate)
         files = render_templates("c", C_TEMPLATES,
                                  template_fields(manifest, pack_state(computer)))
+        manifest["files"] = sorted({*files, "manifest.json", f"{name}.c", f"{name}.h"})
         files["manifest.json"] = json.dumps(manifest, indent=2) + "\n"
         for file_name, text in files.items():
             (staging / file_name).write_text(text)

@@ -11,7 +11,7 @@ A problem file reads::
     fault_tolerant = false            # optional, N > 4: the worst over one sensor lost
     starts = 12                       # optional: random starts of IPOPT
     seed = 0                          # optional
-    baseline = "ads"                  # optional: a suite preset or file to compare with
+    baseline = "ads"                  # optional: a suite preset or file (beside this one)
 
     [[region]]                        # one box for all sensors, or one per sensor
     lower = [-3.0, -0.6, -0.3]        # [m], body frame relative to CO
@@ -30,6 +30,7 @@ from aff.models.config import (check_keys, finite_float, finite_vector, load_nam
                                positive_float, whole_number)
 from aff.models.errors import ConfigError
 from aff.models.sensors.accelerometers import QUANTITIES
+from aff.models.sensors.suites import load_suite
 
 PLACEMENT_DIR = Path(__file__).parent / "placements"
 
@@ -43,7 +44,7 @@ class PlacementFile:
 
     name: str
     problem: PlacementProblem
-    baseline: str = None
+    baseline: object = None     # aff.models.sensors.suites.SensorSuite to compare with, or None
 
 
 def _regions(tables, sensors, source):
@@ -105,6 +106,11 @@ def placement_from_dict(document, source):
     baseline = document.get("baseline")
     if baseline is not None and not isinstance(baseline, str):
         raise ConfigError(f"{source}: baseline: expected a suite name or file")
+    if baseline is not None:                 # read now, beside this file: refused before IPOPT
+        try:
+            baseline = load_suite(baseline, relative_to=Path(source).parent)
+        except ConfigError as error:
+            raise ConfigError(f"{source}: baseline: {error}") from None
     lower, upper = _regions(document["region"], sensors, source)
     problem = PlacementProblem(
         sensors, lower, upper, spacing,

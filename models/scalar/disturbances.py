@@ -8,6 +8,7 @@ linearly).
 
 import csv
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -102,16 +103,42 @@ class SampledDisturbance:
         return np.interp(t, self.times, self.values)
 
 
+HEADER_UNITS = ({"s": 1.0, "ms": 1e-3, "min": 60.0, "h": 3600.0},
+                {"N": 1.0, "kN": 1e3, "MN": 1e6})
+"""The units a CSV header may give t and d in (factor to s and N)."""
+
+_HEADER_CELL = re.compile(r"^\s*([^\[\]]*?)\s*(?:\[([^\]]*)\])?\s*$")
+
+
+def _header_factors(row, path):
+    """(factor of t, factor of d) of a header row: a cell ``name [unit]`` is in that unit
+    (``HEADER_UNITS``), a cell without a unit in s or N."""
+    factors = []
+    for column, (cell, units) in enumerate(zip(row, HEADER_UNITS), start=1):
+        match = _HEADER_CELL.match(cell)
+        unit = match.group(2) if match else None
+        if match is None or (unit is not None and unit.strip() not in units):
+            raise ConfigError(f"{path}: line 1, column {column}: unit of {cell.strip()!r}: "
+                              f"expected {', '.join(units)} (or none: {next(iter(units))})")
+        factors.append(1.0 if unit is None else units[unit.strip()])
+    return factors
+
+
 def read_disturbance_csv(path):
-    """Read a ``t,d`` CSV file (header optional; t in s, d in N).
+    """Read a ``t,d`` CSV file: t in s and d in N, or in the units its header names.
+
+    The header is optional; ``t [min],d [kN]`` gives t in minutes and d in
+    kilonewtons (``HEADER_UNITS``), converted to s and N.
 
     Raises
     ------
     ConfigError
-        Naming the line of a malformed row, or the file if it cannot be read.
+        Naming the line of a malformed row, the header's column of a unit not
+        known, or the file if it cannot be read.
     """
     rows = parse_file(path, "CSV", lambda text: list(csv.reader(text.splitlines())))
     times, values = [], []
+    factors = (1.0, 1.0)
     for number, row in enumerate(rows, start=1):
         if not row or all(not cell.strip() for cell in row):
             continue
@@ -121,12 +148,13 @@ def read_disturbance_csv(path):
             t, d = float(row[0]), float(row[1])
         except ValueError:
             if number == 1 and not times:
-                continue  # a header such as "t,d"
+                factors = _header_factors(row, path)       # a header such as "t [s],d [N]"
+                continue
             raise ConfigError(f"{path}: line {number}: expected numbers, got {row}") from None
         if not (math.isfinite(t) and math.isfinite(d)):
             raise ConfigError(f"{path}: line {number}: t and d must be finite, got {row}")
-        times.append(t)
-        values.append(d)
+        times.append(t * factors[0])
+        values.append(d * factors[1])
     try:
         return SampledDisturbance(times, values)
     except ConfigError as error:

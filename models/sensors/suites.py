@@ -102,17 +102,21 @@ def suite_from_dict(document, source):
                        tuple(sensors))
 
 
-def load_suite(spec):
+def load_suite(spec, relative_to=None):
     """Load a suite by preset name or from a TOML file.
 
     Parameters
     ----------
     spec : str or Path
         A preset name (see :func:`preset_names`) or the path of a suite file.
+    relative_to : Path, optional
+        The folder of the file that names the suite, against which a
+        relative path is resolved (default: the working directory).
 
     Raises
     ------
     ConfigError
         If ``spec`` is neither a preset nor a readable, valid suite file.
     """
-    return load_named_or_file(spec, PRESET_DIR, "suite", "presets", suite_from_dict)
+    return load_named_or_file(spec, PRESET_DIR, "suite", "presets", suite_from_dict,
+                              relative_to)

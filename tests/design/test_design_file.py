@@ -88,6 +88,23 @@ def test_a_suite_the_observer_cannot_use_is_refused_with_the_design(tmp_path):
         load_design(write(tmp_path, text))
 
 
+def test_a_suite_file_is_found_beside_the_design_that_names_it(tmp_path, monkeypatch):
+    folder = tmp_path / "project"
+    folder.mkdir()
+    levers = [(3.0, 0.5, 0.3), (3.0, -0.5, -0.3), (-3.0, 0.5, -0.3), (-3.0, -0.5, 0.3),
+              (0.0, 0.0, 0.5)]
+    (folder / "suite5.toml").write_text("".join(f"[[sensor]]\nposition = {list(lever)}\n"
+                                                for lever in levers))
+    design = folder / "design.toml"
+    design.write_text(AFF.replace("r_max = 0.05",
+                                  "r_max = 0.05\n[sensors]\nsuite = \"suite5.toml\""))
+    monkeypatch.chdir(tmp_path)                 # not the design's folder
+    assert np.allclose(load_design("project/design.toml").suite.levers, levers)
+    (folder / "suite5.toml").rename(tmp_path / "suite5.toml")    # in the working directory only
+    with pytest.raises(ConfigError, match="suite5.toml"):
+        load_design("project/design.toml")
+
+
 def test_user_matrices_make_a_vessel(tmp_path):
     matrices = "M = [3000.0, 5000.0, 12000.0]\nD = [100.0, 300.0, 2000.0]"
     text = AFF.replace('preset = "ads"', matrices)

@@ -197,6 +197,12 @@ def test_unwritable_outputs_are_refused_before_any_work(tmp_path):
     assert_bad_input(aff_here("simulate", "ads-aff", "--plot", tmp_path / "new" / "run.png",
                               "--compare-python"), "--compare-python")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+    locked = tmp_path / "locked.png"                  # a figure the user write-protected
+    locked.write_bytes(b"kept")
+    locked.chmod(0o444)
+    assert_bad_input(aff_here("example", "scalar", "--plot", locked), "locked.png",
+                     "write-protected")
+    assert locked.read_bytes() == b"kept"
 
 
 def test_far_away_or_huge_lever_arms_are_refused(tmp_path):

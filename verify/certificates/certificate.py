@@ -57,8 +57,9 @@ def certify(design, with_actuators=False, sample_time=None, progress=None):
     for a law without AFF (the nPID baseline, which has no LMI certificate
     here). With ``with_actuators`` the loop includes the design's thrust lag
     T_t, with ``sample_time`` h [s] it is the sampled loop; a refusal of
-    either also reports ``max_gain_scale``: the largest s such that the gains
-    s K_1, s K_2 still certify.
+    either also reports ``max_gain_scale``: a scale s at which the gains
+    s K_1, s K_2 certify, near the largest, and ``stability_gain_scale``,
+    beyond which no scale can (:func:`largest_gain_scale`).
 
     Parameters
     ----------
@@ -85,15 +86,21 @@ def certify(design, with_actuators=False, sample_time=None, progress=None):
         progress(f"certifying {design.name}: decay rate, ISS and L2 gains, {loop}over "
                  f"|r| <= {design.r_max:g} rad/s ...")
     lag = design.thrust_time_constant if with_actuators else None
+    return _certificate(design, lag, sample_time)
+
+
+def _certificate(design, lag, sample_time, name_scale=True):
+    """The certificate on the fewest vertices (``SAMPLED_VERTEX_COUNTS``) that also hold
+    between them; a refusal names the gain scale that certifies if ``name_scale``."""
     counts = SAMPLED_VERTEX_COUNTS if sample_time is not None and design.r_max > 0.0 else (None,)
     for count in counts:
-        document, between = _certify_on(design, lag, sample_time, count)
+        document, between = _certify_on(design, lag, sample_time, count, name_scale)
         if not between:
             break
     return document
 
 
-def _certify_on(design, lag, sample_time, count):
+def _certify_on(design, lag, sample_time, count, name_scale):
     """The certificate on ``count`` vertices; True with it if it fails between them only."""
     with_actuators = lag is not None
     vertices = vertex_systems(design, lag, sample_time, count)
@@ -114,15 +121,17 @@ def _certify_on(design, lag, sample_time, count):
         lmis, figures, solvers = _solve_all(vertices, sample_time)
     except CertificationError as refusal:
         document.update(reason=str(refusal), status="not certified")
-        if with_actuators or sample_time is not None:
-            scale = largest_gain_scale(design, lag, sample_time)
-            document["max_gain_scale"] = scale
+        if name_scale and (with_actuators or sample_time is not None):
+            scale, edge = largest_gain_scale(design, lag, sample_time)
+            document.update(max_gain_scale=scale, stability_gain_scale=edge)
             loop = " and ".join(part for part in (
                 f"thrust lag T_t = {lag:g} s" if lag is not None else "",
                 f"sampling at h = {sample_time:g} s" if sample_time is not None else "") if part)
             document["reason"] = (f"with {loop}: {refusal}; the gains "
-                                  + (f"certify when scaled by at most {scale:.3g}" if scale
-                                     else "do not certify at any scaling tried"))
+                                  + (f"certify when scaled by {scale:.3g}" if scale
+                                     else "do not certify at any scaling tried")
+                                  + (f" (beyond {edge:.3g} no common Lyapunov function exists)"
+                                     if edge else ""))
         return document, False
     document.update(lmis=lmis, **figures)
     document["solver"] = "+".join(sorted(set(s for s, _ in solvers)))
@@ -151,19 +160,38 @@ def _certify_on(design, lag, sample_time, count):
     return document, between
 
 
-def largest_gain_scale(design, thrust_lag, sample_time=None, steps=12):
-    """Largest s in (0, 1] for which K_1, K_2 scaled by s give a stable, certifiable loop.
+SCALE_STEP = 0.95
+"""Factor by which :func:`largest_gain_scale` lowers a scale whose whole certificate fails."""
 
-    Bisection on s (geometric); the test at each s is that every vertex of
-    the loop (with thrusters, or sampled) is stable and the decay LMI at
-    rate 0 has a common P, by Clarabel alone: where it does not settle, the
-    answer is no, and the bisection errs towards a smaller s (SCS's fallback
-    would spend seconds at such a scale, near the edge of feasibility).
-    Returns 0 if even s = 2^-steps fails.
+SCALE_TRIES = 6
+"""Scales :func:`largest_gain_scale` certifies in full, from 0.95 of the edge down to 0.95^6 of
+it, before it gives up."""
+
+
+def largest_gain_scale(design, thrust_lag, sample_time=None, steps=12):
+    """(s, edge): K_1, K_2 scaled by s certify (0 if none was found), and by more than edge
+    they cannot.
+
+    First a bisection on s (geometric) for the largest s at which every
+    vertex of the loop (with thrusters, or sampled) is stable and the decay
+    LMI at rate 0 has a common P, by Clarabel alone: where it does not
+    settle, the answer is no, and the bisection errs towards a smaller s
+    (SCS's fallback would spend seconds at such a scale, near the edge of
+    feasibility). That edge is stability with a common Lyapunov function,
+    not yet a certificate: the decay rate and the gains need room inside
+    it (at the edge itself no positive decay rate is left). So the whole
+    certificate is then made, by Clarabel alone, at ``SCALE_STEP`` times the
+    edge, and s lowered by that factor until it certifies, at most
+    ``SCALE_TRIES`` times: the scale returned is one whose certificate
+    holds; the edge is the bisection's (a certificate needs a common P, so
+    none exists beyond it). s is 0 if even 2^-steps fails the first test
+    (the edge is then 0 too), or no scale tried certifies.
     """
+    def scaled(scale):
+        return replace(design, k1=scale * design.k1, k2=scale * design.k2)
+
     def certifiable(scale):
-        scaled = replace(design, k1=scale * design.k1, k2=scale * design.k2)
-        vertices = vertex_systems(scaled, thrust_lag, sample_time)["full"]["A"]
+        vertices = vertex_systems(scaled(scale), thrust_lag, sample_time)["full"]["A"]
         if any(spectral_decay(a, sample_time) <= 0.0 for a in vertices):
             return False
         with solvers_tried(SOLVERS[:1]):
@@ -171,7 +199,7 @@ def largest_gain_scale(design, thrust_lag, sample_time=None, steps=12):
 
     low, high = 0.0, 1.0
     if not certifiable(2.0 ** -steps):
-        return 0.0
+        return 0.0, 0.0
     low = 2.0 ** -steps
     for _ in range(steps):
         middle = math.sqrt(low * high)
@@ -179,7 +207,13 @@ def largest_gain_scale(design, thrust_lag, sample_time=None, steps=12):
             low = middle
         else:
             high = middle
-    return low
+    with solvers_tried(SOLVERS[:1]):          # near the edge SCS would spend seconds a solve
+        for tried in range(1, SCALE_TRIES + 1):
+            scale = low * SCALE_STEP ** tried
+            if _certificate(scaled(scale), thrust_lag, sample_time,
+                            name_scale=False)["certified"]:
+                return scale, low
+    return 0.0, low
 
 
 def _solve_all(vertices, sample_time):

@@ -46,13 +46,15 @@ def compiler():
     words = shlex.split(os.environ.get("CC", ""))
     if words:
         if shutil.which(words[0]) is None:
-            raise BuildError(f"CC={os.environ['CC']!r}: {words[0]} is not on PATH")
+            raise BuildError(f"CC={os.environ['CC']!r}: {words[0]} is not on PATH (or export "
+                             "with --no-build and build elsewhere)")
         return words
     for candidate in ("cc", "gcc", "clang"):
         path = shutil.which(candidate)
         if path:
             return [path]
-    raise BuildError("no C compiler (cc, gcc or clang) on PATH")
+    raise BuildError("no C compiler (cc, gcc or clang) on PATH: set CC to one, or export "
+                     "with --no-build and build elsewhere")
 
 
 def make(directory, targets, flags=None, always=False):

@@ -226,13 +226,20 @@ def ice_scenario_from_dict(document, source, vessel):
 
 
 def check_fits(scenario, source):
-    """That the run stays inside the tank and within the longest duration accepted.
+    """That each segment lasts a sample at least, and the run stays inside the tank and
+    within the longest duration accepted.
 
     Raises
     ------
     ConfigError
         Naming ``source``, if it does not.
     """
+    speed, h = scenario.conditions.drift_speed, scenario.loop.sample_time
+    for index, (_, segment) in enumerate(scenario.segments, start=1):
+        if segment < speed * h:                     # the setpoint would hold for no sample
+            raise ConfigError(f"{source}: segment {index}: length {segment:g} m passes in "
+                              f"{segment / speed:g} s at the drift speed, less than one "
+                              f"sample (h = {h:g} s); expected at least {speed * h:g} m")
     length, width = scenario.tank_size
     x, y = scenario.start
     travel = sum(length for _, length in scenario.segments)

@@ -126,7 +126,7 @@ def loop_decay_rate(design, sample_time):
     """The certified decay rate [1/s] of the loop of :func:`loop_figures` at its vertices.
 
     The figure ``aff certify --sampled --with-actuators`` states (which also
-    checks between the vertices); None if no rate >= 0 certifies.
+    checks between the vertices); None if no rate > 0 certifies.
     """
     vertices = [system.a for system in _vertex_loops(design, sample_time)[1]]
     try:

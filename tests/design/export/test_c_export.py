@@ -142,7 +142,8 @@ def test_selftest_is_clean_under_address_and_undefined_behaviour_sanitizers(expo
 
 
 def test_the_build_compiles_with_the_command_in_cc(exports, tmp_path, monkeypatch):
-    """$CC, launcher words and all, is the compiler; one that is not on PATH is named."""
+    """$CC, launcher words and all, is the compiler; one that is not on PATH is named, and
+    without any the message says what to do."""
     directory = tmp_path / "copy"
     shutil.copytree(exports["ads-npid"][0], directory)
     monkeypatch.setenv("CC", "env -u NOTHING cc")
@@ -151,6 +152,10 @@ def test_the_build_compiles_with_the_command_in_cc(exports, tmp_path, monkeypatc
     monkeypatch.setenv("CC", "no-such-cc -O2")
     with pytest.raises(BuildError, match="CC='no-such-cc -O2': no-such-cc is not on PATH"):
         build_export(directory)
+    monkeypatch.delenv("CC")
+    monkeypatch.setenv("PATH", str(tmp_path))                   # no cc, gcc or clang at all
+    with pytest.raises(BuildError, match="no C compiler .* set CC .* --no-build"):
+        compiler()
 
 
 # The issue asks for valgrind "where present"; the sanitizer test above always runs.
@@ -279,6 +284,23 @@ def test_cli_export_rejects_bad_names_foreign_folders_and_designs_without_sensor
     assert main(["export", str(blind), "--out", str(tmp_path / "b"), "--no-build"]) == 2
     assert "needs the design's accelerometer suite" in capsys.readouterr().err
     assert not (tmp_path / "b").exists()
+
+
+def test_re_exporting_keeps_every_file_the_earlier_export_did_not_write(tmp_path):
+    """A user's notes and a build's products stay; the earlier export's own files go."""
+    folder, design = tmp_path / "npid", load_design("ads-npid")
+    first = export_design(design, H, folder, name="first")
+    assert sorted(p.name for p in folder.iterdir()) == first["files"]
+    (folder / "NOTES.md").write_text("my notes")
+    (folder / "build").mkdir()
+    (folder / "build" / "first.o").write_bytes(b"\0")
+    second = export_design(design, H, folder, name="second")
+    assert (folder / "NOTES.md").read_text() == "my notes"
+    assert (folder / "build" / "first.o").read_bytes() == b"\0"
+    assert sorted(p.name for p in folder.iterdir()) == sorted(second["files"] + ["NOTES.md",
+                                                                                  "build"])
+    assert not any(name.startswith("first") for name in second["files"])
+    assert [p.name for p in tmp_path.iterdir()] == ["npid"]       # no staging left behind
 
 
 @pytest.mark.slow

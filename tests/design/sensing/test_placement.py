@@ -11,6 +11,7 @@ from aff.design.sensing.placement import (CONDITION_POWERS, PlacementProblem, co
 from aff.design.sensing.placement_file import load_placement, placement_from_dict
 from aff.models.errors import ConfigError
 from aff.models.sensors.accelerometers import config_matrix
+from aff.verify.reports import format_placement_report, placement_report
 
 BOX = (np.array([-3.0, -0.6, -0.3]), np.array([3.0, 0.6, 0.4]))
 
@@ -68,7 +69,7 @@ def test_fault_tolerant_placement_survives_the_loss_of_a_sensor_better():
 
 def test_the_shipped_problem_loads():
     placement = load_placement("ads-hull")
-    assert placement.problem.sensors == 4 and placement.baseline == "ads"
+    assert placement.problem.sensors == 4 and placement.baseline.name == "ads"
     assert np.allclose(placement.problem.upper, np.tile(BOX[1], (4, 1)))
 
 
@@ -91,6 +92,31 @@ GOOD = {"sensors": 5, "criterion": "a-optimal", "min_spacing": 0.5, "noise_std":
 def test_bad_problems_are_refused(change, message):
     with pytest.raises(ConfigError, match=message):
         placement_from_dict({**GOOD, **change}, "problem.toml")
+
+
+def test_a_baseline_of_another_size_is_compared_not_crashed(tmp_path):
+    """Five sensors placed, the four of Table 6 as the baseline: criteria are compared; the
+    problem's regions are per sensor of the problem, so they are not applied to the baseline."""
+    placement = placement_from_dict({**GOOD, "baseline": "ads"}, str(tmp_path / "five.toml"))
+    positions = next(iter(random_placements(placement.problem, 1, np.random.default_rng(0))))
+    report = placement_report(placement, {"positions": positions, "starts": 1, "solved": 1},
+                              placement.baseline)
+    baseline = report["baseline"]
+    assert len(baseline["positions"]) == 4 and baseline["inside_regions"] is None
+    assert np.isclose(baseline["criterion_value"],
+                      objective_value(placement.problem, placement.baseline.levers))
+    assert "the baseline has 4 sensors, the problem 5" in format_placement_report(report)
+
+
+def test_a_baseline_file_is_found_beside_the_problem_and_refused_up_front(tmp_path):
+    (tmp_path / "mine.toml").write_text("".join(
+        f"[[sensor]]\nposition = [{x}, {y}, {z}]\n"
+        for x, y, z in ((3, 0.5, 0.3), (3, -0.5, -0.3), (-3, 0.5, -0.3), (-3, -0.5, 0.3))))
+    placement = placement_from_dict({**GOOD, "baseline": "mine.toml"},
+                                    str(tmp_path / "problem.toml"))
+    assert np.allclose(placement.baseline.levers[0], (3.0, 0.5, 0.3))
+    with pytest.raises(ConfigError, match="problem.toml: baseline: suite 'nowhere.toml'"):
+        placement_from_dict({**GOOD, "baseline": "nowhere.toml"}, str(tmp_path / "problem.toml"))
 
 
 def test_regions_too_small_for_the_spacing_are_refused():

@@ -167,11 +167,11 @@ def test_sampling_too_slow_for_the_gains_is_refused_with_the_scaling_that_works(
     design = replace(design, k1=10.0 * design.k1, k2=10.0 * design.k2)
     assert certify(design)["certified"]                    # continuous time: fine
     refusal = certify(design, sample_time=h)
-    assert refusal["certified"] is False and "scaled by at most" in refusal["reason"]
     scale = refusal["max_gain_scale"]
+    assert refusal["certified"] is False and f"scaled by {scale:.3g}" in refusal["reason"]
     assert 0.0 < scale < 1.0
-    slower = replace(design, k1=0.9 * scale * design.k1, k2=0.9 * scale * design.k2)
-    assert certify(slower, sample_time=h)["certified"]
+    named = replace(design, k1=scale * design.k1, k2=scale * design.k2)
+    assert certify(named, sample_time=h)["certified"]            # the scale named certifies
 
 
 def test_measurement_noise_gives_the_simulated_thrust_noise(design, monkeypatch):

@@ -91,6 +91,18 @@ def test_lmi_figures_are_never_worse_than_the_analytic_ones(certificate):
         assert np.max(np.linalg.eigvalsh(block)) <= 1e-9 * np.abs(block).max()
 
 
+def test_a_loop_marginal_between_its_vertices_is_refused_not_given_a_zero_rate():
+    """Both vertices are Hurwitz (eigenvalues -1, -1) and P = I meets the decay LMI at
+    lambda = 0, but their mean has the eigenvalue 0: no positive rate exists."""
+    a1 = np.array([[-1.0, 2.0], [0.0, -1.0]])
+    a2 = a1.T.copy()
+    assert np.isclose(np.max(np.linalg.eigvals(0.5 * (a1 + a2)).real), 0.0)
+    for a in (a1, a2):
+        assert np.max(np.linalg.eigvalsh(a.T + a)) <= 1e-12          # P = I at lambda = 0
+    with pytest.raises(CertificationError, match="no positive decay rate"):
+        decay_rate([a1, a2])
+
+
 def test_l2_gain_at_zero_yaw_rate_is_the_hinf_norm():
     vertices = vertex_systems(load_design("ads-aff"))
     a = 0.5 * sum(vertices["nominal"]["A"])            # the vertices are affine in r: r = 0
@@ -231,12 +243,14 @@ def test_gains_too_fast_for_the_thrusters_are_refused_with_the_scaling_that_work
     design = design_from_dict(HOT, "hot")
     assert certify(design)["certified"]                    # the paper's instant thrust: fine
     refusal = certify(design, with_actuators=True)
-    assert not refusal["certified"] and "scaled by at most" in refusal["reason"]
     scale = refusal["max_gain_scale"]
+    assert not refusal["certified"] and f"certify when scaled by {scale:.3g}" in refusal["reason"]
     assert 0.0 < scale < 1.0
-    slower = replace(design, k1=0.9 * scale * design.k1, k2=0.9 * scale * design.k2)
-    assert certify(slower, with_actuators=True)["certified"]
-    faster = replace(design, k1=1.2 * scale * design.k1, k2=1.2 * scale * design.k2)
+    named = replace(design, k1=scale * design.k1, k2=scale * design.k2)
+    assert certify(named, with_actuators=True)["certified"]      # the scale named certifies
+    edge = refusal["stability_gain_scale"]
+    assert scale <= edge < 1.0 and f"beyond {edge:.3g}" in refusal["reason"]
+    faster = replace(design, k1=1.2 * edge * design.k1, k2=1.2 * edge * design.k2)
     assert not certify(faster, with_actuators=True)["certified"]
 
 

@@ -75,6 +75,8 @@ def _short():
     ({"materials": {"hull_friction": -0.1}}, "hull_friction"),
     ({"tank": {"active_range": 4.0}}, "active_range"),
     ({"segment": [{"heading": 5.0}]}, "length"),
+    ({"segment": [{"heading": 0.0, "length": 30.0}, {"heading": 5.0, "length": 1e-9}]},
+     "segment 2: length 1e-09 m passes in .* less than one sample"),
 ])
 def test_bad_ice_scenarios_are_refused_naming_the_field(change, fragment):
     document = _short()
