@@ -60,11 +60,11 @@ import numpy as np
 from aff.design.sensing.observer_noise import ObserverNoise
 from aff.design.vessel.law_families import LAW_FAMILIES
 from aff.design.vessel.rejection import REJECTION_FILTERS
-from aff.models.config import (check_keys, finite_vector, load_named_or_file, matrix3,
-                               positive_float, symmetric_positive_definite)
+from aff.models.config import (check_keys, entries_at_most, finite_vector, load_named_or_file,
+                               matrix3, positive_float, symmetric_positive_definite)
 from aff.models.errors import ConfigError
 from aff.models.sensors.accelerometers import singularity_reason
-from aff.models.sensors.suites import load_suite
+from aff.models.sensors.suites import MAX_LEVER_ARM, load_suite
 from aff.models.vessel.dynamics import Vessel
 from aff.models.vessel.presets import PRESETS
 
@@ -76,9 +76,26 @@ DEFAULT_THRUST_TIME_CONSTANT = 0.3
 DEFAULT_OBSERVER_NOISE = ObserverNoise(accelerometer=0.01, position=0.002,
                                        gyro=math.radians(0.05))
 """The noise the observer is tuned for when [sensors] does not say (the default scenario's)."""
-OBSERVER_NOISE_KEYS = {"accelerometer_noise": ("accelerometer", "m/s^2"),
-                       "position_noise": ("position", "m"), "gyro_noise": ("gyro", "rad/s"),
-                       "heading_noise": ("heading", "rad")}
+OBSERVER_NOISE_KEYS = {"accelerometer_noise": ("accelerometer", "m/s^2", 10.0),
+                       "position_noise": ("position", "m", 100.0),
+                       "gyro_noise": ("gyro", "rad/s", math.radians(60.0)),
+                       "heading_noise": ("heading", "rad", math.pi)}
+"""The [sensors] noise keys: the ObserverNoise field, unit and largest plausible value."""
+
+MATRIX_LIMIT = 1e14
+"""Largest |entry| of a vessel matrix or a gain matrix, in SI units: a 300 000 t tanker's yaw
+inertia is about 3e12 kg m^2. Beyond it the products of the models overflow."""
+
+MAX_YAW_RATE = 10.0
+"""Largest envelope yaw rate r_max [rad/s]; DP vessels turn at hundredths of that."""
+
+MAX_TIME_CONSTANT = 100.0
+"""Largest thrust time constant [s]."""
+
+LIMIT_RANGES = {"bandwidth": ("rad/s", 1e3), "decay_rate": ("1/s", 1e3),
+                "max_heading_error": ("deg", 180.0), "noise_thrust": ("N, N, N m", 1e12),
+                "error_range": ("m, m, rad", 1e3), "thrust": ("N, N, N m", 1e12)}
+"""The [limits] keys: unit and largest value."""
 
 LIMIT_KEYS = ("bandwidth", "noise_thrust", "error_range", "thrust", "decay_rate",
               "max_heading_error")
@@ -146,19 +163,23 @@ def _vessel(table, where):
     for key in ("M", "D"):
         if key not in table:
             raise ConfigError(f"{where}: missing key '{key}' (or give a preset)")
-    mass = symmetric_positive_definite(table["M"], f"{where}: M")
-    damping = matrix3(table["D"], f"{where}: D")
+    mass = entries_at_most(symmetric_positive_definite(table["M"], f"{where}: M"),
+                           f"{where}: M", MATRIX_LIMIT, "kg, kg m, kg m^2")
+    damping = entries_at_most(matrix3(table["D"], f"{where}: D"), f"{where}: D", MATRIX_LIMIT,
+                              "N s/m, N s, N m s")
     if np.linalg.eigvalsh(0.5 * (damping + damping.T))[0] <= 0.0:
         raise ConfigError(f"{where}: D: expected a dissipative damping (D + D^T > 0)")
-    added = (symmetric_positive_definite(table["M_A"], f"{where}: M_A") if "M_A" in table
-             else np.zeros((3, 3)))
+    added = (entries_at_most(symmetric_positive_definite(table["M_A"], f"{where}: M_A"),
+                             f"{where}: M_A", MATRIX_LIMIT, "kg, kg m, kg m^2")
+             if "M_A" in table else np.zeros((3, 3)))
     if np.linalg.eigvalsh(mass - added)[0] <= 0.0:
         raise ConfigError(f"{where}: M_A: expected M - M_A (the rigid body) positive definite")
     quadratic = (finite_vector(table["D_quadratic"], 3, f"{where}: D_quadratic", "d_u, d_v, d_r")
                  if "D_quadratic" in table else (0.0, 0.0, 0.0))
     if min(quadratic) < 0.0:
         raise ConfigError(f"{where}: D_quadratic: expected entries >= 0, got {list(quadratic)}")
-    length = positive_float(table.get("length", 1.0), f"{where}: length", "m")
+    entries_at_most(quadratic, f"{where}: D_quadratic", MATRIX_LIMIT, "N s^2/m^2, N m s^2")
+    length = positive_float(table.get("length", 1.0), f"{where}: length", "m", MAX_LEVER_ARM)
     return Vessel("custom", mass - added, added, damping, quadratic, (), length,
                   "user matrices")
 
@@ -210,12 +231,13 @@ def design_from_dict(document, source):
     check_keys(envelope, ("r_max",), f"{source}: [envelope]")
     if "r_max" in envelope:
         fields["r_max"] = positive_float(envelope["r_max"], f"{source}: [envelope] r_max",
-                                         "rad/s")
+                                         "rad/s", MAX_YAW_RATE)
     actuators = document.get("actuators", {})
     check_keys(actuators, ("time_constant",), f"{source}: [actuators]")
     if "time_constant" in actuators:
         fields["thrust_time_constant"] = positive_float(
-            actuators["time_constant"], f"{source}: [actuators] time_constant", "s")
+            actuators["time_constant"], f"{source}: [actuators] time_constant", "s",
+            MAX_TIME_CONSTANT)
     fields["limits"] = _limits(document.get("limits", {}), f"{source}: [limits]")
     fields["footprint"] = _footprint(document.get("footprint", {}), f"{source}: [footprint]")
     sensors = document.get("sensors", {})
@@ -231,8 +253,10 @@ def design_from_dict(document, source):
         singular = singularity_reason(fields["suite"].levers)
         if singular:                     # the observer's eq. (29) needs G(l_c) of rank 12
             raise ConfigError(f"{source}: [sensors] suite: {singular}")
-        tuning = {field_name: positive_float(sensors[key], f"{source}: [sensors] {key}", unit)
-                  for key, (field_name, unit) in OBSERVER_NOISE_KEYS.items() if key in sensors}
+        tuning = {field_name: positive_float(sensors[key], f"{source}: [sensors] {key}", unit,
+                                             largest)
+                  for key, (field_name, unit, largest) in OBSERVER_NOISE_KEYS.items()
+                  if key in sensors}
         fields["observer_noise"] = replace(DEFAULT_OBSERVER_NOISE, **tuning)
     for key in ("name", "description"):
         if not isinstance(fields[key], str):
@@ -248,17 +272,18 @@ def _limits(table, where):
         raise ConfigError(f"{where}: give error_range and thrust together (the thrust "
                           "available at that error)")
     limits = {}
-    for key, unit in (("bandwidth", "rad/s"), ("decay_rate", "1/s"), ("max_heading_error", "deg")):
+    for key in ("bandwidth", "decay_rate", "max_heading_error"):
+        unit, largest = LIMIT_RANGES[key]
         if key in table:
-            limits[key] = positive_float(table[key], f"{where} {key}", unit)
-    units = {"noise_thrust": "N, N, N m", "error_range": "m, m, rad", "thrust": "N, N, N m"}
-    for key, unit in units.items():
+            limits[key] = positive_float(table[key], f"{where} {key}", unit, largest)
+    for key in ("noise_thrust", "error_range", "thrust"):
+        unit, largest = LIMIT_RANGES[key]
         if key in table:
             vector = np.asarray(finite_vector(table[key], 3, f"{where} {key}", unit))
             if np.any(vector <= 0.0):
                 raise ConfigError(f"{where} {key}: expected positive entries, got "
                                   f"{vector.tolist()}")
-            limits[key] = vector
+            limits[key] = entries_at_most(vector, f"{where} {key}", largest, unit)
     return limits
 
 
@@ -274,10 +299,7 @@ def _footprint(table, where):
     footprint = {}
     for key, (unit, largest) in FOOTPRINT_KEYS.items():
         if key in table:
-            footprint[key] = positive_float(table[key], f"{where} {key}", unit)
-            if footprint[key] > largest:
-                raise ConfigError(f"{where} {key}: expected at most {largest:g} {unit}, got "
-                                  f"{footprint[key]:g}")
+            footprint[key] = positive_float(table[key], f"{where} {key}", unit, largest)
     return footprint
 
 

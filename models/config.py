@@ -182,12 +182,32 @@ def whole_number(value, where, low=0, high=None):
     return value
 
 
-def positive_float(value, where, unit):
-    """A finite number > 0; ``unit`` names its unit for the message."""
+def positive_float(value, where, unit, at_most=None):
+    """A finite number > 0, and at most ``at_most`` when given; ``unit`` names its unit."""
     number = finite_float(value, where)
     if number <= 0.0:
         raise ConfigError(f"{where}: expected a value > 0 {unit}, got {number:g}")
+    if at_most is not None and number > at_most:
+        raise ConfigError(f"{where}: expected at most {at_most:g} {unit}, got {number:g}")
     return number
+
+
+def bounded_float(value, where, unit, low, high):
+    """A finite number from ``low`` to ``high``; ``unit`` names its unit for the message."""
+    number = finite_float(value, where)
+    if not low <= number <= high:
+        raise ConfigError(f"{where}: expected {low:g} to {high:g} {unit}, got {number:g}")
+    return number
+
+
+def entries_at_most(values, where, limit, unit):
+    """``values`` if no entry exceeds ``limit`` in magnitude (a plausible range, checked
+    before the numbers meet a solver); ``unit`` names their units for the message."""
+    largest = float(np.max(np.abs(np.asarray(values, dtype=float))))
+    if largest > limit:
+        raise ConfigError(f"{where}: an entry of {largest:g} {unit}; expected at most "
+                          f"{limit:g} in magnitude")
+    return values
 
 
 def matrix3(value, where):

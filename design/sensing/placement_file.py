@@ -26,16 +26,20 @@ from pathlib import Path
 import numpy as np
 
 from aff.design.sensing.placement import CRITERIA, DP_WEIGHTS, PlacementProblem
-from aff.models.config import (check_keys, finite_float, finite_vector, load_named_or_file,
-                               positive_float, whole_number)
+from aff.models.config import (bounded_float, check_keys, entries_at_most, finite_vector,
+                               load_named_or_file, positive_float, whole_number)
 from aff.models.errors import ConfigError
 from aff.models.sensors.accelerometers import QUANTITIES
-from aff.models.sensors.suites import load_suite
+from aff.models.sensors.suites import MAX_LEVER_ARM, load_suite
 
 PLACEMENT_DIR = Path(__file__).parent / "placements"
 
 _KEYS = ("name", "sensors", "criterion", "min_spacing", "noise_std", "weights", "fault_tolerant",
          "starts", "seed", "baseline", "region")
+
+
+MAX_NOISE_STD = 10.0
+"""Largest accelerometer noise [m/s^2] a problem may state: a g of noise is no sensor."""
 
 
 @dataclass(frozen=True)
@@ -59,8 +63,9 @@ def _regions(tables, sensors, source):
         if not isinstance(table, dict):
             raise ConfigError(f"{where}: expected a table with lower and upper")
         check_keys(table, ("lower", "upper"), where, required=("lower", "upper"))
-        low = np.asarray(finite_vector(table["lower"], 3, f"{where} lower", "x, y, z in m"))
-        high = np.asarray(finite_vector(table["upper"], 3, f"{where} upper", "x, y, z in m"))
+        low, high = (np.asarray(entries_at_most(
+            finite_vector(table[side], 3, f"{where} {side}", "x, y, z in m"), f"{where} {side}",
+            MAX_LEVER_ARM, "m")) for side in ("lower", "upper"))
         if np.any(high <= low):
             raise ConfigError(f"{where}: expected upper > lower in every axis, got lower "
                               f"{low.tolist()} and upper {high.tolist()}")
@@ -86,9 +91,8 @@ def placement_from_dict(document, source):
     if criterion not in CRITERIA:
         raise ConfigError(f"{source}: criterion: unknown {criterion!r}; allowed: "
                           f"{', '.join(CRITERIA)}")
-    spacing = finite_float(document["min_spacing"], f"{source}: min_spacing")
-    if spacing < 0.0:
-        raise ConfigError(f"{source}: min_spacing: expected >= 0 m, got {spacing:g}")
+    spacing = bounded_float(document["min_spacing"], f"{source}: min_spacing", "m", 0.0,
+                            MAX_LEVER_ARM)
     weights = DP_WEIGHTS
     if "weights" in document:
         if criterion != "a-optimal":
@@ -114,7 +118,8 @@ def placement_from_dict(document, source):
     lower, upper = _regions(document["region"], sensors, source)
     problem = PlacementProblem(
         sensors, lower, upper, spacing,
-        positive_float(document["noise_std"], f"{source}: noise_std", "m/s^2"), criterion,
+        positive_float(document["noise_std"], f"{source}: noise_std", "m/s^2", MAX_NOISE_STD),
+        criterion,
         tuple(weights), fault_tolerant,
         whole_number(document.get("starts", 12), f"{source}: starts", 1, 200),
         whole_number(document.get("seed", 0), f"{source}: seed", 0, 2 ** 31 - 1))

@@ -15,7 +15,7 @@ import numpy as np
 
 from aff.design.vessel.laws import iss_constants, prop1_law, prop2_gains, prop2_law
 from aff.design.vessel.npid import tuned_gains
-from aff.models.config import positive_float, symmetric_positive_definite
+from aff.models.config import entries_at_most, positive_float, symmetric_positive_definite
 from aff.models.errors import ConfigError
 
 LAW_FAMILIES = {}
@@ -85,6 +85,22 @@ class _BacksteppingLaw(LawFamily):
                              "sigma2": constants.sigma2}}
 
 
+GAIN_LIMITS = {"K1": ("1/s", 1e3), "C1": ("1/s", 1e3),
+               "K2": ("N s/m, N m s/rad", 1e14), "C2": ("N s/m, N m s/rad", 1e14)}
+"""Unit and largest |entry| of each gain matrix: K_1 and C_1 are rates (a position error
+corrected in a millisecond), K_2 and C_2 scale with the vessel's mass."""
+
+MAX_BANDWIDTH = 1e3
+"""Largest nPID bandwidth [rad/s]."""
+
+
+def _gain(table, key, where):
+    """The gain matrix ``key``: symmetric positive definite, within ``GAIN_LIMITS``."""
+    unit, largest = GAIN_LIMITS[key]
+    return entries_at_most(symmetric_positive_definite(table[key], f"{where}: {key}"),
+                           f"{where}: {key}", largest, unit)
+
+
 @register_law
 class Proposition1(_BacksteppingLaw):
     """Proposition 1, eq. (37): gains K_1, K_2."""
@@ -94,8 +110,7 @@ class Proposition1(_BacksteppingLaw):
     tuned_gains = ("K1", "K2")
 
     def gains(self, table, vessel, where):
-        return {"k1": symmetric_positive_definite(table["K1"], f"{where}: K1"),
-                "k2": symmetric_positive_definite(table["K2"], f"{where}: K2")}
+        return {"k1": _gain(table, "K1", where), "k2": _gain(table, "K2", where)}
 
     def nominal(self, design, position_error, velocity_error, yaw_rate, rho,
                 reference_acceleration):
@@ -116,8 +131,7 @@ class Proposition2(_BacksteppingLaw):
     tuned_scalars = ("kappa1",)
 
     def gains(self, table, vessel, where):
-        fields = {"c1": symmetric_positive_definite(table["C1"], f"{where}: C1"),
-                  "c2": symmetric_positive_definite(table["C2"], f"{where}: C2"),
+        fields = {"c1": _gain(table, "C1", where), "c2": _gain(table, "C2", where),
                   "kappa1": positive_float(table["kappa1"], f"{where}: kappa1", "1/s")}
         if not 1e-6 <= fields["kappa1"] <= 1e6:
             raise ConfigError(f"{where}: kappa1: expected 1e-6 to 1e6 1/s, got "
@@ -148,7 +162,8 @@ class NonlinearPid(LawFamily):
 
     def gains(self, table, vessel, where):
         tuning = {key: positive_float(table[key], f"{where}: {key}",
-                                      "" if key == "damping_ratio" else "rad/s")
+                                      "" if key == "damping_ratio" else "rad/s",
+                                      100.0 if key == "damping_ratio" else MAX_BANDWIDTH)
                   for key in self.keys}
         try:
             gains = tuned_gains(vessel.mass, vessel.linear_damping, **tuning)

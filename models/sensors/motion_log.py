@@ -44,6 +44,12 @@ UNITS = {
 }
 """The columns a log may hold and the units each may be given in (factor to SI)."""
 
+LIMITS = {"t": 1e10, "u_dot": 1e3, "v_dot": 1e3, "a_x": 1e3, "a_y": 1e3, "r": 50.0,
+          "r_dot": 1e4, "tau_x": 1e12, "tau_y": 1e12, "tau_n": 1e12, "d_x": 1e12, "d_y": 1e12,
+          "d_n": 1e12, "x": 1e7, "y": 1e7, "psi": 1e6}
+"""Largest |value| of each column in SI units (s, m/s^2, rad/s, rad/s^2, N, N m, m, rad): a
+time stamp may be a Unix time, a heading unwrapped; beyond these a cell is a corrupted one."""
+
 HEADER = ("t [s]", "u_dot [m/s^2]", "v_dot [m/s^2]", "r [deg/s]", "tau_x [N]", "tau_y [N]",
           "tau_n [N m]", "x [m]", "y [m]", "psi [deg]", "d_x [N]", "d_y [N]", "d_n [N m]")
 """The header of the synthetic logs this workbench writes."""
@@ -122,6 +128,13 @@ def read_motion_log(path, gaps="error"):
             if not math.isfinite(value) and bad is None:
                 bad = name
             parsed[name] = value
+        if bad is None:
+            absurd = next((name for name, value in parsed.items() if abs(value) > LIMITS[name]),
+                          None)
+            if absurd is not None:
+                raise ConfigError(f"{path}: line {number}: column {absurd}: "
+                                  f"{row[columns[absurd][0]].strip()} is beyond "
+                                  f"{LIMITS[absurd]:g} in SI units (a corrupted cell?)")
         if bad is not None:
             if gaps == "hold" and bad != "t":
                 dropped.append(number)

@@ -72,6 +72,18 @@ def test_the_digest_names_the_design(tmp_path):
     (("r_max = 0.05", "r_max = 0.05\n[sensors]\nlayout = \"ads\""), "unknown key 'layout'"),
     (("r_max = 0.05", "r_max = 0.05\n[limits]\nthrust = [1, 1, 1]"),
      "give error_range and thrust together"),
+    (("preset = \"ads\"", "M = [3000.0, 5000.0, 12000.0]\nD = [1e308, 300.0, 2000.0]"),
+     "[vessel]: D: an entry of 1e+308 N s/m, N s, N m s; expected at most 1e+14"),
+    (("C2 = [500.0, 800.0, 2000.0]", "C2 = [5e14, 800.0, 2000.0]"),
+     "C2: an entry of 5e+14 N s/m, N m s/rad; expected at most 1e+14"),
+    (("C1 = [0.2, 0.2, 0.2]", "C1 = [0.2, 1e6, 0.2]"), "C1: an entry of 1e+06 1/s"),
+    (("r_max = 0.05", "r_max = 1e300"), "r_max: expected at most 10 rad/s"),
+    (("r_max = 0.05", "r_max = 0.05\n[actuators]\ntime_constant = 1e9"),
+     "time_constant: expected at most 100 s"),
+    (("r_max = 0.05", "r_max = 0.05\n[sensors]\nsuite = \"ads\"\naccelerometer_noise = 1e300"),
+     "accelerometer_noise: expected at most 10 m/s^2"),
+    (("r_max = 0.05", "r_max = 0.05\n[limits]\nbandwidth = 1e308"),
+     "[limits] bandwidth: expected at most 1000 rad/s"),
 ])
 def test_invalid_designs_are_refused(tmp_path, change, fragment):
     with pytest.raises(ConfigError) as error:

@@ -65,8 +65,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from aff.models.config import (check_keys, finite_float, finite_vector, load_toml, positive_float,
-                               whole_number)
+from aff.models.config import (bounded_float, check_keys, entries_at_most, finite_float,
+                               finite_vector, load_toml, positive_float, whole_number)
 from aff.models.errors import ConfigError
 from aff.models.sensors.faults import FAULT_KINDS, MAGNITUDE_FREE, SIGNAL_SIZES, SensorFault
 from aff.models.sensors.position_references import MAX_LATENCY, MAX_REFERENCES, PositionReference
@@ -85,6 +85,26 @@ FAULT_LIMITS = {"accelerometer": (1000.0, "m/s^2", 1.0), "gyro": (3600.0, "deg/s
 
 _ICE_KEYS = ("mean", "mean_variation", "period", "impact_rate", "impact_duration",
              "impact_force", "sway_share")
+
+ICE_RANGES = {"mean_variation": ("", 10.0), "period": ("s", MAX_DURATION),
+              "impact_rate": ("1/s", 100.0), "sway_share": ("", 10.0)}
+"""Unit and largest value of the scalar [[load]] ice keys (an impact rate beyond one per
+sample would draw more pulses than a run has samples)."""
+
+NOISE_RANGES = {"accelerometer": ("m/s^2", 10.0), "accelerometer_bias": ("m/s^2", 10.0),
+                "gyro": ("deg/s", 60.0), "eta": ("m, m, deg", (100.0, 100.0, 180.0)),
+                "nu": ("m/s, m/s, deg/s", (10.0, 10.0, 60.0)),
+                "nu_dot": ("m/s^2, m/s^2, deg/s^2", (10.0, 10.0, 60.0))}
+"""Unit and largest value of each [noise] key (per entry for the 3-vectors)."""
+
+MAX_POSITION = 1e7
+"""Largest |NED coordinate| [m] of a setpoint: the DP computer's own position range."""
+
+MAX_DRIFT_SPEED = 10.0
+"""Largest [reference] drift speed per axis [m/s]."""
+
+MAX_SLEW_RATE = 3600.0
+"""Largest thruster slew rate [deg/s]."""
 
 
 def _degrees3(value, where, units):
@@ -129,7 +149,8 @@ def _load(table, where, duration, vessel, seed):
         check_keys(table, ("kind", "start", "duration", "value"), where,
                    required=("start", "duration", "value"))
         return RampLoad(finite_float(table["start"], f"{where}: start"),
-                        positive_float(table["duration"], f"{where}: duration", "s"),
+                        positive_float(table["duration"], f"{where}: duration", "s",
+                                       MAX_DURATION),
                         _load_vector(table["value"], f"{where}: value", limit))
     if kind == "ice":
         check_keys(table, ("kind",) + _ICE_KEYS, where)
@@ -141,6 +162,9 @@ def _load(table, where, duration, vessel, seed):
                 options[key] = _load_vector(table[key], f"{where}: mean", limit)
             elif key == "impact_duration":
                 options[key] = _interval(table[key], f"{where}: {key}", "s", positive=True)
+                if options[key][1] > MAX_DURATION:
+                    raise ConfigError(f"{where}: impact_duration: expected at most "
+                                      f"{MAX_DURATION:g} s")
             elif key == "impact_force":
                 options[key] = _interval(table[key], f"{where}: {key}", "N")
                 if options[key][1] > limit:
@@ -150,6 +174,10 @@ def _load(table, where, duration, vessel, seed):
                 if options[key] < 0.0 or (key == "period" and options[key] == 0.0):
                     raise ConfigError(f"{where}: {key}: expected a value >= 0"
                                       + (" and > 0" if key == "period" else ""))
+                unit, largest = ICE_RANGES[key]
+                if options[key] > largest:
+                    raise ConfigError(f"{where}: {key}: expected at most {largest:g} {unit}, "
+                                      f"got {options[key]:g}")
         return IceLoad(duration, vessel.length, seed=seed, **options)
     raise ConfigError(f"{where}: kind: unknown load {kind!r}; allowed: step, ramp, ice")
 
@@ -194,22 +222,27 @@ def scenario_from_dict(document, source, vessel):
     reference = document.get("reference", {})
     check_keys(reference, ("bandwidth", "drift_velocity"), f"{source}: [reference]")
     if "bandwidth" in reference:
-        fields["reference_bandwidth"] = positive_float(
-            reference["bandwidth"], f"{source}: [reference] bandwidth", "rad/s")
+        fields["reference_bandwidth"] = positive_float(       # Nyquist: faster means nothing
+            reference["bandwidth"], f"{source}: [reference] bandwidth", "rad/s",
+            math.pi / sample_time)
     if "drift_velocity" in reference:
-        fields["drift_velocity"] = finite_vector(reference["drift_velocity"], 2,
-                                                 f"{source}: [reference] drift_velocity",
-                                                 "NED x, y in m/s")
+        fields["drift_velocity"] = entries_at_most(
+            finite_vector(reference["drift_velocity"], 2, f"{source}: [reference] drift_velocity",
+                          "NED x, y in m/s"),
+            f"{source}: [reference] drift_velocity", MAX_DRIFT_SPEED, "m/s")
     if "setpoint" in document:
         setpoints = []
         for index, entry in enumerate(_tables(document["setpoint"], source, "setpoint"),
                                       start=1):
             where = f"{source}: setpoint {index}"
             check_keys(entry, ("time", "position", "heading"), where, required=("time",))
-            x, y = finite_vector(entry.get("position", [0.0, 0.0]), 2, f"{where}: position",
-                                 "NED x, y in m")
-            heading = math.radians(finite_float(entry.get("heading", 0.0), f"{where}: heading"))
-            setpoints.append((finite_float(entry["time"], f"{where}: time"), (x, y, heading)))
+            x, y = entries_at_most(finite_vector(entry.get("position", [0.0, 0.0]), 2,
+                                                 f"{where}: position", "NED x, y in m"),
+                                   f"{where}: position", MAX_POSITION, "m")
+            heading = math.radians(bounded_float(entry.get("heading", 0.0), f"{where}: heading",
+                                                 "deg", -3600.0, 3600.0))
+            setpoints.append((bounded_float(entry["time"], f"{where}: time", "s", 0.0,
+                                            MAX_DURATION), (x, y, heading)))
         if setpoints[0][0] != 0.0:
             raise ConfigError(f"{source}: setpoint 1: time must be 0 (it is the start); "
                               f"got {setpoints[0][0]:g}")
@@ -228,26 +261,27 @@ def scenario_from_dict(document, source, vessel):
                              ("accelerometer_bias", "m/s^2", 1.0),
                              ("gyro", "deg/s", math.pi / 180.0)):
         if key in noise:
-            value = finite_float(noise[key], f"{source}: [noise] {key}")
-            if value < 0.0:
-                raise ConfigError(f"{source}: [noise] {key}: expected >= 0 {unit}, got {value:g}")
+            value = bounded_float(noise[key], f"{source}: [noise] {key}", unit, 0.0,
+                                  NOISE_RANGES[key][1])
             fields[f"{key}_noise" if key != "accelerometer_bias" else key] = value * scale
     for key, units in (("eta", "m, m, deg"), ("nu", "m/s, m/s, deg/s"),
                        ("nu_dot", "m/s^2, m/s^2, deg/s^2")):
         if key in noise:
-            values = _degrees3(noise[key], f"{source}: [noise] {key}", units)
-            if min(values) < 0.0:
-                raise ConfigError(f"{source}: [noise] {key}: expected values >= 0")
+            given = finite_vector(noise[key], 3, f"{source}: [noise] {key}", units)
+            if min(given) < 0.0 or any(v > top for v, top in zip(given, NOISE_RANGES[key][1])):
+                raise ConfigError(f"{source}: [noise] {key}: expected 0 to "
+                                  f"{list(NOISE_RANGES[key][1])} ({units}), got {list(given)}")
+            values = _degrees3(list(given), f"{source}: [noise] {key}", units)
             fields[f"{key}_noise"] = values
     thrusters = document.get("thrusters", {})
     check_keys(thrusters, ("time_constant", "slew_rate"), f"{source}: [thrusters]")
     if thrusters:
         fields["thrusters"] = ThrusterDynamics(
             positive_float(thrusters.get("time_constant", defaults.thrusters.time_constant),
-                           f"{source}: [thrusters] time_constant", "s"),
+                           f"{source}: [thrusters] time_constant", "s", 100.0),
             math.radians(positive_float(
                 thrusters.get("slew_rate", math.degrees(defaults.thrusters.slew_rate)),
-                f"{source}: [thrusters] slew_rate", "deg/s")))
+                f"{source}: [thrusters] slew_rate", "deg/s", MAX_SLEW_RATE)))
     if "position_reference" in document:
         fields["position_references"] = _position_references(
             _tables(document["position_reference"], source, "position_reference"), source,

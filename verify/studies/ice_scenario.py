@@ -121,10 +121,23 @@ MATERIAL_KEYS = ("ice_friction", "hull_friction", "wall_friction", "drag_time",
 """The [materials] keys: the fields of aff.models.ice.tank.TankMaterials but the contact radius."""
 
 
-def _positive(table, key, where, unit, default):
+ICE_RANGES = {"tank": 1000.0, "active_range": 1000.0, "density": 2000.0, "thickness": 10.0,
+              "drift_speed": 10.0, "floe_size": 100.0, "hull": 1000.0, "angle": 90.0,
+              "segment": 10_000.0}
+"""Largest values: tank sides and the active range [m] (the engine holds every floe of the
+tank), ice density [kg/m^3], thickness [m], drift speed [m/s], floe size [m], hull length and
+beam [m], hull angles [deg], and a segment's length [m]."""
+
+
+MAX_FLOES = 20_000
+"""Most floes a tank may hold (the default holds about 660): each is a body of the engine."""
+
+
+def _positive(table, key, where, unit, default, at_most):
     value = finite_float(table.get(key, default), f"{where} {key}")
-    if value <= 0.0:
-        raise ConfigError(f"{where} {key}: expected > 0 {unit}, got {value:g}")
+    if not 0.0 < value <= at_most:
+        raise ConfigError(f"{where} {key}: expected > 0 {unit} and at most {at_most:g}, got "
+                          f"{value:g}")
     return value
 
 
@@ -146,14 +159,15 @@ def ice_scenario_from_dict(document, source, vessel):
     tank = document.get("tank", {})
     where = f"{source}: [tank]"
     check_keys(tank, ("length", "width", "start", "clearance", "active_range"), where)
-    size = tuple(_positive(tank, key, where, "m", default)
+    size = tuple(_positive(tank, key, where, "m", default, ICE_RANGES["tank"])
                  for key, default in zip(("length", "width"), defaults.tank_size))
     start = finite_vector(tank.get("start", list(defaults.start)), 2, f"{where} start",
                           "x, y in m")
     clearance = finite_float(tank.get("clearance", defaults.clearance), f"{where} clearance")
     if not 0.0 <= clearance <= 1.0:
         raise ConfigError(f"{where} clearance: expected 0 to 1 m, got {clearance:g}")
-    active_range = _positive(tank, "active_range", where, "m", defaults.active_range)
+    active_range = _positive(tank, "active_range", where, "m", defaults.active_range,
+                             ICE_RANGES["active_range"])
 
     ice = document.get("ice", {})
     where = f"{source}: [ice]"
@@ -161,17 +175,26 @@ def ice_scenario_from_dict(document, source, vessel):
     base = defaults.conditions
     floe_size = finite_vector(ice.get("floe_size", list(base.floe_size)), 2, f"{where} floe_size",
                               "[min, max] in m")
-    if not 0.0 < floe_size[0] < floe_size[1]:
-        raise ConfigError(f"{where} floe_size: expected 0 < min < max, got {list(floe_size)}")
+    if not 0.0 < floe_size[0] < floe_size[1] <= ICE_RANGES["floe_size"]:
+        raise ConfigError(f"{where} floe_size: expected 0 < min < max <= "
+                          f"{ICE_RANGES['floe_size']:g} m, got {list(floe_size)}")
     concentration = finite_float(ice.get("concentration", base.concentration),
                                  f"{where} concentration")
     if not 0.0 < concentration < 1.0:
         raise ConfigError(f"{where} concentration: expected a fraction in (0, 1), got "
                           f"{concentration:g}")
-    conditions = IceConditions(_positive(ice, "density", where, "kg/m^3", base.density),
-                               _positive(ice, "thickness", where, "m", base.thickness),
+    conditions = IceConditions(_positive(ice, "density", where, "kg/m^3", base.density,
+                                         ICE_RANGES["density"]),
+                               _positive(ice, "thickness", where, "m", base.thickness,
+                                         ICE_RANGES["thickness"]),
                                concentration, floe_size,
-                               _positive(ice, "drift_speed", where, "m/s", base.drift_speed))
+                               _positive(ice, "drift_speed", where, "m/s", base.drift_speed,
+                                         ICE_RANGES["drift_speed"]))
+    floes = size[0] * size[1] * concentration / ((floe_size[0] + floe_size[1]) / 2.0) ** 2
+    if floes > MAX_FLOES:
+        raise ConfigError(f"{where}: a {size[0]:g} x {size[1]:g} m tank of floes "
+                          f"{floe_size[0]:g}-{floe_size[1]:g} m holds about {floes:.3g} floes; "
+                          f"expected at most {MAX_FLOES} (a smaller tank or larger floes)")
     if min(size) < 2.0 * floe_size[1]:
         raise ConfigError(f"{source}: [tank]: each side must be at least twice the largest "
                           f"floe, {floe_size[1]:g} m")
@@ -188,9 +211,10 @@ def ice_scenario_from_dict(document, source, vessel):
     hull = document.get("hull", {})
     where = f"{source}: [hull]"
     check_keys(hull, ("length", "beam", "stem_angle", "frame_angle"), where)
-    shape = tuple(_positive(hull, key, where, unit, default) for key, unit, default in
+    shape = tuple(_positive(hull, key, where, unit, default, ICE_RANGES[kind])
+                  for key, unit, default, kind in
                   zip(("length", "beam", "stem_angle", "frame_angle"), ("m", "m", "deg", "deg"),
-                      defaults.hull))
+                      defaults.hull, ("hull", "hull", "angle", "angle")))
     if not shape[3] < 90.0:
         raise ConfigError(f"{where} frame_angle: expected below 90 deg, got {shape[3]:g}")
     try:
@@ -211,7 +235,8 @@ def ice_scenario_from_dict(document, source, vessel):
             where = f"{source}: segment {index}"
             check_keys(entry, ("heading", "length"), where, required=("length",))
             segments.append((finite_float(entry.get("heading", 0.0), f"{where} heading"),
-                             _positive(entry, "length", where, "m", None)))
+                             _positive(entry, "length", where, "m", None,
+                                       ICE_RANGES["segment"])))
         segments = tuple(segments)
 
     reach = shape[0] / 2.0

@@ -86,7 +86,10 @@ GOOD = {"sensors": 5, "criterion": "a-optimal", "min_spacing": 0.5, "noise_std":
     ({"criterion": "d-optimal", "weights": [1.0] * 12}, "only for the a-optimal"),
     ({"weights": [1.0] * 11}, "weights"),
     ({"noise_std": 0.0}, "noise_std"),
-    ({"min_spacing": -1.0}, "min_spacing: expected >= 0"),
+    ({"min_spacing": -1.0}, "min_spacing: expected 0 to 1000 m"),
+    ({"noise_std": 1e300}, "noise_std: expected at most 10 m/s"),
+    ({"region": [{"lower": [-1e300, 0.0, 0.0], "upper": [1.0, 1.0, 1.0]}]},
+     r"lower: an entry of 1e\+300 m; expected at most 1000"),
     ({"colour": "red"}, "colour"),
 ])
 def test_bad_problems_are_refused(change, message):

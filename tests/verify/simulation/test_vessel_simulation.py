@@ -150,7 +150,13 @@ def test_scenario_file_fields():
     ({"load": [{"kind": "tsunami"}]}, "unknown load 'tsunami'; allowed: step, ramp, ice"),
     ({"load": [{"kind": "step", "start": 1.0}]}, "missing key 'value'"),
     ({"load": [{"kind": "ice", "impact_force": [60.0, 10.0]}]}, "expected 0 <= min <= max"),
-    ({"noise": {"eta": [0.01, -0.01, 1.0]}}, "expected values >= 0"),
+    ({"noise": {"eta": [0.01, -0.01, 1.0]}}, "[noise] eta: expected 0 to [100.0, 100.0, 180.0]"),
+    ({"noise": {"accelerometer": 1e300}}, "[noise] accelerometer: expected 0 to 10 m/s^2"),
+    ({"reference": {"bandwidth": 1e308}}, "bandwidth: expected at most 157.08 rad/s"),
+    ({"reference": {"drift_velocity": [1e9, 0.0]}}, "expected at most 10 in magnitude"),
+    ({"load": [{"kind": "ice", "impact_rate": 1e12}]}, "impact_rate: expected at most 100 1/s"),
+    ({"setpoint": [{"time": 0.0, "position": [1e300, 0.0]}]}, "expected at most 1e+07"),
+    ({"thrusters": {"slew_rate": 1e300}}, "slew_rate: expected at most 3600 deg/s"),
     ({"wind": 3.0}, "unknown key 'wind'"),
     ({"setpoint": [{"time": 0.0}, {"time": 5.0}, {"time": 1.0}]}, "increase strictly"),
     ({"setpoint": [{"time": 5.0}]}, "time must be 0"),
@@ -244,7 +250,7 @@ def test_scenario_file_chooses_the_motion_source_and_its_noise():
     assert math.isclose(scenario.gyro_noise, math.radians(0.1))
     with pytest.raises(ConfigError, match="motion_source: expected one of observer, truth"):
         scenario_from_dict({"motion_source": "gps"}, "s.toml", ads())
-    with pytest.raises(ConfigError, match=r"\[noise\] gyro: expected >= 0"):
+    with pytest.raises(ConfigError, match=r"\[noise\] gyro: expected 0 to 60 deg/s"):
         scenario_from_dict({"noise": {"gyro": -1.0}}, "s.toml", ads())
 
 

@@ -75,6 +75,9 @@ def _short():
     ({"materials": {"hull_friction": -0.1}}, "hull_friction"),
     ({"tank": {"active_range": 4.0}}, "active_range"),
     ({"segment": [{"heading": 5.0}]}, "length"),
+    ({"tank": {"length": 1e6, "width": 1e6}}, r"length: expected > 0 m and at most 1000"),
+    ({"tank": {"length": 900.0, "width": 900.0}}, "holds about .* floes; expected at most 20000"),
+    ({"ice": {"drift_speed": 1e300}}, "drift_speed: expected > 0 m/s and at most 10"),
     ({"segment": [{"heading": 0.0, "length": 30.0}, {"heading": 5.0, "length": 1e-9}]},
      "segment 2: length 1e-09 m passes in .* less than one sample"),
 ])

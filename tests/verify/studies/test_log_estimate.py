@@ -87,6 +87,9 @@ HEAD = "t [s],u_dot [m/s^2],v_dot [m/s^2],r [deg/s],tau_x [N],tau_y [N],tau_n [N
     (HEAD + "\n0,0,0,0,0,0,0\n1e-300,0,0,0,0,0,0\n",
      "line 3: time step 1e-300 s; expected at least 1e-06 s"),
     ("t,u_dot\n", "line 1, column 1: expected 'name [unit]'"),
+    (HEAD + "\n0,0,0,0,0,0,0\n0.02,1e308,0,0,0,0,0\n",
+     "line 3: column u_dot: 1e308 is beyond 1000 in SI units"),
+    (HEAD + "\n0,0,0,0,0,0,0\n0.02,0,0,0,0,0,1e300\n", "line 3: column tau_n: 1e300"),
 ])
 def test_malformed_logs_name_the_line(tmp_path, text, message):
     path = tmp_path / "bad.csv"
