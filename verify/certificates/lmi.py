@@ -505,13 +505,13 @@ class L2Problem:
 
     Parameters
     ----------
-    n, m, outputs : int
-        States, inputs and outputs of the loop.
+    n, m : int
+        States and inputs of the loop.
     count : int
         Vertices.
     """
 
-    def __init__(self, n, m, outputs, count):
+    def __init__(self, n, m, count):
         size = n + m
         self.n, self.m = n, m
         self.duplication = _duplication(n)
@@ -529,7 +529,8 @@ class L2Problem:
         self.problem = cp.Problem(cp.Minimize(self.gamma_squared), constraints)
 
     def solve(self, f_vertices, g_vertices, c_bar, sample_time):
-        """(gamma^2, P) in scaled coordinates for the delta-form vertices (F_i, G_i) and C.
+        """(gamma^2, P, solver, status), in scaled coordinates, for the delta-form vertices
+        (F_i, G_i) and the output matrix C (scaled).
 
         Raises
         ------
@@ -552,7 +553,7 @@ class L2Problem:
 
 
 L2_PROBLEMS = {}
-"""The :class:`L2Problem` of each shape (n, m, outputs, vertices) met so far."""
+"""The :class:`L2Problem` of each shape (n, m, vertices) met so far."""
 
 
 def l2_gain(vertices, b, c, sample_time=None):
@@ -573,7 +574,7 @@ def l2_gain(vertices, b, c, sample_time=None):
     """
     vertices, b = delta_form(vertices, b, sample_time)
     scaling = Scaling(vertices, b, c)
-    shape = (vertices[0].shape[0], b[0].shape[1], c.shape[0], len(vertices))
+    shape = (vertices[0].shape[0], b[0].shape[1], len(vertices))
     if shape not in L2_PROBLEMS:
         L2_PROBLEMS[shape] = L2Problem(*shape)
     gamma_squared, p_bar, solver, status = L2_PROBLEMS[shape].solve(
