@@ -268,6 +268,8 @@ def load_named_or_file(spec, folder, what, listing, build, relative_to=None):
     ConfigError
         If ``spec`` is neither, or the document is invalid.
     """
+    if not isinstance(spec, (str, Path)):
+        raise ConfigError(f"{what}: expected a name or a file path, got {str(spec)[:40]!r}")
     spec = str(spec)
     names = sorted(path.stem for path in Path(folder).glob("*.toml"))
     if spec in names:
@@ -275,7 +277,11 @@ def load_named_or_file(spec, folder, what, listing, build, relative_to=None):
     path = Path(spec)
     if relative_to is not None and not path.is_absolute():
         path = Path(relative_to) / path
-    if not path.exists():
+    try:
+        exists = path.exists()
+    except OSError as error:                     # a name longer than the file system takes
+        raise ConfigError(f"{what} {spec[:40]!r}...: not a file name ({error.strerror})") from None
+    if not exists:
         raise ConfigError(f"{what} '{spec}': no such file, and not a shipped one "
                           f"({listing}: {', '.join(names)})")
     return build(load_toml(path), str(path))

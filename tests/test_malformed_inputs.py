@@ -1,0 +1,110 @@
+"""Malformed and extreme versions of every kind of input file are refused with a ConfigError.
+
+Each shipped file (designs, suites, the placement problem) and a scenario and an
+ice scenario that use every table are parsed, one entry is dropped or replaced
+by an extreme value (NaN, inf, 1e308, -0, an integer too large for a float, a
+string, a bool, an empty list, a table, deep nesting), and the file's reader is
+called: it must accept the document or refuse it with a ConfigError (one line,
+exit status 2 on the command line), never raise anything else.
+"""
+
+import copy
+import math
+import tomllib
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from aff.design.design_file import DESIGN_DIR, design_from_dict
+from aff.design.sensing.placement_file import PLACEMENT_DIR, placement_from_dict
+from aff.models.errors import ConfigError
+from aff.models.sensors.suites import PRESET_DIR, suite_from_dict
+from aff.models.vessel.presets import PRESETS
+from aff.verify.simulation.scenario_file import scenario_from_dict
+from aff.verify.studies.ice_scenario import ice_scenario_from_dict
+
+SCENARIO = {
+    "duration": 20.0, "seed": 3, "sample_time": 0.02, "substeps": 2, "motion_source": "observer",
+    "reference": {"bandwidth": 0.5, "drift_velocity": [0.1, 0.0]},
+    "setpoint": [{"time": 0.0, "position": [0.0, 0.0], "heading": 0.0},
+                 {"time": 5.0, "position": [1.0, 0.5], "heading": 10.0}],
+    "load": [{"kind": "step", "start": 1.0, "value": [10.0, 0.0, 0.0]},
+             {"kind": "ramp", "start": 2.0, "duration": 3.0, "value": [0.0, 5.0, 0.0]},
+             {"kind": "ice", "impact_rate": 0.5, "impact_duration": [0.3, 1.0],
+              "impact_force": [10.0, 40.0], "mean": [-20.0, 0.0, 0.0], "period": 30.0}],
+    "noise": {"eta": [0.002, 0.002, 0.1], "nu": [0.001, 0.001, 0.01],
+              "nu_dot": [0.01, 0.01, 0.1], "accelerometer": 0.01, "accelerometer_bias": 0.02,
+              "gyro": 0.1},
+    "thrusters": {"time_constant": 0.3, "slew_rate": 30.0},
+    "position_reference": [{"name": "position:1", "noise": 0.002, "latency": 0.1}],
+    "fault": [{"sensor": "accelerometer:bow", "kind": "bias", "start": 5.0, "duration": 2.0,
+               "magnitude": [0.5, 0.0, 0.0]}],
+}
+"""A scenario with every table the scenario reader knows."""
+
+ICE = {"seed": 1, "tank": {"length": 78.0, "width": 10.0, "start": [10.0, 5.0]},
+       "ice": {"concentration": 0.6, "floe_size": [0.5, 1.5], "drift_speed": 0.05},
+       "hull": {"length": 6.0, "beam": 1.3}, "segment": [{"heading": 0.0, "length": 1.0}]}
+"""An ice scenario with the tables the ice reader knows."""
+
+EXTREMES = (math.nan, math.inf, -math.inf, 1e308, -1e308, -0.0, 0, 10 ** 400, "text", True,
+            [], {}, [[[[[1.0]]]]], [1e308, 1e308, 1e308])
+
+
+def _toml(path):
+    return tomllib.loads(Path(path).read_text())
+
+
+READERS = {
+    **{f"design {path.stem}": (lambda d, s: design_from_dict(d, s), _toml(path))
+       for path in sorted(DESIGN_DIR.glob("*.toml"))},
+    **{f"suite {path.stem}": (suite_from_dict, _toml(path))
+       for path in sorted(PRESET_DIR.glob("*.toml"))},
+    **{f"placement {path.stem}": (placement_from_dict, _toml(path))
+       for path in sorted(PLACEMENT_DIR.glob("*.toml"))},
+    "scenario": (lambda d, s: scenario_from_dict(d, s, PRESETS["ads"]()), SCENARIO),
+    "ice scenario": (lambda d, s: ice_scenario_from_dict(d, s, PRESETS["ads"]()), ICE),
+}
+
+
+def _places(node):
+    """(container, key) of every entry of a parsed document, tables and lists included."""
+    items = node.items() if isinstance(node, dict) else enumerate(node)
+    for key, value in list(items):
+        yield node, key
+        if isinstance(value, (dict, list)):
+            yield from _places(value)
+
+
+@pytest.mark.parametrize("reader", sorted(READERS))
+def test_the_unmutated_documents_are_accepted(reader):
+    build, document = READERS[reader]
+    build(copy.deepcopy(document), "file.toml")
+
+
+@pytest.mark.parametrize("reader", sorted(READERS))
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_a_dropped_or_extreme_entry_is_accepted_or_refused_with_a_config_error(reader, data):
+    build, document = READERS[reader]
+    document = copy.deepcopy(document)
+    container, key = data.draw(st.sampled_from(list(_places(document))), label="entry")
+    if data.draw(st.booleans(), label="drop"):
+        del container[key]
+    else:
+        container[key] = copy.deepcopy(data.draw(st.sampled_from(EXTREMES), label="value"))
+    try:
+        build(document, "file.toml")
+    except ConfigError as error:
+        assert "\n" not in str(error) and str(error).startswith("file.toml")
+
+
+@pytest.mark.parametrize("suite", [10 ** 400, "x" * 5000, ["ads"]])
+def test_a_suite_that_names_no_file_is_refused_not_raised(suite):
+    """Found by the test above: a name longer than the file system takes raised OSError."""
+    document = copy.deepcopy(READERS["design ads-aff"][1])
+    document["sensors"]["suite"] = suite
+    with pytest.raises(ConfigError, match=r"^file.toml: \[sensors\] suite: suite"):
+        design_from_dict(document, "file.toml")
