@@ -5,7 +5,8 @@ ice scenario that use every table are parsed, one entry is dropped or replaced
 by an extreme value (NaN, inf, 1e308, -0, an integer too large for a float, a
 string, a bool, an empty list, a table, deep nesting), and the file's reader is
 called: it must accept the document or refuse it with a ConfigError (one line,
-exit status 2 on the command line), never raise anything else.
+exit status 2 on the command line), never raise anything else. The CSV
+readers (a disturbance series, a motion log) meet one extreme cell at a time.
 """
 
 import copy
@@ -20,6 +21,8 @@ from hypothesis import strategies as st
 from aff.design.design_file import DESIGN_DIR, design_from_dict
 from aff.design.sensing.placement_file import PLACEMENT_DIR, placement_from_dict
 from aff.models.errors import ConfigError
+from aff.models.scalar.disturbances import read_disturbance_csv
+from aff.models.sensors.motion_log import motion_log_text, read_motion_log
 from aff.models.sensors.suites import PRESET_DIR, suite_from_dict
 from aff.models.vessel.presets import PRESETS
 from aff.verify.simulation.scenario_file import scenario_from_dict
@@ -108,3 +111,48 @@ def test_a_suite_that_names_no_file_is_refused_not_raised(suite):
     document["sensors"]["suite"] = suite
     with pytest.raises(ConfigError, match=r"^file.toml: \[sensors\] suite: suite"):
         design_from_dict(document, "file.toml")
+
+
+CELLS = ("nan", "inf", "-inf", "1e308", "-0", "1" * 400, "", "x", "1,2", "0x10", "1e-320",
+         "[1]", '"', "t [s]", "9" * 5000)
+"""Extreme cells of a CSV file: what a corrupted log or series may hold."""
+
+
+def _disturbance_text():
+    return "t [s],d [N]\n" + "".join(f"{0.5 * k},{0.1 * k}\n" for k in range(20))
+
+
+def _motion_log_text():
+    t = [0.02 * k for k in range(20)]
+    zeros = [0.0] * 20
+    return motion_log_text({"t": t, "u_dot": zeros, "v_dot": zeros, "r": zeros,
+                            "tau_x": zeros, "tau_y": zeros, "tau_n": zeros, "x": zeros,
+                            "y": zeros, "psi": zeros, "d_x": zeros, "d_y": zeros, "d_n": zeros})
+
+
+CSV_READERS = {"disturbance": (read_disturbance_csv, _disturbance_text()),
+               "motion log": (read_motion_log, _motion_log_text())}
+
+
+@pytest.mark.parametrize("reader", sorted(CSV_READERS))
+@settings(max_examples=150, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_an_extreme_cell_of_a_csv_is_accepted_or_refused_with_a_config_error(reader, data,
+                                                                           tmp_path):
+    read, text = CSV_READERS[reader]
+    read(_written(tmp_path, text))                        # the file as it is reads
+    rows = [line.split(",") for line in text.splitlines()]
+    row = data.draw(st.integers(0, len(rows) - 1), label="row")
+    column = data.draw(st.integers(0, len(rows[row]) - 1), label="column")
+    rows[row][column] = data.draw(st.sampled_from(CELLS), label="cell")
+    try:
+        read(_written(tmp_path, "\n".join(",".join(cells) for cells in rows) + "\n"))
+    except ConfigError as error:
+        assert "\n" not in str(error) and "file.csv" in str(error)
+
+
+def _written(folder, text):
+    path = folder / "file.csv"
+    path.write_text(text)
+    return path
