@@ -42,6 +42,7 @@ SCENARIO = {
               "gyro": 0.1},
     "thrusters": {"time_constant": 0.3, "slew_rate": 30.0},
     "position_reference": [{"name": "position:1", "noise": 0.002, "latency": 0.1}],
+    "compass": [{"name": "compass:1", "noise": 0.1}, {}],
     "fault": [{"sensor": "accelerometer:bow", "kind": "bias", "start": 5.0, "duration": 2.0,
                "magnitude": [0.5, 0.0, 0.0]}],
 }

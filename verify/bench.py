@@ -19,6 +19,7 @@ from aff.design.sensing.observer import AccelerationObserver
 from aff.design.sensing.placement import optimise_placement
 from aff.design.sensing.placement_file import load_placement
 from aff.models.errors import CertificationError
+from aff.models.sensors.compasses import MAX_COMPASSES
 from aff.models.sensors.dp_sensors import DpMeasurement
 from aff.models.sensors.position_references import MAX_REFERENCES
 from aff.models.sensors.suites import load_suite
@@ -243,9 +244,10 @@ def _fixed_inputs(design):
     """One sample's inputs near rest: level readings, small offsets, engaged."""
     count = design.suite.levers.size if design.suite is not None else 0
     return {"accelerations": np.tile([0.01, -0.02, -9.81], count // 3),
-            "position": np.array([0.01, -0.02]), "heading": 0.01,
+            "position": np.array([0.01, -0.02]), "heading": np.array([0.01]),
             "gyro": np.array([0.0, 0.0, 0.002]), "reference": np.zeros(9),
-            "thrust_feedback": np.array([1.0, -2.0, 0.5]), "engaged": 1, "references": 1}
+            "thrust_feedback": np.array([1.0, -2.0, 0.5]), "engaged": 1, "references": 1,
+            "compasses": 1}
 
 
 def _per_call(call, calls):
@@ -284,8 +286,8 @@ def dp_step_timing(design, sample_time, directory, built):
     arguments = [pack_state(reference_computer(design, sample_time)),
                  inputs["accelerations"],
                  np.concatenate([inputs["position"], np.zeros(2 * MAX_REFERENCES - 2)]),
-                 inputs["heading"],
-                 inputs["gyro"], inputs["reference"], feedback, 1.0, 1.0]
+                 np.concatenate([inputs["heading"], np.zeros(MAX_COMPASSES - 1)]),
+                 inputs["gyro"], inputs["reference"], feedback, 1.0, 1.0, 1.0]
 
     def casadi_call():
         arguments[0] = function(*arguments)[0]

@@ -223,8 +223,8 @@ def simulate(args):
     from aff.verify.result_files import prepare_output
     from aff.verify.simulation.scenario_file import load_scenario
     from aff.verify.simulation.software_in_loop import compare_runs
-    from aff.verify.simulation.vessel import (Scenario, fault_report, reference_names, run_metrics,
-                                              simulate_design)
+    from aff.verify.simulation.vessel import (Scenario, compass_names, fault_report,
+                                              reference_names, run_metrics, simulate_design)
 
     chosen = load_design(args.design)
     if args.plot:
@@ -258,7 +258,8 @@ def simulate(args):
     report = {"design": chosen.name, "digest": chosen.digest, "law": chosen.law,
               "scenario": args.scenario or "default (ice-like impacts on a varying mean)",
               "duration": scenario.duration, "seed": scenario.seed, **run_metrics(run),
-              **fault_report(run, scenario.faults, reference_names(scenario)),
+              **fault_report(run, scenario.faults, reference_names(scenario),
+                              compass_names(scenario)),
               "real_time_factor": scenario.duration / wall, **backend}
     _plot(args, report, lambda figures, path: figures.plot_vessel_runs(
         {chosen.name: run}, path, f"{chosen.name} on {report['scenario']}"))
@@ -268,6 +269,7 @@ def simulate(args):
 
 def faults(args):
     """``aff faults DESIGN``: the single-failure table (every sensor x every fault kind)."""
+    from aff.models.sensors.compasses import MAX_COMPASSES
     from aff.models.sensors.position_references import MAX_REFERENCES
     from aff.verify.progress import ProgressBar
     from aff.verify.result_files import prepare_output
@@ -285,9 +287,12 @@ def faults(args):
     references = _whole_number(args.references, "--references", MAX_REFERENCES)
     if references < 1:
         raise ConfigError(f"--references: expected 1 to {MAX_REFERENCES}, got {references}")
+    compasses = _whole_number(args.compasses, "--compasses", MAX_COMPASSES)
+    if compasses < 1:
+        raise ConfigError(f"--compasses: expected 1 to {MAX_COMPASSES}, got {compasses}")
     if args.plot:
         prepare_output(args.plot, ".png")
-    scenario = table_scenario(duration, references)
+    scenario = table_scenario(duration, references, compasses)
     bar = ProgressBar(len(single_failures(chosen, scenario)) + 1, "runs")
     report = run_single_failure_table(chosen, scenario, args.backend, workers, _progress,
                                       on_run=lambda done, total: bar.update(done))
@@ -750,7 +755,7 @@ def build_parser():
         "faults", help="the single-failure table: every sensor x every fault kind",
         description="Run the design in the default scenario without a fault and once per "
                     "single sensor failure: every sensor its DP computer reads (each "
-                    "accelerometer, the gyro, the compass, each position reference) with each "
+                    "accelerometer, the gyro, each compass, each position reference) with each "
                     "fault kind (dropout, stuck, bias, drift, noise, spike; a 50 m jump of the "
                     "position reference), sized from the noise model, from 20 s on. Reports "
                     "per run when the DP computer flagged it and the largest position and "
@@ -768,6 +773,9 @@ def build_parser():
     sub.add_argument("--references", metavar="N", default="3",
                      help="position references of the scenario, 1 to 3 (default: 3, as DP "
                           "class 2/3 vessels run; each one gets every fault)")
+    sub.add_argument("--compasses", metavar="N", default="3",
+                     help="compasses of the scenario, 1 to 3 (default: 3, as DP class 2/3 "
+                          "vessels carry; each one gets every fault)")
     _add_report_arguments(sub, "the table", "one panel per fault kind")
     sub.set_defaults(handler=faults)
 

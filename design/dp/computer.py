@@ -36,10 +36,12 @@ never reaches the arithmetic; per signal group:
   ``RETURN_TIME``. A fix identical to the one before for
   ``STALE_TIME`` (a frozen reference) is lost until it changes;
 - heading and gyro: the heading filter of ``aff.design.sensing.heading_filter``
-  tests the compass and the gyro's yaw rate against each other and the
-  accelerometers' alpha_z. A compass heading it does not take (lost,
-  frozen, beyond its gate, excluded) is replaced by the filter's heading,
-  the gyro's yaw rate likewise by the filter's rate (the roll and pitch
+  tests each compass and the gyro's yaw rate against each other and the
+  accelerometers' alpha_z. The heading is the mean of the compass headings
+  it takes; a compass it does not take (lost, frozen, beyond its gate,
+  excluded) sets its own bit (``compass_bit``), and with none taken the
+  filter's heading stands in. The gyro's yaw rate, if not taken, is
+  replaced by the filter's rate (the roll and pitch
   rates hold their last good value: only the yaw axis has a second and a
   third sensor here). A gyro whose bias estimate has left its error (a
   drift) is still used, less that bias, with its bit set; once excluded, it
@@ -57,10 +59,14 @@ never reaches the arithmetic; per signal group:
 - thrust feedback (any entry): the last commanded tau stands in for it;
 - nPID position or heading: the last good value is used; a fix more than
   ``POSITION_GATE`` from the last one used counts as lost, with the same
-  ``REACQUIRE_FIXES`` rule.
+  ``REACQUIRE_FIXES`` rule. The heading is the median of the compasses whose
+  reading is finite and not frozen (``STALE_TIME``), so that with three one
+  failing compass is outvoted; a compass more than ``HEADING_GATE`` from that
+  median is named by its bit.
 
-Each group sets its bit of the status (``STATUS``; the accelerometers one
-bit per sensor besides); a status of 0 means every input was good. Should
+Each group sets its bit of the status (``STATUS``; the accelerometers, the
+position references and the compasses one bit per sensor besides); a status
+of 0 means every input was good. Should
 the command itself come out non-finite (an overflow), the last good command
 is repeated and the ``output`` bit is set;
 a command beyond ``TAU_LIMIT`` is scaled down to it. Should the observer's
@@ -92,6 +98,7 @@ from aff.design.sensing.observer import AccelerationObserver
 from aff.design.vessel.controllers import make_controller
 from aff.models.kinematics import yaw_matrix
 from aff.models.sensors.accelerometers import GRAVITY
+from aff.models.sensors.compasses import MAX_COMPASSES
 from aff.models.sensors.parity import FALSE_ALARMS_PER_HOUR, detection_threshold
 from aff.models.sensors.position_references import MAX_REFERENCES
 from aff.models.vessel.thrusters import PseudoInverseAllocation
@@ -113,6 +120,10 @@ REFERENCE_STATUS = ACCELEROMETER_STATUS << MAX_ACCELEROMETERS
 """The status bit of the first position reference; reference k (from 0) has it << k."""
 
 
+COMPASS_STATUS = REFERENCE_STATUS << MAX_REFERENCES
+"""The status bit of the first compass; compass k (from 0) has it << k."""
+
+
 def accelerometer_bit(sensor):
     """The status bit set when accelerometer ``sensor`` (from 0) is left out of a sample."""
     return ACCELEROMETER_STATUS << sensor
@@ -123,16 +134,23 @@ def reference_bit(reference):
     return REFERENCE_STATUS << reference
 
 
+def compass_bit(compass):
+    """The status bit set when compass ``compass`` (from 0) gives no heading used."""
+    return COMPASS_STATUS << compass
+
+
 def status_bits(design):
     """Every status bit of a design's DP computer by name: ``STATUS``, one per position
-    reference slot (``position:K``, K from 1), and for an AFF design one per accelerometer of
-    its suite (``accelerometer:NAME``)."""
+    reference slot (``position:K``, K from 1) and per compass slot (``compass:K``), and for an
+    AFF design one per accelerometer of its suite (``accelerometer:NAME``)."""
     bits = dict(STATUS)
     if design.law_family.feedforward and design.suite is not None:
         bits.update({f"accelerometer:{sensor.name}": accelerometer_bit(i)
                      for i, sensor in enumerate(design.suite.sensors)})
     bits.update({f"position:{k + 1}": reference_bit(k) for k in range(MAX_REFERENCES)})
+    bits.update({f"compass:{k + 1}": compass_bit(k) for k in range(MAX_COMPASSES)})
     return bits
+
 
 GYRO_RANGE = 1.0
 """Largest |omega| h [rad] a gyro reading may show (50 rad/s at 50 Hz); beyond it, it is lost."""
@@ -165,6 +183,10 @@ REACQUIRE_FIXES = 250
 """Jumping fixes in a row (5 s at 50 Hz) after which the nPID uses the next one.
 
 Lost (NaN) fixes in between neither count nor break the row."""
+
+HEADING_GATE = math.radians(1.0)
+"""Largest difference [rad] of a compass from the median of the compasses before the nPID
+names it (ten times the default compass noise of 0.1 deg)."""
 
 def position_nis_gate(sample_time):
     """Largest NIS of a position fix the observer takes: the chi-square quantile with 2 dof
@@ -220,9 +242,12 @@ class ObserverFrontEnd:
         h [s].
     noise : aff.design.sensing.observer_noise.ObserverNoise
         What the filter is tuned for.
+    references, compasses : int
+        K, the position references and the compasses it reads (1 to
+        ``MAX_REFERENCES``, ``MAX_COMPASSES``).
     """
 
-    def __init__(self, levers, sample_time, noise, references=1):
+    def __init__(self, levers, sample_time, noise, references=1, compasses=1):
         levers = np.asarray(levers, dtype=float).reshape(-1, 3)
         state = np.zeros(18)
         state[9:12] = (0.0, 0.0, -GRAVITY)
@@ -238,7 +263,7 @@ class ObserverFrontEnd:
         self.input_covariances = (noise.accelerometer ** 2
                                   * estimation @ estimation.transpose(0, 2, 1))
         self.heading, self.gyro = 0.0, np.zeros(3)
-        self.heading_filter = HeadingFilter(sample_time, noise)
+        self.heading_filter = HeadingFilter(sample_time, noise, compasses)
         self.previous_nu_dot = np.full(3, np.nan)
 
     def estimate(self, measurement):
@@ -283,17 +308,19 @@ class ObserverFrontEnd:
     def _heading_and_rate(self, measurement):
         """Set this sample's heading and angular rate through the heading filter.
 
-        Returns (status bits of the compass and the gyro, whether the gyro's
+        Returns (status bits of the compasses and the gyro, whether the gyro's
         reading is used).
         """
         status = 0
-        heading_good = _good(measurement.heading, "heading")
+        headings = compass_readings(measurement, len(self.heading_filter.compasses))
+        headings_good = np.array([_good(heading, "heading") for heading in headings])
         gyro_good = self._accept_gyro(measurement.gyro)
-        compass_used, gyro_used = self.heading_filter.update(
-            float(measurement.heading) if heading_good else 0.0, heading_good,
+        compasses_used, gyro_used = self.heading_filter.update(
+            np.where(headings_good, headings, 0.0), headings_good,
             np.array(measurement.gyro, dtype=float) if gyro_good else np.zeros(3), gyro_good)
-        if compass_used:
-            self.heading = float(measurement.heading)
+        status |= sum(compass_bit(int(k)) for k in np.flatnonzero(~compasses_used))
+        if compasses_used.any():
+            self.heading = float(np.sum(headings[compasses_used])) / int(compasses_used.sum())
         else:
             status |= STATUS["heading"]
             if self.heading_filter.started:
@@ -360,6 +387,15 @@ class ObserverFrontEnd:
                 - 2.0 * covariance[0, 1] * innovation[0] * innovation[1]) / determinant
 
 
+def compass_readings(measurement, count):
+    """The headings [rad] of a measurement's first ``count`` compasses, (count,) (a single
+    number is one compass's)."""
+    headings = np.atleast_1d(np.asarray(measurement.heading, dtype=float))
+    if headings.size < count:
+        raise ValueError(f"{headings.size} compass headings; this DP computer reads {count}")
+    return headings[:count]
+
+
 class References:
     """The gates (``aff.design.sensing.measurement_gate``) of the position references."""
 
@@ -376,7 +412,7 @@ class References:
 
 
 class PositionFrontEnd:
-    """The nPID's measurement: eta from the position references and compass, held when lost.
+    """The nPID's measurement: eta from the position references and compasses, held when lost.
 
     The fix is the median, per axis, of the references whose fix is finite
     and not frozen (``STALE_TIME``): with three references one
@@ -385,7 +421,9 @@ class PositionFrontEnd:
     has its status bit set, though the median stands. A fix that jumps more
     than ``POSITION_GATE`` (per axis) from the last one used is treated as
     lost, unless ``REACQUIRE_FIXES`` fixes in a row have jumped: the next one
-    is then used (a reacquired reference).
+    is then used (a reacquired reference). The heading is the median of the
+    compasses whose reading is finite and not frozen, and a compass more than
+    ``HEADING_GATE`` from it has its status bit set.
 
     Parameters
     ----------
@@ -393,12 +431,18 @@ class PositionFrontEnd:
         K, the position references it reads (1 to ``MAX_REFERENCES``).
     sample_time : float
         h [s].
+    compasses : int
+        The compasses it reads (1 to ``MAX_COMPASSES``).
     """
 
-    def __init__(self, references=1, sample_time=0.02):
+    def __init__(self, references=1, sample_time=0.02, compasses=1):
+        if not 1 <= compasses <= MAX_COMPASSES:
+            raise ValueError(f"{compasses} compasses; the DP computer reads 1 to "
+                             f"{MAX_COMPASSES}")
         self.eta = np.zeros(3)
         self.started, self.jumps = False, 0
         self.references, self.h = References(references), sample_time
+        self.compasses = [MeasurementGate(1) for _ in range(compasses)]
 
     def estimate(self, measurement):
         """Return (MotionEstimate with eta only, status bits) of a measurement's position
@@ -416,11 +460,20 @@ class PositionFrontEnd:
             self.eta[:2] = fix
         else:
             status |= STATUS["position"]
-        if _good(measurement.heading, "heading"):
-            self.eta[2] = measurement.heading
-        else:
-            status |= STATUS["heading"]
+        status |= self._vote_heading(measurement)
         return MotionEstimate(self.eta.copy(), np.full(3, np.nan), np.full(3, np.nan)), status
+
+    def _vote_heading(self, measurement):
+        """Take the median of the usable compasses as the heading; its status bits."""
+        headings = compass_readings(measurement, len(self.compasses))
+        usable = np.array([_good(heading, "heading") and gate.fresh([heading], self.h)
+                           for heading, gate in zip(headings, self.compasses)])
+        status = sum(compass_bit(int(k)) for k in np.flatnonzero(~usable))
+        if not usable.any():
+            return status | STATUS["heading"]
+        self.eta[2] = float(np.median(headings[usable]))
+        return status + sum(compass_bit(int(k)) for k in np.flatnonzero(usable)
+                            if abs(headings[k] - self.eta[2]) > HEADING_GATE)
 
     def _accept_fix(self, fix):
         """Whether a position fix is used (the first one always is)."""

@@ -36,10 +36,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSITION_GATE, RANGES,
-                                    REACQUIRE_FIXES, REBASE_DISTANCE, STATUS, TAU_LIMIT, DpComputer,
-                                    ObserverFrontEnd, PositionFrontEnd, accelerometer_bit,
-                                    reference_bit)
+from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, HEADING_GATE,
+                                    POSITION_GATE, RANGES, REACQUIRE_FIXES, REBASE_DISTANCE, STATUS,
+                                    TAU_LIMIT, DpComputer, ObserverFrontEnd, PositionFrontEnd,
+                                    accelerometer_bit, compass_bit, reference_bit)
 from aff.design.dp.expressions import all_finite, all_within, select
 from aff.design.dp.gate_expressions import gate_fresh, gate_judge
 from aff.design.dp.monitor_expressions import monitor_sizes, monitor_step, monitor_values
@@ -47,11 +47,12 @@ from aff.design.sensing.observer import (COVARIANCE_LIMIT, OUTPUT_MATRIX, STATE_
                                          transition_blocks)
 from aff.design.vessel.controllers import aff_law_function, npid_function
 from aff.models.kinematics import rotation_yaw, skew
+from aff.models.sensors.compasses import MAX_COMPASSES
 from aff.models.sensors.position_references import MAX_REFERENCES
 from aff.models.vessel.thrusters import SPAN_TOLERANCE, allocation_scale, configuration_matrix
 
 INPUTS = ("state", "accelerations", "position", "heading", "gyro", "reference",
-          "thrust_feedback", "engaged", "references")
+          "thrust_feedback", "engaged", "references", "compasses")
 OUTPUTS = ("state_next", "tau", "thrust", "angle", "status", "estimate")
 
 COVARIANCE_ENTRIES = 18 * 19 // 2
@@ -94,14 +95,18 @@ def _thruster_count(design):
     return len(design.vessel.thrusters)
 
 
-def _gate_fields(name, size, unit):
-    """The state blocks of one MeasurementGate (``aff.design.sensing.measurement_gate``)."""
-    return [Field(f"{name}_previous", size, unit, f"{name}: last finite reading"),
-            Field(f"{name}_stale", 1, "-", f"{name}: readings in a row identical to the last"),
-            Field(f"{name}_wild", 1, "-", f"{name}: decaying count of readings beyond the gate"),
-            Field(f"{name}_excluded", 1, "-", f"{name}: 1 while excluded"),
-            Field(f"{name}_agreeing", 1, "-", f"{name}: readings within the gate in a row, "
-                                              "excluded")]
+def _gate_fields(name, size, unit, slots=1):
+    """The state blocks of ``slots`` MeasurementGates (``aff.design.sensing.measurement_gate``)
+    of sensors whose readings have ``size`` entries."""
+    each = " (per slot)" if slots > 1 else ""
+    return [Field(f"{name}_previous", size * slots, unit, f"{name}: last finite reading{each}"),
+            Field(f"{name}_stale", slots, "-",
+                  f"{name}: readings in a row identical to the last{each}"),
+            Field(f"{name}_wild", slots, "-",
+                  f"{name}: decaying count of readings beyond the gate{each}"),
+            Field(f"{name}_excluded", slots, "-", f"{name}: 1 while excluded{each}"),
+            Field(f"{name}_agreeing", slots, "-", f"{name}: readings within the gate in a row, "
+                                                  f"excluded{each}")]
 
 
 def _reference_fields():
@@ -139,6 +144,10 @@ def _npid_state_layout(n):
     """The nPID's state layout with ``n`` thrusters."""
     return Layout([Field("eta", 3, "m, m, rad", "last good measured eta"),
                    *_reference_fields(),
+                   Field("compass_previous", MAX_COMPASSES, "rad",
+                         "last finite reading of each compass"),
+                   Field("compass_stale", MAX_COMPASSES, "-",
+                         "readings in a row identical to the one before, per compass"),
                    Field("fixed", 1, "-", "1 once a position fix was used"),
                    Field("jumps", 1, "-", "position fixes rejected in a row as jumps"),
                    Field("started", 1, "-", "1 once the nPID observer is initialised"),
@@ -170,7 +179,7 @@ def _aff_state_layout(n, sensors, filter_state):
         Field("heading_x", 3, "rad, rad/s, rad/s", "heading filter state (psi, r, gyro bias)"),
         Field("heading_P", 6, "(units of heading_x)^2", "its covariance, lower triangle"),
         Field("heading_started", 1, "-", "1 once a compass heading set psi"),
-        *_gate_fields("compass", 1, "rad"), *_gate_fields("gyro_gate", 3, "rad/s"),
+        *_gate_fields("compass", 1, "rad", MAX_COMPASSES), *_gate_fields("gyro_gate", 3, "rad/s"),
         Field("gyro_healthy_bias", 1, "rad/s", "heading filter's gyro bias when last used "
               "unflagged"),
         Field("gyro_jumps", 1, "-", "gyro readings gated in a row as wild points"),
@@ -213,12 +222,14 @@ def input_layout(design):
         Field("accelerations", sensors, "m/s^2", "stacked accelerometer readings a_mc"),
         Field("position", 2 * MAX_REFERENCES, "m",
               "(x, y) in NED of each position reference (slots past the count unused)"),
-        Field("heading", 1, "rad", "psi from the compass"),
+        Field("heading", MAX_COMPASSES, "rad",
+              "psi from each compass (slots past the count unused)"),
         Field("gyro", 3, "rad/s", "angular rate (p, q, r); unused by the nPID"),
         Field("reference", 9, "m, rad; m/s, rad/s; m/s^2, rad/s^2", "(eta_d, eta_d', eta_d'')"),
         Field("thrust_feedback", 3, "N, N, N m", "tau_o the thrusters produce now"),
         Field("engaged", 1, "-", "> 0.5: DP engaged; else only the front end runs"),
         Field("references", 1, "-", f"position references connected, 1 to {MAX_REFERENCES}"),
+        Field("compasses", 1, "-", f"compasses connected, 1 to {MAX_COMPASSES}"),
     ])
 
 
@@ -423,17 +434,26 @@ def _rotation(heading):
     return ca.SX(rotation_yaw(heading))
 
 
-def _aff_front_end(computer, state, accelerations, position, heading, gyro, references):
+def _compass_inputs(heading, compasses):
+    """Per compass slot: (the heading, 0 where it is not good; 1 if it is good): finite,
+    within range and the slot connected."""
+    good = [ca.logic_and(k < compasses, _good(heading[k], "heading")) for k in range(MAX_COMPASSES)]
+    return [select(g, heading[k], 0) for k, g in enumerate(good)], good
+
+
+def _aff_front_end(computer, state, accelerations, position, heading, gyro, references,
+                   compasses):
     """The observer front end: (state updates, eta, nu, nu_dot, nu_dot valid, status)."""
     front, new, status = computer.front_end, {}, ca.SX(0)
     h = front.observer.h
-    heading_good = _good(heading, "heading")
+    headings, headings_good = _compass_inputs(heading, compasses)
     gyro_checked, reacquired = _accept_gyro(state, gyro, h, new)
-    filtered, compass_used, gyro_good = _heading_update(
-        front.heading_filter, state, select(heading_good, heading, 0), heading_good,
+    filtered, compasses_used, mean_heading, gyro_good = _heading_update(
+        front.heading_filter, state, headings, headings_good, compasses,
         select(gyro_checked, gyro, 0), gyro_checked, new)
-    new["heading"] = select(compass_used, heading, select(new["heading_started"], filtered[0],
-                                                          state["heading"]))
+    compass_used = functools.reduce(ca.logic_or, compasses_used)
+    new["heading"] = select(compass_used, mean_heading, select(
+        new["heading_started"], filtered[0], state["heading"]))
     biased = filtered[2] ** 2 > front.heading_filter.gate * new["heading_P"][5]
     new["gyro"] = select(gyro_good, ca.vertcat(gyro[0:2], gyro[2] - select(
         biased, filtered[2], 0)), ca.vertcat(state["gyro"][0:2], filtered[1]))
@@ -459,7 +479,9 @@ def _aff_front_end(computer, state, accelerations, position, heading, gyro, refe
         1 - position_good) + STATUS["observer"] * reset
         + sum(accelerometer_bit(i) * left_out for i, left_out in enumerate(out))
         + sum(reference_bit(k) * ca.logic_and(k < references, 1 - u_k)
-              for k, u_k in enumerate(used)))
+              for k, u_k in enumerate(used))
+        + sum(compass_bit(k) * ca.logic_and(k < compasses, 1 - u_k)
+              for k, u_k in enumerate(compasses_used)))
     planar = (rotation @ x_updated[0:3])[0:2]
     rebase = ca.norm_2(planar) > REBASE_DISTANCE                    # p_v moved on by Q
     x_next[0:3] = x_next[0:3] - select(rebase, turn @ rotation.T @ ca.vertcat(planar, 0), 0)
@@ -474,26 +496,14 @@ def _aff_front_end(computer, state, accelerations, position, heading, gyro, refe
     return new, eta, nu, state["nu_dot"], state["nu_dot_valid"], status
 
 
-def _heading_update(heading_filter, state, heading, heading_good, gyro, gyro_good, new):
-    """HeadingFilter.update: (x after the updates, compass used, gyro used); the filter's and
-    its gates' new state go into ``new`` (the covariance as its lower triangle)."""
+def _heading_update(heading_filter, state, headings, headings_good, compasses, gyro, gyro_good,
+                    new):
+    """HeadingFilter.update: (x after the updates, each compass slot used, the mean of the
+    headings used, gyro used); the filter's and its gates' new state go into ``new`` (the
+    covariance as its lower triangle)."""
     h = heading_filter.h
-    x = state["heading_x"]
-    p = symmetric_from_lower(state["heading_P"], 3)
-    compass_fresh, new["compass_previous"], new["compass_stale"], compass_frozen = gate_fresh(
-        state["compass_previous"], state["compass_stale"], heading, heading_good, h,
-        heading_filter.compass.stale_time)
-    started = state["heading_started"]
-    first = ca.logic_and(compass_fresh, ca.logic_not(started))
-    x, p, compass_used, new["compass_wild"], new["compass_excluded"], new[
-        "compass_agreeing"] = _heading_take(
-        heading_filter, x, p, ca.DM([1.0, 0.0, 0.0]), heading, heading_filter.compass_noise,
-        state, "compass", ca.logic_and(compass_fresh, started), compass_frozen)
-    seeded = p * ca.DM([[0, 0, 0], [0, 1, 1], [0, 1, 1]])
-    seeded[0, 0] = heading_filter.compass_noise
-    x = select(first, ca.vertcat(heading, x[1:]), x)
-    p = select(first, seeded, p)
-    new["heading_started"] = ca.logic_or(started, compass_fresh)
+    x, p, used, heading = _compass_updates(heading_filter, state, headings, headings_good,
+                                           compasses, new)
     gyro_fresh, new["gyro_gate_previous"], new["gyro_gate_stale"], gyro_frozen = gate_fresh(
         state["gyro_gate_previous"], state["gyro_gate_stale"], gyro, gyro_good, h,
         heading_filter.gyro.stale_time)
@@ -509,21 +519,62 @@ def _heading_update(heading_filter, state, heading, heading_good, gyro, gyro_goo
     new["gyro_healthy_bias"] = select(ca.logic_and(gyro_used, ca.logic_not(biased)), x[2],
                                       healthy)
     new["heading_x"], new["heading_P"] = x, lower_entries(p)
-    return x, ca.logic_or(first, compass_used), gyro_used
+    return x, used, heading, gyro_used
+
+
+def _compass_updates(heading_filter, state, headings, headings_good, compasses, new):
+    """The compasses' part of HeadingFilter.update: (x, P, each slot used, the mean of the
+    headings used); their gates' and the filter's started flag go into ``new``."""
+    h = heading_filter.h
+    x = state["heading_x"]
+    p = symmetric_from_lower(state["heading_P"], 3)
+    started = state["heading_started"]
+    variance = p[0, 0] + heading_filter.compass_noise
+    used, blocks = [], {key: [] for key in ("previous", "stale", "wild", "excluded", "agreeing")}
+    for k in range(MAX_COMPASSES):
+        fresh, previous, stale, frozen = gate_fresh(
+            state["compass_previous"][k], state["compass_stale"][k], headings[k],
+            headings_good[k], h, heading_filter.compasses[0].stale_time)
+        innovation = headings[k] - x[0]
+        judged, wild, excluded, agreeing = gate_judge(
+            state["compass_wild"][k], state["compass_excluded"][k], state["compass_agreeing"][k],
+            ca.logic_and(fresh, started), innovation * innovation <= heading_filter.gate
+            * variance, frozen, h, k < compasses)
+        used.append(ca.logic_or(ca.logic_and(fresh, ca.logic_not(started)), judged))
+        for key, value in zip(blocks, (previous, stale, wild, excluded, agreeing)):
+            blocks[key].append(value)
+    new.update({f"compass_{key}": ca.vertcat(*values) for key, values in blocks.items()})
+    count = sum(used)
+    noise = heading_filter.compass_noise / ca.fmax(count, 1)
+    heading = sum(u * y for u, y in zip(used, headings)) / ca.fmax(count, 1)
+    corrected, updated = _heading_correct(x, p, ca.DM([1.0, 0.0, 0.0]), heading, noise)
+    taken = ca.logic_and(started, count > 0)
+    x, p = select(taken, corrected, x), select(taken, updated, p)
+    first = ca.logic_and(count > 0, ca.logic_not(started))
+    seeded = p * ca.DM([[0, 0, 0], [0, 1, 1], [0, 1, 1]])
+    seeded[0, 0] = noise
+    new["heading_started"] = ca.logic_or(started, count > 0)
+    return (select(first, ca.vertcat(heading, x[1:]), x), select(first, seeded, p), used,
+            heading)
 
 
 def _heading_take(heading_filter, x, p, row, measured, noise, state, gate, checked, frozen):
     """HeadingFilter._take: (x, P, used, the gate's wild, excluded and agreeing)."""
     innovation = measured - ca.dot(row, x)
-    shared = p @ row
-    variance = ca.dot(row, shared) + noise
+    variance = ca.dot(row, p @ row) + noise
     used, wild, excluded, agreeing = gate_judge(
         state[f"{gate}_wild"], state[f"{gate}_excluded"], state[f"{gate}_agreeing"], checked,
         innovation * innovation <= heading_filter.gate * variance, frozen, heading_filter.h)
-    gain = shared / variance
-    x = select(used, x + gain * innovation, x)
-    p = select(used, p - gain @ shared.T, p)
-    return x, p, used, wild, excluded, agreeing
+    corrected, updated = _heading_correct(x, p, row, measured, noise)
+    return select(used, corrected, x), select(used, updated, p), used, wild, excluded, agreeing
+
+
+def _heading_correct(x, p, row, measured, noise):
+    """HeadingFilter._update: (x, P) after the scalar measurement row x + noise (variance)."""
+    innovation = measured - ca.dot(row, x)
+    shared = p @ row
+    gain = shared / (ca.dot(row, shared) + noise)
+    return x + gain * innovation, p - gain @ shared.T
 
 
 def _heading_predict(heading_filter, new, alpha, alpha_variance):
@@ -625,7 +676,7 @@ def _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid, reference, f
 
 
 def _npid_controller(computer, state, position, heading, reference, feedback, engaged,
-                     references):
+                     references, compasses):
     """The nPID front end and controller: (state updates, tau, status, estimate)."""
     design, controller, new = computer.design, computer.controller, {}
     h = computer.front_end.h
@@ -644,10 +695,11 @@ def _npid_controller(computer, state, position, heading, reference, feedback, en
     status += sum(reference_bit(k) * ca.logic_and(usable[k], ca.mmax(ca.fabs(
         fixes[k] - fix)) > POSITION_GATE) for k in range(MAX_REFERENCES))
     position_good = _npid_accept_fix(state, fix, available, new)
-    heading_good = _good(heading, "heading")
+    voted, heading_good, compass_status = _npid_vote_heading(state, heading, compasses, h, new)
     eta = ca.vertcat(select(position_good, fix, state["eta"][0:2]),
-                     select(heading_good, heading, state["eta"][2]))
-    status += STATUS["position"] * (1 - position_good) + STATUS["heading"] * (1 - heading_good)
+                     select(heading_good, voted, state["eta"][2]))
+    status += (STATUS["position"] * (1 - position_good) + STATUS["heading"] * (1 - heading_good)
+               + compass_status)
     new["eta"] = eta
     eta_hat = select(state["started"], state["eta_hat"], eta)
     step = npid_function(design, controller.dt)
@@ -661,6 +713,25 @@ def _npid_controller(computer, state, position, heading, reference, feedback, en
     delta = _rotation(new["eta_hat"][2]).T @ new["b_hat"]
     estimate = ca.vertcat(new["eta_hat"], new["nu_hat"], delta)
     return new, tau, status, estimate
+
+
+def _npid_vote_heading(state, heading, compasses, h, new):
+    """PositionFrontEnd._vote_heading: (the median of the usable compasses, 1 if any is usable,
+    the compasses' status bits); their last readings and stale counts go into ``new``."""
+    headings, good = _compass_inputs(heading, compasses)
+    usable, previous, stale = [], [], []
+    for k in range(MAX_COMPASSES):
+        fresh, last, count, _ = gate_fresh(state["compass_previous"][k], state["compass_stale"][k],
+                                           headings[k], good[k], h)
+        usable.append(fresh)
+        previous.append(last)
+        stale.append(count)
+    new["compass_previous"], new["compass_stale"] = ca.vertcat(*previous), ca.vertcat(*stale)
+    voted = _median_of_usable(headings, usable)
+    status = sum(compass_bit(k) * ca.logic_and(k < compasses, ca.logic_not(usable[k]))
+                 + compass_bit(k) * ca.logic_and(usable[k], ca.fabs(headings[k] - voted)
+                                                 > HEADING_GATE) for k in range(MAX_COMPASSES))
+    return voted, functools.reduce(ca.logic_or, usable), status
 
 
 def _median_of_usable(values, usable):
@@ -721,11 +792,11 @@ def step_function(design, sample_time, name="dp_step"):
     if not design.law_family.feedforward:
         new, tau, status, estimate = _npid_controller(
             computer, state, symbols["position"], symbols["heading"], reference, feedback,
-            engaged, symbols["references"])
+            engaged, symbols["references"], symbols["compasses"])
     else:
         new, eta, nu, nu_dot, nu_dot_valid, status = _aff_front_end(
             computer, state, symbols["accelerations"], symbols["position"],
-            symbols["heading"], symbols["gyro"], symbols["references"])
+            symbols["heading"], symbols["gyro"], symbols["references"], symbols["compasses"])
         control, tau, delta = _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid,
                                               reference, feedback, engaged)
         new.update(control)
@@ -749,9 +820,9 @@ def step_function(design, sample_time, name="dp_step"):
                        list(INPUTS), list(OUTPUTS))
 
 
-def reference_computer(design, sample_time, references=1):
+def reference_computer(design, sample_time, references=1, compasses=1):
     """The Python DP computer the step reproduces (``aff.design.dp.computer``), reading
-    ``references`` position references.
+    ``references`` position references and ``compasses`` compasses.
 
     Raises
     ------
@@ -759,13 +830,14 @@ def reference_computer(design, sample_time, references=1):
         If an AFF design names no accelerometer suite.
     """
     if not design.law_family.feedforward:
-        return DpComputer(design, sample_time, PositionFrontEnd(references, sample_time))
+        return DpComputer(design, sample_time,
+                          PositionFrontEnd(references, sample_time, compasses))
     if design.suite is None:
         raise ValueError(f"{design.name}: the exported step needs the design's accelerometer "
                          "suite ([sensors] suite = ...)")
     return DpComputer(design, sample_time,
                       ObserverFrontEnd(design.suite.levers, sample_time, design.observer_noise,
-                                       references))
+                                       references, compasses))
 
 
 def pack_state(computer):
@@ -779,6 +851,9 @@ def pack_state(computer):
         started = controller.eta_hat is not None
         front = computer.front_end
         values.update(_reference_values(front.references))
+        values.update(compass_previous=_padded([g.previous for g in front.compasses],
+                                               MAX_COMPASSES),
+                      compass_stale=_padded([g.stale for g in front.compasses], MAX_COMPASSES))
         values.update(eta=front.eta, fixed=[float(front.started)], jumps=[float(front.jumps)],
                       started=[float(started)],
                       eta_hat=controller.eta_hat if started else np.zeros(3),
@@ -804,27 +879,37 @@ def pack_state(computer):
                            for f in layout.fields])
 
 
+def _padded(values, size):
+    """The values, flattened, with zeros up to ``size`` entries (the unused slots)."""
+    values = np.asarray(values, dtype=float).ravel()
+    return np.concatenate([values, np.zeros(size - values.size)])
+
+
 def _reference_values(references):
     """The state blocks of the reference gates (``aff.design.dp.computer.References``), padded
     to MAX_REFERENCES."""
-    def padded(values, size):
-        values = np.asarray(values, dtype=float).ravel()
-        return np.concatenate([values, np.zeros(size - values.size)])
     gates = references.gates
-    return {"previous_fix": padded([g.previous for g in gates], 2 * MAX_REFERENCES),
-            "fix_stale": padded([g.stale for g in gates], MAX_REFERENCES),
-            "fix_wild": padded([g.wild for g in gates], MAX_REFERENCES),
-            "fix_excluded": padded([g.excluded for g in gates], MAX_REFERENCES),
-            "fix_agreeing": padded([g.agreeing for g in gates], MAX_REFERENCES)}
+    return {"previous_fix": _padded([g.previous for g in gates], 2 * MAX_REFERENCES),
+            "fix_stale": _padded([g.stale for g in gates], MAX_REFERENCES),
+            "fix_wild": _padded([g.wild for g in gates], MAX_REFERENCES),
+            "fix_excluded": _padded([g.excluded for g in gates], MAX_REFERENCES),
+            "fix_agreeing": _padded([g.agreeing for g in gates], MAX_REFERENCES)}
+
+
+def _gate_values(name, gates, slots):
+    """The state blocks of ``_gate_fields(name, ..., slots)`` for these gates, padded."""
+    size = gates[0].previous.size
+    return {f"{name}_previous": _padded([g.previous for g in gates], size * slots),
+            f"{name}_stale": _padded([g.stale for g in gates], slots),
+            f"{name}_wild": _padded([g.wild for g in gates], slots),
+            f"{name}_excluded": _padded([g.excluded for g in gates], slots),
+            f"{name}_agreeing": _padded([g.agreeing for g in gates], slots)}
 
 
 def _heading_values(heading_filter):
     """The state blocks of ``aff.design.sensing.heading_filter.HeadingFilter`` and its gates."""
-    values = {"heading_x": heading_filter.x, "heading_P": heading_filter.p[np.triu_indices(3)],
-              "heading_started": [float(heading_filter.started)],
-              "gyro_healthy_bias": [heading_filter.healthy_bias]}
-    for name, gate in (("compass", heading_filter.compass), ("gyro_gate", heading_filter.gyro)):
-        values.update({f"{name}_previous": gate.previous, f"{name}_stale": [gate.stale],
-                       f"{name}_wild": [gate.wild], f"{name}_excluded": [float(gate.excluded)],
-                       f"{name}_agreeing": [gate.agreeing]})
-    return values
+    return {"heading_x": heading_filter.x, "heading_P": heading_filter.p[np.triu_indices(3)],
+            "heading_started": [float(heading_filter.started)],
+            "gyro_healthy_bias": [heading_filter.healthy_bias],
+            **_gate_values("compass", heading_filter.compasses, MAX_COMPASSES),
+            **_gate_values("gyro_gate", [heading_filter.gyro], 1)}

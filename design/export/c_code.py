@@ -39,14 +39,15 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, POSITION_GATE, RANGES,
-                                    REACQUIRE_FIXES, TAU_LIMIT, status_bits)
+from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, HEADING_GATE,
+                                    POSITION_GATE, RANGES, REACQUIRE_FIXES, TAU_LIMIT, status_bits)
 from aff.design.dp.step import (input_layout, output_layout, pack_state, reference_computer,
                                 state_layout, step_function)
 from aff.design.export.rendering import render_templates
 from aff.design.sensing import accelerometer_monitor
 from aff.design.sensing.measurement_gate import STALE_TIME
 from aff.models.errors import ExportError
+from aff.models.sensors.compasses import MAX_COMPASSES
 from aff.models.sensors.position_references import MAX_REFERENCES
 
 WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
@@ -138,9 +139,15 @@ STATUS_TEXT = {
                  "(four such fixes in a row exclude the reference until its "
                  "fixes have passed the gate for the return time), or, for the nPID, more "
                  "than the position gate from the median of the references",
-    "heading": "the compass heading is not used: lost, frozen, beyond the heading filter's "
-               "gate, or the compass excluded (AFF: the heading filter's heading is used; "
-               "nPID: the last good heading)",
+    "heading": "no compass heading is used in this sample (AFF: the heading filter's heading "
+               "stands in; nPID: the last good heading); else the heading is the mean of the "
+               "compass headings the heading filter takes (AFF), or the median of the usable "
+               "compasses (nPID)",
+    "compass:": "this compass's heading is not used: lost, frozen (AFF: identical to the last "
+                "reading; nPID: for the stale time), beyond the heading filter's gate against "
+                "its prediction (four such readings in a row exclude the compass until it has "
+                "agreed for the return time), or, for the nPID, more than the heading gate from "
+                "the median of the compasses",
     "gyro": "the rate is lost, its norm times h exceeds the gyro range, or it differs more "
             "than the gyro gate from the observer's predicted rate on some axis: the last good "
             "rate is used, with no rate update (after the gyro reacquire count of gated readings "
@@ -168,6 +175,7 @@ def limits():
     values = {f"range_{group}": value for group, value in RANGES.items()}
     values.update(gyro_range=GYRO_RANGE, gyro_gate=GYRO_GATE, gyro_reacquire=GYRO_REACQUIRE,
                   position_gate=POSITION_GATE, reacquire_fixes=REACQUIRE_FIXES,
+                  heading_gate=HEADING_GATE,
                   tau_limit=TAU_LIMIT)
     values.update(stale_time=STALE_TIME)
     values.update({f"monitor_{key.lower()}": getattr(accelerometer_monitor, key) for key in (
@@ -204,7 +212,7 @@ def template_fields(manifest, initial_state):
         "sample_time": repr(manifest["sample_time"]),
         "state_size": str(sum(f["size"] for f in manifest["state"])),
         "acceleration_count": str(accelerations), "thruster_count": str(thrusters),
-        "max_references": str(MAX_REFERENCES),
+        "max_references": str(MAX_REFERENCES), "max_compasses": str(MAX_COMPASSES),
         "acceleration_slots": str(max(accelerations, 1)),
         "thruster_slots": str(max(thrusters, 1)),
         "state_offsets": "\n".join(

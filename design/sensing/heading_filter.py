@@ -1,9 +1,9 @@
-"""The heading filter: compass, gyro and the accelerometers' angular acceleration check each other.
+"""The heading filter: the compasses, the gyro and the accelerometers' alpha_z check each other.
 
-A DP vessel has one compass and one rate gyro for yaw, but the accelerometer
-suite measures the yaw acceleration alpha_z too (eq. (29), through the
-observer of ``aff.design.sensing.observer``), so three sensors tell of one
-rotation. The filter's state is x = (psi, r, b): heading [rad], yaw rate
+A DP vessel has one to three compasses and a rate gyro for yaw, and the
+accelerometer suite measures the yaw acceleration alpha_z too (eq. (29),
+through the observer of ``aff.design.sensing.observer``), so at least three
+sensors tell of one rotation. The filter's state is x = (psi, r, b): heading [rad], yaw rate
 [rad/s] and the gyro's bias [rad/s], with
 
     psi_(k+1) = psi_k + h r_k + h^2 / 2 alpha_k,   r_(k+1) = r_k + h alpha_k,
@@ -11,14 +11,24 @@ rotation. The filter's state is x = (psi, r, b): heading [rad], yaw rate
 
 alpha_k the observer's alpha_z estimate of sample k, whose noise (its
 variance from the accelerometers' covariance) and the bias random walk w_b
-are the process noise. The compass measures psi, the gyro r + b; each is
+are the process noise. Each compass measures psi, the gyro r + b; each is
 tested by its normalised innovation squared against the chi-square quantile
 with one degree of freedom at ``FALSE_ALARMS_PER_HOUR`` per sample, and
-goes through a ``aff.design.sensing.measurement_gate.MeasurementGate``
-(stale, wild points, exclusion, return; both are read anew every sample, so
-a reading repeated exactly is stale at once). Updates are sequential scalar
-Kalman updates, the compass first. The heading is taken unwrapped, as the
-DP computer's compass input is.
+goes through its own ``aff.design.sensing.measurement_gate.MeasurementGate``
+(stale, wild points, exclusion, return; all are read anew every sample, so
+a reading repeated exactly is stale at once). The compasses are tested
+against the predicted psi, each on its own, and the n that pass are taken
+as one measurement, their mean, with the noise variance R / n (the compasses
+share the design's noise model, as the position references do); with one
+compass this is the single compass's update. Updates are sequential scalar
+Kalman updates, the compasses first. The headings are taken unwrapped, as
+the DP computer's compass inputs are.
+
+Voting. With three compasses, one that fails is outvoted: the other two
+hold the filter's psi, so a step, a drift or a freeze of the third soon
+leaves the gate, and four rejected readings in a row exclude it. With two,
+a failing compass is found the same way as long as the gyro and alpha_z
+hold psi between them (they do for the length of a gate, not for ever).
 
 A step of a gyro bias shows at once in the gyro's innovation, since the
 filter's r follows alpha and the compass; a step of the compass in the
@@ -41,6 +51,7 @@ for the return time, as it did before its fault, and b_hat restarts at b_0.
 import numpy as np
 
 from aff.design.sensing.measurement_gate import MeasurementGate
+from aff.models.sensors.compasses import MAX_COMPASSES
 from aff.models.sensors.parity import FALSE_ALARMS_PER_HOUR, detection_threshold
 
 INITIAL_SPREAD = (0.1, 0.1, 0.01)
@@ -48,17 +59,22 @@ INITIAL_SPREAD = (0.1, 0.1, 0.01)
 
 
 class HeadingFilter:
-    """(psi, r, b) from the compass, the gyro's r and alpha_z (module docstring).
+    """(psi, r, b) from the compasses, the gyro's r and alpha_z (module docstring).
 
     Parameters
     ----------
     sample_time : float
         h [s].
     noise : aff.design.sensing.observer_noise.ObserverNoise
-        ``heading`` (compass), ``gyro`` and ``bias_walk``.
+        ``heading`` (each compass), ``gyro`` and ``bias_walk``.
+    compasses : int
+        K, the compasses it reads (1 to ``MAX_COMPASSES``).
     """
 
-    def __init__(self, sample_time, noise):
+    def __init__(self, sample_time, noise, compasses=1):
+        if not 1 <= compasses <= MAX_COMPASSES:
+            raise ValueError(f"{compasses} compasses; the DP computer reads 1 to "
+                             f"{MAX_COMPASSES}")
         h = self.h = float(sample_time)
         self.x, self.p = np.zeros(3), np.diag(np.square(INITIAL_SPREAD))
         self.started = False                        # once a compass heading set psi
@@ -67,27 +83,20 @@ class HeadingFilter:
         self.gate = detection_threshold(1, FALSE_ALARMS_PER_HOUR, h)
         self.transition = np.array([[1.0, h, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
         self.input = np.array([h * h / 2.0, h, 0.0])
-        self.compass, self.gyro = MeasurementGate(1, 0.0), MeasurementGate(3, 0.0)   # read anew
-                                                                            # every sample
+        self.compasses = [MeasurementGate(1, 0.0) for _ in range(compasses)]   # read anew
+        self.gyro = MeasurementGate(3, 0.0)                                     # every sample
         self.healthy_bias = 0.0     # b_hat when the gyro was last used unflagged [rad/s]
 
-    def update(self, heading, heading_good, gyro, gyro_good):
-        """Test and take this sample's compass heading [rad] and gyro rate (3,) [rad/s].
+    def update(self, headings, headings_good, gyro, gyro_good):
+        """Test and take this sample's compass headings (K,) [rad] and gyro rate (3,) [rad/s].
 
-        ``heading_good`` and ``gyro_good`` say whether each passed the DP
-        computer's own checks (finite, in range). Returns whether each was used.
+        ``headings_good`` (K,) and ``gyro_good`` say whether each passed the
+        DP computer's own checks (finite, in range). Returns (which compasses
+        were used (K,) bool, whether the gyro was).
         """
         h = self.h
-        self.compass.decay(h)
         self.gyro.decay(h)
-        compass_used = False
-        if heading_good and self.compass.fresh([heading], h):
-            if not self.started:
-                self.x[0], self.p[0, :], self.p[:, 0] = heading, 0.0, 0.0
-                self.p[0, 0], self.started, compass_used = self.compass_noise, True, True
-            else:
-                compass_used = self._take(np.array([1.0, 0.0, 0.0]), heading, self.compass_noise,
-                                          self.compass)
+        used = self._take_compasses(np.asarray(headings, dtype=float), headings_good)
         gyro_used = False
         if gyro_good and self.gyro.fresh(gyro, h):
             excluded = self.gyro.excluded             # then judged at its healthy bias
@@ -98,19 +107,48 @@ class HeadingFilter:
                 self.x[2] = self.healthy_bias
             if gyro_used and not self.gyro_biased:
                 self.healthy_bias = float(self.x[2])
-        return compass_used, gyro_used
+        return used, gyro_used
+
+    def _take_compasses(self, headings, headings_good):
+        """Gate each compass against the predicted psi, update with the mean of those that
+        pass (the first of all sets psi); which were used, (K,) bool."""
+        h = self.h
+        for gate in self.compasses:
+            gate.decay(h)
+        used = np.array([bool(good) and gate.fresh([heading], h) for heading, good, gate in
+                         zip(headings, headings_good, self.compasses)])
+        if self.started:
+            innovations = headings - self.x[0]
+            variance = self.p[0, 0] + self.compass_noise
+            for k in np.flatnonzero(used):
+                used[k] = self.compasses[k].judge(
+                    bool(innovations[k] * innovations[k] <= self.gate * variance), h)
+        count = int(used.sum())
+        if count:
+            heading = float(np.sum(headings[used])) / count
+            if not self.started:
+                self.x[0], self.p[0, :], self.p[:, 0] = heading, 0.0, 0.0
+                self.p[0, 0], self.started = self.compass_noise / count, True
+            else:
+                self._update(np.array([1.0, 0.0, 0.0]), heading, self.compass_noise / count)
+        return used
 
     def _take(self, row, measured, noise, gate):
         """Gate one scalar measurement = row x + noise; update with it if used."""
         innovation = measured - row @ self.x
-        shared = self.p @ row
-        variance = row @ shared + noise
+        variance = row @ (self.p @ row) + noise
         used = gate.judge(bool(innovation * innovation <= self.gate * variance), self.h)
         if used:
-            gain = shared / variance
-            self.x = self.x + gain * innovation
-            self.p = self.p - np.outer(gain, shared)
+            self._update(row, measured, noise)
         return used
+
+    def _update(self, row, measured, noise):
+        """The Kalman update with one scalar measurement = row x + noise (variance)."""
+        innovation = measured - row @ self.x
+        shared = self.p @ row
+        gain = shared / (row @ shared + noise)
+        self.x = self.x + gain * innovation
+        self.p = self.p - np.outer(gain, shared)
 
     def predict(self, alpha, alpha_variance):
         """Advance one sample with the yaw acceleration alpha [rad/s^2] and its variance."""

@@ -15,7 +15,8 @@ A fault acts on one signal of what the DP computer receives (a
   point).
 
 Signals (``SIGNAL_SIZES``): ``accelerometer:NAME`` (one sensor of the suite,
-3 axes, m/s^2), ``gyro`` (3 axes, rad/s), ``compass`` (rad) and
+3 axes, m/s^2), ``gyro`` (3 axes, rad/s), ``compass:NAME`` (one compass, rad;
+``compass:1`` by default, and ``compass`` alone names the first) and
 ``position:NAME`` (one position reference, NED x, y, m; ``position:1`` by
 default). Magnitudes are in those SI units here; the
 scenario file gives the gyro in deg/s and the compass in deg.
@@ -43,7 +44,8 @@ class SensorFault:
     Attributes
     ----------
     sensor : str
-        ``accelerometer:NAME``, ``gyro``, ``compass`` or ``position:1``.
+        ``accelerometer:NAME``, ``gyro``, ``compass:NAME`` (``compass``: the
+        first compass) or ``position:NAME``.
     kind : str
         One of ``FAULT_KINDS``.
     start : float
@@ -85,13 +87,16 @@ class FaultInjector:
         Of the fault noise.
     references : sequence of str
         The names of the position references, in the order of the stacked fixes.
+    compasses : sequence of str
+        The names of the compasses, in the order of the headings.
     """
 
     def __init__(self, faults, accelerometers=(), sample_time=0.02, seed=0,
-                 references=("position:1",)):
+                 references=("position:1",), compasses=("compass:1",)):
         self.faults = tuple(faults)
         self._names = list(accelerometers)
         self._references = list(references)
+        self._compasses = list(compasses)
         self._h = sample_time
         self._rng = np.random.default_rng(seed)
         self._frozen = {}
@@ -127,17 +132,17 @@ class FaultInjector:
         if fault.signal == "position":
             k = self._references.index(fault.sensor)
             return "position", slice(2 * k, 2 * k + 2)
-        return {"gyro": ("gyro", slice(0, 3)), "compass": ("heading", None)}[fault.signal]
+        if fault.signal == "compass":
+            k = 0 if fault.sensor == "compass" else self._compasses.index(fault.sensor)
+            return "heading", slice(k, k + 1)
+        return "gyro", slice(0, 3)
 
     def _read(self, measurement, fault):
         field, entries = self._location(measurement, fault)
-        value = np.atleast_1d(np.array(getattr(measurement, field), dtype=float))
-        return value if entries is None else value[entries]
+        return np.atleast_1d(np.array(getattr(measurement, field), dtype=float))[entries]
 
     def _write(self, measurement, fault, value):
         field, entries = self._location(measurement, fault)
-        if entries is None:
-            return replace(measurement, **{field: float(value[0])})
-        whole = np.array(getattr(measurement, field), dtype=float)
+        whole = np.atleast_1d(np.array(getattr(measurement, field), dtype=float))
         whole[entries] = value
         return replace(measurement, **{field: whole})

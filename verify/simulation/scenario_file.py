@@ -40,8 +40,12 @@ A scenario file reads (every key optional; the defaults are
     noise = 0.002                 # m per horizontal axis, or [x, y] (default: [noise] eta)
     latency = 0.0                 # s, at most 1 s (rounded to whole samples)
 
+    [[compass]]                   # up to 3; none: one, "compass:1", with [noise] eta
+    name = "compass:1"            # default "compass:K", K from 1 in file order
+    noise = 0.1                   # deg (default: [noise] eta's heading noise)
+
     [[fault]]                     # faults add up; none: every sensor healthy
-    sensor = "accelerometer:bow"  # "accelerometer:NAME" | "gyro" | "compass" | "position:NAME"
+    sensor = "accelerometer:bow"  # "accelerometer:NAME" | "gyro" | "compass:NAME" | "position:NAME"
     kind = "bias"                 # dropout | stuck | bias | drift | noise | spike | jump
     start = 20.0                  # s
     duration = 10.0               # s (default: to the end)
@@ -56,8 +60,10 @@ A fault's ``magnitude`` has an entry per axis of its signal (three for an
 accelerometer or the gyro, two for the position reference, one number for
 the compass), is the offset of a bias, jump or spike, the rate per second of a
 drift and the standard deviation of noise (``aff.models.sensors.faults``), and
-is absent for a dropout or a freeze. Which accelerometer names exist depends
-on the design's suite, checked when the scenario runs.
+is absent for a dropout or a freeze. A fault's ``sensor = "compass"`` names
+the first compass. Which accelerometer names exist depends on the design's
+suite, and those of the position references and compasses on the
+scenario's, both checked when the scenario runs.
 """
 
 import math
@@ -68,6 +74,7 @@ import numpy as np
 from aff.models.config import (bounded_float, check_keys, entries_at_most, finite_float,
                                finite_vector, load_toml, positive_float, whole_number)
 from aff.models.errors import ConfigError
+from aff.models.sensors.compasses import MAX_COMPASSES, Compass
 from aff.models.sensors.faults import FAULT_KINDS, MAGNITUDE_FREE, SIGNAL_SIZES, SensorFault
 from aff.models.sensors.position_references import MAX_LATENCY, MAX_REFERENCES, PositionReference
 from aff.models.vessel.loads import IceLoad, LoadSum, RampLoad, StepLoad
@@ -192,7 +199,7 @@ def scenario_from_dict(document, source, vessel):
     """
     check_keys(document, ("duration", "seed", "sample_time", "substeps", "motion_source",
                           "reference", "setpoint", "load", "noise", "thrusters", "fault",
-                          "position_reference"),
+                          "position_reference", "compass"),
                source)
     defaults = Scenario()
     fields = {}
@@ -286,27 +293,52 @@ def scenario_from_dict(document, source, vessel):
         fields["position_references"] = _position_references(
             _tables(document["position_reference"], source, "position_reference"), source,
             fields.get("eta_noise", defaults.eta_noise)[0], sample_time)
+    if "compass" in document:
+        fields["compasses"] = _compasses(_tables(document["compass"], source, "compass"), source,
+                                         fields.get("eta_noise", defaults.eta_noise)[2])
     if "fault" in document:
         fields["faults"] = tuple(_fault(entry, f"{source}: fault {i}") for i, entry in
                                  enumerate(_tables(document["fault"], source, "fault"), start=1))
     return replace(defaults, **fields)
 
 
+def _sensor_tables(tables, source, kind, prefix, most, keys):
+    """(where, table, name) of each [[KIND]] table of one kind of sensor: at most ``most``,
+    each with only ``keys``, named ``PREFIX:SOMETHING`` (default ``PREFIX:K``, K from 1)
+    without repeats."""
+    if len(tables) > most:
+        raise ConfigError(f"{source}: {kind}: {len(tables)} tables; the DP computer reads at "
+                          f"most {most}")
+    names = []
+    for index, table in enumerate(tables, start=1):
+        where = f"{source}: {kind} {index}"
+        check_keys(table, keys, where)
+        name = table.get("name", f"{prefix}:{index}")
+        if not (isinstance(name, str) and name.startswith(f"{prefix}:")
+                and len(prefix) + 1 < len(name) <= 64):
+            raise ConfigError(f"{where}: name: expected \"{prefix}:SOMETHING\" of at most 64 "
+                              f"characters (what a fault's sensor names), got {name!r}")
+        if name in names:
+            raise ConfigError(f"{where}: name: {name!r} is used twice")
+        names.append(name)
+        yield where, table, name
+
+
+def _compasses(tables, source, default_noise):
+    """The [[compass]] tables as Compasses (module docstring); noise in deg in the file."""
+    return tuple(
+        Compass(name, math.radians(bounded_float(table["noise"], f"{where}: noise", "deg", 0.0,
+                                                 NOISE_RANGES["eta"][1][2]))
+                if "noise" in table else default_noise)
+        for where, table, name in _sensor_tables(tables, source, "compass", "compass",
+                                                 MAX_COMPASSES, ("name", "noise")))
+
+
 def _position_references(tables, source, default_noise, sample_time):
     """The [[position_reference]] tables as PositionReferences (module docstring)."""
-    if len(tables) > MAX_REFERENCES:
-        raise ConfigError(f"{source}: position_reference: {len(tables)} references; the DP "
-                          f"computer reads at most {MAX_REFERENCES}")
     references = []
-    for index, table in enumerate(tables, start=1):
-        where = f"{source}: position_reference {index}"
-        check_keys(table, ("name", "noise", "latency"), where)
-        name = table.get("name", f"position:{index}")
-        if not (isinstance(name, str) and name.startswith("position:") and len(name) > 9):
-            raise ConfigError(f"{where}: name: expected \"position:SOMETHING\" (what a fault's "
-                              f"sensor names), got {name!r}")
-        if any(reference.name == name for reference in references):
-            raise ConfigError(f"{where}: name: {name!r} is used twice")
+    for where, table, name in _sensor_tables(tables, source, "position_reference", "position",
+                                             MAX_REFERENCES, ("name", "noise", "latency")):
         noise = table.get("noise", default_noise)
         noise = finite_vector(noise if isinstance(noise, list) else [noise, noise], 2,
                               f"{where}: noise", "x, y in m")
@@ -329,11 +361,12 @@ def _fault(table, where):
     sensor, kind = table["sensor"], table["kind"]
     signal = sensor.split(":", 1)[0] if isinstance(sensor, str) else None
     if not (sensor in ("gyro", "compass") or (
-            signal in ("accelerometer", "position") and sensor.split(":", 1)[1:] not in (
-                [], [""]))):
+            signal in ("accelerometer", "position", "compass")
+            and sensor.split(":", 1)[1:] not in ([], [""]))):
         raise ConfigError(f"{where}: sensor: expected \"accelerometer:NAME\", \"gyro\", "
-                          f"\"compass\" or \"position:NAME\" (\"position:1\": the first "
-                          f"position reference), got {sensor!r}")
+                          f"\"compass:NAME\" or \"position:NAME\" (\"compass:1\", "
+                          f"\"position:1\": the first compass and position reference), got "
+                          f"{sensor!r}")
     if kind not in FAULT_KINDS:
         raise ConfigError(f"{where}: kind: expected one of {', '.join(FAULT_KINDS)}, got {kind!r}")
     start = finite_float(table["start"], f"{where}: start")

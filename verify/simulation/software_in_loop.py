@@ -147,10 +147,10 @@ class CStepComputer:
         class Input(ctypes.Structure):
             _fields_ = [("accelerations", ctypes.c_double * max(sizes.get("accelerations", 0), 1)),
                         ("position", ctypes.c_double * sizes["position"]),
-                        ("heading", ctypes.c_double),
+                        ("heading", ctypes.c_double * sizes["heading"]),
                         ("gyro", ctypes.c_double * 3), ("reference", ctypes.c_double * 9),
                         ("thrust_feedback", ctypes.c_double * 3), ("engaged", ctypes.c_int),
-                        ("references", ctypes.c_int)]
+                        ("references", ctypes.c_int), ("compasses", ctypes.c_int)]
 
         class Controller(ctypes.Structure):        # the leading members of NAME_controller
             _fields_ = [("state", ctypes.c_double * sizes["state"]),
@@ -169,7 +169,8 @@ class CStepComputer:
         getattr(self._library, f"{name}_init")(ctypes.byref(self._memory))
         view = np.ctypeslib.as_array
         self._views = {key: view(getattr(self._input, key)) for key in
-                       ("accelerations", "position", "gyro", "reference", "thrust_feedback")}
+                       ("accelerations", "position", "heading", "gyro", "reference",
+                        "thrust_feedback")}
         self._outputs = {key: view(getattr(self._controller, key)) for key in
                          ("state", "tau", "thrust", "angle", "estimate")}
         self._has_accelerations = sizes.get("accelerations", 0) > 0
@@ -192,7 +193,9 @@ class CStepComputer:
         fixes = np.asarray(measurement.position, dtype=float)
         views["position"][:fixes.size] = fixes
         self._input.references = fixes.size // 2
-        self._input.heading = measurement.heading
+        headings = np.atleast_1d(np.asarray(measurement.heading, dtype=float))
+        views["heading"][:headings.size] = headings
+        self._input.compasses = headings.size
         views["gyro"][:] = measurement.gyro
         views["reference"][:] = np.asarray(reference, dtype=float).ravel()
         views["thrust_feedback"][:] = thrust_feedback

@@ -21,10 +21,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from aff.design.dp.computer import (STATUS, DpComputer, ObserverFrontEnd, PositionFrontEnd,
-                                    accelerometer_bit, reference_bit)
+                                    accelerometer_bit, compass_bit, reference_bit)
 from aff.design.sensing.motion_source import NoisyDelayedTruth
 from aff.models.buffered_function import BufferedFunction
 from aff.models.errors import ConfigError, SimulationError
+from aff.models.sensors.compasses import Compass, CompassSet
 from aff.models.sensors.dp_sensors import SAMPLE_TIME, DpMeasurement, DpSensors
 from aff.models.sensors.faults import FaultInjector
 from aff.models.sensors.position_references import PositionReference, PositionReferenceSet
@@ -55,6 +56,7 @@ class Scenario:
     nu_dot_noise: tuple = (0.01, 0.01, math.radians(0.2))    # "truth" only
     faults: tuple = ()                           # aff.models.sensors.faults.SensorFault
     position_references: tuple = ()              # PositionReference; none: one, eta_noise's
+    compasses: tuple = ()                        # Compass; none: one, eta_noise's heading noise
     thrusters: ThrusterDynamics = field(
         default_factory=lambda: ThrusterDynamics(time_constant=0.3, slew_rate=math.radians(60)))
 
@@ -71,27 +73,40 @@ def reference_names(scenario):
     return [reference.name for reference in position_references(scenario)]
 
 
-class EtaSensors:
-    """What the nPID reads: the position references and the compass, from the noisy truth.
+def compasses(scenario):
+    """The scenario's compasses: its own, or one ``compass:1`` with the heading noise of
+    ``eta_noise``."""
+    return scenario.compasses or (Compass("compass:1", float(scenario.eta_noise[2])),)
 
-    The first reference's fix and the heading are those of
+
+def compass_names(scenario):
+    """The names of the scenario's compasses, in the order of the headings."""
+    return [compass.name for compass in compasses(scenario)]
+
+
+class EtaSensors:
+    """What the nPID reads: the position references and the compasses, from the noisy truth.
+
+    The first reference's fix and the first compass's heading are those of
     ``aff.design.sensing.motion_source.NoisyDelayedTruth``; the other
-    references add their own (``aff.models.sensors.position_references``).
+    references and compasses add their own
+    (``aff.models.sensors.position_references``, ``aff.models.sensors.compasses``).
     """
 
     def __init__(self, scenario):
-        references = position_references(scenario)
-        eta_noise = (*references[0].noise, scenario.eta_noise[2])
+        references, headings = position_references(scenario), compasses(scenario)
+        eta_noise = (*references[0].noise, headings[0].noise)
         self.truth = NoisyDelayedTruth(eta_noise, scenario.nu_noise, scenario.nu_dot_noise,
                                        seed=scenario.seed + 1)
         self.references = PositionReferenceSet(references, scenario.sample_time,
                                                scenario.seed + 3)
+        self.compasses = CompassSet(headings, scenario.seed + 4)
 
     def measure(self, eta, nu, nu_dot):
-        """A DpMeasurement of the fixes and the heading (no accelerometers, no gyro)."""
+        """A DpMeasurement of the fixes and the headings (no accelerometers, no gyro)."""
         eta_measured = self.truth.measure(eta, nu, nu_dot).eta
         return DpMeasurement(np.zeros(0), self.references.measure(eta[:2], eta_measured[:2]),
-                             float(eta_measured[2]), np.full(3, np.nan))
+                             self.compasses.measure(eta[2], eta_measured[2]), np.full(3, np.nan))
 
 
 @dataclass(frozen=True)
@@ -208,19 +223,21 @@ def dp_computer(design, scenario):
         if design.suite is None:
             raise ConfigError(f"{design.name}: the observer needs the design's accelerometer "
                               "suite ([sensors] suite = ...), or use motion_source = \"truth\"")
-        references = position_references(scenario)
+        references, headings = position_references(scenario), compasses(scenario)
         sensors = DpSensors(design.suite.levers, scenario.accelerometer_noise,
                             scenario.accelerometer_bias, scenario.eta_noise,
                             scenario.gyro_noise, seed=scenario.seed + 1, references=references,
-                            sample_time=h)
+                            sample_time=h, compasses=headings)
         return sensors, DpComputer(design, h, ObserverFrontEnd(
-            design.suite.levers, h, design.observer_noise, references=len(references)))
+            design.suite.levers, h, design.observer_noise, references=len(references),
+            compasses=len(headings)))
     if not feedforward:
         return EtaSensors(scenario), DpComputer(design, h, PositionFrontEnd(
-            len(position_references(scenario)), h))
-    if len(position_references(scenario)) > 1:
-        raise ConfigError(f"{design.name}: motion_source = \"truth\" measures one position; "
-                          "several position references need the observer")
+            len(position_references(scenario)), h, len(compasses(scenario))))
+    if len(position_references(scenario)) > 1 or len(compasses(scenario)) > 1:
+        raise ConfigError(f"{design.name}: motion_source = \"truth\" measures one position and "
+                          "one heading; several position references or compasses need the "
+                          "observer")
     sensors = NoisyDelayedTruth(scenario.eta_noise, scenario.nu_noise, scenario.nu_dot_noise,
                                 seed=scenario.seed + 1)
     return sensors, DpComputer(design, h, None)
@@ -288,11 +305,14 @@ def fault_injector(design, scenario, sensors):
     """
     measured = isinstance(sensors, DpSensors)
     names = [sensor.name for sensor in design.suite.sensors] if measured else []
-    references = reference_names(scenario)
+    references, headings = reference_names(scenario), compass_names(scenario)
     for index, fault in enumerate(scenario.faults, start=1):
         if fault.signal == "position" and fault.sensor not in references:
             raise ConfigError(f"fault {index}: sensor {fault.sensor!r}: the scenario's position "
                               f"references are {', '.join(references)}")
+        if fault.signal == "compass" and fault.sensor not in ["compass", *headings]:
+            raise ConfigError(f"fault {index}: sensor {fault.sensor!r}: the scenario's compasses "
+                              f"are {', '.join(headings)}")
         if fault.signal in ("accelerometer", "gyro") and not measured:
             raise ConfigError(f"fault {index}: sensor {fault.sensor!r}: {design.name} does not "
                               "read it here (the nPID, or motion_source = \"truth\", uses eta "
@@ -301,7 +321,7 @@ def fault_injector(design, scenario, sensors):
             raise ConfigError(f"fault {index}: sensor {fault.sensor!r}: the suite of "
                               f"{design.name} has {', '.join(names)}")
     return FaultInjector(scenario.faults, names, scenario.sample_time, seed=scenario.seed + 2,
-                         references=references)
+                         references=references, compasses=headings)
 
 
 def simulate_design(design, scenario=Scenario(), progress=None, computer=None, plant=None):
@@ -375,15 +395,11 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None, p
     return VesselRun(t, eta, nu, eta_d, command, applied, plant.loads(), delta, design, status)
 
 
-FAULT_STATUS = {"accelerometer": "accelerometers", "gyro": "gyro", "compass": "heading",
-                "position": "position"}
-"""The status bit (``aff.design.dp.computer.STATUS``) that flags each kind of signal."""
-
 FAULT_AFTERMATH = 10.0
 """How long [s] after a fault ends its signal's flags are still its doing (a reacquired fix)."""
 
 
-def _fault_bits(run, fault, references):
+def _fault_bits(run, fault, references, headings):
     """(the status bits of the fault's kind of signal, the bits that name one sensor of that
     kind, the bit of the fault's very sensor)."""
     if fault.signal == "accelerometer":
@@ -395,19 +411,23 @@ def _fault_bits(run, fault, references):
         sensors = sum(reference_bit(k) for k in range(len(references)))
         return (STATUS["position"] | sensors, sensors,
                 reference_bit(references.index(fault.sensor)))
-    bit = STATUS[FAULT_STATUS[fault.signal]]
-    return bit, bit, bit
+    if fault.signal == "compass":
+        sensors = sum(compass_bit(k) for k in range(len(headings)))
+        own = 0 if fault.sensor == "compass" else headings.index(fault.sensor)
+        return STATUS["heading"] | sensors, sensors, compass_bit(own)
+    return STATUS["gyro"], STATUS["gyro"], STATUS["gyro"]          # the gyro: one of its kind
 
 
-def fault_report(run, faults, references=("position:1",)):
+def fault_report(run, faults, references=("position:1",), compasses=("compass:1",)):
     """What the DP computer made of each injected fault, and its flags with none active.
 
     Parameters
     ----------
     run : VesselRun
     faults : sequence of aff.models.sensors.faults.SensorFault
-    references : sequence of str
-        The names of the run's position references (:func:`position_references`).
+    references, compasses : sequence of str
+        The names of the run's position references and compasses
+        (:func:`reference_names`, :func:`compass_names`).
 
     Returns
     -------
@@ -417,7 +437,7 @@ def fault_report(run, faults, references=("position:1",)):
         ``FAULT_AFTERMATH`` after its end at which a status bit of its kind
         of signal was set; None if never), ``isolated`` (at that sample the
         status names that very sensor and no other of its kind: an
-        accelerometer's or a position reference's own bit alone), and
+        accelerometer's, a position reference's or a compass's own bit alone), and
         ``excluded_for`` [s] (samples its own bit was set while it was
         active); ``false_alarms``: the times some bit was raised (a rise of
         a non-zero status) outside every fault's window.
@@ -427,7 +447,7 @@ def fault_report(run, faults, references=("position:1",)):
     explained = np.zeros(t.size, dtype=bool)
     entries = []
     for fault in faults:
-        family, sensors, own = _fault_bits(run, fault, list(references))
+        family, sensors, own = _fault_bits(run, fault, list(references), list(compasses))
         flagged = (run.status & family) != 0
         end = fault.start + (h if fault.kind == "spike" else fault.duration)
         active = (t >= fault.start) & (t < end)

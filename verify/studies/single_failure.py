@@ -21,9 +21,10 @@ heading and position entries of ``eta_noise``), on every axis of the signal:
 - ``jump`` (position references only): ``JUMP`` m in x, held ``JUMP_DURATION`` s.
 
 The sensors are those the design's DP computer reads: an AFF design each
-accelerometer of its suite, the gyro, the compass and each position
-reference; the nPID the compass and the position references. The table's
-scenario has ``TABLE_REFERENCES`` references unless told otherwise.
+accelerometer of its suite, the gyro, each compass and each position
+reference; the nPID each compass and each position reference. The table's
+scenario has ``TABLE_REFERENCES`` references and ``TABLE_COMPASSES``
+compasses unless told otherwise.
 
 The footprint is the design file's ``[footprint]`` table (``position`` [m],
 ``heading`` [deg]); without one, twice the fault-free run's largest errors
@@ -38,13 +39,14 @@ from dataclasses import replace
 import numpy as np
 
 from aff.models.errors import SimulationError
+from aff.models.sensors.compasses import Compass
 from aff.models.sensors.dp_sensors import DpSensors
 from aff.models.sensors.faults import MAGNITUDE_FREE, SIGNAL_SIZES, SensorFault
 from aff.models.sensors.position_references import PositionReference
 from aff.verify.runtime import run_tasks
 from aff.verify.simulation.software_in_loop import CStepComputer, build_exports
-from aff.verify.simulation.vessel import (Scenario, dp_computer, fault_report, reference_names,
-                                          simulate_design, tracking_errors)
+from aff.verify.simulation.vessel import (Scenario, compass_names, dp_computer, fault_report,
+                                          reference_names, simulate_design, tracking_errors)
 
 TABLE_DURATION = 60.0
 """Length of each run of the table [s]."""
@@ -78,12 +80,19 @@ TABLE_REFERENCES = 3
 """Position references of the table's scenario: three, as DP class 3 (and most class 2) run."""
 
 
-def table_scenario(duration=TABLE_DURATION, references=TABLE_REFERENCES):
+TABLE_COMPASSES = 3
+"""Compasses of the table's scenario: three, as DP class 2/3 vessels carry."""
+
+
+def table_scenario(duration=TABLE_DURATION, references=TABLE_REFERENCES,
+                   compasses=TABLE_COMPASSES):
     """The default scenario over ``duration`` s with ``references`` position references
-    (``position:1`` ...), each with the default position noise."""
-    noise = Scenario().eta_noise[:2]
+    (``position:1`` ...) and ``compasses`` compasses (``compass:1`` ...), each with the
+    default noise."""
+    noise = Scenario().eta_noise
     return Scenario(duration=duration, position_references=tuple(
-        PositionReference(f"position:{k}", tuple(noise)) for k in range(1, references + 1)))
+        PositionReference(f"position:{k}", tuple(noise[:2])) for k in range(1, references + 1)),
+        compasses=tuple(Compass(f"compass:{k}", noise[2]) for k in range(1, compasses + 1)))
 
 
 def read_sensors(design, scenario):
@@ -91,7 +100,7 @@ def read_sensors(design, scenario):
     sensors, _ = dp_computer(design, scenario)
     measured = (["accelerometer:" + sensor.name for sensor in design.suite.sensors]
                 + ["gyro"] if isinstance(sensors, DpSensors) else [])
-    return measured + ["compass"] + reference_names(scenario)
+    return measured + compass_names(scenario) + reference_names(scenario)
 
 
 def single_failures(design, scenario):
@@ -136,7 +145,8 @@ def _run(task):
     finite = bool(np.isfinite(run.tau_command).all() and np.isfinite(run.tau_applied).all())
     return {"max_position_error": float(np.max(distance)),
             "max_heading_error": float(np.max(np.abs(heading))), "finite_thrust": finite,
-            **fault_report(run, scenario.faults, reference_names(scenario))}
+            **fault_report(run, scenario.faults, reference_names(scenario),
+                          compass_names(scenario))}
 
 
 def run_single_failure_table(design, scenario=None, backend="python", workers=None,
@@ -196,6 +206,7 @@ def run_single_failure_table(design, scenario=None, backend="python", workers=No
     return {"design": design.name, "digest": design.digest, "backend": backend,
             "duration": scenario.duration, "fault_start": FAULT_START,
             "position_references": len(reference_names(scenario)),
+            "compasses": len(compass_names(scenario)),
             "fault_free": fault_free, "footprint": limit, "runs": rows, "passed": passed,
             "failed": len(rows) - passed, "all_passed": passed == len(rows)}
 
@@ -222,7 +233,8 @@ def format_single_failure_table(report):
     free = report["fault_free"]
     lines = [f"single-failure table of {report['design']} ({report['backend']}, "
              f"{report['position_references']} position reference"
-             f"{'s' * (report['position_references'] > 1)}): faults at "
+             f"{'s' * (report['position_references'] > 1)}, {report['compasses']} "
+             f"compass{'es' * (report['compasses'] > 1)}): faults at "
              f"{report['fault_start']:g} s of {report['duration']:g} s runs; footprint "
              f"{limit['position']:.3g} m, {limit['heading']:.3g} deg ({limit['source']}); "
              f"fault-free: {free['max_position_error']:.3g} m, "

@@ -12,13 +12,14 @@ from scipy.linalg import expm
 
 from aff.design.design_file import load_design
 from aff.design.dp.computer import (GYRO_REACQUIRE, REACQUIRE_FIXES, STATUS, accelerometer_bit,
-                                    reference_bit)
+                                    compass_bit, reference_bit)
 from aff.design.dp.step import (allocation_expressions, lower_entries, observer_step, pack_state,
                                 reference_computer, state_layout, step_function,
                                 symmetric_from_lower)
 from aff.design.sensing.accelerometer_monitor import RETURN_TIME, STALE_LIMIT
 from aff.design.sensing.measurement_gate import STALE_TIME
 from aff.design.sensing.observer import rotation_integral
+from aff.models.sensors.compasses import MAX_COMPASSES, Compass
 from aff.models.sensors.dp_sensors import DpMeasurement, DpSensors
 from aff.models.sensors.position_references import MAX_REFERENCES, PositionReference
 from aff.models.vessel.presets import ads, supply
@@ -168,12 +169,17 @@ def _sample(design, sensors, rng, k):
 
 
 def _arguments(state, measurement, reference, feedback, engaged):
-    """The step's inputs for a measurement of as many references as it has fixes."""
+    """The step's inputs for a measurement of as many references as it has fixes, and as many
+    compasses as it has headings."""
     fixes = np.asarray(measurement.position, dtype=float)
     position = np.full(2 * MAX_REFERENCES, np.nan)             # unused slots: anything
     position[:fixes.size] = fixes
-    return [state, measurement.accelerations, position, measurement.heading, measurement.gyro,
-            reference.ravel(), feedback, float(engaged), float(fixes.size // 2)]
+    headings = np.atleast_1d(np.asarray(measurement.heading, dtype=float))
+    heading = np.full(MAX_COMPASSES, np.nan)
+    heading[:headings.size] = headings
+    return [state, measurement.accelerations, position, heading, measurement.gyro,
+            reference.ravel(), feedback, float(engaged), float(fixes.size // 2),
+            float(headings.size)]
 
 
 @pytest.mark.parametrize("variant", list(_designs()))
@@ -366,7 +372,7 @@ def test_the_heading_filter_names_the_compass_or_the_gyro_as_the_python_computer
         command = _step_both(function, computer, measurement, k >= 50, k)
         heading_flags.append(bool(command.status & STATUS["heading"]))
         gyro_flags.append(bool(command.status & STATUS["gyro"]))
-        compass_excluded.append(computer.front_end.heading_filter.compass.excluded)
+        compass_excluded.append(computer.front_end.heading_filter.compasses[0].excluded)
         gyro_excluded.append(computer.front_end.heading_filter.gyro.excluded)
     heading_flags, gyro_flags = np.array(heading_flags), np.array(gyro_flags)
     back = 300 + round(RETURN_TIME / H)
@@ -433,7 +439,7 @@ def test_each_lost_input_sets_its_own_status_bit_and_the_command_stays_finite(gr
     function = step_function(design, H)
     computer = reference_computer(design, H)
     good = {"accelerations": np.tile([0.0, 0.0, -9.81], design.suite.levers.size // 3),
-            "position": np.zeros(2 * MAX_REFERENCES), "heading": np.zeros(1),
+            "position": np.zeros(2 * MAX_REFERENCES), "heading": np.zeros(MAX_COMPASSES),
             "gyro": np.zeros(3),
             "reference": np.zeros(9), "thrust_feedback": np.zeros(3)}
     rng = np.random.default_rng(0)
@@ -443,15 +449,63 @@ def test_each_lost_input_sets_its_own_status_bit_and_the_command_stays_finite(gr
                              for key in ("accelerations", "heading", "gyro")}}
     state = pack_state(computer)
     for _ in range(3):                     # engaged, so that the filter has a previous sample
-        state = function(state, *live(good).values(), 1.0, 1.0)[0]
+        state = function(state, *live(good).values(), 1.0, 1.0, 1.0)[0]
     inputs = live(good)
     inputs[group] = np.full_like(good[group], value)
-    out = [np.asarray(v).ravel() for v in function(state, *inputs.values(), 1.0, 1.0)]
+    out = [np.asarray(v).ravel() for v in function(state, *inputs.values(), 1.0, 1.0, 1.0)]
     bit = STATUS["gyro" if group == "gyro" else group.replace("accelerations",
                                                               "accelerometers")]
     if group == "accelerations":           # every sensor lost, each named
         bit += sum(accelerometer_bit(i) for i in range(len(design.suite.sensors)))
     if group == "position":                # the one reference connected, named
         bit += reference_bit(0)
+    if group == "heading":                 # the one compass connected, named
+        bit += compass_bit(0)
     assert int(out[4][0]) == bit
     assert np.all(np.isfinite(np.concatenate(out)))
+
+
+@pytest.mark.parametrize("name", ["ads-aff", "ads-npid"])
+def test_step_function_votes_among_three_compasses_as_the_python_computer(name):
+    """Three compasses on a vessel turning slowly: the second steps 2 deg for 4 s, the third
+    is lost for 1 s later, the first freezes. The AFF heading filter gates and excludes the
+    stepping one, the nPID takes the median and names it; the heading stays within 0.5 deg
+    of the truth throughout; every sample's state and status as the Python computer's."""
+    design = load_design(name)
+    function = step_function(design, H)
+    computer = reference_computer(design, H, compasses=3)
+    levers = design.suite.levers if design.suite is not None else np.zeros((4, 3))
+    sensors = DpSensors(levers, 0.01, 0.02, (0.002, 0.002, 0.002), 0.001, seed=10,
+                        compasses=[Compass(f"compass:{k}", 0.002) for k in (1, 2, 3)])
+    rate = 0.001 / H
+    frozen, statuses, errors = None, [], []
+    for k in range(1400):
+        psi = 0.3 * math.sin(0.001 * k)
+        measurement = sensors.measure([0.0, 0.0, psi], [0.0, 0.0, 0.3 * rate * math.cos(
+            0.001 * k)], [0.0, 0.0, -0.3 * rate ** 2 * math.sin(0.001 * k)])
+        heading = measurement.heading.copy()
+        if 200 <= k < 400:
+            heading[1] += math.radians(2.0)
+        if 500 <= k < 550:
+            heading[2] = np.nan
+        if k >= 1000:
+            frozen = heading[0] if frozen is None else frozen
+            heading[0] = frozen
+        measurement = replace(measurement, heading=heading)
+        if name == "ads-npid":
+            measurement = replace(measurement, accelerations=np.zeros(0))
+        command = _step_both(function, computer, measurement, k >= 50, k)
+        statuses.append(command.status)
+        front = computer.front_end
+        errors.append((front.heading if name == "ads-aff" else front.eta[2]) - psi)
+    named = np.array([[bool(status & compass_bit(c)) for c in range(3)] for status in statuses])
+    assert not any(status & STATUS["heading"] for status in statuses)   # a heading every sample
+    assert np.max(np.abs(errors)) < math.radians(0.5)
+    assert named[500:550, 2].all() and not named[:500, 2].any() and not named[550:, 2].any()
+    stepped = np.flatnonzero(named[:, 1])
+    if name == "ads-aff":     # gated at once, excluded, back RETURN_TIME after it agrees again
+        assert stepped.tolist() == list(range(200, 400 + round(RETURN_TIME / H)))
+        assert named[1001:, 0].all() and not named[:1000, 0].any()   # a repeat: stale at once
+    else:                     # named while 2 deg (beyond HEADING_GATE) from the median
+        assert stepped.tolist() == list(range(200, 400))
+        assert named[1000 + round(STALE_TIME / H):, 0].all() and not named[:1000, 0].any()

@@ -12,7 +12,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from aff.design.design_file import load_design
-from aff.design.dp.computer import REACQUIRE_FIXES, STATUS, TAU_LIMIT
+from aff.design.dp.computer import REACQUIRE_FIXES, STATUS, TAU_LIMIT, compass_bit
 from aff.design.dp.step import reference_computer
 from aff.design.export.c_code import C_TEMPLATES, export_design, template_fields
 from aff.design.export.rendering import template_text
@@ -109,8 +109,8 @@ def test_two_controllers_link_into_one_binary(exports, tmp_path):
 static ads_aff_controller a;
 static ads_npid_controller b;
 int main(void) {
-  ads_aff_input x = {{0}, {0.1, 0}, 0, {0}, {0}, {0}, 1, 1};
-  ads_npid_input y = {{0}, {0.1, 0}, 0, {0}, {0}, {0}, 1, 1};
+  ads_aff_input x = {{0}, {0.1, 0}, {0}, {0}, {0}, {0}, 1, 1, 1};
+  ads_npid_input y = {{0}, {0.1, 0}, {0}, {0}, {0}, {0}, 1, 1, 1};
   ads_aff_init(&a);
   ads_npid_init(&b);
   if (ads_aff_update(&a, &x) < 0 || ads_npid_update(&b, &y) < 0) return 1;
@@ -188,16 +188,25 @@ def test_c_closed_loop_agrees_with_the_python_reference(exports, design_name):
 
 
 def test_c_step_replaces_lost_inputs_as_the_python_reference_does(exports):
+    """Three compasses (the second lost now and then, the third a wild point), and lost
+    accelerometers, fixes, rates and thrust feedback: the C struct's status and command."""
     _, library, manifest = exports["ads-aff"]
     design = load_design("ads-aff")
-    c_step, python = CStepComputer(library, manifest), reference_computer(design, H)
+    c_step = CStepComputer(library, manifest)
+    python = reference_computer(design, H, compasses=3)
     count = design.suite.levers.size
     rng = np.random.default_rng(5)
+    statuses = []
     for k in range(200):
         readings = np.tile([0.0, 0.0, -9.81], count // 3) + rng.normal(0.0, 0.01, count)
-        position, heading, gyro = rng.normal(0.0, 0.01, 2), 0.01, np.array([0.0, 0.0, 0.001])
+        position, gyro = rng.normal(0.0, 0.01, 2), np.array([0.0, 0.0, 0.001])
+        heading = 0.01 + rng.normal(0.0, 1e-4, 3)
         if k % 10 == 3:
             readings[k % count] = np.nan
+        if k % 10 == 4:
+            heading[1] = np.nan
+        if k % 50 == 25:
+            heading[2] += 0.5
         if k % 10 == 6:
             position = np.array([np.nan, np.nan])
         if k % 10 == 8:
@@ -209,6 +218,11 @@ def test_c_step_replaces_lost_inputs_as_the_python_reference_does(exports):
         assert ours.status == theirs.status
         assert np.all(np.isfinite(ours.thrust)) and np.all(np.isfinite(ours.tau))
         assert_allclose(ours.tau, theirs.tau, atol=1e-9 * (1.0 + np.max(np.abs(theirs.tau))))
+        statuses.append(theirs.status)
+    named = np.array([[bool(status & compass_bit(c)) for c in range(3)] for status in statuses])
+    assert np.flatnonzero(named[:, 1]).tolist() == list(range(4, 200, 10))
+    assert np.flatnonzero(named[:, 2]).tolist() == [25, 75, 125, 175]
+    assert not named[:, 0].any()
 
 
 def test_the_npid_step_gates_a_jumping_position_fix_as_the_python_reference_does(exports):

@@ -16,6 +16,7 @@ from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.laws import iss_constants, prop1_law, prop2_law
 from aff.design.vessel.rejection import injection
 from aff.models.errors import ConfigError
+from aff.models.sensors.compasses import Compass
 from aff.models.sensors.dp_sensors import DpSensors
 from aff.models.sensors.position_references import PositionReference
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
@@ -300,6 +301,31 @@ def test_position_references_are_read_and_bad_ones_refused():
         {"sensor": "position:2", "kind": "dropout", "start": 0}))
     with pytest.raises(ConfigError, match="position references are position:1"):
         simulate_design(load_design("ads-aff"), scenario)
+
+
+def test_compasses_are_read_and_bad_ones_refused():
+    """Names default to compass:K, noise (deg in the file) to [noise] eta's heading noise; a
+    fault on a compass the scenario lacks is refused when the run is set up."""
+    document = {"noise": {"eta": [0.003, 0.003, 0.2]},
+                "compass": [{}, {"name": "compass:fibre-optic", "noise": 0.05}]}
+    first, second = scenario_from_dict(document, "s.toml", ads()).compasses
+    assert first == Compass("compass:1", pytest.approx(math.radians(0.2)))
+    assert second == Compass("compass:fibre-optic", pytest.approx(math.radians(0.05)))
+    assert scenario_from_dict({}, "s.toml", ads()).compasses == ()
+    for tables, fragment in (([{"name": "gyrocompass"}], "expected \"compass:SOMETHING\""),
+                             ([{"name": "compass:" + "x" * 60}], "at most 64"),
+                             ([{}, {"name": "compass:1"}], "used twice"),
+                             ([{"noise": -1.0}], "noise"), ([{"noise": 200.0}], "noise"),
+                             ([{"bias": 1.0}], "bias"), ([{}, {}, {}, {}], "at most 3")):
+        with pytest.raises(ConfigError, match=fragment):
+            scenario_from_dict({"compass": tables}, "s.toml", ads())
+    scenario = replace(Scenario(duration=1.0), faults=_faults(
+        {"sensor": "compass:2", "kind": "dropout", "start": 0}))
+    with pytest.raises(ConfigError, match="compasses are compass:1"):
+        simulate_design(load_design("ads-aff"), scenario)
+    with pytest.raises(ConfigError, match="one heading"):     # the idealised source: one
+        simulate_design(load_design("ads-aff"), replace(
+            Scenario(duration=1.0), motion_source="truth", compasses=(first, second)))
 
 
 def test_the_first_reference_keeps_its_noise_and_the_others_their_latency():

@@ -13,7 +13,7 @@ from aff.models.errors import ConfigError
 from aff.verify.simulation.vessel import Scenario, run_metrics, simulate_design
 from aff.verify.studies.single_failure import (FAULT_START, FOOTPRINT_MARGIN, JUMP, JUMP_DURATION,
                                                KINDS, SIZES, footprint, run_single_failure_table,
-                                               single_failures)
+                                               single_failures, table_scenario)
 
 SCENARIO = Scenario(duration=25.0)
 
@@ -22,7 +22,7 @@ def test_the_table_has_every_kind_on_every_sensor_the_computer_reads():
     design = load_design("ads-aff")
     table = single_failures(design, SCENARIO)
     sensors = ([f"accelerometer:{sensor.name}" for sensor in design.suite.sensors]
-               + ["gyro", "compass", "position:1"])
+               + ["gyro", "compass:1", "position:1"])
     assert list(dict.fromkeys(fault.sensor for fault in table)) == sensors
     assert len(table) == len(sensors) * len(KINDS) + 1          # and the reference's jump
     assert all(fault.start == FAULT_START for fault in table)
@@ -31,17 +31,17 @@ def test_the_table_has_every_kind_on_every_sensor_the_computer_reads():
         [SIZES["bias"] * SCENARIO.gyro_noise] * 3)
     assert faults[(sensors[0], "noise")].magnitude == pytest.approx(
         [SIZES["noise"] * SCENARIO.accelerometer_noise] * 3)
-    assert faults[("compass", "spike")].magnitude == pytest.approx(
+    assert faults[("compass:1", "spike")].magnitude == pytest.approx(
         [SIZES["spike"] * SCENARIO.eta_noise[2]])
     assert faults[("position:1", "drift")].magnitude == pytest.approx(
         [SIZES["drift"] * SCENARIO.eta_noise[0]] * 2)
     assert faults[("position:1", "stuck")].magnitude == ()
     jump = faults[("position:1", "jump")]
     assert jump.magnitude == (JUMP, 0.0) and jump.duration == JUMP_DURATION
-    assert math.isinf(faults[("compass", "dropout")].duration)
+    assert math.isinf(faults[("compass:1", "dropout")].duration)
     # the nPID reads eta alone
     assert {fault.sensor for fault in single_failures(load_design("ads-npid"), SCENARIO)} == {
-        "compass", "position:1"}
+        "compass:1", "position:1"}
 
 
 def test_a_design_states_its_footprint_or_gets_the_default():
@@ -64,7 +64,7 @@ def test_a_design_states_its_footprint_or_gets_the_default():
 def npid_rows():
     design = load_design("ads-npid")
     chosen = [fault for fault in single_failures(design, SCENARIO)
-              if (fault.sensor, fault.kind) in {("compass", "dropout"), ("position:1", "jump")}]
+              if (fault.sensor, fault.kind) in {("compass:1", "dropout"), ("position:1", "jump")}]
     return design, chosen, run_single_failure_table(design, SCENARIO, workers=1, faults=chosen)
 
 
@@ -126,7 +126,7 @@ def test_the_c_step_meets_each_signal_s_fault_as_the_python_reference_does():
     chosen = [fault for fault in single_failures(design, scenario)
               if (fault.sensor, fault.kind) in {(first, "stuck"), (second, "noise"),
                                                 (second, "drift"), ("gyro", "spike"),
-                                                ("compass", "dropout"), ("position:1", "jump")}]
+                                                ("compass:1", "dropout"), ("position:1", "jump")}]
     tables = {backend: run_single_failure_table(design, scenario, backend, workers=1,
                                                 faults=chosen) for backend in ("python", "c")}
     python, c = tables["python"], tables["c"]
@@ -138,7 +138,7 @@ def test_the_c_step_meets_each_signal_s_fault_as_the_python_reference_does():
         for key in ("max_position_error", "max_heading_error"):
             assert np.isclose(ours[key], theirs[key], rtol=1e-9), (ours["sensor"], key)
     flagged = {(row["sensor"], row["kind"]): row for row in python["runs"]}
-    assert flagged[("compass", "dropout")]["detected_at"] == FAULT_START       # lost
+    assert flagged[("compass:1", "dropout")]["detected_at"] == FAULT_START     # lost
     assert flagged[("position:1", "jump")]["detected_at"] == FAULT_START       # gated
     for key in ((first, "stuck"), (second, "noise"), (second, "drift")):     # excluded
         assert flagged[key]["isolated"] and flagged[key]["excluded_for"] > 0.0, key
@@ -148,7 +148,7 @@ def test_the_c_step_meets_each_signal_s_fault_as_the_python_reference_does():
 def test_faults_command_reports_the_whole_table(tmp_path):
     plot = tmp_path / "table.png"
     result = aff_here("faults", "ads-npid", "--duration", "21", "--workers", "1", "--json",
-                      "--references", "1", "--plot", plot)
+                      "--references", "1", "--compasses", "1", "--plot", plot)
     report = json.loads(result.stdout)
     assert result.returncode == (0 if report["all_passed"] else 1), result.stderr
     assert len(report["runs"]) == 2 * len(KINDS) + 1 and report["backend"] == "python"
@@ -162,3 +162,23 @@ def test_faults_command_refuses_bad_options(tmp_path):
                      "--duration: expected more than the faults' start")
     assert_bad_input(aff_here("faults", "ads-npid", "--plot", tmp_path / "table.txt"), ".png")
     assert_bad_input(aff_here("faults", "ads-npid", "--workers", "0"), "--workers")
+    assert_bad_input(aff_here("faults", "ads-npid", "--compasses", "4"), "--compasses")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["ads-aff", "ads-npid"])
+def test_three_compasses_outvote_a_biased_or_drifting_one(name):
+    """The table's three compasses: a 10 sigma step and a drift of sigma per second on the
+    second compass are flagged with its own bit alone and kept within the footprint (with a
+    single compass, the AFF heading followed the biased one once it returned)."""
+    design = load_design(name)
+    scenario = table_scenario(duration=40.0, references=1)
+    chosen = [fault for fault in single_failures(design, scenario)
+              if fault.sensor == "compass:2" and fault.kind in ("bias", "drift")]
+    report = run_single_failure_table(design, scenario, workers=1, faults=chosen)
+    assert report["compasses"] == 3
+    for row in report["runs"]:
+        assert row["isolated"] and row["passed"] and row["false_alarms"] == 0, row
+        # within 0.2 deg of the fault-free heading error: the other two hold the heading
+        assert row["heading_increase"] < 0.2, row
+    assert report["fault_free"]["false_alarms"] == 0

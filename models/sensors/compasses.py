@@ -1,0 +1,55 @@
+"""Compasses of a DP vessel: several independent readings of the heading psi, each with its noise.
+
+DP class 2 and 3 vessels carry three gyrocompasses, so that the DP computer
+can vote: one compass that fails (freezes, drifts, jumps) is outvoted by the
+other two. Each compass reads the heading, unwrapped as the DP computer's
+compass input is, with its own white noise. The first compass's noise is
+drawn by the caller, where the single compass's noise always was, so a run
+with one compass keeps its noise sequence; the others draw from their own
+generator.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+MAX_COMPASSES = 3
+"""The most compasses a DP computer reads (the slots compiled into its step)."""
+
+
+@dataclass(frozen=True)
+class Compass:
+    """One compass.
+
+    Attributes
+    ----------
+    name : str
+        ``compass:K`` by default (K from 1, in the scenario's order); the name
+        a fault's ``sensor`` gives.
+    noise : float
+        Standard deviation of its white noise [rad].
+    """
+
+    name: str
+    noise: float
+
+
+class CompassSet:
+    """The readings of all compasses at each sample, (psi_1, psi_2, ...).
+
+    Parameters
+    ----------
+    compasses : sequence of Compass
+    seed : int
+        Of the noise of the second and later compasses.
+    """
+
+    def __init__(self, compasses, seed=0):
+        self.compasses = tuple(compasses)
+        self._rng = np.random.default_rng(seed)
+        self._noise = np.array([c.noise for c in self.compasses[1:]], dtype=float)
+
+    def measure(self, heading, first_reading):
+        """The readings of this sample [rad], given the true heading and the first compass's."""
+        others = heading + self._rng.normal(0.0, 1.0, self._noise.size) * self._noise
+        return np.concatenate([[first_reading], others])
