@@ -57,6 +57,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aff.design.sensing.accelerometer_monitor import MAX_SENSORS
 from aff.design.sensing.observer_noise import ObserverNoise
 from aff.design.vessel.law_families import LAW_FAMILIES
 from aff.design.vessel.rejection import REJECTION_FILTERS
@@ -250,6 +251,9 @@ def design_from_dict(document, source):
             fields["suite"] = load_suite(sensors["suite"], relative_to=Path(source).parent)
         except ConfigError as error:
             raise ConfigError(f"{source}: [sensors] suite: {error}") from None
+        if len(fields["suite"].sensors) > MAX_SENSORS:
+            raise ConfigError(f"{source}: [sensors] suite: {len(fields['suite'].sensors)} "
+                              f"accelerometers; the DP computer reads at most {MAX_SENSORS}")
         singular = singularity_reason(fields["suite"].levers)
         if singular:                     # the observer's eq. (29) needs G(l_c) of rank 12
             raise ConfigError(f"{source}: [sensors] suite: {singular}")

@@ -21,6 +21,7 @@ from aff.design.sensing.placement_file import load_placement
 from aff.models.errors import CertificationError
 from aff.models.sensors.compasses import MAX_COMPASSES
 from aff.models.sensors.dp_sensors import DpMeasurement
+from aff.models.sensors.gyros import MAX_GYROS
 from aff.models.sensors.position_references import MAX_REFERENCES
 from aff.models.sensors.suites import load_suite
 from aff.models.vessel.loads import LoadSum
@@ -247,7 +248,7 @@ def _fixed_inputs(design):
             "position": np.array([0.01, -0.02]), "heading": np.array([0.01]),
             "gyro": np.array([0.0, 0.0, 0.002]), "reference": np.zeros(9),
             "thrust_feedback": np.array([1.0, -2.0, 0.5]), "engaged": 1, "references": 1,
-            "compasses": 1}
+            "compasses": 1, "gyros": 1}
 
 
 def _per_call(call, calls):
@@ -287,7 +288,8 @@ def dp_step_timing(design, sample_time, directory, built):
                  inputs["accelerations"],
                  np.concatenate([inputs["position"], np.zeros(2 * MAX_REFERENCES - 2)]),
                  np.concatenate([inputs["heading"], np.zeros(MAX_COMPASSES - 1)]),
-                 inputs["gyro"], inputs["reference"], feedback, 1.0, 1.0, 1.0]
+                 np.concatenate([inputs["gyro"], np.zeros(3 * MAX_GYROS - 3)]),
+                 inputs["reference"], feedback, 1.0, 1.0, 1.0, 1.0]
 
     def casadi_call():
         arguments[0] = function(*arguments)[0]

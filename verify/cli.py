@@ -223,7 +223,7 @@ def simulate(args):
     from aff.verify.result_files import prepare_output
     from aff.verify.simulation.scenario_file import load_scenario
     from aff.verify.simulation.software_in_loop import compare_runs
-    from aff.verify.simulation.vessel import (Scenario, compass_names, fault_report,
+    from aff.verify.simulation.vessel import (Scenario, compass_names, fault_report, gyro_names,
                                               reference_names, run_metrics, simulate_design)
 
     chosen = load_design(args.design)
@@ -259,7 +259,7 @@ def simulate(args):
               "scenario": args.scenario or "default (ice-like impacts on a varying mean)",
               "duration": scenario.duration, "seed": scenario.seed, **run_metrics(run),
               **fault_report(run, scenario.faults, reference_names(scenario),
-                              compass_names(scenario)),
+                              compass_names(scenario), gyro_names(scenario)),
               "real_time_factor": scenario.duration / wall, **backend}
     _plot(args, report, lambda figures, path: figures.plot_vessel_runs(
         {chosen.name: run}, path, f"{chosen.name} on {report['scenario']}"))
@@ -270,6 +270,7 @@ def simulate(args):
 def faults(args):
     """``aff faults DESIGN``: the single-failure table (every sensor x every fault kind)."""
     from aff.models.sensors.compasses import MAX_COMPASSES
+    from aff.models.sensors.gyros import MAX_GYROS
     from aff.models.sensors.position_references import MAX_REFERENCES
     from aff.verify.progress import ProgressBar
     from aff.verify.result_files import prepare_output
@@ -284,15 +285,15 @@ def faults(args):
         raise ConfigError(f"--duration: expected more than the faults' start, {FAULT_START:g} s, "
                           f"got {duration:g}")
     workers = _workers(args.workers)
-    references = _whole_number(args.references, "--references", MAX_REFERENCES)
-    if references < 1:
-        raise ConfigError(f"--references: expected 1 to {MAX_REFERENCES}, got {references}")
-    compasses = _whole_number(args.compasses, "--compasses", MAX_COMPASSES)
-    if compasses < 1:
-        raise ConfigError(f"--compasses: expected 1 to {MAX_COMPASSES}, got {compasses}")
+    counts = {}
+    for option, most in (("references", MAX_REFERENCES), ("compasses", MAX_COMPASSES),
+                         ("gyros", MAX_GYROS)):
+        counts[option] = _whole_number(getattr(args, option), f"--{option}", most)
+        if counts[option] < 1:
+            raise ConfigError(f"--{option}: expected 1 to {most}, got {counts[option]}")
     if args.plot:
         prepare_output(args.plot, ".png")
-    scenario = table_scenario(duration, references, compasses)
+    scenario = table_scenario(duration, **counts)
     bar = ProgressBar(len(single_failures(chosen, scenario)) + 1, "runs")
     report = run_single_failure_table(chosen, scenario, args.backend, workers, _progress,
                                       on_run=lambda done, total: bar.update(done))
@@ -755,7 +756,7 @@ def build_parser():
         "faults", help="the single-failure table: every sensor x every fault kind",
         description="Run the design in the default scenario without a fault and once per "
                     "single sensor failure: every sensor its DP computer reads (each "
-                    "accelerometer, the gyro, each compass, each position reference) with each "
+                    "accelerometer, each gyro, each compass, each position reference) with each "
                     "fault kind (dropout, stuck, bias, drift, noise, spike; a 50 m jump of the "
                     "position reference), sized from the noise model, from 20 s on. Reports "
                     "per run when the DP computer flagged it and the largest position and "
@@ -776,6 +777,9 @@ def build_parser():
     sub.add_argument("--compasses", metavar="N", default="3",
                      help="compasses of the scenario, 1 to 3 (default: 3, as DP class 2/3 "
                           "vessels carry; each one gets every fault)")
+    sub.add_argument("--gyros", metavar="N", default="3",
+                     help="rate gyros of the scenario (AFF designs), 1 to 3 (default: 3; each "
+                          "one gets every fault)")
     _add_report_arguments(sub, "the table", "one panel per fault kind")
     sub.set_defaults(handler=faults)
 

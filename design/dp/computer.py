@@ -42,14 +42,21 @@ never reaches the arithmetic; per signal group:
   excluded) sets its own bit (``compass_bit``), and with none taken the
   filter's heading stands in. The gyro's yaw rate, if not taken, is
   replaced by the filter's rate (the roll and pitch
-  rates hold their last good value: only the yaw axis has a second and a
-  third sensor here). A gyro whose bias estimate has left its error (a
+  rates hold their last good value: on those axes only other gyros check a
+  gyro). A gyro whose bias estimate has left its error (a
   drift) is still used, less that bias, with its bit set; once excluded, it
   is judged against the bias it had before its fault, and returns at that
-  bias. The gyro is first checked as below;
-- gyro (any entry, or a rate beyond ``GYRO_RANGE`` radians per sample, where
-  the step's series for the rotation would lose accuracy): the last good rate
-  is used, and no rate update. A reading more than ``GYRO_GATE`` from the
+  bias. The gyro's rate is first the vote below, checked as after it;
+- gyros: the vote of ``aff.design.sensing.gyro_vote`` takes the median per
+  axis of the gyros whose reading is finite, within ``GYRO_RANGE`` and not
+  frozen, gates each against it, and gives the median of those that pass: with
+  three gyros one that fails on any axis (the roll and pitch rates have no
+  other check) is outvoted and named by its bit (``gyro_bit``), and after
+  four rejections in a row excluded until it agrees again. With one gyro the
+  vote is that gyro;
+- gyro rate (none voted, or a rate beyond ``GYRO_RANGE`` radians per sample,
+  where the step's series for the rotation would lose accuracy): the last
+  good rate is used, and no rate update. A reading more than ``GYRO_GATE`` from the
   observer's predicted rate on some axis (an in-range wild point, which the
   prediction would otherwise turn the gravity estimate with) is treated as
   lost too, unless ``GYRO_REACQUIRE`` readings in a row have been: then the
@@ -89,8 +96,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aff.design.sensing.accelerometer_monitor import MAX_SENSORS
 from aff.design.sensing.accelerometer_monitor import RANGE as ACCELERATION_RANGE
 from aff.design.sensing.accelerometer_monitor import AccelerometerMonitor
+from aff.design.sensing.gyro_vote import GyroVote
 from aff.design.sensing.heading_filter import HeadingFilter
 from aff.design.sensing.measurement_gate import MeasurementGate
 from aff.design.sensing.motion_source import MotionEstimate
@@ -99,6 +108,7 @@ from aff.design.vessel.controllers import make_controller
 from aff.models.kinematics import yaw_matrix
 from aff.models.sensors.accelerometers import GRAVITY
 from aff.models.sensors.compasses import MAX_COMPASSES
+from aff.models.sensors.gyros import MAX_GYROS
 from aff.models.sensors.parity import FALSE_ALARMS_PER_HOUR, detection_threshold
 from aff.models.sensors.position_references import MAX_REFERENCES
 from aff.models.vessel.thrusters import PseudoInverseAllocation
@@ -113,15 +123,15 @@ ACCELEROMETER_STATUS = 256
 """The status bit of the suite's first sensor; sensor i (from 0) has ACCELEROMETER_STATUS << i."""
 
 
-MAX_ACCELEROMETERS = 16
-"""The most accelerometers whose status bits fit below the position references' bits."""
-
-REFERENCE_STATUS = ACCELEROMETER_STATUS << MAX_ACCELEROMETERS
+REFERENCE_STATUS = ACCELEROMETER_STATUS << MAX_SENSORS
 """The status bit of the first position reference; reference k (from 0) has it << k."""
 
 
 COMPASS_STATUS = REFERENCE_STATUS << MAX_REFERENCES
 """The status bit of the first compass; compass k (from 0) has it << k."""
+
+GYRO_STATUS = COMPASS_STATUS << MAX_COMPASSES
+"""The status bit of the first rate gyro; gyro k (from 0) has it << k."""
 
 
 def accelerometer_bit(sensor):
@@ -139,16 +149,24 @@ def compass_bit(compass):
     return COMPASS_STATUS << compass
 
 
+def gyro_bit(gyro):
+    """The status bit set when rate gyro ``gyro`` (from 0) is left out of the vote."""
+    return GYRO_STATUS << gyro
+
+
 def status_bits(design):
     """Every status bit of a design's DP computer by name: ``STATUS``, one per position
     reference slot (``position:K``, K from 1) and per compass slot (``compass:K``), and for an
-    AFF design one per accelerometer of its suite (``accelerometer:NAME``)."""
+    AFF design one per gyro slot (``gyro:K``) and per accelerometer of its suite
+    (``accelerometer:NAME``)."""
     bits = dict(STATUS)
     if design.law_family.feedforward and design.suite is not None:
         bits.update({f"accelerometer:{sensor.name}": accelerometer_bit(i)
                      for i, sensor in enumerate(design.suite.sensors)})
     bits.update({f"position:{k + 1}": reference_bit(k) for k in range(MAX_REFERENCES)})
     bits.update({f"compass:{k + 1}": compass_bit(k) for k in range(MAX_COMPASSES)})
+    if design.law_family.feedforward:
+        bits.update({f"gyro:{k + 1}": gyro_bit(k) for k in range(MAX_GYROS)})
     return bits
 
 
@@ -242,12 +260,12 @@ class ObserverFrontEnd:
         h [s].
     noise : aff.design.sensing.observer_noise.ObserverNoise
         What the filter is tuned for.
-    references, compasses : int
-        K, the position references and the compasses it reads (1 to
-        ``MAX_REFERENCES``, ``MAX_COMPASSES``).
+    references, compasses, gyros : int
+        K, the position references, the compasses and the rate gyros it reads
+        (1 to ``MAX_REFERENCES``, ``MAX_COMPASSES``, ``MAX_GYROS``).
     """
 
-    def __init__(self, levers, sample_time, noise, references=1, compasses=1):
+    def __init__(self, levers, sample_time, noise, references=1, compasses=1, gyros=1):
         levers = np.asarray(levers, dtype=float).reshape(-1, 3)
         state = np.zeros(18)
         state[9:12] = (0.0, 0.0, -GRAVITY)
@@ -264,6 +282,7 @@ class ObserverFrontEnd:
                                   * estimation @ estimation.transpose(0, 2, 1))
         self.heading, self.gyro = 0.0, np.zeros(3)
         self.heading_filter = HeadingFilter(sample_time, noise, compasses)
+        self.gyro_vote = GyroVote(gyros, sample_time, noise.gyro, GYRO_RANGE)
         self.previous_nu_dot = np.full(3, np.nan)
 
     def estimate(self, measurement):
@@ -314,10 +333,12 @@ class ObserverFrontEnd:
         status = 0
         headings = compass_readings(measurement, len(self.heading_filter.compasses))
         headings_good = np.array([_good(heading, "heading") for heading in headings])
-        gyro_good = self._accept_gyro(measurement.gyro)
+        rate, gyros_used = self.gyro_vote.vote(measurement.gyro)
+        status |= sum(gyro_bit(int(k)) for k in np.flatnonzero(~gyros_used))
+        gyro_good = self._accept_gyro(rate)
         compasses_used, gyro_used = self.heading_filter.update(
             np.where(headings_good, headings, 0.0), headings_good,
-            np.array(measurement.gyro, dtype=float) if gyro_good else np.zeros(3), gyro_good)
+            rate if gyro_good else np.zeros(3), gyro_good)
         status |= sum(compass_bit(int(k)) for k in np.flatnonzero(~compasses_used))
         if compasses_used.any():
             self.heading = float(np.sum(headings[compasses_used])) / int(compasses_used.sum())
@@ -326,7 +347,7 @@ class ObserverFrontEnd:
             if self.heading_filter.started:
                 self.heading = self.heading_filter.heading
         if gyro_used:
-            self.gyro = np.array(measurement.gyro, dtype=float)
+            self.gyro = rate.copy()
             if self.heading_filter.gyro_biased:          # a drift: flagged, and taken off
                 status |= STATUS["gyro"]
                 self.gyro[2] -= self.heading_filter.bias

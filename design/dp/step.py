@@ -39,7 +39,7 @@ import numpy as np
 from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, HEADING_GATE,
                                     POSITION_GATE, RANGES, REACQUIRE_FIXES, REBASE_DISTANCE, STATUS,
                                     TAU_LIMIT, DpComputer, ObserverFrontEnd, PositionFrontEnd,
-                                    accelerometer_bit, compass_bit, reference_bit)
+                                    accelerometer_bit, compass_bit, gyro_bit, reference_bit)
 from aff.design.dp.expressions import all_finite, all_within, select
 from aff.design.dp.gate_expressions import gate_fresh, gate_judge
 from aff.design.dp.monitor_expressions import monitor_sizes, monitor_step, monitor_values
@@ -48,11 +48,12 @@ from aff.design.sensing.observer import (COVARIANCE_LIMIT, OUTPUT_MATRIX, STATE_
 from aff.design.vessel.controllers import aff_law_function, npid_function
 from aff.models.kinematics import rotation_yaw, skew
 from aff.models.sensors.compasses import MAX_COMPASSES
+from aff.models.sensors.gyros import MAX_GYROS
 from aff.models.sensors.position_references import MAX_REFERENCES
 from aff.models.vessel.thrusters import SPAN_TOLERANCE, allocation_scale, configuration_matrix
 
 INPUTS = ("state", "accelerations", "position", "heading", "gyro", "reference",
-          "thrust_feedback", "engaged", "references", "compasses")
+          "thrust_feedback", "engaged", "references", "compasses", "gyros")
 OUTPUTS = ("state_next", "tau", "thrust", "angle", "status", "estimate")
 
 COVARIANCE_ENTRIES = 18 * 19 // 2
@@ -180,6 +181,7 @@ def _aff_state_layout(n, sensors, filter_state):
         Field("heading_P", 6, "(units of heading_x)^2", "its covariance, lower triangle"),
         Field("heading_started", 1, "-", "1 once a compass heading set psi"),
         *_gate_fields("compass", 1, "rad", MAX_COMPASSES), *_gate_fields("gyro_gate", 3, "rad/s"),
+        *_gate_fields("gyro_vote", 3, "rad/s", MAX_GYROS),
         Field("gyro_healthy_bias", 1, "rad/s", "heading filter's gyro bias when last used "
               "unflagged"),
         Field("gyro_jumps", 1, "-", "gyro readings gated in a row as wild points"),
@@ -224,12 +226,15 @@ def input_layout(design):
               "(x, y) in NED of each position reference (slots past the count unused)"),
         Field("heading", MAX_COMPASSES, "rad",
               "psi from each compass (slots past the count unused)"),
-        Field("gyro", 3, "rad/s", "angular rate (p, q, r); unused by the nPID"),
+        Field("gyro", 3 * MAX_GYROS, "rad/s",
+              "angular rate (p, q, r) of each gyro (slots past the count unused); unused by "
+              "the nPID"),
         Field("reference", 9, "m, rad; m/s, rad/s; m/s^2, rad/s^2", "(eta_d, eta_d', eta_d'')"),
         Field("thrust_feedback", 3, "N, N, N m", "tau_o the thrusters produce now"),
         Field("engaged", 1, "-", "> 0.5: DP engaged; else only the front end runs"),
         Field("references", 1, "-", f"position references connected, 1 to {MAX_REFERENCES}"),
         Field("compasses", 1, "-", f"compasses connected, 1 to {MAX_COMPASSES}"),
+        Field("gyros", 1, "-", f"rate gyros connected, 1 to {MAX_GYROS}; unused by the nPID"),
     ])
 
 
@@ -441,13 +446,14 @@ def _compass_inputs(heading, compasses):
     return [select(g, heading[k], 0) for k, g in enumerate(good)], good
 
 
-def _aff_front_end(computer, state, accelerations, position, heading, gyro, references,
-                   compasses):
+def _aff_front_end(computer, state, accelerations, position, heading, rates, references,
+                   compasses, gyros):
     """The observer front end: (state updates, eta, nu, nu_dot, nu_dot valid, status)."""
     front, new, status = computer.front_end, {}, ca.SX(0)
     h = front.observer.h
     headings, headings_good = _compass_inputs(heading, compasses)
-    gyro_checked, reacquired = _accept_gyro(state, gyro, h, new)
+    gyro, voted, gyros_used = _gyro_vote(front.gyro_vote, state, rates, gyros, new)
+    gyro_checked, reacquired = _accept_gyro(state, gyro, voted, h, new)
     filtered, compasses_used, mean_heading, gyro_good = _heading_update(
         front.heading_filter, state, headings, headings_good, compasses,
         select(gyro_checked, gyro, 0), gyro_checked, new)
@@ -481,7 +487,8 @@ def _aff_front_end(computer, state, accelerations, position, heading, gyro, refe
         + sum(reference_bit(k) * ca.logic_and(k < references, 1 - u_k)
               for k, u_k in enumerate(used))
         + sum(compass_bit(k) * ca.logic_and(k < compasses, 1 - u_k)
-              for k, u_k in enumerate(compasses_used)))
+              for k, u_k in enumerate(compasses_used))
+        + sum(gyro_bit(k) * ca.logic_and(k < gyros, 1 - u_k) for k, u_k in enumerate(gyros_used)))
     planar = (rotation @ x_updated[0:3])[0:2]
     rebase = ca.norm_2(planar) > REBASE_DISTANCE                    # p_v moved on by Q
     x_next[0:3] = x_next[0:3] - select(rebase, turn @ rotation.T @ ca.vertcat(planar, 0), 0)
@@ -587,12 +594,53 @@ def _heading_predict(heading_filter, new, alpha, alpha_variance):
     new["heading_x"], new["heading_P"] = x, lower_entries(p)
 
 
-def _accept_gyro(state, gyro, h, new):
-    """ObserverFrontEnd._accept_gyro: (reading used, rate estimate restarts at it).
+def _gyro_vote(vote, state, rates, gyros, new):
+    """GyroVote.vote: (the median of the gyros used, 0 if none was; 1 if any was; each slot
+    used); the gates' new state goes into ``new``."""
+    h = vote.h
+    readings, candidates, frozen = [], [], []
+    blocks = {key: [] for key in ("previous", "stale", "wild", "excluded", "agreeing")}
+    for k in range(MAX_GYROS):
+        raw = rates[3 * k:3 * k + 3]
+        finite = all_finite(raw)
+        in_range = ca.logic_and(ca.logic_and(k < gyros, finite),
+                                ca.norm_2(select(finite, raw, 0)) * h <= vote.rate_range)
+        readings.append(select(in_range, raw, 0))
+        fresh, previous, stale, repeated = gate_fresh(
+            state["gyro_vote_previous"][3 * k:3 * k + 3], state["gyro_vote_stale"][k],
+            readings[-1], in_range, h, vote.gates[0].stale_time)
+        candidates.append(fresh)
+        frozen.append(repeated)
+        blocks["previous"].append(previous)
+        blocks["stale"].append(stale)
+    excluded = state["gyro_vote_excluded"]
+    trusted = [ca.logic_and(c, ca.logic_not(excluded[k])) for k, c in enumerate(candidates)]
+    any_trusted = functools.reduce(ca.logic_or, trusted)
+    pool = [select(any_trusted, t, c) for t, c in zip(trusted, candidates)]
+    median = ca.vertcat(*[_median_of_usable([r[axis] for r in readings], pool)
+                          for axis in range(3)])
+    used = []
+    for k, reading in enumerate(readings):
+        difference = reading - median
+        judged, wild, out, agreeing = gate_judge(
+            state["gyro_vote_wild"][k], excluded[k], state["gyro_vote_agreeing"][k],
+            candidates[k], ca.dot(difference, difference) <= vote.gate, frozen[k], h, k < gyros)
+        used.append(judged)
+        for key, value in (("wild", wild), ("excluded", out), ("agreeing", agreeing)):
+            blocks[key].append(value)
+    new.update({f"gyro_vote_{key}": ca.vertcat(*values) for key, values in blocks.items()})
+    rate = ca.vertcat(*[_median_of_usable([r[axis] for r in readings], used)
+                        for axis in range(3)])
+    return rate, functools.reduce(ca.logic_or, used), used
+
+
+def _accept_gyro(state, gyro, voted, h, new):
+    """ObserverFrontEnd._accept_gyro of the voted rate (``voted`` is 1 if there is one):
+    (reading used, rate estimate restarts at it).
 
     The count of gated readings goes into ``new``.
     """
-    finite = all_finite(gyro)
+    finite = ca.logic_and(voted, all_finite(gyro))
     in_range = ca.logic_and(finite, ca.norm_2(select(finite, gyro, 0)) * h <= GYRO_RANGE)
     close = all_within(select(finite, gyro, 0) - state["x"][12:15], GYRO_GATE)
     far = ca.logic_and(in_range, ca.logic_not(close))
@@ -796,7 +844,8 @@ def step_function(design, sample_time, name="dp_step"):
     else:
         new, eta, nu, nu_dot, nu_dot_valid, status = _aff_front_end(
             computer, state, symbols["accelerations"], symbols["position"],
-            symbols["heading"], symbols["gyro"], symbols["references"], symbols["compasses"])
+            symbols["heading"], symbols["gyro"], symbols["references"], symbols["compasses"],
+            symbols["gyros"])
         control, tau, delta = _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid,
                                               reference, feedback, engaged)
         new.update(control)
@@ -820,9 +869,9 @@ def step_function(design, sample_time, name="dp_step"):
                        list(INPUTS), list(OUTPUTS))
 
 
-def reference_computer(design, sample_time, references=1, compasses=1):
+def reference_computer(design, sample_time, references=1, compasses=1, gyros=1):
     """The Python DP computer the step reproduces (``aff.design.dp.computer``), reading
-    ``references`` position references and ``compasses`` compasses.
+    ``references`` position references, ``compasses`` compasses and (AFF) ``gyros`` gyros.
 
     Raises
     ------
@@ -837,7 +886,7 @@ def reference_computer(design, sample_time, references=1, compasses=1):
                          "suite ([sensors] suite = ...)")
     return DpComputer(design, sample_time,
                       ObserverFrontEnd(design.suite.levers, sample_time, design.observer_noise,
-                                       references, compasses))
+                                       references, compasses, gyros))
 
 
 def pack_state(computer):
@@ -868,6 +917,7 @@ def pack_state(computer):
             started=[float(front.started)], **_reference_values(front.references),
             **monitor_values(front.monitor), heading=[front.heading], gyro=front.gyro,
             **_heading_values(front.heading_filter),
+            **_gate_values("gyro_vote", front.gyro_vote.gates, MAX_GYROS),
             gyro_jumps=[float(front.gyro_jumps)],
             nu_dot=front.previous_nu_dot if valid else np.zeros(3), nu_dot_valid=[float(valid)],
             rho=previous[0] if previous else np.zeros(3),

@@ -48,6 +48,7 @@ from aff.design.sensing import accelerometer_monitor
 from aff.design.sensing.measurement_gate import STALE_TIME
 from aff.models.errors import ExportError
 from aff.models.sensors.compasses import MAX_COMPASSES
+from aff.models.sensors.gyros import MAX_GYROS
 from aff.models.sensors.position_references import MAX_REFERENCES
 
 WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
@@ -148,12 +149,17 @@ STATUS_TEXT = {
                 "its prediction (four such readings in a row exclude the compass until it has "
                 "agreed for the return time), or, for the nPID, more than the heading gate from "
                 "the median of the compasses",
-    "gyro": "the rate is lost, its norm times h exceeds the gyro range, or it differs more "
+    "gyro": "no gyro is voted (AFF: the median of the gyros the vote takes is the rate), its "
+            "norm times h exceeds the gyro range, or it differs more "
             "than the gyro gate from the observer's predicted rate on some axis: the last good "
             "rate is used, with no rate update (after the gyro reacquire count of gated readings "
             "in a row, the next one is used); or the heading filter does not take its yaw rate "
             "(beyond its gate, or the gyro excluded until it agrees again at its pre-fault "
             "bias: the filter's rate is used), or takes it less a drift it has found",
+    "gyro:": "this gyro is left out of the vote: lost, beyond the gyro range, frozen "
+             "(identical to its last reading), more than the vote's gate from the median of "
+             "the gyros, or excluded (four such readings in a row, until it has agreed for "
+             "the return time)",
     "reference": "the reference is lost: the last good reference is used",
     "thrust_feedback": "the thrust feedback is lost: the last command stands in for it",
     "output": "the command came out non-finite: the last good command is repeated",
@@ -213,6 +219,7 @@ def template_fields(manifest, initial_state):
         "state_size": str(sum(f["size"] for f in manifest["state"])),
         "acceleration_count": str(accelerations), "thruster_count": str(thrusters),
         "max_references": str(MAX_REFERENCES), "max_compasses": str(MAX_COMPASSES),
+        "max_gyros": str(MAX_GYROS),
         "acceleration_slots": str(max(accelerations, 1)),
         "thruster_slots": str(max(thrusters, 1)),
         "state_offsets": "\n".join(

@@ -108,6 +108,10 @@ RETURN_TIME = 10.0
 RANGE = 1e3
 """Largest |reading| [m/s^2] of a good reading (100 g)."""
 
+MAX_SENSORS = 12
+"""The most accelerometers a suite of a DP computer holds: the monitor names each by a status
+bit of its own, and they fit in a 32-bit status beside the other sensors' bits."""
+
 UNKNOWN_BASELINE = 1e30
 """v before the first sample: the baseline is unknown, so no test can fire."""
 

@@ -1,12 +1,12 @@
-"""The sensors of a DP computer: accelerometer suite, position references, compasses and rate gyro.
+"""The sensors of a DP computer: accelerometer suite, position references, compasses, gyros.
 
 The 3-DOF motion is read as a level 6-DOF one (no heave, roll or pitch): the
 accelerometers of the suite (``aff.models.sensors.accelerometers``: gravity, a constant
 bias per sensor, white noise) see v' = (u', v', 0), omega = (0, 0, r) and
 alpha = (0, 0, r'); the position references
 (``aff.models.sensors.position_references``) give (x, y) and the compasses
-(``aff.models.sensors.compasses``) psi with white noise, the gyro
-omega = (0, 0, r) with white noise on r.
+(``aff.models.sensors.compasses``) psi with white noise, the gyros
+(``aff.models.sensors.gyros``) omega = (0, 0, r) with white noise on r.
 """
 
 from dataclasses import dataclass
@@ -15,6 +15,7 @@ import numpy as np
 
 from aff.models.sensors.accelerometers import AccelerometerArray
 from aff.models.sensors.compasses import Compass, CompassSet
+from aff.models.sensors.gyros import Gyro, GyroSet
 from aff.models.sensors.position_references import PositionReference, PositionReferenceSet
 
 SAMPLE_TIME = 0.02
@@ -28,7 +29,7 @@ class DpMeasurement:
     accelerations: np.ndarray   # (3N,) stacked accelerometer readings a_mc [m/s^2]
     position: np.ndarray        # (2K,) (x, y) in NED of each position reference [m]
     heading: np.ndarray         # (K,) psi from each compass [rad]
-    gyro: np.ndarray            # (p, q, r) [rad/s]
+    gyro: np.ndarray            # (3G,) (p, q, r) of each gyro [rad/s]
 
 
 class DpSensors:
@@ -44,7 +45,7 @@ class DpSensors:
     eta_noise : (3,) array_like
         Position reference and compass noise [m, m, rad] (of the first of each).
     gyro_noise : float
-        Rate-gyro noise on r [rad/s].
+        Rate-gyro noise on r [rad/s] (of the first gyro).
     seed : int
     references : sequence of PositionReference, optional
         Default: one, ``position:1``, with the position noise of ``eta_noise``.
@@ -52,23 +53,27 @@ class DpSensors:
         h [s], for the references' latencies.
     compasses : sequence of Compass, optional
         Default: one, ``compass:1``, with the heading noise of ``eta_noise``.
+    gyros : sequence of Gyro, optional
+        Default: one, ``gyro:1``, with ``gyro_noise``.
     """
 
     def __init__(self, levers, accelerometer_noise, accelerometer_bias, eta_noise, gyro_noise,
-                 seed=0, references=None, sample_time=SAMPLE_TIME, compasses=None):
+                 seed=0, references=None, sample_time=SAMPLE_TIME, compasses=None, gyros=None):
         self._rng = np.random.default_rng(seed)
         levers = np.asarray(levers, dtype=float).reshape(-1, 3)
         bias = self._rng.normal(0.0, accelerometer_bias, levers.shape)
         self.accelerometers = AccelerometerArray(levers, bias=bias,
                                                  noise_std=accelerometer_noise, seed=seed + 1)
         self.eta_noise = np.asarray(eta_noise, dtype=float)
-        self.gyro_noise = float(gyro_noise)
         references = references or (PositionReference("position:1", tuple(self.eta_noise[:2])),)
         self.eta_noise[:2] = references[0].noise
         self.references = PositionReferenceSet(references, sample_time, seed + 2)
         compasses = compasses or (Compass("compass:1", float(self.eta_noise[2])),)
         self.eta_noise[2] = compasses[0].noise
         self.compasses = CompassSet(compasses, seed + 3)
+        gyros = gyros or (Gyro("gyro:1", float(gyro_noise)),)
+        self.gyro_noise = gyros[0].noise
+        self.gyros = GyroSet(gyros, seed + 4)
 
     def measure(self, eta, nu, nu_dot):
         """Take one sample of the true (eta, nu, nu') [m, rad; m/s, rad/s; m/s^2, rad/s^2]."""
@@ -82,4 +87,4 @@ class DpSensors:
         rate = nu[2] + self._rng.normal(0.0, self.gyro_noise)
         return DpMeasurement(reading, self.references.measure(eta[:2], measured[:2]),
                              self.compasses.measure(eta[2], measured[2]),
-                             np.array([0.0, 0.0, rate]))
+                             self.gyros.measure((0.0, 0.0, nu[2]), (0.0, 0.0, rate)))

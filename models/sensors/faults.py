@@ -15,10 +15,11 @@ A fault acts on one signal of what the DP computer receives (a
   point).
 
 Signals (``SIGNAL_SIZES``): ``accelerometer:NAME`` (one sensor of the suite,
-3 axes, m/s^2), ``gyro`` (3 axes, rad/s), ``compass:NAME`` (one compass, rad;
-``compass:1`` by default, and ``compass`` alone names the first) and
+3 axes, m/s^2), ``gyro:NAME`` (one rate gyro, 3 axes, rad/s), ``compass:NAME``
+(one compass, rad) and
 ``position:NAME`` (one position reference, NED x, y, m; ``position:1`` by
-default). Magnitudes are in those SI units here; the
+default; ``gyro:1`` and ``compass:1`` likewise, and ``gyro`` and ``compass``
+alone name the first). Magnitudes are in those SI units here; the
 scenario file gives the gyro in deg/s and the compass in deg.
 """
 
@@ -44,8 +45,8 @@ class SensorFault:
     Attributes
     ----------
     sensor : str
-        ``accelerometer:NAME``, ``gyro``, ``compass:NAME`` (``compass``: the
-        first compass) or ``position:NAME``.
+        ``accelerometer:NAME``, ``gyro:NAME``, ``compass:NAME`` (``gyro`` and
+        ``compass``: the first of each) or ``position:NAME``.
     kind : str
         One of ``FAULT_KINDS``.
     start : float
@@ -87,16 +88,17 @@ class FaultInjector:
         Of the fault noise.
     references : sequence of str
         The names of the position references, in the order of the stacked fixes.
-    compasses : sequence of str
-        The names of the compasses, in the order of the headings.
+    compasses, gyros : sequence of str
+        The names of the compasses and of the gyros, in the order of their readings.
     """
 
     def __init__(self, faults, accelerometers=(), sample_time=0.02, seed=0,
-                 references=("position:1",), compasses=("compass:1",)):
+                 references=("position:1",), compasses=("compass:1",), gyros=("gyro:1",)):
         self.faults = tuple(faults)
         self._names = list(accelerometers)
         self._references = list(references)
         self._compasses = list(compasses)
+        self._gyros = list(gyros)
         self._h = sample_time
         self._rng = np.random.default_rng(seed)
         self._frozen = {}
@@ -135,7 +137,8 @@ class FaultInjector:
         if fault.signal == "compass":
             k = 0 if fault.sensor == "compass" else self._compasses.index(fault.sensor)
             return "heading", slice(k, k + 1)
-        return "gyro", slice(0, 3)
+        k = 0 if fault.sensor == "gyro" else self._gyros.index(fault.sensor)
+        return "gyro", slice(3 * k, 3 * k + 3)
 
     def _read(self, measurement, fault):
         field, entries = self._location(measurement, fault)

@@ -100,6 +100,22 @@ def test_a_suite_the_observer_cannot_use_is_refused_with_the_design(tmp_path):
         load_design(write(tmp_path, text))
 
 
+def test_a_suite_of_more_accelerometers_than_status_bits_is_refused(tmp_path):
+    """Twelve sensors are read; a thirteenth would have no status bit of its own."""
+    rng = np.random.default_rng(0)
+    for count, refused in ((12, False), (13, True)):
+        suite = tmp_path / f"suite{count}.toml"
+        suite.write_text("".join(f"[[sensor]]\nposition = {rng.uniform(-3, 3, 3).tolist()}\n"
+                                 for _ in range(count)))
+        text = AFF.replace("r_max = 0.05", f"r_max = 0.05\n[sensors]\nsuite = \"{suite}\"")
+        if refused:
+            with pytest.raises(ConfigError, match="13 accelerometers; the DP computer reads "
+                                                  "at most 12"):
+                load_design(write(tmp_path, text))
+        else:
+            assert len(load_design(write(tmp_path, text)).suite.sensors) == 12
+
+
 def test_a_suite_file_is_found_beside_the_design_that_names_it(tmp_path, monkeypatch):
     folder = tmp_path / "project"
     folder.mkdir()

@@ -44,8 +44,12 @@ A scenario file reads (every key optional; the defaults are
     name = "compass:1"            # default "compass:K", K from 1 in file order
     noise = 0.1                   # deg (default: [noise] eta's heading noise)
 
+    [[gyro]]                      # up to 3; none: one, "gyro:1", with [noise] gyro
+    name = "gyro:1"               # default "gyro:K", K from 1 in file order
+    noise = 0.05                  # deg/s on the yaw rate (default: [noise] gyro)
+
     [[fault]]                     # faults add up; none: every sensor healthy
-    sensor = "accelerometer:bow"  # "accelerometer:NAME" | "gyro" | "compass:NAME" | "position:NAME"
+    sensor = "accelerometer:bow"  # accelerometer:NAME, gyro:NAME, compass:NAME, position:NAME
     kind = "bias"                 # dropout | stuck | bias | drift | noise | spike | jump
     start = 20.0                  # s
     duration = 10.0               # s (default: to the end)
@@ -60,10 +64,10 @@ A fault's ``magnitude`` has an entry per axis of its signal (three for an
 accelerometer or the gyro, two for the position reference, one number for
 the compass), is the offset of a bias, jump or spike, the rate per second of a
 drift and the standard deviation of noise (``aff.models.sensors.faults``), and
-is absent for a dropout or a freeze. A fault's ``sensor = "compass"`` names
-the first compass. Which accelerometer names exist depends on the design's
-suite, and those of the position references and compasses on the
-scenario's, both checked when the scenario runs.
+is absent for a dropout or a freeze. A fault's ``sensor = "gyro"`` or
+``"compass"`` names the first gyro or compass. Which accelerometer names
+exist depends on the design's suite, and those of the position references,
+compasses and gyros on the scenario's, both checked when the scenario runs.
 """
 
 import math
@@ -76,6 +80,7 @@ from aff.models.config import (bounded_float, check_keys, entries_at_most, finit
 from aff.models.errors import ConfigError
 from aff.models.sensors.compasses import MAX_COMPASSES, Compass
 from aff.models.sensors.faults import FAULT_KINDS, MAGNITUDE_FREE, SIGNAL_SIZES, SensorFault
+from aff.models.sensors.gyros import MAX_GYROS, Gyro
 from aff.models.sensors.position_references import MAX_LATENCY, MAX_REFERENCES, PositionReference
 from aff.models.vessel.loads import IceLoad, LoadSum, RampLoad, StepLoad
 from aff.models.vessel.thrusters import ThrusterDynamics
@@ -199,7 +204,7 @@ def scenario_from_dict(document, source, vessel):
     """
     check_keys(document, ("duration", "seed", "sample_time", "substeps", "motion_source",
                           "reference", "setpoint", "load", "noise", "thrusters", "fault",
-                          "position_reference", "compass"),
+                          "position_reference", "compass", "gyro"),
                source)
     defaults = Scenario()
     fields = {}
@@ -296,6 +301,9 @@ def scenario_from_dict(document, source, vessel):
     if "compass" in document:
         fields["compasses"] = _compasses(_tables(document["compass"], source, "compass"), source,
                                          fields.get("eta_noise", defaults.eta_noise)[2])
+    if "gyro" in document:
+        fields["gyros"] = _gyros(_tables(document["gyro"], source, "gyro"), source,
+                                 fields.get("gyro_noise", defaults.gyro_noise))
     if "fault" in document:
         fields["faults"] = tuple(_fault(entry, f"{source}: fault {i}") for i, entry in
                                  enumerate(_tables(document["fault"], source, "fault"), start=1))
@@ -334,6 +342,16 @@ def _compasses(tables, source, default_noise):
                                                  MAX_COMPASSES, ("name", "noise")))
 
 
+def _gyros(tables, source, default_noise):
+    """The [[gyro]] tables as Gyros (module docstring); noise in deg/s in the file."""
+    return tuple(
+        Gyro(name, math.radians(bounded_float(table["noise"], f"{where}: noise", "deg/s", 0.0,
+                                              NOISE_RANGES["gyro"][1]))
+             if "noise" in table else default_noise)
+        for where, table, name in _sensor_tables(tables, source, "gyro", "gyro", MAX_GYROS,
+                                                 ("name", "noise")))
+
+
 def _position_references(tables, source, default_noise, sample_time):
     """The [[position_reference]] tables as PositionReferences (module docstring)."""
     references = []
@@ -361,12 +379,11 @@ def _fault(table, where):
     sensor, kind = table["sensor"], table["kind"]
     signal = sensor.split(":", 1)[0] if isinstance(sensor, str) else None
     if not (sensor in ("gyro", "compass") or (
-            signal in ("accelerometer", "position", "compass")
+            signal in ("accelerometer", "position", "compass", "gyro")
             and sensor.split(":", 1)[1:] not in ([], [""]))):
-        raise ConfigError(f"{where}: sensor: expected \"accelerometer:NAME\", \"gyro\", "
-                          f"\"compass:NAME\" or \"position:NAME\" (\"compass:1\", "
-                          f"\"position:1\": the first compass and position reference), got "
-                          f"{sensor!r}")
+        raise ConfigError(f"{where}: sensor: expected \"accelerometer:NAME\", \"gyro:NAME\", "
+                          f"\"compass:NAME\" or \"position:NAME\" (\"gyro\" or \"gyro:1\", "
+                          f"\"compass:1\", \"position:1\": the first of each), got {sensor!r}")
     if kind not in FAULT_KINDS:
         raise ConfigError(f"{where}: kind: expected one of {', '.join(FAULT_KINDS)}, got {kind!r}")
     start = finite_float(table["start"], f"{where}: start")

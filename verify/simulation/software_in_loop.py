@@ -148,9 +148,11 @@ class CStepComputer:
             _fields_ = [("accelerations", ctypes.c_double * max(sizes.get("accelerations", 0), 1)),
                         ("position", ctypes.c_double * sizes["position"]),
                         ("heading", ctypes.c_double * sizes["heading"]),
-                        ("gyro", ctypes.c_double * 3), ("reference", ctypes.c_double * 9),
+                        ("gyro", ctypes.c_double * sizes["gyro"]),
+                        ("reference", ctypes.c_double * 9),
                         ("thrust_feedback", ctypes.c_double * 3), ("engaged", ctypes.c_int),
-                        ("references", ctypes.c_int), ("compasses", ctypes.c_int)]
+                        ("references", ctypes.c_int), ("compasses", ctypes.c_int),
+                        ("gyros", ctypes.c_int)]
 
         class Controller(ctypes.Structure):        # the leading members of NAME_controller
             _fields_ = [("state", ctypes.c_double * sizes["state"]),
@@ -196,7 +198,9 @@ class CStepComputer:
         headings = np.atleast_1d(np.asarray(measurement.heading, dtype=float))
         views["heading"][:headings.size] = headings
         self._input.compasses = headings.size
-        views["gyro"][:] = measurement.gyro
+        rates = np.asarray(measurement.gyro, dtype=float)
+        views["gyro"][:rates.size] = rates
+        self._input.gyros = rates.size // 3
         views["reference"][:] = np.asarray(reference, dtype=float).ravel()
         views["thrust_feedback"][:] = thrust_feedback
         self._input.engaged = int(bool(engaged))

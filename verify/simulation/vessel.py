@@ -21,13 +21,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from aff.design.dp.computer import (STATUS, DpComputer, ObserverFrontEnd, PositionFrontEnd,
-                                    accelerometer_bit, compass_bit, reference_bit)
+                                    accelerometer_bit, compass_bit, gyro_bit, reference_bit)
 from aff.design.sensing.motion_source import NoisyDelayedTruth
 from aff.models.buffered_function import BufferedFunction
 from aff.models.errors import ConfigError, SimulationError
 from aff.models.sensors.compasses import Compass, CompassSet
 from aff.models.sensors.dp_sensors import SAMPLE_TIME, DpMeasurement, DpSensors
 from aff.models.sensors.faults import FaultInjector
+from aff.models.sensors.gyros import Gyro
 from aff.models.sensors.position_references import PositionReference, PositionReferenceSet
 from aff.models.vessel.dynamics import vessel_dynamics, vessel_interval
 from aff.models.vessel.loads import IceLoad
@@ -57,6 +58,7 @@ class Scenario:
     faults: tuple = ()                           # aff.models.sensors.faults.SensorFault
     position_references: tuple = ()              # PositionReference; none: one, eta_noise's
     compasses: tuple = ()                        # Compass; none: one, eta_noise's heading noise
+    gyros: tuple = ()                            # Gyro; none: one, gyro_noise's ("observer")
     thrusters: ThrusterDynamics = field(
         default_factory=lambda: ThrusterDynamics(time_constant=0.3, slew_rate=math.radians(60)))
 
@@ -82,6 +84,16 @@ def compasses(scenario):
 def compass_names(scenario):
     """The names of the scenario's compasses, in the order of the headings."""
     return [compass.name for compass in compasses(scenario)]
+
+
+def gyros(scenario):
+    """The scenario's rate gyros: its own, or one ``gyro:1`` with ``gyro_noise``."""
+    return scenario.gyros or (Gyro("gyro:1", float(scenario.gyro_noise)),)
+
+
+def gyro_names(scenario):
+    """The names of the scenario's rate gyros, in the order of their readings."""
+    return [gyro.name for gyro in gyros(scenario)]
 
 
 class EtaSensors:
@@ -227,17 +239,18 @@ def dp_computer(design, scenario):
         sensors = DpSensors(design.suite.levers, scenario.accelerometer_noise,
                             scenario.accelerometer_bias, scenario.eta_noise,
                             scenario.gyro_noise, seed=scenario.seed + 1, references=references,
-                            sample_time=h, compasses=headings)
+                            sample_time=h, compasses=headings, gyros=gyros(scenario))
         return sensors, DpComputer(design, h, ObserverFrontEnd(
             design.suite.levers, h, design.observer_noise, references=len(references),
-            compasses=len(headings)))
+            compasses=len(headings), gyros=len(gyros(scenario))))
     if not feedforward:
         return EtaSensors(scenario), DpComputer(design, h, PositionFrontEnd(
             len(position_references(scenario)), h, len(compasses(scenario))))
-    if len(position_references(scenario)) > 1 or len(compasses(scenario)) > 1:
-        raise ConfigError(f"{design.name}: motion_source = \"truth\" measures one position and "
-                          "one heading; several position references or compasses need the "
-                          "observer")
+    if max(len(position_references(scenario)), len(compasses(scenario)),
+           len(gyros(scenario))) > 1:
+        raise ConfigError(f"{design.name}: motion_source = \"truth\" measures one position, "
+                          "one heading and one rate; several position references, compasses or "
+                          "gyros need the observer")
     sensors = NoisyDelayedTruth(scenario.eta_noise, scenario.nu_noise, scenario.nu_dot_noise,
                                 seed=scenario.seed + 1)
     return sensors, DpComputer(design, h, None)
@@ -305,7 +318,8 @@ def fault_injector(design, scenario, sensors):
     """
     measured = isinstance(sensors, DpSensors)
     names = [sensor.name for sensor in design.suite.sensors] if measured else []
-    references, headings = reference_names(scenario), compass_names(scenario)
+    references, headings, rates = (reference_names(scenario), compass_names(scenario),
+                                   gyro_names(scenario))
     for index, fault in enumerate(scenario.faults, start=1):
         if fault.signal == "position" and fault.sensor not in references:
             raise ConfigError(f"fault {index}: sensor {fault.sensor!r}: the scenario's position "
@@ -313,6 +327,9 @@ def fault_injector(design, scenario, sensors):
         if fault.signal == "compass" and fault.sensor not in ["compass", *headings]:
             raise ConfigError(f"fault {index}: sensor {fault.sensor!r}: the scenario's compasses "
                               f"are {', '.join(headings)}")
+        if fault.signal == "gyro" and measured and fault.sensor not in ["gyro", *rates]:
+            raise ConfigError(f"fault {index}: sensor {fault.sensor!r}: the scenario's gyros "
+                              f"are {', '.join(rates)}")
         if fault.signal in ("accelerometer", "gyro") and not measured:
             raise ConfigError(f"fault {index}: sensor {fault.sensor!r}: {design.name} does not "
                               "read it here (the nPID, or motion_source = \"truth\", uses eta "
@@ -321,7 +338,7 @@ def fault_injector(design, scenario, sensors):
             raise ConfigError(f"fault {index}: sensor {fault.sensor!r}: the suite of "
                               f"{design.name} has {', '.join(names)}")
     return FaultInjector(scenario.faults, names, scenario.sample_time, seed=scenario.seed + 2,
-                         references=references, compasses=headings)
+                         references=references, compasses=headings, gyros=rates)
 
 
 def simulate_design(design, scenario=Scenario(), progress=None, computer=None, plant=None):
@@ -399,7 +416,7 @@ FAULT_AFTERMATH = 10.0
 """How long [s] after a fault ends its signal's flags are still its doing (a reacquired fix)."""
 
 
-def _fault_bits(run, fault, references, headings):
+def _fault_bits(run, fault, references, headings, rates):
     """(the status bits of the fault's kind of signal, the bits that name one sensor of that
     kind, the bit of the fault's very sensor)."""
     if fault.signal == "accelerometer":
@@ -415,19 +432,24 @@ def _fault_bits(run, fault, references, headings):
         sensors = sum(compass_bit(k) for k in range(len(headings)))
         own = 0 if fault.sensor == "compass" else headings.index(fault.sensor)
         return STATUS["heading"] | sensors, sensors, compass_bit(own)
-    return STATUS["gyro"], STATUS["gyro"], STATUS["gyro"]          # the gyro: one of its kind
+    if len(rates) == 1:        # the vote keeps its only gyro: the group's bit names it
+        return STATUS["gyro"] | gyro_bit(0), STATUS["gyro"], STATUS["gyro"]
+    sensors = sum(gyro_bit(k) for k in range(len(rates)))
+    own = 0 if fault.sensor == "gyro" else rates.index(fault.sensor)
+    return STATUS["gyro"] | sensors, sensors, gyro_bit(own)
 
 
-def fault_report(run, faults, references=("position:1",), compasses=("compass:1",)):
+def fault_report(run, faults, references=("position:1",), compasses=("compass:1",),
+                 gyros=("gyro:1",)):
     """What the DP computer made of each injected fault, and its flags with none active.
 
     Parameters
     ----------
     run : VesselRun
     faults : sequence of aff.models.sensors.faults.SensorFault
-    references, compasses : sequence of str
-        The names of the run's position references and compasses
-        (:func:`reference_names`, :func:`compass_names`).
+    references, compasses, gyros : sequence of str
+        The names of the run's position references, compasses and gyros
+        (:func:`reference_names`, :func:`compass_names`, :func:`gyro_names`).
 
     Returns
     -------
@@ -437,7 +459,7 @@ def fault_report(run, faults, references=("position:1",), compasses=("compass:1"
         ``FAULT_AFTERMATH`` after its end at which a status bit of its kind
         of signal was set; None if never), ``isolated`` (at that sample the
         status names that very sensor and no other of its kind: an
-        accelerometer's, a position reference's or a compass's own bit alone), and
+        accelerometer's, a position reference's, a compass's or a gyro's own bit alone), and
         ``excluded_for`` [s] (samples its own bit was set while it was
         active); ``false_alarms``: the times some bit was raised (a rise of
         a non-zero status) outside every fault's window.
@@ -447,7 +469,8 @@ def fault_report(run, faults, references=("position:1",), compasses=("compass:1"
     explained = np.zeros(t.size, dtype=bool)
     entries = []
     for fault in faults:
-        family, sensors, own = _fault_bits(run, fault, list(references), list(compasses))
+        family, sensors, own = _fault_bits(run, fault, list(references), list(compasses),
+                                           list(gyros))
         flagged = (run.status & family) != 0
         end = fault.start + (h if fault.kind == "spike" else fault.duration)
         active = (t >= fault.start) & (t < end)

@@ -21,10 +21,10 @@ heading and position entries of ``eta_noise``), on every axis of the signal:
 - ``jump`` (position references only): ``JUMP`` m in x, held ``JUMP_DURATION`` s.
 
 The sensors are those the design's DP computer reads: an AFF design each
-accelerometer of its suite, the gyro, each compass and each position
+accelerometer of its suite, each gyro, each compass and each position
 reference; the nPID each compass and each position reference. The table's
-scenario has ``TABLE_REFERENCES`` references and ``TABLE_COMPASSES``
-compasses unless told otherwise.
+scenario has ``TABLE_REFERENCES`` references, ``TABLE_COMPASSES`` compasses
+and ``TABLE_GYROS`` gyros unless told otherwise.
 
 The footprint is the design file's ``[footprint]`` table (``position`` [m],
 ``heading`` [deg]); without one, twice the fault-free run's largest errors
@@ -42,11 +42,13 @@ from aff.models.errors import SimulationError
 from aff.models.sensors.compasses import Compass
 from aff.models.sensors.dp_sensors import DpSensors
 from aff.models.sensors.faults import MAGNITUDE_FREE, SIGNAL_SIZES, SensorFault
+from aff.models.sensors.gyros import Gyro
 from aff.models.sensors.position_references import PositionReference
 from aff.verify.runtime import run_tasks
 from aff.verify.simulation.software_in_loop import CStepComputer, build_exports
 from aff.verify.simulation.vessel import (Scenario, compass_names, dp_computer, fault_report,
-                                          reference_names, simulate_design, tracking_errors)
+                                          gyro_names, reference_names, simulate_design,
+                                          tracking_errors)
 
 TABLE_DURATION = 60.0
 """Length of each run of the table [s]."""
@@ -83,23 +85,28 @@ TABLE_REFERENCES = 3
 TABLE_COMPASSES = 3
 """Compasses of the table's scenario: three, as DP class 2/3 vessels carry."""
 
+TABLE_GYROS = 3
+"""Rate gyros of the table's scenario: three, so that one is outvoted on every axis."""
+
 
 def table_scenario(duration=TABLE_DURATION, references=TABLE_REFERENCES,
-                   compasses=TABLE_COMPASSES):
+                   compasses=TABLE_COMPASSES, gyros=TABLE_GYROS):
     """The default scenario over ``duration`` s with ``references`` position references
-    (``position:1`` ...) and ``compasses`` compasses (``compass:1`` ...), each with the
-    default noise."""
-    noise = Scenario().eta_noise
+    (``position:1`` ...), ``compasses`` compasses (``compass:1`` ...) and ``gyros`` rate gyros
+    (``gyro:1`` ...), each with the default noise."""
+    defaults = Scenario()
+    noise = defaults.eta_noise
     return Scenario(duration=duration, position_references=tuple(
         PositionReference(f"position:{k}", tuple(noise[:2])) for k in range(1, references + 1)),
-        compasses=tuple(Compass(f"compass:{k}", noise[2]) for k in range(1, compasses + 1)))
+        compasses=tuple(Compass(f"compass:{k}", noise[2]) for k in range(1, compasses + 1)),
+        gyros=tuple(Gyro(f"gyro:{k}", defaults.gyro_noise) for k in range(1, gyros + 1)))
 
 
 def read_sensors(design, scenario):
     """The signals the design's DP computer reads in ``scenario``, as fault ``sensor`` names."""
     sensors, _ = dp_computer(design, scenario)
     measured = (["accelerometer:" + sensor.name for sensor in design.suite.sensors]
-                + ["gyro"] if isinstance(sensors, DpSensors) else [])
+                + gyro_names(scenario) if isinstance(sensors, DpSensors) else [])
     return measured + compass_names(scenario) + reference_names(scenario)
 
 
@@ -146,7 +153,7 @@ def _run(task):
     return {"max_position_error": float(np.max(distance)),
             "max_heading_error": float(np.max(np.abs(heading))), "finite_thrust": finite,
             **fault_report(run, scenario.faults, reference_names(scenario),
-                          compass_names(scenario))}
+                          compass_names(scenario), gyro_names(scenario))}
 
 
 def run_single_failure_table(design, scenario=None, backend="python", workers=None,
@@ -206,7 +213,7 @@ def run_single_failure_table(design, scenario=None, backend="python", workers=No
     return {"design": design.name, "digest": design.digest, "backend": backend,
             "duration": scenario.duration, "fault_start": FAULT_START,
             "position_references": len(reference_names(scenario)),
-            "compasses": len(compass_names(scenario)),
+            "compasses": len(compass_names(scenario)), "gyros": len(gyro_names(scenario)),
             "fault_free": fault_free, "footprint": limit, "runs": rows, "passed": passed,
             "failed": len(rows) - passed, "all_passed": passed == len(rows)}
 
@@ -234,7 +241,8 @@ def format_single_failure_table(report):
     lines = [f"single-failure table of {report['design']} ({report['backend']}, "
              f"{report['position_references']} position reference"
              f"{'s' * (report['position_references'] > 1)}, {report['compasses']} "
-             f"compass{'es' * (report['compasses'] > 1)}): faults at "
+             f"compass{'es' * (report['compasses'] > 1)}, {report['gyros']} "
+             f"gyro{'s' * (report['gyros'] > 1)}): faults at "
              f"{report['fault_start']:g} s of {report['duration']:g} s runs; footprint "
              f"{limit['position']:.3g} m, {limit['heading']:.3g} deg ({limit['source']}); "
              f"fault-free: {free['max_position_error']:.3g} m, "

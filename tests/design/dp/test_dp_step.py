@@ -12,7 +12,7 @@ from scipy.linalg import expm
 
 from aff.design.design_file import load_design
 from aff.design.dp.computer import (GYRO_REACQUIRE, REACQUIRE_FIXES, STATUS, accelerometer_bit,
-                                    compass_bit, reference_bit)
+                                    compass_bit, gyro_bit, reference_bit)
 from aff.design.dp.step import (allocation_expressions, lower_entries, observer_step, pack_state,
                                 reference_computer, state_layout, step_function,
                                 symmetric_from_lower)
@@ -21,6 +21,7 @@ from aff.design.sensing.measurement_gate import STALE_TIME
 from aff.design.sensing.observer import rotation_integral
 from aff.models.sensors.compasses import MAX_COMPASSES, Compass
 from aff.models.sensors.dp_sensors import DpMeasurement, DpSensors
+from aff.models.sensors.gyros import MAX_GYROS, Gyro
 from aff.models.sensors.position_references import MAX_REFERENCES, PositionReference
 from aff.models.vessel.presets import ads, supply
 from aff.models.vessel.thrusters import allocate_pseudo_inverse
@@ -169,17 +170,20 @@ def _sample(design, sensors, rng, k):
 
 
 def _arguments(state, measurement, reference, feedback, engaged):
-    """The step's inputs for a measurement of as many references as it has fixes, and as many
-    compasses as it has headings."""
+    """The step's inputs for a measurement of as many references as it has fixes, as many
+    compasses as it has headings and as many gyros as it has rates."""
     fixes = np.asarray(measurement.position, dtype=float)
     position = np.full(2 * MAX_REFERENCES, np.nan)             # unused slots: anything
     position[:fixes.size] = fixes
     headings = np.atleast_1d(np.asarray(measurement.heading, dtype=float))
     heading = np.full(MAX_COMPASSES, np.nan)
     heading[:headings.size] = headings
-    return [state, measurement.accelerations, position, heading, measurement.gyro,
-            reference.ravel(), feedback, float(engaged), float(fixes.size // 2),
-            float(headings.size)]
+    rates = np.asarray(measurement.gyro, dtype=float)
+    gyro = np.full(3 * MAX_GYROS, np.nan)
+    gyro[:rates.size] = rates
+    return [state, measurement.accelerations, position, heading, gyro, reference.ravel(),
+            feedback, float(engaged), float(fixes.size // 2), float(headings.size),
+            float(rates.size // 3)]
 
 
 @pytest.mark.parametrize("variant", list(_designs()))
@@ -440,7 +444,7 @@ def test_each_lost_input_sets_its_own_status_bit_and_the_command_stays_finite(gr
     computer = reference_computer(design, H)
     good = {"accelerations": np.tile([0.0, 0.0, -9.81], design.suite.levers.size // 3),
             "position": np.zeros(2 * MAX_REFERENCES), "heading": np.zeros(MAX_COMPASSES),
-            "gyro": np.zeros(3),
+            "gyro": np.zeros(3 * MAX_GYROS),
             "reference": np.zeros(9), "thrust_feedback": np.zeros(3)}
     rng = np.random.default_rng(0)
 
@@ -449,10 +453,11 @@ def test_each_lost_input_sets_its_own_status_bit_and_the_command_stays_finite(gr
                              for key in ("accelerations", "heading", "gyro")}}
     state = pack_state(computer)
     for _ in range(3):                     # engaged, so that the filter has a previous sample
-        state = function(state, *live(good).values(), 1.0, 1.0, 1.0)[0]
+        state = function(state, *live(good).values(), 1.0, 1.0, 1.0, 1.0)[0]
     inputs = live(good)
     inputs[group] = np.full_like(good[group], value)
-    out = [np.asarray(v).ravel() for v in function(state, *inputs.values(), 1.0, 1.0, 1.0)]
+    out = [np.asarray(v).ravel() for v in function(state, *inputs.values(), 1.0, 1.0, 1.0,
+                                                     1.0)]
     bit = STATUS["gyro" if group == "gyro" else group.replace("accelerations",
                                                               "accelerometers")]
     if group == "accelerations":           # every sensor lost, each named
@@ -461,6 +466,8 @@ def test_each_lost_input_sets_its_own_status_bit_and_the_command_stays_finite(gr
         bit += reference_bit(0)
     if group == "heading":                 # the one compass connected, named
         bit += compass_bit(0)
+    if group == "gyro":                    # the one gyro connected, named
+        bit += gyro_bit(0)
     assert int(out[4][0]) == bit
     assert np.all(np.isfinite(np.concatenate(out)))
 
@@ -509,3 +516,46 @@ def test_step_function_votes_among_three_compasses_as_the_python_computer(name):
     else:                     # named while 2 deg (beyond HEADING_GATE) from the median
         assert stepped.tolist() == list(range(200, 400))
         assert named[1000 + round(STALE_TIME / H):, 0].all() and not named[:1000, 0].any()
+
+
+def test_step_function_votes_among_three_gyros_as_the_python_computer():
+    """Three gyros on a vessel turning slowly: the third is lost for 1 s and shows a wild
+    point, the second drifts in roll (the axis nothing else checks) for 14 s, the first
+    freezes once the second is back. The vote outvotes and names each; the observer's
+    gravity estimate stays within 0.1 deg of a twin's with healthy gyros (a single gyro with
+    that drift turns it by about 58 deg); every sample's state and status are the Python
+    computer's."""
+    design = load_design("ads-aff")
+    function = step_function(design, H)
+    computer, twin = (reference_computer(design, H, gyros=3) for _ in range(2))
+    sensors = DpSensors(design.suite.levers, 0.01, 0.02, (0.002, 0.002, 0.002), 0.001, seed=11,
+                        gyros=[Gyro(f"gyro:{k}", 0.001) for k in (1, 2, 3)])
+    rate = 0.001 / H
+    frozen, statuses = None, []
+    for k in range(1700):
+        measurement = sensors.measure(
+            [0.0, 0.0, 0.3 * math.sin(0.001 * k)], [0.0, 0.0, 0.3 * rate * math.cos(0.001 * k)],
+            [0.0, 0.0, -0.3 * rate ** 2 * math.sin(0.001 * k)])
+        gyro = measurement.gyro.copy()
+        if 200 <= k < 900:
+            gyro[3] += 0.002 * (k - 200) * H                  # 2 mrad/s per second, in roll
+        if 100 <= k < 150:
+            gyro[6:9] = np.nan
+        if k == 170:
+            gyro[8] += 0.5
+        if k >= 1450:
+            frozen = gyro[0:3].copy() if frozen is None else frozen
+            gyro[0:3] = frozen
+        command = _step_both(function, computer, replace(measurement, gyro=gyro), k >= 50, k)
+        twin.step(measurement, np.zeros((3, 3)), np.zeros(3), k >= 50)
+        statuses.append(command.status)
+        ours, theirs = (c.front_end.observer.x[9:12] for c in (computer, twin))
+        cosine = ours @ theirs / np.linalg.norm(ours) / np.linalg.norm(theirs)
+        assert math.degrees(math.acos(min(cosine, 1.0))) < 0.1, k
+    named = np.array([[bool(status & gyro_bit(g)) for g in range(3)] for status in statuses])
+    assert not any(status & STATUS["gyro"] for status in statuses[50:])   # a rate throughout
+    drifted = np.flatnonzero(named[:, 1])
+    assert 200 < drifted[0] < 500 and named[drifted[0] + 100:900, 1].all()
+    assert not named[900 + round(RETURN_TIME / H) + 1:, 1].any()          # back after agreeing
+    assert np.flatnonzero(named[:, 2]).tolist() == list(range(100, 150)) + [170]
+    assert named[1451:, 0].all() and not named[:1450, 0].any()           # a repeat: stale

@@ -12,7 +12,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from aff.design.design_file import load_design
-from aff.design.dp.computer import REACQUIRE_FIXES, STATUS, TAU_LIMIT, compass_bit
+from aff.design.dp.computer import REACQUIRE_FIXES, STATUS, TAU_LIMIT, compass_bit, gyro_bit
 from aff.design.dp.step import reference_computer
 from aff.design.export.c_code import C_TEMPLATES, export_design, template_fields
 from aff.design.export.rendering import template_text
@@ -109,8 +109,8 @@ def test_two_controllers_link_into_one_binary(exports, tmp_path):
 static ads_aff_controller a;
 static ads_npid_controller b;
 int main(void) {
-  ads_aff_input x = {{0}, {0.1, 0}, {0}, {0}, {0}, {0}, 1, 1, 1};
-  ads_npid_input y = {{0}, {0.1, 0}, {0}, {0}, {0}, {0}, 1, 1, 1};
+  ads_aff_input x = {{0}, {0.1, 0}, {0}, {0}, {0}, {0}, 1, 1, 1, 1};
+  ads_npid_input y = {{0}, {0.1, 0}, {0}, {0}, {0}, {0}, 1, 1, 1, 1};
   ads_aff_init(&a);
   ads_npid_init(&b);
   if (ads_aff_update(&a, &x) < 0 || ads_npid_update(&b, &y) < 0) return 1;
@@ -188,18 +188,20 @@ def test_c_closed_loop_agrees_with_the_python_reference(exports, design_name):
 
 
 def test_c_step_replaces_lost_inputs_as_the_python_reference_does(exports):
-    """Three compasses (the second lost now and then, the third a wild point), and lost
-    accelerometers, fixes, rates and thrust feedback: the C struct's status and command."""
+    """Three compasses (the second lost now and then, the third a wild point), three gyros
+    (the second lost now and then), and lost accelerometers, fixes, rates and thrust
+    feedback: the C struct's status and command."""
     _, library, manifest = exports["ads-aff"]
     design = load_design("ads-aff")
     c_step = CStepComputer(library, manifest)
-    python = reference_computer(design, H, compasses=3)
+    python = reference_computer(design, H, compasses=3, gyros=3)
     count = design.suite.levers.size
     rng = np.random.default_rng(5)
     statuses = []
     for k in range(200):
         readings = np.tile([0.0, 0.0, -9.81], count // 3) + rng.normal(0.0, 0.01, count)
-        position, gyro = rng.normal(0.0, 0.01, 2), np.array([0.0, 0.0, 0.001])
+        position = rng.normal(0.0, 0.01, 2)
+        gyro = np.tile([0.0, 0.0, 0.001], 3) + rng.normal(0.0, 1e-4, 9)
         heading = 0.01 + rng.normal(0.0, 1e-4, 3)
         if k % 10 == 3:
             readings[k % count] = np.nan
@@ -210,7 +212,9 @@ def test_c_step_replaces_lost_inputs_as_the_python_reference_does(exports):
         if k % 10 == 6:
             position = np.array([np.nan, np.nan])
         if k % 10 == 8:
-            gyro = np.array([0.0, 0.0, np.inf])
+            gyro[2::3] = np.inf
+        if k % 10 == 5:
+            gyro[3:6] = np.nan
         measurement = DpMeasurement(readings, position, heading, gyro)
         feedback = np.array([np.inf, 0.0, 0.0]) if k % 17 == 0 else np.zeros(3)
         ours = c_step.step(measurement, np.zeros((3, 3)), feedback, engaged=k > 20)
@@ -223,6 +227,9 @@ def test_c_step_replaces_lost_inputs_as_the_python_reference_does(exports):
     assert np.flatnonzero(named[:, 1]).tolist() == list(range(4, 200, 10))
     assert np.flatnonzero(named[:, 2]).tolist() == [25, 75, 125, 175]
     assert not named[:, 0].any()
+    gyros = np.array([[bool(status & gyro_bit(g)) for g in range(3)] for status in statuses])
+    assert np.flatnonzero(gyros[:, 1]).tolist() == sorted(set(range(5, 200, 10))
+                                                          | set(range(8, 200, 10)))
 
 
 def test_the_npid_step_gates_a_jumping_position_fix_as_the_python_reference_does(exports):

@@ -18,6 +18,7 @@ from aff.design.vessel.rejection import injection
 from aff.models.errors import ConfigError
 from aff.models.sensors.compasses import Compass
 from aff.models.sensors.dp_sensors import DpSensors
+from aff.models.sensors.gyros import Gyro
 from aff.models.sensors.position_references import PositionReference
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
 from aff.models.vessel.loads import RampLoad, StepLoad
@@ -326,6 +327,24 @@ def test_compasses_are_read_and_bad_ones_refused():
     with pytest.raises(ConfigError, match="one heading"):     # the idealised source: one
         simulate_design(load_design("ads-aff"), replace(
             Scenario(duration=1.0), motion_source="truth", compasses=(first, second)))
+
+
+def test_gyros_are_read_and_bad_ones_refused():
+    """Names default to gyro:K, noise (deg/s in the file) to [noise] gyro's; a fault on a gyro
+    the scenario lacks is refused when the run is set up."""
+    document = {"noise": {"gyro": 0.2}, "gyro": [{}, {"name": "gyro:mru", "noise": 0.01}]}
+    first, second = scenario_from_dict(document, "s.toml", ads()).gyros
+    assert first == Gyro("gyro:1", pytest.approx(math.radians(0.2)))
+    assert second == Gyro("gyro:mru", pytest.approx(math.radians(0.01)))
+    for tables, fragment in (([{"name": "mru"}], "expected \"gyro:SOMETHING\""),
+                             ([{}, {"name": "gyro:1"}], "used twice"),
+                             ([{"noise": 100.0}], "noise"), ([{}, {}, {}, {}], "at most 3")):
+        with pytest.raises(ConfigError, match=fragment):
+            scenario_from_dict({"gyro": tables}, "s.toml", ads())
+    scenario = replace(Scenario(duration=1.0), faults=_faults(
+        {"sensor": "gyro:2", "kind": "dropout", "start": 0}))
+    with pytest.raises(ConfigError, match="gyros are gyro:1"):
+        simulate_design(load_design("ads-aff"), scenario)
 
 
 def test_the_first_reference_keeps_its_noise_and_the_others_their_latency():

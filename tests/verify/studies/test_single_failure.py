@@ -22,12 +22,12 @@ def test_the_table_has_every_kind_on_every_sensor_the_computer_reads():
     design = load_design("ads-aff")
     table = single_failures(design, SCENARIO)
     sensors = ([f"accelerometer:{sensor.name}" for sensor in design.suite.sensors]
-               + ["gyro", "compass:1", "position:1"])
+               + ["gyro:1", "compass:1", "position:1"])
     assert list(dict.fromkeys(fault.sensor for fault in table)) == sensors
     assert len(table) == len(sensors) * len(KINDS) + 1          # and the reference's jump
     assert all(fault.start == FAULT_START for fault in table)
     faults = {(fault.sensor, fault.kind): fault for fault in table}
-    assert faults[("gyro", "bias")].magnitude == pytest.approx(
+    assert faults[("gyro:1", "bias")].magnitude == pytest.approx(
         [SIZES["bias"] * SCENARIO.gyro_noise] * 3)
     assert faults[(sensors[0], "noise")].magnitude == pytest.approx(
         [SIZES["noise"] * SCENARIO.accelerometer_noise] * 3)
@@ -125,7 +125,7 @@ def test_the_c_step_meets_each_signal_s_fault_as_the_python_reference_does():
     first, second = (f"accelerometer:{sensor.name}" for sensor in design.suite.sensors[:2])
     chosen = [fault for fault in single_failures(design, scenario)
               if (fault.sensor, fault.kind) in {(first, "stuck"), (second, "noise"),
-                                                (second, "drift"), ("gyro", "spike"),
+                                                (second, "drift"), ("gyro:1", "spike"),
                                                 ("compass:1", "dropout"), ("position:1", "jump")}]
     tables = {backend: run_single_failure_table(design, scenario, backend, workers=1,
                                                 faults=chosen) for backend in ("python", "c")}
@@ -166,19 +166,24 @@ def test_faults_command_refuses_bad_options(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["ads-aff", "ads-npid"])
-def test_three_compasses_outvote_a_biased_or_drifting_one(name):
-    """The table's three compasses: a 10 sigma step and a drift of sigma per second on the
-    second compass are flagged with its own bit alone and kept within the footprint (with a
-    single compass, the AFF heading followed the biased one once it returned)."""
+@pytest.mark.parametrize("name, sensor, kinds, others", [
+    ("ads-aff", "compass:2", ("bias", "drift"), {"references": 1, "gyros": 1}),
+    ("ads-npid", "compass:2", ("bias", "drift"), {"references": 1}),
+    ("ads-aff", "gyro:2", ("drift", "noise"), {"references": 1, "compasses": 1})])
+def test_three_compasses_or_gyros_outvote_a_failing_one(name, sensor, kinds, others):
+    """The second of the table's three compasses with a 10 sigma step or a drift of sigma per
+    second, or of its three gyros with that drift or 10 sigma of noise on every axis: flagged
+    with its own bit alone and kept within the footprint, the heading within 0.2 deg and the
+    position within 5 mm of the fault-free run's. With a single compass the AFF heading
+    followed a biased one once it returned; with a single gyro its drift and noise failed,
+    through the roll and pitch axes that nothing else checks."""
     design = load_design(name)
-    scenario = table_scenario(duration=40.0, references=1)
+    scenario = table_scenario(duration=40.0, **others)
     chosen = [fault for fault in single_failures(design, scenario)
-              if fault.sensor == "compass:2" and fault.kind in ("bias", "drift")]
+              if fault.sensor == sensor and fault.kind in kinds]
     report = run_single_failure_table(design, scenario, workers=1, faults=chosen)
-    assert report["compasses"] == 3
+    assert [row["kind"] for row in report["runs"]] == list(kinds)
     for row in report["runs"]:
         assert row["isolated"] and row["passed"] and row["false_alarms"] == 0, row
-        # within 0.2 deg of the fault-free heading error: the other two hold the heading
-        assert row["heading_increase"] < 0.2, row
+        assert row["heading_increase"] < 0.2 and row["position_increase"] < 0.005, row
     assert report["fault_free"]["false_alarms"] == 0

@@ -1,0 +1,57 @@
+"""Rate gyros of a DP vessel: several independent readings of the angular rate omega.
+
+DP class 2 and 3 vessels carry two or three rate sensors (gyros, or the rate
+outputs of motion reference units), so that the DP computer can vote among
+them on every axis: the roll and pitch rates have no second source in a
+3-DOF model, and only a second and a third gyro can outvote one that drifts
+there. Each gyro reads omega = (0, 0, r) of the level 3-DOF motion with its
+own white noise on r. The first gyro's noise is drawn by the caller, where
+the single gyro's noise always was, so a run with one gyro keeps its noise
+sequence; the others draw from their own generator.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+MAX_GYROS = 3
+"""The most rate gyros a DP computer reads (the slots compiled into its step)."""
+
+
+@dataclass(frozen=True)
+class Gyro:
+    """One rate gyro.
+
+    Attributes
+    ----------
+    name : str
+        ``gyro:K`` by default (K from 1, in the scenario's order); the name a
+        fault's ``sensor`` gives.
+    noise : float
+        Standard deviation of the white noise on its yaw rate [rad/s].
+    """
+
+    name: str
+    noise: float
+
+
+class GyroSet:
+    """The readings of all gyros at each sample, stacked (p_1, q_1, r_1, p_2, ...).
+
+    Parameters
+    ----------
+    gyros : sequence of Gyro
+    seed : int
+        Of the noise of the second and later gyros.
+    """
+
+    def __init__(self, gyros, seed=0):
+        self.gyros = tuple(gyros)
+        self._rng = np.random.default_rng(seed)
+        self._noise = np.array([g.noise for g in self.gyros[1:]], dtype=float)
+
+    def measure(self, rate, first_reading):
+        """The readings of this sample [rad/s], given the true (p, q, r) and the first gyro's."""
+        others = np.tile(np.asarray(rate, dtype=float), (self._noise.size, 1))
+        others[:, 2] += self._rng.normal(0.0, 1.0, self._noise.size) * self._noise
+        return np.concatenate([np.asarray(first_reading, dtype=float), others.ravel()])
