@@ -6,10 +6,12 @@ by an extreme value (NaN, inf, 1e308, -0, an integer too large for a float, a
 string, a bool, an empty list, a table, deep nesting), and the file's reader is
 called: it must accept the document or refuse it with a ConfigError (one line,
 exit status 2 on the command line), never raise anything else. The CSV
-readers (a disturbance series, a motion log) meet one extreme cell at a time.
+readers (a disturbance series, a motion log) meet one extreme cell at a time,
+and ``aff check-certificate`` one entry of a certificate at a time.
 """
 
 import copy
+import json
 import math
 import tomllib
 from pathlib import Path
@@ -18,13 +20,15 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from aff.design.design_file import DESIGN_DIR, design_from_dict
+from aff.design.design_file import DESIGN_DIR, design_from_dict, load_design
 from aff.design.sensing.placement_file import PLACEMENT_DIR, placement_from_dict
 from aff.models.errors import ConfigError
 from aff.models.scalar.disturbances import read_disturbance_csv
 from aff.models.sensors.motion_log import motion_log_text, read_motion_log
 from aff.models.sensors.suites import PRESET_DIR, suite_from_dict
 from aff.models.vessel.presets import PRESETS
+from aff.verify.certificates.certificate import certify
+from aff.verify.cli import main
 from aff.verify.simulation.scenario_file import scenario_from_dict
 from aff.verify.studies.ice_scenario import ice_scenario_from_dict
 
@@ -153,7 +157,58 @@ def test_an_extreme_cell_of_a_csv_is_accepted_or_refused_with_a_config_error(rea
         assert "\n" not in str(error) and "file.csv" in str(error)
 
 
+FIGURES = ("decay_rate", "decay_rate_nominal", "iss_gain", "l2_gain", "iss_gain_d_dot",
+           "l2_gain_d_dot", "r_max", "yaw_rates", "law", "mu", "analytic", "comparison",
+           "certified", "status", "format")
+"""Top-level claims of a certificate: a changed one is never VALID."""
+
+ABSURD = (math.nan, math.inf, -math.inf, 1e308, -1e308, 10 ** 400, "text", [], {},
+          [[[[[1.0]]]]], [1e308, 1e308, 1e308])
+"""The EXTREMES no entry of a valid certificate holds (not -0, 0 or true, which may stand
+for a number it holds)."""
+
+
 def _written(folder, text):
     path = folder / "file.csv"
     path.write_text(text)
     return path
+
+
+@pytest.fixture(scope="module")
+def certificate_text():
+    document = certify(load_design("ads-aff"))
+    document["design_source"] = "ads-aff"
+    return json.dumps(document)
+
+
+@settings(max_examples=200, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_a_dropped_or_extreme_entry_of_a_certificate_is_valid_or_invalid_never_a_crash(
+        data, certificate_text, tmp_path, capsys):
+    """check-certificate on a certificate with one entry dropped or replaced: exit 0 (VALID),
+    1 (INVALID, the claim named) or 2 (a file it cannot read, one line); never a traceback.
+    Never VALID when a figure it states was dropped or changed, nor when any entry outside
+    its provenance became an absurd value (NaN, inf, 1e308, text, a table, ...)."""
+    original = json.loads(certificate_text)
+    document = copy.deepcopy(original)
+    container, key = data.draw(st.sampled_from(list(_places(document))), label="entry")
+    dropped = data.draw(st.booleans(), label="drop")
+    value = None if dropped else data.draw(st.sampled_from(EXTREMES), label="value")
+    if dropped:
+        del container[key]
+    else:
+        container[key] = copy.deepcopy(value)
+    path = tmp_path / "certificate.json"
+    path.write_text(json.dumps(document))
+    status = main(["check-certificate", str(path), "--json"])
+    out, err = capsys.readouterr()
+    assert status in (0, 1, 2) and "Traceback" not in err
+    if status == 2:
+        assert len(err.strip().splitlines()) == 1 and err.startswith("aff: ")
+    if status == 0:
+        changed = {name for name in set(original) | set(document)
+                   if json.dumps(original.get(name)) != json.dumps(document.get(name))}
+        absurd = not dropped and repr(value) in map(repr, ABSURD)
+        assert json.loads(out)["valid"] and not changed & set(FIGURES), changed
+        assert not (absurd and changed - {"design_source", "solver"}), changed

@@ -141,6 +141,7 @@ def _certify_on(design, lag, sample_time, count, name_scale):
     document["A_vertices"] = document["systems"]["full"]["A_vertices"]
     document["B"] = document["systems"]["full"]["B_vertices"][0]
     document["P"] = lmis[1]["P"]
+    document["certified"] = True                     # what it states, until the re-check
     valid, reasons, margins = check_certificate(document)
     document["min_eig_margin"] = margins
     between = False
@@ -150,8 +151,8 @@ def _certify_on(design, lag, sample_time, count, name_scale):
         if between:
             valid = False
             reasons.append(f"an inequality fails between the {count} vertices (see dense_check)")
+    document["certified"] = valid
     if valid:
-        document["certified"] = True
         document["comparison"] = {
             "decay_rate_ratio": figures["decay_rate_nominal"] / constants.lam,
             "iss_gain_ratio": constants.gamma / figures["iss_gain"]}

@@ -12,6 +12,12 @@ be the design's, at which the matrices are rebuilt; for a sampled certificate
 it evaluates every inequality at 201 frozen yaw rates across the envelope
 (:func:`dense_check`). Without the design, the envelope is a claim the stored
 matrices cannot confirm; ``aff check-certificate`` says so.
+
+Every field of a certificate is either re-derived or provenance, never taken
+on trust; ``FIELDS`` says, per field, how it is checked (``aff
+check-certificate`` and the README list the same). A field that is neither
+would be a claim nobody re-checks, and the tests refuse certificates with
+one.
 """
 
 import math
@@ -29,6 +35,39 @@ DENSE_RATES = 201
 SAMPLED_VERTEX_COUNTS = (3, 5, 9, 17)
 """Equally spaced vertex yaw rates tried in turn for a sampled certificate, until the
 inequalities also hold between the vertices."""
+
+FIELDS = {
+    "format": "must be aff-certificate/1",
+    "design": "with the design: its name",
+    "design_digest": "with the design: its digest (and then every claim below about it)",
+    "design_source": "provenance: where check-certificate loads the design from",
+    "law": "with the design: its law", "rejection": "with the design: its rejection filter",
+    "mu": "with the design: its mu",
+    "r_max": "with the design: its envelope",
+    "yaw_rates": "sampled: 3, 5, 9 or 17 rates equally spaced over [-r_max, r_max]; with the "
+                 "design: the vertices its envelope gives",
+    "systems": "with the design: every vertex matrix, rebuilt at yaw_rates with sample_time "
+               "and thrust_time_constant",
+    "analytic": "with the design: the paper's constants k, lambda and gamma, recomputed",
+    "with_actuators": "must say whether thrust_time_constant is given",
+    "thrust_time_constant": "null or a positive number; with the design: its thrust lag",
+    "sample_time": "null or a positive number (the matrices are rebuilt at it)",
+    "certified": "must be true", "status": "must be optimal",
+    "solver": "provenance: the solvers that solved the LMIs (which are re-checked instead)",
+    "lmis": "each P symmetric and positive definite, each block negative definite at every "
+            "vertex, by the margin after scaling; an ellipsoid's gain no less than its P "
+            "implies; each gain's output C the tracking error x~ = (eta~_v, nu~)",
+    "decay_rate": "equal to its LMI's", "decay_rate_nominal": "equal to its LMI's",
+    "iss_gain": "equal to its LMI's", "iss_gain_d_dot": "equal to its LMI's",
+    "l2_gain": "equal to its LMI's", "l2_gain_d_dot": "equal to its LMI's",
+    "A_vertices": "equal to systems' full A_vertices", "B": "equal to systems' first full B",
+    "P": "equal to the full loop's decay LMI's P",
+    "min_eig_margin": "recomputed from the P's and the LMI blocks",
+    "comparison": "recomputed from the stated figures and analytic",
+    "dense_check": "sampled, with the design: recomputed at 201 frozen yaw rates",
+}
+"""How :func:`check_certificate` checks each field of a certificate ("with the design": when
+the certified design is given; a refusal's ``reason`` and gain scales make it INVALID)."""
 
 
 def frozen_systems(design, thrust_lag, sample_time):
@@ -102,7 +141,8 @@ def dense_check(document, frozen, count=DENSE_RATES):
         for lmi in document["lmis"]:
             a, b = systems[lmi["system"]]
             for block in _blocks(lmi, [a], [b], document["sample_time"]):
-                largest = max(largest, scaled_eigenvalues(block)[-1])
+                eigenvalue = scaled_eigenvalues(block)[-1]
+                largest = max(largest, eigenvalue if math.isfinite(eigenvalue) else math.inf)
     return {"yaw_rates": count, "largest_scaled_eigenvalue": float(largest)}
 
 
@@ -126,13 +166,20 @@ def check_certificate(document, design=None):
         The smallest scaled eigenvalue margin of the P's and of the LMI blocks.
     """
     try:
-        return _check(document, design)
-    except (KeyError, TypeError, ValueError, AttributeError, IndexError,
+        with np.errstate(all="ignore"):     # an overflow gives inf or NaN, which fail below
+            return _check(document, design)
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError, OverflowError,
             np.linalg.LinAlgError) as error:
         return False, [f"malformed certificate: {type(error).__name__}: {error}"], {}
 
 
 def _check(document, design):
+    if not isinstance(document, dict):
+        raise TypeError(f"a certificate is a JSON object, not a {type(document).__name__}")
+    unknown = sorted(set(map(str, document)) - set(FIELDS))
+    if unknown:
+        return False, [f"{', '.join(unknown)}: not a field of a certificate (a refusal, or a "
+                       "claim nothing re-checks)"], {}
     reasons = []
     systems = {kind: ([np.asarray(a, dtype=float) for a in entry["A_vertices"]],
                       [np.asarray(b, dtype=float) for b in entry["B_vertices"]])
@@ -159,19 +206,19 @@ def _check(document, design):
             continue
         smallest = scaled_eigenvalues(p)[0]
         p_margin = min(p_margin, smallest)
-        if smallest <= MARGIN:
+        if not smallest > MARGIN:                        # NaN (an overflow) fails too
             reasons.append(f"LMI {index} ({lmi['kind']}): P is not positive definite "
                            f"(scaled smallest eigenvalue {smallest:.3g})")
         for vertex, block in enumerate(_blocks(lmi, a_vertices, b_vertices, sample_time)):
             largest = scaled_eigenvalues(block)[-1]
             block_margin = min(block_margin, -largest)
-            if largest >= -MARGIN:
+            if not largest < -MARGIN:
                 reasons.append(f"LMI {index} ({lmi['kind']}, {lmi['system']}, vertex {vertex}): "
                                f"not negative definite (scaled largest eigenvalue {largest:.3g})")
         if lmi["kind"] == "ellipsoid":
             c = np.asarray(lmi["C"])
             bound = math.sqrt(lmi["rho"] * np.linalg.eigvalsh(c @ np.linalg.inv(p) @ c.T)[-1])
-            if bound > lmi["gain"]:
+            if not bound <= lmi["gain"]:                     # NaN (an overflow) fails too
                 reasons.append(f"LMI {index}: the stated gain {lmi['gain']:.6g} is below what "
                                f"P implies ({bound:.6g})")
     stated = {"decay_rate": ("decay", "full", "rate"), "decay_rate_nominal":
@@ -218,5 +265,92 @@ def _check(document, design):
                 if worst >= -MARGIN:
                     reasons.append(f"an inequality fails between the vertices (worst scaled "
                                    f"eigenvalue {worst:.3g} over {DENSE_RATES} yaw rates)")
+                stated = document.get("dense_check")
+                if not isinstance(stated, dict) or _differs(
+                        stated.get("largest_scaled_eigenvalue"), worst):
+                    reasons.append(f"dense_check: {stated!r}, re-derived {worst:.6g}")
     margins = {"P": p_margin, "lmi": block_margin}
+    reasons += _stated_claims(document, margins)
+    if design is not None and document.get("design_digest") == design.digest:
+        reasons += _design_claims(document, design)
     return not reasons, reasons, margins
+
+
+def _differs(stated, derived):
+    """Whether a stated number (or nested lists of them) differs from the derived one beyond
+    rounding (or is missing)."""
+    if stated is None or derived is None:
+        return stated is not derived
+    try:
+        return not np.allclose(np.asarray(stated, dtype=float), np.asarray(derived, dtype=float),
+                               rtol=1e-9, atol=0.0)
+    except (TypeError, ValueError, OverflowError):      # not a number, or none a float holds
+        return True
+
+
+def _stated_claims(document, margins):
+    """Reasons the certificate's own statements contradict what it holds."""
+    reasons = []
+    if document.get("format") != FORMAT:
+        reasons.append(f"format: expected {FORMAT!r}, got {document.get('format')!r}")
+    if document.get("certified") is not True:
+        reasons.append(f"certified: {document.get('certified')!r}; a certificate states true")
+    if document.get("status") != "optimal":
+        reasons.append(f"status: {document.get('status')!r}; only an optimal solve certifies")
+    if "dense_check" in document and document.get("sample_time") is None:
+        reasons.append("dense_check: only a sampled certificate has one")
+    lag = document.get("thrust_time_constant")
+    if lag is not None and not (isinstance(lag, (int, float)) and math.isfinite(lag)
+                                and lag > 0.0):
+        reasons.append(f"thrust_time_constant: expected a positive number of seconds or null, "
+                       f"got {lag!r}")
+    if document.get("with_actuators") is not (lag is not None):
+        reasons.append(f"with_actuators: {document.get('with_actuators')!r}, but the thrust "
+                       f"lag is {lag!r}")
+    for index, lmi in enumerate(document["lmis"]):
+        if "C" in lmi:
+            n = np.asarray(lmi["P"], dtype=float).shape[0]
+            if _differs(lmi["C"], np.hstack([np.eye(6), np.zeros((6, n - 6))])):
+                reasons.append(f"LMI {index} ({lmi['kind']}): C is not the output x~ = "
+                               "(eta~_v, nu~) its gain is stated for")
+    full = document["systems"]["full"]
+    decay = [lmi["P"] for lmi in document["lmis"]
+             if lmi["kind"] == "decay" and lmi["system"] == "full"]
+    at_a_glance = {"A_vertices": full["A_vertices"], "B": full["B_vertices"][0],
+                   "P": decay[0] if decay else None}
+    reasons += [f"{key}: is not the full loop's entry it repeats" for key, value in
+                at_a_glance.items() if key in document and _differs(document[key], value)]
+    if "min_eig_margin" in document:
+        stated = document["min_eig_margin"]
+        if not isinstance(stated, dict) or any(_differs(stated.get(key), margins[key])
+                                               for key in margins):
+            reasons.append(f"min_eig_margin: {stated!r}, re-derived {margins!r}")
+    if "comparison" in document:
+        analytic, stated = document["analytic"], document["comparison"]
+        derived = {"decay_rate_ratio": document["decay_rate_nominal"] / analytic["lambda"],
+                   "iss_gain_ratio": analytic["gamma"] / document["iss_gain"]}
+        reasons += [f"comparison: {key} {stated.get(key)!r}, re-derived {value!r}"
+                    for key, value in derived.items()
+                    if not isinstance(stated, dict) or _differs(stated.get(key), value)]
+    return reasons
+
+
+def _design_claims(document, design):
+    """Reasons the certificate's statements about its design are not the design's."""
+    constants = design.law_family.iss_constants(design)
+    derived = {"design": design.name, "law": design.law, "rejection": design.rejection}
+    reasons = [f"{key}: the certificate states {document.get(key)!r}, its design {value!r}"
+               for key, value in derived.items() if document.get(key) != value]
+    if _differs(document.get("mu"), design.mu):
+        reasons.append(f"mu: the certificate states {document.get('mu')!r}, its design "
+                       f"{design.mu!r}")
+    analytic = {"k": constants.k, "lambda": constants.lam, "gamma": constants.gamma}
+    stated = document.get("analytic")
+    reasons += [f"analytic: {key} {stated.get(key) if isinstance(stated, dict) else None!r}, "
+                f"the design's {value!r}" for key, value in analytic.items()
+                if not isinstance(stated, dict) or _differs(stated.get(key), value)]
+    lag = document.get("thrust_time_constant")
+    if lag is not None and _differs(lag, design.thrust_time_constant):
+        reasons.append(f"thrust_time_constant: the certificate states {lag!r} s, its design's "
+                       f"thrust lag is {design.thrust_time_constant!r} s")
+    return reasons

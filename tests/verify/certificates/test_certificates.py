@@ -24,7 +24,7 @@ from aff.verify.certificates.certificate import certify
 from aff.verify.certificates.inequalities import (delta_form, lmi_matrix, lyapunov_decay,
                                                   scaled_eigenvalues)
 from aff.verify.certificates.lmi import SLACK, decay_rate, l2_gain, ultimate_bound_gain
-from aff.verify.certificates.recheck import check_certificate, vertex_systems
+from aff.verify.certificates.recheck import FIELDS, check_certificate, vertex_systems
 
 
 def random_matrix(seed, n, shift):
@@ -285,3 +285,78 @@ def test_the_rate_a_lyapunov_matrix_certifies_is_where_its_decay_lmi_turns(seed,
     assert lyapunov_decay(vertices, p, h) == pytest.approx(root, rel=1e-7, abs=1e-9)
     assert lyapunov_decay(vertices, np.full_like(p, np.nan), h) == -math.inf
     assert lyapunov_decay(vertices, -p, h) == -math.inf
+
+
+@pytest.fixture(scope="module")
+def lagged_and_sampled():
+    design = load_design("ads-aff")
+    return (json.loads(json.dumps(certify(design, with_actuators=True))),
+            json.loads(json.dumps(certify(design, sample_time=0.02))))
+
+
+def _scaled(value, factor):
+    return (np.asarray(value, dtype=float) * factor).tolist()
+
+
+CLAIM_EDITS = [
+    ("format", lambda c: "aff-certificate/0", False),
+    ("certified", lambda c: False, False),
+    ("status", lambda c: "optimal_inaccurate", False),
+    ("with_actuators", lambda c: True, False),
+    ("A_vertices", lambda c: _scaled(c["A_vertices"], 0.5), False),
+    ("B", lambda c: _scaled(c["B"], 2.0), False),
+    ("P", lambda c: _scaled(c["P"], 2.0), False),
+    ("min_eig_margin", lambda c: {"P": 0.5, "lmi": 0.5}, False),
+    ("comparison", lambda c: {key: 2.0 * value for key, value in c["comparison"].items()},
+     False),
+    ("dense_check", lambda c: {"yaw_rates": 201, "largest_scaled_eigenvalue": -1.0}, False),
+    ("note", lambda c: "certified by hand", False),
+    ("design", lambda c: "another", True),
+    ("law", lambda c: "prop1", True),
+    ("rejection", lambda c: "model", True),
+    ("mu", lambda c: 4.0, True),
+    ("analytic", lambda c: {key: 2.0 * value for key, value in c["analytic"].items()}, True),
+]
+"""(field, its forged value, whether only the design can refute it)."""
+
+
+@pytest.mark.parametrize("field, forge, needs_design", CLAIM_EDITS,
+                         ids=[edit[0] for edit in CLAIM_EDITS])
+def test_every_claim_of_a_certificate_is_rechecked(certificate, field, forge, needs_design):
+    """One field forged, every matrix untouched: INVALID with that field named (with the design
+    when only the design can say the claim is wrong), and VALID without the forgery."""
+    design = load_design("ads-aff")
+    original = json.loads(json.dumps(certificate))
+    forged = {**original, field: forge(original)}
+    assert check_certificate(original, design)[0]
+    for given_design in ((design,) if needs_design else (None, design)):
+        valid, reasons, _ = check_certificate(forged, given_design)
+        assert not valid and any(reason.startswith(field) for reason in reasons), reasons
+
+
+def test_the_lag_and_the_dense_check_a_certificate_states_are_rechecked(lagged_and_sampled):
+    """A lagged certificate's thrust lag is its design's; a sampled one's dense check is
+    recomputed at 201 yaw rates; every field of both is one check-certificate knows."""
+    design = load_design("ads-aff")
+    lagged, sampled = lagged_and_sampled
+    for document in (lagged, sampled):
+        assert set(document) <= set(FIELDS) and check_certificate(document, design)[0]
+    forged = {**lagged, "thrust_time_constant": 2.0 * lagged["thrust_time_constant"]}
+    valid, reasons, _ = check_certificate(forged, design)
+    assert not valid and any(r.startswith("thrust_time_constant: the certificate states")
+                             for r in reasons), reasons
+    forged = {**sampled, "dense_check": {**sampled["dense_check"],
+                                         "largest_scaled_eigenvalue": -1.0}}
+    valid, reasons, _ = check_certificate(forged, design)
+    assert not valid and any(r.startswith("dense_check") for r in reasons), reasons
+
+
+def test_a_gain_stated_for_another_output_is_invalid(certificate):
+    """Halving an LMI's C halves the output its gain bounds, and so its gain: the LMIs still
+    hold, but the gain is no longer the tracking error's. The output is re-checked."""
+    forged = json.loads(json.dumps(certificate))
+    index = next(i for i, lmi in enumerate(forged["lmis"]) if lmi["kind"] == "l2")
+    forged["lmis"][index]["C"] = _scaled(forged["lmis"][index]["C"], 0.5)
+    valid, reasons, _ = check_certificate(forged)
+    assert not valid and reasons == [f"LMI {index} (l2): C is not the output x~ = (eta~_v, nu~) "
+                                     "its gain is stated for"], reasons
