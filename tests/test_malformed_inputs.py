@@ -7,7 +7,9 @@ string, a bool, an empty list, a table, deep nesting), and the file's reader is
 called: it must accept the document or refuse it with a ConfigError (one line,
 exit status 2 on the command line), never raise anything else. The CSV
 readers (a disturbance series, a motion log) meet one extreme cell at a time,
-and ``aff check-certificate`` one entry of a certificate at a time.
+``aff check-certificate`` one entry of a certificate at a time, and the commands
+that read one file and need no solver (``aff design``, ``aff sensors check``)
+the mutated file itself.
 """
 
 import copy
@@ -17,6 +19,7 @@ import tomllib
 from pathlib import Path
 
 import pytest
+import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -86,6 +89,19 @@ def _places(node):
             yield from _places(value)
 
 
+def _mutate(document, data):
+    """Drop one entry of ``document`` (in place) or replace it by one of EXTREMES, as
+    hypothesis draws; (whether it was dropped, the value put in its place)."""
+    container, key = data.draw(st.sampled_from(list(_places(document))), label="entry")
+    dropped = data.draw(st.booleans(), label="drop")
+    value = None if dropped else data.draw(st.sampled_from(EXTREMES), label="value")
+    if dropped:
+        del container[key]
+    else:
+        container[key] = copy.deepcopy(value)
+    return dropped, value
+
+
 @pytest.mark.parametrize("reader", sorted(READERS))
 def test_the_unmutated_documents_are_accepted(reader):
     build, document = READERS[reader]
@@ -98,11 +114,7 @@ def test_the_unmutated_documents_are_accepted(reader):
 def test_a_dropped_or_extreme_entry_is_accepted_or_refused_with_a_config_error(reader, data):
     build, document = READERS[reader]
     document = copy.deepcopy(document)
-    container, key = data.draw(st.sampled_from(list(_places(document))), label="entry")
-    if data.draw(st.booleans(), label="drop"):
-        del container[key]
-    else:
-        container[key] = copy.deepcopy(data.draw(st.sampled_from(EXTREMES), label="value"))
+    _mutate(document, data)
     try:
         build(document, "file.toml")
     except ConfigError as error:
@@ -192,13 +204,7 @@ def test_a_dropped_or_extreme_entry_of_a_certificate_is_valid_or_invalid_never_a
     its provenance became an absurd value (NaN, inf, 1e308, text, a table, ...)."""
     original = json.loads(certificate_text)
     document = copy.deepcopy(original)
-    container, key = data.draw(st.sampled_from(list(_places(document))), label="entry")
-    dropped = data.draw(st.booleans(), label="drop")
-    value = None if dropped else data.draw(st.sampled_from(EXTREMES), label="value")
-    if dropped:
-        del container[key]
-    else:
-        container[key] = copy.deepcopy(value)
+    dropped, value = _mutate(document, data)
     path = tmp_path / "certificate.json"
     path.write_text(json.dumps(document))
     status = main(["check-certificate", str(path), "--json"])
@@ -212,3 +218,37 @@ def test_a_dropped_or_extreme_entry_of_a_certificate_is_valid_or_invalid_never_a
         absurd = not dropped and repr(value) in map(repr, ABSURD)
         assert json.loads(out)["valid"] and not changed & set(FIGURES), changed
         assert not (absurd and changed - {"design_source", "solver"}), changed
+
+
+COMMANDS = {"design": (["design"], READERS["design ads-aff"][1]),
+            "sensors check": (["sensors", "check"], READERS["suite ads"][1])}
+"""Commands that read one file and need no solver or simulation, with a document for each."""
+
+
+def _finite_json(text):
+    """The parsed JSON, refusing NaN and infinities (not JSON, and not a result)."""
+    def refuse(constant):
+        raise AssertionError(f"{constant} in the output")
+    return json.loads(text, parse_constant=refuse)
+
+
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+@settings(max_examples=60, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_a_command_given_a_dropped_or_extreme_entry_exits_0_1_or_2_in_one_line(
+        command, data, tmp_path, capsys):
+    """The file written back as TOML and given to the command: exit 0 or 1 with finite JSON,
+    or 2 with one line; never a traceback."""
+    arguments, document = COMMANDS[command]
+    document = copy.deepcopy(document)
+    _mutate(document, data)
+    path = tmp_path / "file.toml"
+    path.write_text(tomli_w.dumps(document))
+    status = main([*arguments, str(path), "--json"])
+    out, err = capsys.readouterr()
+    assert status in (0, 1, 2) and "Traceback" not in err
+    if status == 2:
+        assert len(err.strip().splitlines()) == 1 and err.startswith("aff: ") and not out
+    else:
+        _finite_json(out)

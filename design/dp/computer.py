@@ -443,7 +443,8 @@ class PositionFrontEnd:
     than ``POSITION_GATE`` (per axis) from the last one used is treated as
     lost, unless ``REACQUIRE_FIXES`` fixes in a row have jumped: the next one
     is then used (a reacquired reference). The heading is the median of the
-    compasses whose reading is finite and not frozen, and a compass more than
+    compasses whose reading is finite and not frozen (with two, their mean: a
+    failing one moves it by half its error), and a compass more than
     ``HEADING_GATE`` from it has its status bit set.
 
     Parameters

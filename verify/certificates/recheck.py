@@ -188,7 +188,7 @@ def _check(document, design):
         return False, ["the numbers of A and B vertices differ"], {}
     lmis = document["lmis"]
     sample_time = document.get("sample_time")
-    if sample_time is not None and not (isinstance(sample_time, (int, float))
+    if sample_time is not None and not (_is_number(sample_time)
                                         and math.isfinite(sample_time) and sample_time > 0.0):
         return False, [f"sample_time: expected a positive number of seconds or null, "
                        f"got {sample_time!r}"], {}
@@ -276,14 +276,22 @@ def _check(document, design):
     return not reasons, reasons, margins
 
 
+def _is_number(value):
+    """Whether a JSON value is a number (true and false are not, though Python calls them
+    ints)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
 def _differs(stated, derived):
     """Whether a stated number (or nested lists of them) differs from the derived one beyond
     rounding (or is missing)."""
     if stated is None or derived is None:
         return stated is not derived
+    if isinstance(stated, bool) is not isinstance(derived, bool):     # true is not 1.0
+        return True
     try:
         return not np.allclose(np.asarray(stated, dtype=float), np.asarray(derived, dtype=float),
-                               rtol=1e-9, atol=0.0)
+                               rtol=1e-9, atol=1e-12)
     except (TypeError, ValueError, OverflowError):      # not a number, or none a float holds
         return True
 
@@ -300,7 +308,7 @@ def _stated_claims(document, margins):
     if "dense_check" in document and document.get("sample_time") is None:
         reasons.append("dense_check: only a sampled certificate has one")
     lag = document.get("thrust_time_constant")
-    if lag is not None and not (isinstance(lag, (int, float)) and math.isfinite(lag)
+    if lag is not None and not (_is_number(lag) and math.isfinite(lag)
                                 and lag > 0.0):
         reasons.append(f"thrust_time_constant: expected a positive number of seconds or null, "
                        f"got {lag!r}")
@@ -327,8 +335,11 @@ def _stated_claims(document, margins):
             reasons.append(f"min_eig_margin: {stated!r}, re-derived {margins!r}")
     if "comparison" in document:
         analytic, stated = document["analytic"], document["comparison"]
-        derived = {"decay_rate_ratio": document["decay_rate_nominal"] / analytic["lambda"],
-                   "iss_gain_ratio": analytic["gamma"] / document["iss_gain"]}
+        try:
+            derived = {"decay_rate_ratio": document["decay_rate_nominal"] / analytic["lambda"],
+                       "iss_gain_ratio": analytic["gamma"] / document["iss_gain"]}
+        except ZeroDivisionError:
+            return reasons + ["comparison: not defined for a zero lambda or iss_gain"]
         reasons += [f"comparison: {key} {stated.get(key)!r}, re-derived {value!r}"
                     for key, value in derived.items()
                     if not isinstance(stated, dict) or _differs(stated.get(key), value)]

@@ -360,3 +360,17 @@ def test_a_gain_stated_for_another_output_is_invalid(certificate):
     valid, reasons, _ = check_certificate(forged)
     assert not valid and reasons == [f"LMI {index} (l2): C is not the output x~ = (eta~_v, nu~) "
                                      "its gain is stated for"], reasons
+
+
+@pytest.mark.parametrize("forgery, named", [
+    ({"thrust_time_constant": True, "with_actuators": True}, "thrust_time_constant"),
+    ({"sample_time": True}, "sample_time"),
+    ({"analytic": {"k": 1.0, "lambda": 0.0, "gamma": 1.0}}, "comparison"),
+    ({"mu": True}, "mu")])
+def test_a_boolean_for_a_number_or_a_zero_divisor_is_invalid_not_a_crash(certificate, forgery,
+                                                                          named):
+    """Found by review: JSON true passed as the number 1, and a zero lambda divided by zero
+    (an internal error) when comparison was re-derived."""
+    forged = {**json.loads(json.dumps(certificate)), **forgery}
+    valid, reasons, _ = check_certificate(forged, load_design("ads-aff"))
+    assert not valid and any(reason.startswith(named) for reason in reasons), reasons

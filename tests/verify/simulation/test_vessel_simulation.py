@@ -2,6 +2,7 @@
 
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -24,8 +25,9 @@ from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
 from aff.models.vessel.loads import RampLoad, StepLoad
 from aff.models.vessel.presets import ads
 from aff.models.vessel.thrusters import ThrusterDynamics
-from aff.verify.simulation.scenario_file import scenario_from_dict
-from aff.verify.simulation.vessel import (WARMED_UP, Scenario, fault_report, run_metrics,
+from aff.verify.simulation.scenario_file import load_scenario, scenario_from_dict
+from aff.verify.simulation.vessel import (WARMED_UP, Scenario, compass_names, fault_report,
+                                          gyro_names, reference_names, run_metrics,
                                           simulate_design)
 
 SMALL = {"vessel": {"M": [1.0, 1.2, 0.8], "D": [0.3, 0.4, 0.2], "D_quadratic": [0.1, 0.1, 0.1]},
@@ -345,6 +347,20 @@ def test_gyros_are_read_and_bad_ones_refused():
         {"sensor": "gyro:2", "kind": "dropout", "start": 0}))
     with pytest.raises(ConfigError, match="gyros are gyro:1"):
         simulate_design(load_design("ads-aff"), scenario)
+
+
+def test_the_redundant_sensor_example_has_three_of_each_for_an_hour():
+    """examples/redundant-sensors.toml, the README's false-alarm hour: three references,
+    compasses and gyros, each with the default noise."""
+    path = Path(__file__).parents[3] / "examples" / "redundant-sensors.toml"
+    scenario = load_scenario(path, ads())
+    assert scenario.duration == 3600.0 and not scenario.faults
+    assert reference_names(scenario) == [f"position:{k}" for k in (1, 2, 3)]
+    assert compass_names(scenario) == [f"compass:{k}" for k in (1, 2, 3)]
+    assert gyro_names(scenario) == [f"gyro:{k}" for k in (1, 2, 3)]
+    defaults = Scenario()
+    assert {c.noise for c in scenario.compasses} == {defaults.eta_noise[2]}
+    assert {g.noise for g in scenario.gyros} == {defaults.gyro_noise}
 
 
 def test_the_first_reference_keeps_its_noise_and_the_others_their_latency():
