@@ -529,10 +529,11 @@ def format_certificate_check(report, path):
     """Text of ``aff check-certificate``: the verdict on the file at ``path``, reasons, margins."""
     lines = [f"certificate {path}: {'VALID' if report['valid'] else 'INVALID'}"]
     lines += [f"  {reason}" for reason in report["reasons"]]
-    margins = report["margins"]
+    margins = {key: value for key, value in report["margins"].items() if value is not None}
     if margins:
-        lines.append(f"  smallest scaled margins: P {margins['P']:.3g}, "
-                     f"LMI blocks {margins['lmi']:.3g}")
+        lines.append("  smallest scaled margins: " + ", ".join(
+            f"{label} {margins[key]:.3g}" for key, label in (("P", "P"), ("lmi", "LMI blocks"))
+            if key in margins))
     return "\n".join(lines)
 
 

@@ -270,10 +270,13 @@ def _check(document, design):
                         stated.get("largest_scaled_eigenvalue"), worst):
                     reasons.append(f"dense_check: {stated!r}, re-derived {worst:.6g}")
     margins = {"P": p_margin, "lmi": block_margin}
+    if not lmis:
+        reasons.append("lmis: the certificate holds no LMI")
     reasons += _stated_claims(document, margins)
     if design is not None and document.get("design_digest") == design.digest:
         reasons += _design_claims(document, design)
-    return not reasons, reasons, margins
+    return not reasons, reasons, {key: value if math.isfinite(value) else None   # none found,
+                                  for key, value in margins.items()}          # or an overflow
 
 
 def _is_number(value):

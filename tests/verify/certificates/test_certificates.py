@@ -25,6 +25,7 @@ from aff.verify.certificates.inequalities import (delta_form, lmi_matrix, lyapun
                                                   scaled_eigenvalues)
 from aff.verify.certificates.lmi import SLACK, decay_rate, l2_gain, ultimate_bound_gain
 from aff.verify.certificates.recheck import FIELDS, check_certificate, vertex_systems
+from aff.verify.reports import format_certificate_check
 
 
 def random_matrix(seed, n, shift):
@@ -374,3 +375,15 @@ def test_a_boolean_for_a_number_or_a_zero_divisor_is_invalid_not_a_crash(certifi
     forged = {**json.loads(json.dumps(certificate)), **forgery}
     valid, reasons, _ = check_certificate(forged, load_design("ads-aff"))
     assert not valid and any(reason.startswith(named) for reason in reasons), reasons
+
+
+def test_a_certificate_without_lmis_is_invalid_and_states_no_margin(certificate):
+    """Nothing to check is no certificate: INVALID, and no margin reported (none was found,
+    and an infinite one is not a number the report can carry)."""
+    forged = {**json.loads(json.dumps(certificate)), "lmis": []}
+    valid, reasons, margins = check_certificate(forged)
+    assert not valid and "lmis: the certificate holds no LMI" in reasons
+    assert margins == {"P": None, "lmi": None}
+    text = format_certificate_check({"valid": valid, "reasons": reasons, "margins": margins},
+                                    "c.json")
+    assert "INVALID" in text and "margins" not in text
