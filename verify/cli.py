@@ -841,6 +841,10 @@ def build_parser():
 INTERNAL_ERROR = 3
 """The exit status of a command that met an unexpected exception: a bug in aff, not a verdict."""
 
+OUTPUT_CLOSED = 141
+"""The exit status when the reader of the output stops early (128 + SIGPIPE, as a shell
+reports a process the signal ended); nothing more is printed."""
+
 TRACEBACK_VARIABLE = "AFF_TRACEBACK"
 """Set (to anything but empty) in the environment, an unexpected exception propagates."""
 
@@ -859,15 +863,21 @@ def main(argv=None):
     0 success; 1 a result that failed (not certified, singular, a failed
     simulation or build, a table with a failure); 2 bad input; 3 an internal
     error (an exception aff did not expect), so that a script can tell a crash
-    from a verdict; 130 interrupted.
+    from a verdict; 130 interrupted; 141 (``OUTPUT_CLOSED``) the reader of its
+    output stopped reading, as the shell reports a process ended by SIGPIPE.
     """
     single_threaded_blas()
     args = build_parser().parse_args(argv)
     try:
-        return args.handler(args)
+        status = args.handler(args)
+        sys.stdout.flush()                   # a reader gone shows here, not at exit
+        return status
     except AffError as error:            # bad input: exit 2; a failed result: exit 1
         print(f"aff: {error.verdict}: {error}", file=sys.stderr)
         return error.exit_status
+    except BrokenPipeError:              # whoever read the output stopped (aff ... | head):
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no error at exit
+        return OUTPUT_CLOSED
     except OSError as error:
         print(f"aff: error: {error.filename or ''}: {error.strerror or error}", file=sys.stderr)
         return 2

@@ -19,7 +19,7 @@ from aff.models.scalar.disturbances import (SEVERITY_DURATION, SampledDisturbanc
                                             increasing_severity)
 from aff.models.sensors.parity import minimum_detectable_bias
 from aff.models.sensors.suites import load_suite
-from aff.verify.cli import main
+from aff.verify.cli import OUTPUT_CLOSED, main
 from aff.verify.provenance import provenance
 from aff.verify.studies.scalar_example import run_example, summarize
 
@@ -381,6 +381,17 @@ def test_an_unexpected_exception_is_one_line_and_exit_3(monkeypatch, capsys):
     monkeypatch.setenv("AFF_TRACEBACK", "1")
     with pytest.raises(IndexError):
         main(["design", "ads-aff"])
+
+
+def test_a_reader_that_stops_early_ends_the_command_silently_with_141():
+    """``aff ... | head``: the output's reader is gone before the report is written. The
+    command stops with 128 + SIGPIPE, as the shell reports it, and prints nothing more (it
+    used to print "aff: error: : Broken pipe", or an ignored exception at exit)."""
+    process = subprocess.Popen([sys.executable, "-m", "aff.verify.cli", "sensors", "check",
+                                "ads", "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    process.stdout.close()                              # before aff has written a byte
+    error = process.stderr.read().decode()
+    assert process.wait() == OUTPUT_CLOSED == 141 and error == "", error
 
 
 @pytest.mark.parametrize("flag", [[], ["--json"]])
