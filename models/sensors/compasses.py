@@ -3,15 +3,15 @@
 DP class 2 and 3 vessels carry three gyrocompasses, so that the DP computer
 can vote: one compass that fails (freezes, drifts, jumps) is outvoted by the
 other two. Each compass reads the heading, unwrapped as the DP computer's
-compass input is, with its own white noise. The first compass's noise is
-drawn by the caller, where the single compass's noise always was, so a run
-with one compass keeps its noise sequence; the others draw from their own
-generator.
+compass input is, with its own white noise; the second and later draw
+theirs from their own generator (``aff.models.sensors.redundancy``).
 """
 
 from dataclasses import dataclass
 
 import numpy as np
+
+from aff.models.sensors.redundancy import SecondaryNoise
 
 MAX_COMPASSES = 3
 """The most compasses a DP computer reads (the slots compiled into its step)."""
@@ -46,10 +46,8 @@ class CompassSet:
 
     def __init__(self, compasses, seed=0):
         self.compasses = tuple(compasses)
-        self._rng = np.random.default_rng(seed)
-        self._noise = np.array([c.noise for c in self.compasses[1:]], dtype=float)
+        self._others = SecondaryNoise(self.compasses, seed)
 
     def measure(self, heading, first_reading):
         """The readings of this sample [rad], given the true heading and the first compass's."""
-        others = heading + self._rng.normal(0.0, 1.0, self._noise.size) * self._noise
-        return np.concatenate([[first_reading], others])
+        return np.concatenate([[first_reading], self._others.readings(heading)])

@@ -5,14 +5,15 @@ outputs of motion reference units), so that the DP computer can vote among
 them on every axis: the roll and pitch rates have no second source in a
 3-DOF model, and only a second and a third gyro can outvote one that drifts
 there. Each gyro reads omega = (0, 0, r) of the level 3-DOF motion with its
-own white noise on r. The first gyro's noise is drawn by the caller, where
-the single gyro's noise always was, so a run with one gyro keeps its noise
-sequence; the others draw from their own generator.
+own white noise on r; the second and later draw theirs from their own
+generator (``aff.models.sensors.redundancy``).
 """
 
 from dataclasses import dataclass
 
 import numpy as np
+
+from aff.models.sensors.redundancy import SecondaryNoise
 
 MAX_GYROS = 3
 """The most rate gyros a DP computer reads (the slots compiled into its step)."""
@@ -47,11 +48,11 @@ class GyroSet:
 
     def __init__(self, gyros, seed=0):
         self.gyros = tuple(gyros)
-        self._rng = np.random.default_rng(seed)
-        self._noise = np.array([g.noise for g in self.gyros[1:]], dtype=float)
+        self._others = SecondaryNoise(self.gyros, seed)
 
     def measure(self, rate, first_reading):
         """The readings of this sample [rad/s], given the true (p, q, r) and the first gyro's."""
-        others = np.tile(np.asarray(rate, dtype=float), (self._noise.size, 1))
-        others[:, 2] += self._rng.normal(0.0, 1.0, self._noise.size) * self._noise
+        rate = np.asarray(rate, dtype=float)
+        others = np.tile(rate, (len(self.gyros) - 1, 1))
+        others[:, 2] = self._others.readings(rate[2])            # noise on r only
         return np.concatenate([np.asarray(first_reading, dtype=float), others.ravel()])
