@@ -9,10 +9,6 @@ theirs from their own generator (``aff.models.sensors.redundancy``).
 
 from dataclasses import dataclass
 
-import numpy as np
-
-from aff.models.sensors.redundancy import SecondaryNoise
-
 MAX_COMPASSES = 3
 """The most compasses a DP computer reads (the slots compiled into its step)."""
 
@@ -33,21 +29,3 @@ class Compass:
     name: str
     noise: float
 
-
-class CompassSet:
-    """The readings of all compasses at each sample, (psi_1, psi_2, ...).
-
-    Parameters
-    ----------
-    compasses : sequence of Compass
-    seed : int
-        Of the noise of the second and later compasses.
-    """
-
-    def __init__(self, compasses, seed=0):
-        self.compasses = tuple(compasses)
-        self._others = SecondaryNoise(self.compasses, seed)
-
-    def measure(self, heading, first_reading):
-        """The readings of this sample [rad], given the true heading and the first compass's."""
-        return np.concatenate([[first_reading], self._others.readings(heading)])

@@ -14,9 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from aff.models.sensors.accelerometers import AccelerometerArray
-from aff.models.sensors.compasses import Compass, CompassSet
-from aff.models.sensors.gyros import Gyro, GyroSet
+from aff.models.sensors.compasses import Compass
+from aff.models.sensors.gyros import Gyro
 from aff.models.sensors.position_references import PositionReference, PositionReferenceSet
+from aff.models.sensors.redundancy import RedundantSensors
 
 SAMPLE_TIME = 0.02
 """The default sample time h [s] of the DP sensors and computer: 50 Hz, as in Section V."""
@@ -70,10 +71,10 @@ class DpSensors:
         self.references = PositionReferenceSet(references, sample_time, seed + 2)
         compasses = compasses or (Compass("compass:1", float(self.eta_noise[2])),)
         self.eta_noise[2] = compasses[0].noise
-        self.compasses = CompassSet(compasses, seed + 3)
+        self.compasses = RedundantSensors(compasses, seed + 3)
         gyros = gyros or (Gyro("gyro:1", float(gyro_noise)),)
         self.gyro_noise = gyros[0].noise
-        self.gyros = GyroSet(gyros, seed + 4)
+        self.gyros = RedundantSensors(gyros, seed + 4, noisy=2)       # noise on r only
 
     def measure(self, eta, nu, nu_dot):
         """Take one sample of the true (eta, nu, nu') [m, rad; m/s, rad/s; m/s^2, rad/s^2]."""

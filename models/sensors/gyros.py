@@ -11,10 +11,6 @@ generator (``aff.models.sensors.redundancy``).
 
 from dataclasses import dataclass
 
-import numpy as np
-
-from aff.models.sensors.redundancy import SecondaryNoise
-
 MAX_GYROS = 3
 """The most rate gyros a DP computer reads (the slots compiled into its step)."""
 
@@ -35,24 +31,3 @@ class Gyro:
     name: str
     noise: float
 
-
-class GyroSet:
-    """The readings of all gyros at each sample, stacked (p_1, q_1, r_1, p_2, ...).
-
-    Parameters
-    ----------
-    gyros : sequence of Gyro
-    seed : int
-        Of the noise of the second and later gyros.
-    """
-
-    def __init__(self, gyros, seed=0):
-        self.gyros = tuple(gyros)
-        self._others = SecondaryNoise(self.gyros, seed)
-
-    def measure(self, rate, first_reading):
-        """The readings of this sample [rad/s], given the true (p, q, r) and the first gyro's."""
-        rate = np.asarray(rate, dtype=float)
-        others = np.tile(rate, (len(self.gyros) - 1, 1))
-        others[:, 2] = self._others.readings(rate[2])            # noise on r only
-        return np.concatenate([np.asarray(first_reading, dtype=float), others.ravel()])

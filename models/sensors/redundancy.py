@@ -1,4 +1,4 @@
-"""The noise of the second and later sensors of a kind a DP vessel carries several of.
+"""Readings of several sensors of one kind that a DP vessel carries two or three of.
 
 A DP vessel carries two or three position references, compasses and rate
 gyros. The first sensor of each kind draws its noise where a single sensor
@@ -11,22 +11,34 @@ fixes also lag, in ``aff.models.sensors.position_references``).
 import numpy as np
 
 
-class SecondaryNoise:
-    """White noise of the second and later of several sensors, one value per sensor.
+class RedundantSensors:
+    """The readings of K sensors of one kind at each sample, stacked sensor by sensor.
 
     Parameters
     ----------
     sensors : sequence
         The sensors, first included, each with a ``noise`` standard deviation
-        (in the unit of its reading).
+        (in the unit of its reading): ``aff.models.sensors.compasses.Compass``
+        or ``aff.models.sensors.gyros.Gyro``.
     seed : int
         Of the generator the second and later sensors draw from.
+    noisy : int
+        The entry of a reading that carries the noise (a gyro's r: 2; a
+        compass reads one entry, 0).
     """
 
-    def __init__(self, sensors, seed=0):
+    def __init__(self, sensors, seed=0, noisy=0):
+        self.sensors = tuple(sensors)
+        self.noisy = noisy
         self._rng = np.random.default_rng(seed)
-        self._std = np.array([sensor.noise for sensor in tuple(sensors)[1:]], dtype=float)
+        self._std = np.array([sensor.noise for sensor in self.sensors[1:]], dtype=float)
 
-    def readings(self, value):
-        """The readings of the second and later sensors of a true ``value``: (K - 1,)."""
-        return value + self._rng.normal(0.0, 1.0, self._std.size) * self._std
+    def measure(self, truth, first_reading):
+        """This sample's readings, (K n,), of the true value (n entries: a heading [rad], the
+        rate (p, q, r) [rad/s]) given the first sensor's reading."""
+        truth = np.atleast_1d(np.asarray(truth, dtype=float))
+        others = np.tile(truth, (self._std.size, 1))
+        others[:, self.noisy] = (truth[self.noisy]
+                                 + self._rng.normal(0.0, 1.0, self._std.size) * self._std)
+        return np.concatenate([np.atleast_1d(np.asarray(first_reading, dtype=float)),
+                               others.ravel()])

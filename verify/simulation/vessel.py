@@ -25,11 +25,12 @@ from aff.design.dp.computer import (STATUS, DpComputer, ObserverFrontEnd, Positi
 from aff.design.sensing.motion_source import NoisyDelayedTruth
 from aff.models.buffered_function import BufferedFunction
 from aff.models.errors import ConfigError, SimulationError
-from aff.models.sensors.compasses import Compass, CompassSet
+from aff.models.sensors.compasses import Compass
 from aff.models.sensors.dp_sensors import SAMPLE_TIME, DpMeasurement, DpSensors
 from aff.models.sensors.faults import FaultInjector
 from aff.models.sensors.gyros import Gyro
 from aff.models.sensors.position_references import PositionReference, PositionReferenceSet
+from aff.models.sensors.redundancy import RedundantSensors
 from aff.models.vessel.dynamics import vessel_dynamics, vessel_interval
 from aff.models.vessel.loads import IceLoad
 from aff.models.vessel.references import SetpointReference
@@ -112,7 +113,7 @@ class EtaSensors:
                                        seed=scenario.seed + 1)
         self.references = PositionReferenceSet(references, scenario.sample_time,
                                                scenario.seed + 3)
-        self.compasses = CompassSet(headings, scenario.seed + 4)
+        self.compasses = RedundantSensors(headings, scenario.seed + 4)
 
     def measure(self, eta, nu, nu_dot):
         """A DpMeasurement of the fixes and the headings (no accelerometers, no gyro)."""

@@ -5,9 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from aff.models.sensors.compasses import Compass, CompassSet
+from aff.models.sensors.compasses import Compass
 from aff.models.sensors.dp_sensors import DpSensors
 from aff.models.sensors.faults import FaultInjector, SensorFault
+from aff.models.sensors.redundancy import RedundantSensors
 
 LEVERS = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
 
@@ -29,8 +30,8 @@ def test_the_first_compass_keeps_the_single_compass_s_noise_draws():
 
 
 def test_each_compass_has_the_noise_it_is_given():
-    compasses = CompassSet([Compass("compass:1", 0.0), Compass("compass:2", 0.01),
-                            Compass("compass:3", 0.03)], seed=3)
+    compasses = RedundantSensors([Compass("compass:1", 0.0), Compass("compass:2", 0.01),
+                                  Compass("compass:3", 0.03)], seed=3)
     readings = np.array([compasses.measure(1.0, 1.0) for _ in range(20000)])
     assert np.all(readings[:, 0] == 1.0)
     # the sample standard deviation of 20000 draws is within 3 % of sigma (about 6 of its own

@@ -7,7 +7,8 @@ import pytest
 
 from aff.models.sensors.dp_sensors import DpSensors
 from aff.models.sensors.faults import FaultInjector, SensorFault
-from aff.models.sensors.gyros import Gyro, GyroSet
+from aff.models.sensors.gyros import Gyro
+from aff.models.sensors.redundancy import RedundantSensors
 
 LEVERS = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
 
@@ -29,7 +30,8 @@ def test_the_first_gyro_keeps_the_single_gyro_s_noise_draws():
 
 
 def test_each_gyro_has_the_noise_it_is_given_on_its_yaw_rate():
-    gyros = GyroSet([Gyro("gyro:1", 0.0), Gyro("gyro:2", 0.01), Gyro("gyro:3", 0.03)], seed=3)
+    gyros = RedundantSensors([Gyro("gyro:1", 0.0), Gyro("gyro:2", 0.01), Gyro("gyro:3", 0.03)],
+                             seed=3, noisy=2)
     readings = np.array([gyros.measure((0.0, 0.0, 0.2), (0.0, 0.0, 0.2))
                          for _ in range(20000)]).reshape(-1, 3, 3)
     assert np.all(readings[:, 0] == (0.0, 0.0, 0.2))

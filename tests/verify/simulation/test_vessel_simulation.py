@@ -27,8 +27,7 @@ from aff.models.vessel.presets import ads
 from aff.models.vessel.thrusters import ThrusterDynamics
 from aff.verify.simulation.scenario_file import load_scenario, scenario_from_dict
 from aff.verify.simulation.vessel import (WARMED_UP, Scenario, compass_names, fault_report,
-                                          gyro_names, reference_names, run_metrics,
-                                          simulate_design)
+                                          gyro_names, reference_names, run_metrics, simulate_design)
 
 SMALL = {"vessel": {"M": [1.0, 1.2, 0.8], "D": [0.3, 0.4, 0.2], "D_quadratic": [0.1, 0.1, 0.1]},
          "law": {"kind": "prop2", "C1": [0.5, 0.5, 0.5], "C2": [0.8, 0.8, 0.8], "kappa1": 0.5},
