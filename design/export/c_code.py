@@ -62,6 +62,13 @@ FLOATING_POINT = ("-ffp-contract=off",)
 
 OPTIMISE = ("-O2",)
 
+CODEGEN_OPTIONS = {"with_header": True, "static_aux": True}
+"""CasADi's code generator options. ``static_aux`` makes its helpers (casadi_sq,
+casadi_fmax, ...) static: compiled -fPIC for the shared library, a global helper
+may be interposed, so the compiler calls each of the ~1400 uses instead of
+inlining it, and every call spills the xmm registers (the step took 1.6 times
+as long)."""
+
 FLOATING_OPERATIONS = ("OP_ADD", "OP_SUB", "OP_MUL", "OP_DIV", "OP_SQ", "OP_TWICE", "OP_NEG",
                        "OP_SQRT", "OP_SIN", "OP_COS", "OP_ATAN2", "OP_FABS", "OP_FMIN",
                        "OP_FMAX")
@@ -377,7 +384,7 @@ def export_design(design, sample_time, directory, name=None, certificate=None):
     flops, instructions = operation_counts(function)
     staging = staging_folder(directory)
     try:
-        generator = ca.CodeGenerator(f"{name}.c", {"with_header": True})
+        generator = ca.CodeGenerator(f"{name}.c", CODEGEN_OPTIONS)
         generator.add(function)
         generator.generate(str(staging) + "/")
         manifest = _manifest(name, design, sample_time, function, flops, instructions,

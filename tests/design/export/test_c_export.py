@@ -49,6 +49,19 @@ def test_objects_allocate_nothing_and_export_only_prefixed_symbols(exports, desi
         assert defined and all(symbol.startswith(f"{name}_") for symbol in defined)
 
 
+@pytest.mark.parametrize("design_name", ["ads-aff", "ads-npid"])
+def test_the_generated_helpers_are_internal_so_the_compiler_inlines_them(exports, design_name):
+    """A global casadi_sq or casadi_fmax is a call per use under -fPIC (it may be interposed)."""
+    directory, _, manifest = exports[design_name]
+    name = manifest["name"]
+    symbols = _symbols(directory / f"{name}.o")
+    defined = [entry[-1] for entry in symbols if entry[-2] == "T"]
+    assert f"{name}_step" in defined
+    assert all(symbol.startswith((f"{name}_step", f"{name}_casadi_")) for symbol in defined)
+    called = {entry[-1] for entry in symbols if entry[-2] == "U"}
+    assert not {f"{name}_{helper}" for helper in ("sq", "fabs", "fmin", "fmax")} & called
+
+
 def test_header_and_manifest_agree_on_the_layout(exports):
     directory, _, manifest = exports["ads-aff"]
     header = (directory / "ads_aff_controller.h").read_text()
