@@ -104,6 +104,7 @@ from aff.design.sensing.heading_filter import HeadingFilter
 from aff.design.sensing.measurement_gate import MeasurementGate
 from aff.design.sensing.motion_source import MotionEstimate
 from aff.design.sensing.observer import AccelerationObserver
+from aff.design.sensing.voting import median_of_rows
 from aff.design.vessel.controllers import make_controller
 from aff.models.kinematics import yaw_matrix
 from aff.models.sensors.accelerometers import GRAVITY
@@ -217,6 +218,11 @@ TAU_LIMIT = 1e12
 """Largest |tau| entry [N, N m] of a command; a larger one is scaled down to it."""
 
 
+def _bits(bit, flags):
+    """The status bits ``bit(k)`` of the sensors k whose entry of ``flags`` (K,) is set."""
+    return sum(bit(k) for k, flag in enumerate(flags.tolist()) if flag)
+
+
 def _finite(values):
     return bool(np.isfinite(values).all())
 
@@ -292,13 +298,13 @@ class ObserverFrontEnd:
         readings_good = checked.config >= 0
         if not readings_good:
             status |= STATUS["accelerometers"]
-        status |= sum(accelerometer_bit(int(i)) for i in np.flatnonzero(checked.out))
+        status |= _bits(accelerometer_bit, checked.out)
         rotation = yaw_matrix(self.heading)
         used = self._accept_fixes(measurement.position, rotation)
         position_good = bool(used.any())
         if not position_good:
             status |= STATUS["position"]
-        status |= sum(reference_bit(k) for k in np.flatnonzero(~used))
+        status |= _bits(reference_bit, ~used)
         fixes = np.asarray(measurement.position, dtype=float).reshape(-1, 2)[:used.size]
         local = (np.append(np.mean(fixes[used], axis=0) - self.origin, 0.0) if position_good
                  else np.zeros(3))
@@ -334,12 +340,12 @@ class ObserverFrontEnd:
         headings = compass_readings(measurement, len(self.heading_filter.compasses))
         headings_good = np.array([_good(heading, "heading") for heading in headings])
         rate, gyros_used = self.gyro_vote.vote(measurement.gyro)
-        status |= sum(gyro_bit(int(k)) for k in np.flatnonzero(~gyros_used))
+        status |= _bits(gyro_bit, ~gyros_used)
         gyro_good = self._accept_gyro(rate)
         compasses_used, gyro_used = self.heading_filter.update(
             np.where(headings_good, headings, 0.0), headings_good,
             rate if gyro_good else np.zeros(3), gyro_good)
-        status |= sum(compass_bit(int(k)) for k in np.flatnonzero(~compasses_used))
+        status |= _bits(compass_bit, ~compasses_used)
         if compasses_used.any():
             self.heading = float(np.sum(headings[compasses_used])) / int(compasses_used.sum())
         else:
@@ -473,8 +479,8 @@ class PositionFrontEnd:
         fixes = np.asarray(measurement.position, dtype=float).reshape(-1, 2)
         usable = np.array([_good(fixes[k], "position") and gate.fresh(fixes[k], self.h)
                            for k, gate in enumerate(self.references.gates)])
-        status |= sum(reference_bit(k) for k in np.flatnonzero(~usable))
-        fix = np.median(fixes[:usable.size][usable], axis=0) if usable.any() else None
+        status |= _bits(reference_bit, ~usable)
+        fix = median_of_rows(fixes[:usable.size][usable]) if usable.any() else None
         if fix is not None:                       # a reference far from the others is named
             status |= sum(reference_bit(k) for k in np.flatnonzero(usable) if np.max(
                 np.abs(fixes[k] - fix)) > POSITION_GATE)
@@ -490,10 +496,10 @@ class PositionFrontEnd:
         headings = compass_readings(measurement, len(self.compasses))
         usable = np.array([_good(heading, "heading") and gate.fresh([heading], self.h)
                            for heading, gate in zip(headings, self.compasses)])
-        status = sum(compass_bit(int(k)) for k in np.flatnonzero(~usable))
+        status = _bits(compass_bit, ~usable)
         if not usable.any():
             return status | STATUS["heading"]
-        self.eta[2] = float(np.median(headings[usable]))
+        self.eta[2] = float(median_of_rows(headings[usable]))
         return status + sum(compass_bit(int(k)) for k in np.flatnonzero(usable)
                             if abs(headings[k] - self.eta[2]) > HEADING_GATE)
 

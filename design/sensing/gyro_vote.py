@@ -40,6 +40,7 @@ import math
 import numpy as np
 
 from aff.design.sensing.measurement_gate import MeasurementGate
+from aff.design.sensing.voting import median_of_rows
 from aff.models.sensors.gyros import MAX_GYROS
 from aff.models.sensors.parity import FALSE_ALARMS_PER_HOUR, detection_threshold
 
@@ -87,10 +88,10 @@ class GyroVote:
         pool = trusted if trusted.any() else candidates
         used = np.zeros(len(self.gates), dtype=bool)
         if pool.any():
-            median = np.median(readings[pool], axis=0)
+            median = median_of_rows(readings[pool])
             for k in np.flatnonzero(candidates):
                 difference = readings[k] - median
                 used[k] = self.gates[k].judge(bool(difference @ difference <= self.gate), h)
         if not used.any():
             return np.full(3, np.nan), used
-        return np.median(readings[used], axis=0), used
+        return median_of_rows(readings[used]), used

@@ -83,6 +83,7 @@ class HeadingFilter:
         self.gate = detection_threshold(1, FALSE_ALARMS_PER_HOUR, h)
         self.transition = np.array([[1.0, h, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
         self.input = np.array([h * h / 2.0, h, 0.0])
+        self.input_outer = np.outer(self.input, self.input)
         self.compasses = [MeasurementGate(1, 0.0) for _ in range(compasses)]   # read anew
         self.gyro = MeasurementGate(3, 0.0)                                     # every sample
         self.healthy_bias = 0.0     # b_hat when the gyro was last used unflagged [rad/s]
@@ -148,13 +149,13 @@ class HeadingFilter:
         shared = self.p @ row
         gain = shared / (row @ shared + noise)
         self.x = self.x + gain * innovation
-        self.p = self.p - np.outer(gain, shared)
+        self.p = self.p - gain[:, None] * shared
 
     def predict(self, alpha, alpha_variance):
         """Advance one sample with the yaw acceleration alpha [rad/s^2] and its variance."""
         self.x = self.transition @ self.x + self.input * alpha
         self.p = (self.transition @ self.p @ self.transition.T
-                  + alpha_variance * np.outer(self.input, self.input))
+                  + alpha_variance * self.input_outer)
         self.p[2, 2] += self.bias_walk
 
     @property
