@@ -59,6 +59,7 @@ import numpy as np
 
 from aff.design.sensing.accelerometer_monitor import MAX_SENSORS
 from aff.design.sensing.observer_noise import ObserverNoise
+from aff.design.shipped import DESIGN_DIR
 from aff.design.vessel.law_families import LAW_FAMILIES
 from aff.design.vessel.rejection import REJECTION_FILTERS
 from aff.models.config import (check_keys, entries_at_most, finite_vector, load_named_or_file,
@@ -68,8 +69,6 @@ from aff.models.sensors.accelerometers import singularity_reason
 from aff.models.sensors.suites import MAX_LEVER_ARM, load_suite
 from aff.models.vessel.dynamics import Vessel
 from aff.models.vessel.presets import PRESETS
-
-DESIGN_DIR = Path(__file__).parent / "designs"
 
 DEFAULT_THRUST_TIME_CONSTANT = 0.3
 """First-order thrust lag T_t [s] when a design does not state one (model-scale azimuths)."""
@@ -144,11 +143,6 @@ class Design:
         """SHA-256 of the design document in canonical JSON: names this exact design."""
         text = json.dumps(self.document, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()
-
-
-def design_names():
-    """Names of the shipped designs."""
-    return sorted(path.stem for path in DESIGN_DIR.glob("*.toml"))
 
 
 def _vessel(table, where):

@@ -23,12 +23,14 @@ import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from aff.design.design_file import DESIGN_DIR, design_from_dict, load_design
+from aff.design.design_file import design_from_dict, load_design
 from aff.design.sensing.placement_file import PLACEMENT_DIR, placement_from_dict
+from aff.design.shipped import DESIGN_DIR
 from aff.models.errors import ConfigError
 from aff.models.scalar.disturbances import read_disturbance_csv
 from aff.models.sensors.motion_log import motion_log_text, read_motion_log
-from aff.models.sensors.suites import PRESET_DIR, suite_from_dict
+from aff.models.sensors.suite_presets import PRESET_DIR
+from aff.models.sensors.suites import suite_from_dict
 from aff.models.vessel.presets import PRESETS
 from aff.verify.certificates.certificate import certify
 from aff.verify.cli import main

@@ -14,20 +14,37 @@ import argparse
 import math
 import os
 import sys
-import tempfile
 import time
 from dataclasses import replace
-from importlib.metadata import version
 from pathlib import Path
 
-from aff.design.design_file import design_names, load_design
-from aff.models.config import whole_number
+from aff.design.shipped import design_names
 from aff.models.errors import AffError, ConfigError
-from aff.models.scalar.disturbances import SEVERITY_DURATION, describe_profile, read_disturbance_csv
-from aff.models.sensors.dp_sensors import SAMPLE_TIME
-from aff.models.sensors.suites import load_suite, preset_names
-from aff.models.vessel.presets import PRESETS
+from aff.models.scalar.severity import SEVERITY_DURATION, describe_profile
+from aff.models.sensors.sampling import SAMPLE_TIME
+from aff.models.sensors.suite_presets import preset_names
 from aff.verify.runtime import single_threaded_blas
+
+
+def load_design(spec):
+    """A design by name or file (``aff.design.design_file.load_design``, loaded on first use)."""
+    from aff.design.design_file import load_design as read_design
+
+    return read_design(spec)
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: the installed version, looked up only when asked for."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show the version and exit"):
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from importlib.metadata import version
+
+        print(f"{parser.prog} {version('aff')}")
+        parser.exit()
 
 
 def _print_json(document):
@@ -131,6 +148,7 @@ def make_log(args):
 
 def sensors_check(args):
     """``aff sensors check SUITE``."""
+    from aff.models.sensors.suites import load_suite
     from aff.verify.reports import format_suite_report, suite_report
     from aff.verify.result_files import prepare_output
 
@@ -149,6 +167,8 @@ def example_scalar(args):
     from aff.verify.studies.scalar_example import run_example, summarize
 
     if args.disturbance:
+        from aff.models.scalar.disturbances import read_disturbance_csv
+
         disturbance = read_disturbance_csv(args.disturbance)
         source = args.disturbance
     else:
@@ -349,6 +369,8 @@ def _c_computer(design, scenario, build_dir):
         raise ConfigError(f"{design.name}: --backend c runs the exported DP computer, which "
                           "measures through the observer; the scenario's motion_source is "
                           f"{scenario.motion_source!r}")
+    import tempfile
+
     with tempfile.TemporaryDirectory(prefix="aff-sil-") as scratch:
         directory = Path(build_dir) if build_dir else Path(scratch) / "export"
         _progress(f"exporting and compiling {design.name} (C, h = {scenario.sample_time:g} s) ...")
@@ -493,6 +515,8 @@ def _sample_time(text):
 
 def _whole_number(text, option="--seeds", largest=100):
     """The value of a whole-number option, from 0 to ``largest``."""
+    from aff.models.config import whole_number
+
     try:
         value = int(text)
     except ValueError:
@@ -513,6 +537,8 @@ def _positive_number(text, option, unit):
 
 def _vessel_preset(name):
     """A vessel preset by name, for commands that need no design."""
+    from aff.models.vessel.presets import PRESETS
+
     if name not in PRESETS:
         raise ConfigError(f"--vessel: unknown preset {name!r}; presets: "
                           f"{', '.join(sorted(PRESETS))}")
@@ -551,7 +577,7 @@ def build_parser():
         prog="aff",
         description="Acceleration feedforward (AFF) design workbench for marine surface "
                     "vessels in dynamic positioning (Kjerstad & Skjetne, IEEE Access 2016).")
-    parser.add_argument("--version", action="version", version=f"%(prog)s {version('aff')}")
+    parser.add_argument("--version", action=_VersionAction)
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     sub = commands.add_parser("demo", help="run the whole pipeline on the built-in design",

@@ -22,7 +22,8 @@ import time
 from pathlib import Path
 
 from aff.design.design_file import load_design
-from aff.models.sensors.suites import load_suite, preset_names
+from aff.models.sensors.suite_presets import preset_names
+from aff.models.sensors.suites import load_suite
 from aff.verify.certificates.certificate import certify
 from aff.verify.figures import (plot_ice_case_study, plot_scalar_example, plot_suite,
                                 plot_vessel_runs)

@@ -7,7 +7,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 from matplotlib import patches, pyplot  # noqa: E402
 
-from aff.models.scalar.disturbances import SEVERITY_EVENTS  # noqa: E402
+from aff.models.scalar.severity import SEVERITY_EVENTS  # noqa: E402
 from aff.verify.simulation.metrics import max_abs  # noqa: E402
 
 _LOAD_COLOUR = "lightskyblue"

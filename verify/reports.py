@@ -10,9 +10,9 @@ from aff.design.vessel.closed_loop import closed_loop_poles, fallback_matrix
 from aff.design.vessel.rejection import fallback_gain
 from aff.models.errors import GeometryError
 from aff.models.sensors.accelerometers import QUANTITIES, QUANTITY_UNITS
-from aff.models.sensors.dp_sensors import SAMPLE_TIME
 from aff.models.sensors.parity import (DETECTION_PROBABILITY, FALSE_ALARMS_PER_HOUR,
                                        minimum_detectable_bias)
+from aff.models.sensors.sampling import SAMPLE_TIME
 
 
 def suite_report(suite):

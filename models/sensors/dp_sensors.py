@@ -18,9 +18,7 @@ from aff.models.sensors.compasses import Compass
 from aff.models.sensors.gyros import Gyro
 from aff.models.sensors.position_references import PositionReference, PositionReferenceSet
 from aff.models.sensors.redundancy import RedundantSensors
-
-SAMPLE_TIME = 0.02
-"""The default sample time h [s] of the DP sensors and computer: 50 Hz, as in Section V."""
+from aff.models.sensors.sampling import SAMPLE_TIME
 
 
 @dataclass(frozen=True)

@@ -15,14 +15,12 @@ shipped in ``models/sensors/suites/``.
 """
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from aff.models.config import check_keys, finite_vector, load_named_or_file
 from aff.models.errors import ConfigError
-
-PRESET_DIR = Path(__file__).parent / "suites"
+from aff.models.sensors.suite_presets import PRESET_DIR
 
 MAX_LEVER_ARM = 1000.0
 """Largest lever-arm coordinate accepted [m]: well beyond any hull, far below overflow."""
@@ -51,11 +49,6 @@ class SensorSuite:
     def levers(self):
         """(N, 3) ndarray of lever arms l_i [m], in the order of the file."""
         return np.array([sensor.position for sensor in self.sensors], dtype=float).reshape(-1, 3)
-
-
-def preset_names():
-    """Names of the built-in suites."""
-    return sorted(path.stem for path in PRESET_DIR.glob("*.toml"))
 
 
 def suite_from_dict(document, source):

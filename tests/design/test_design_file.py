@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from aff.design.design_file import design_names, load_design
+from aff.design.design_file import load_design
+from aff.design.shipped import design_names
 from aff.design.vessel.closed_loop import closed_loop_matrix, closed_loop_poles, nominal_matrices
 from aff.design.vessel.laws import backstepping_state, prop1_law, prop2_law
 from aff.design.vessel.npid import npid_law, observer_rates

@@ -15,8 +15,8 @@ import tomli_w
 from cli_helpers import aff_here, assert_bad_input
 
 from aff.design.design_file import load_design
-from aff.models.scalar.disturbances import (SEVERITY_DURATION, SampledDisturbance,
-                                            increasing_severity)
+from aff.models.scalar.disturbances import SampledDisturbance, increasing_severity
+from aff.models.scalar.severity import SEVERITY_DURATION
 from aff.models.sensors.parity import minimum_detectable_bias
 from aff.models.sensors.suites import load_suite
 from aff.verify.cli import OUTPUT_CLOSED, main
@@ -281,6 +281,16 @@ def test_version_and_usage_errors_are_one_line():
         result = aff(*words)
         assert result.returncode == 2 and fragment in result.stderr
         assert len(result.stderr.strip().splitlines()) == 1 and "--help" in result.stderr
+
+
+def test_the_parser_loads_no_numerics_so_help_starts_at_once():
+    """``aff --help`` builds the whole parser; numpy alone would double its start-up."""
+    probe = ("import sys; from aff.verify.cli import build_parser; build_parser(); "
+             "print(sorted({m.split('.')[0] for m in sys.modules} & {'numpy', 'casadi', "
+             "'scipy', 'cvxpy', 'matplotlib', 'threadpoolctl', 'multiprocessing'}))")
+    loaded = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                            check=True).stdout.strip()
+    assert loaded == "[]"
 
 
 def test_the_readme_shows_aff_examples():

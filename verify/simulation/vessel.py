@@ -26,11 +26,12 @@ from aff.design.sensing.motion_source import NoisyDelayedTruth
 from aff.models.buffered_function import BufferedFunction
 from aff.models.errors import ConfigError, SimulationError
 from aff.models.sensors.compasses import Compass
-from aff.models.sensors.dp_sensors import SAMPLE_TIME, DpMeasurement, DpSensors
+from aff.models.sensors.dp_sensors import DpMeasurement, DpSensors
 from aff.models.sensors.faults import FaultInjector
 from aff.models.sensors.gyros import Gyro
 from aff.models.sensors.position_references import PositionReference, PositionReferenceSet
 from aff.models.sensors.redundancy import RedundantSensors
+from aff.models.sensors.sampling import SAMPLE_TIME
 from aff.models.vessel.dynamics import vessel_dynamics, vessel_interval
 from aff.models.vessel.loads import IceLoad
 from aff.models.vessel.references import SetpointReference

@@ -23,8 +23,9 @@ import numpy as np
 from aff.design.scalar.controllers import PID, DirectAFF, FilteredAFF, delay_in_samples
 from aff.design.scalar.laws import pid_integral_gain
 from aff.models.errors import ConfigError
-from aff.models.scalar.disturbances import SEVERITY_DURATION, describe_profile, increasing_severity
+from aff.models.scalar.disturbances import increasing_severity
 from aff.models.scalar.plant import scalar_plant
+from aff.models.scalar.severity import SEVERITY_DURATION, describe_profile
 from aff.verify.simulation.metrics import max_abs, rms, total_variation_per_second
 from aff.verify.simulation.sampled_data import simulate
 
@@ -111,7 +112,7 @@ def run_example(disturbance=None, source="default", dt=SAMPLE_TIME, progress=lam
     disturbance : SampledDisturbance, optional
         A user's d(t); it sets the time span. The default profile
         :func:`aff.models.scalar.disturbances.increasing_severity` over
-        :data:`aff.models.scalar.disturbances.SEVERITY_DURATION` when omitted.
+        :data:`aff.models.scalar.severity.SEVERITY_DURATION` when omitted.
     source : str
         How to name the disturbance in the report.
     dt : float

@@ -5,7 +5,8 @@ import pytest
 from numpy.testing import assert_allclose
 
 from aff.models.errors import ConfigError
-from aff.models.sensors.suites import load_suite, preset_names
+from aff.models.sensors.suite_presets import preset_names
+from aff.models.sensors.suites import load_suite
 
 TABLE_1 = [[0.358, 0.804, -4.321], [14.978, 0.039, 0.568],
            [-7.454, 4.123, -0.012], [-7.545, -4.251, -0.730]]
