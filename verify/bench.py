@@ -4,6 +4,7 @@ Absolute timings on a shared machine are noisy; what a change should be
 judged by is the ratio of two figures taken side by side in the same run.
 """
 
+import os
 import subprocess
 import sys
 import tempfile
@@ -191,7 +192,10 @@ def startup_timing(repeats=STARTUP_REPEATS):
     """Wall seconds of each of ``STARTUP_COMMANDS`` as a user runs it (a new interpreter).
 
     ``check-certificate`` re-checks a continuous certificate of ads-aff,
-    written beforehand. The fastest of ``repeats`` runs counts.
+    written beforehand. The fastest of ``repeats`` runs counts. The runs may
+    write Python's bytecode cache even where ``PYTHONDONTWRITEBYTECODE`` is
+    set, as an installed workbench has it: else every run would compile the
+    workbench's sources again (about 90 ms here).
 
     Raises
     ------
@@ -204,13 +208,16 @@ def startup_timing(repeats=STARTUP_REPEATS):
         document["design_source"] = "ads-aff"
         write_json(certificate, document)
         seconds = {}
+        environment = {key: value for key, value in os.environ.items()
+                       if key != "PYTHONDONTWRITEBYTECODE"}
         for name, arguments in STARTUP_COMMANDS.items():
             command = [sys.executable, "-m", "aff.verify.cli",
                        *(a.format(certificate=certificate) for a in arguments)]
             runs = []
             for _ in range(repeats):
                 started = time.perf_counter()
-                result = subprocess.run(command, capture_output=True, text=True, check=False)
+                result = subprocess.run(command, capture_output=True, text=True, check=False,
+                                        env=environment)
                 runs.append(time.perf_counter() - started)
                 if result.returncode != 0:
                     raise RuntimeError(f"aff {' '.join(arguments)} failed: {result.stderr}")
