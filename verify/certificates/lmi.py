@@ -389,6 +389,13 @@ class EllipsoidSearch:
         return float(rho * np.linalg.eigvalsh(self.c_bar @ np.linalg.solve(p, self.c_bar.T))[-1])
 
 
+ALPHA_LOWEST = 1.0 / 30.0
+"""The smallest alpha :func:`ultimate_bound_gain` tries, as a fraction of the decay LMI's weight w.
+
+Every alpha in (0, w) gives a valid bound; the best one of a single mode is w / 2, and that of
+the shipped loops 0.30-0.35 w (continuous and sampled, with and without the thrust lag). On
+(w 1e-4, w) the search took 2 to 5 more solves per certificate for the same gains (to 1e-5)."""
+
 ALPHA_TOLERANCE = 0.05
 """Width in log(alpha) at which the line search of :func:`ultimate_bound_gain` stops.
 
@@ -400,9 +407,10 @@ per search."""
 def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
     """The invariant-ellipsoid gain from sup|w| to the ultimate |C x|.
 
-    alpha [1/s] is searched on log(alpha) in (w 1e-4, w), w the weight of P
-    in the decay LMI (:func:`decay_weight`; 2 decay in continuous time), by
-    SciPy's bounded Brent method (``minimize_scalar``), about eight solves,
+    alpha [1/s] is searched on log(alpha) in (w / 30, w) (``ALPHA_LOWEST``), w
+    the weight of P in the decay LMI (:func:`decay_weight`; 2 decay in
+    continuous time), by SciPy's bounded Brent method (``minimize_scalar``),
+    about seven solves,
     of :class:`EllipsoidSearch` for a sampled loop, whose certificate is
     then solved in Q (:class:`EllipsoidProblem`) at the best alpha (or the
     next best, should that solve fail), and in Q throughout in continuous
@@ -452,7 +460,7 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
     search = (EllipsoidSearch(vertices, b, c, scaling, sample_time).bound
               if sample_time is not None else lambda alpha: certified(alpha)[0])
     largest = decay_weight(decay, sample_time)
-    low, high = math.log(largest * 1e-4), math.log(largest * (1.0 - 1e-6))
+    low, high = math.log(largest * ALPHA_LOWEST), math.log(largest * (1.0 - 1e-6))
     bounds = {}
 
     def bound(log_alpha):

@@ -4,11 +4,13 @@ import copy
 import json
 import math
 from dataclasses import replace
+from unittest.mock import patch
 
 import casadi as ca
 import control
 import numpy as np
 import pytest
+import scipy.linalg
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
@@ -23,6 +25,7 @@ from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
 from aff.verify.certificates.certificate import certify
 from aff.verify.certificates.inequalities import (delta_form, lmi_matrix, lyapunov_decay,
                                                   scaled_eigenvalues)
+from aff.verify.certificates import lmi
 from aff.verify.certificates.lmi import SLACK, decay_rate, l2_gain, ultimate_bound_gain
 from aff.verify.certificates.recheck import FIELDS, check_certificate, vertex_systems
 from aff.verify.reports import format_certificate_check
@@ -124,6 +127,30 @@ def test_ellipsoid_gain_of_a_first_order_lag_is_its_exact_ultimate_bound(rate):
                                 rate)
     assert found["gain"] == pytest.approx((1.0 + SLACK) ** 2 / rate, rel=1e-4)
     assert found["alpha"] == pytest.approx(rate * (1.0 - SLACK), rel=0.02)
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 4), st.floats(0.05, 2.0), st.booleans())
+def test_the_ellipsoid_search_from_a_thirtieth_of_w_loses_nothing_to_the_full_range(
+        seed, n, shift, sampled):
+    """The best alpha of random loops (two vertices, an input per state) lies above w / 30."""
+    h = 0.02 if sampled else None
+    first = random_matrix(seed, n, shift)
+    vertices = [first, first + 0.3 * shift * np.random.default_rng(seed).normal(size=(n, n))]
+    if sampled:
+        vertices = [scipy.linalg.expm(a * h) for a in vertices]
+    b, c = np.eye(n) * (h or 1.0), np.eye(n)[:1]
+    try:
+        decay = decay_rate(vertices, sample_time=h)[0]
+    except CertificationError:
+        assume(False)                  # no common Lyapunov function: nothing to search
+    narrow = ultimate_bound_gain(vertices, b, c, decay, sample_time=h)["gain"]
+    with patch.object(lmi, "ALPHA_LOWEST", 1e-4):
+        try:
+            full = ultimate_bound_gain(vertices, b, c, decay, sample_time=h)["gain"]
+        except CertificationError:     # seen: the tiny alphas' bounds led the Q form astray
+            full = math.inf
+    assert narrow <= full * (1.0 + 1e-3)
 
 
 def test_sampled_inequalities_hold_between_the_vertices_they_were_solved_at():
