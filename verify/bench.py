@@ -88,7 +88,7 @@ def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS, quick=False):
         ``simulate_real_time_factor`` (design -> simulated seconds per wall
         second of ``aff simulate``, the Python reference) and
         ``aff_over_npid_cost``; ``certificates``: ``certificate`` (per solver,
-        one LMI solve and a decay-rate bisection of ads-aff, the rate and its
+        one LMI solve and a decay-rate search of ads-aff, the rate and its
         margin), ``scs_over_clarabel_time`` and ``certificate_variants`` (of
         :func:`certificate_variant_timing`); ``placement``: per N (4 and 6, the
         ``ads-hull`` problem) the IPOPT time per start and for all starts, and
@@ -119,7 +119,7 @@ def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS, quick=False):
                  "thrust lag ...")
         report.update(certificate=solvers, certificate_variants=certificate_variant_timing(
             load_design("ads-aff"), scenario.sample_time),
-            scs_over_clarabel_time=(scs["bisection_s"] / clarabel["bisection_s"]
+            scs_over_clarabel_time=(scs["decay_search_s"] / clarabel["decay_search_s"]
                                     if scs["certified"] and clarabel["certified"] else None))
     if "placement" in sections:
         progress("bench: aff sensors place ads-hull with N = 4 and N = 6 ...")
@@ -340,7 +340,7 @@ def _placement_timing(sensors):
 
 
 def _certificate_timing(solver):
-    """One LMI solve and one full decay-rate bisection of ads-aff with one solver.
+    """One LMI solve and one whole decay-rate search of ads-aff with one solver.
 
     The margin is the smallest scaled eigenvalue margin of the LMI blocks at
     the rate found (``aff.verify.certificates.inequalities.scaled_eigenvalues``): how cleanly the
@@ -356,9 +356,9 @@ def _certificate_timing(solver):
             rate, p, _, _ = decay_rate(vertices)
         except CertificationError as refusal:
             return {"certified": False, "reason": str(refusal), "single_solve_s": single}
-        bisection = time.perf_counter() - started
+        search = time.perf_counter() - started
     margin = min(-scaled_eigenvalues(a.T @ p + p @ a + 2.0 * rate * p)[-1] for a in vertices)
-    return {"certified": True, "single_solve_s": single, "bisection_s": bisection,
+    return {"certified": True, "single_solve_s": single, "decay_search_s": search,
             "decay_rate": rate, "margin": float(margin), "p_condition": float(np.linalg.cond(p))}
 
 

@@ -547,8 +547,8 @@ def format_bench_report(report):
     for solver, figures in report.get("certificate", {}).items():
         if figures["certified"]:
             lines.append(f"certificate with {solver}: one solve {figures['single_solve_s']:.3g} "
-                         f"s, bisection {figures['bisection_s']:.3g} s, decay rate "
-                         f"{figures['decay_rate']:.5g} 1/s, margin {figures['margin']:.2g}")
+                         f"s, decay-rate search {figures['decay_search_s']:.3g} s, decay "
+                         f"rate {figures['decay_rate']:.5g} 1/s, margin {figures['margin']:.2g}")
         else:
             lines.append(f"certificate with {solver}: refused ({figures['reason']})")
     for variant, figures in report.get("certificate_variants", {}).items():

@@ -477,7 +477,7 @@ def test_bench_reports_simulation_certificates_and_start_up():
     if scs["certified"]:
         assert np.isclose(scs["decay_rate"], clarabel["decay_rate"], rtol=1e-3)
         assert np.isclose(report["scs_over_clarabel_time"],
-                          scs["bisection_s"] / clarabel["bisection_s"])
+                          scs["decay_search_s"] / clarabel["decay_search_s"])
     variants = report["certificate_variants"]
     assert set(variants) == {"continuous", "with_actuators", "sampled", "sampled_with_actuators"}
     assert all(v["certified"] and v["solves"] > 0 and v["seconds"] > 0.0

@@ -5,8 +5,9 @@ over all vertices, for x' = A_i x + B w (continuous time) or, given a sample
 time h, for x_{k+1} = A_i x_k + B w_k (discrete time):
 
 - decay rate: the largest lambda with P > 0 and A_i^T P + P A_i + 2 lambda P <= 0
-  (discrete: V_{k+1} <= e^{-2 lambda h} V_k), found by bisection, each step an
-  SDP feasibility problem;
+  (discrete: V_{k+1} <= e^{-2 lambda h} V_k), each try an SDP feasibility
+  problem: first at the vertices' spectral bound, which no common P can beat,
+  then, if that fails, by bisection below it;
 - ultimate-bound (ISS) gain by an invariant ellipsoid: for a fixed alpha > 0,
   P > 0 with [[A_i^T P + P A_i + alpha P, P B], [B^T P, -alpha rho I]] <= 0
   gives V' <= -alpha (V - rho |w|^2) (discrete: V_{k+1} <= (1 - alpha h) V_k
@@ -233,18 +234,25 @@ def decay_feasible(vertices, rate, sample_time=None):
 
 
 def decay_rate(vertices, tolerance=1e-3, sample_time=None):
-    """The certified decay rate over the vertices, by bisection.
+    """The certified decay rate over the vertices: the spectral bound if it certifies, else
+    by bisection.
 
-    The bisection runs between 0 and the vertices' own spectral bound; each P
-    found moves the lower end up to the rate that P itself certifies
-    (``lyapunov_decay``, a generalised eigenvalue), often well above the rate
-    it was solved for, as the solver returns a central point.
+    No common P can certify more than the vertices' own spectral bound (the
+    least decay rate of a single vertex). Often one certifies nearly that
+    much, as every vertex of the shipped loops decays at the rate of one
+    shared mode; so that rate, less ``tolerance``, is tried first, by the
+    first solver alone (Clarabel), and if it is certified the search is over after one
+    solve (the bisection below took five to eight, every step of which was
+    certified on its way up). Otherwise the bisection runs between 0 and
+    it; each P found moves the lower end up to the rate that P itself
+    certifies (``lyapunov_decay``, a generalised eigenvalue), often well
+    above the rate it was solved for, as the solver returns a central point.
 
     Parameters
     ----------
     vertices : list of ndarray
     tolerance : float
-        Relative width at which the bisection stops.
+        Relative width at which the search stops.
     sample_time : float, optional
         h [s] for a discrete-time system; None for continuous time.
 
@@ -267,7 +275,13 @@ def decay_rate(vertices, tolerance=1e-3, sample_time=None):
         kind = "Hurwitz" if sample_time is None else "Schur stable"
         raise CertificationError(f"a vertex is not {kind} (its decay rate {upper:.3g} 1/s <= 0)")
     problem = DecayProblem(vertices, sample_time)
-    low, high = 0.0, upper
+    top = upper * (1.0 - tolerance)
+    with solvers_tried(_order[:1]):      # a failure here only means: search below
+        best = problem.solve(top)
+    if best is not None:
+        low = min(upper, max(top, lyapunov_decay(vertices, best[0], sample_time)))
+        return _reported_rate(low, *best)
+    low, high = 0.0, top
     best = problem.solve(low)
     if best is None:
         raise CertificationError("no common quadratic Lyapunov function at lambda = 0")
@@ -286,8 +300,12 @@ def decay_rate(vertices, tolerance=1e-3, sample_time=None):
         raise CertificationError("a common quadratic Lyapunov function exists at lambda = 0 "
                                  "only: no positive decay rate is certified (the loop is "
                                  "marginal between its vertices)")
-    p, solver, status = best
-    return low * (1.0 - SLACK), p, solver, status
+    return _reported_rate(low, *best)
+
+
+def _reported_rate(rate, p, solver, status):
+    """(rate backed off by ``SLACK``, P, solver, status): what :func:`decay_rate` returns."""
+    return rate * (1.0 - SLACK), p, solver, status
 
 
 class EllipsoidProblem:

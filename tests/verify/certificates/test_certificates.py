@@ -25,7 +25,6 @@ from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
 from aff.verify.certificates.certificate import certify
 from aff.verify.certificates.inequalities import (delta_form, lmi_matrix, lyapunov_decay,
                                                   scaled_eigenvalues)
-from aff.verify.certificates import lmi
 from aff.verify.certificates.lmi import SLACK, decay_rate, l2_gain, ultimate_bound_gain
 from aff.verify.certificates.recheck import FIELDS, check_certificate, vertex_systems
 from aff.verify.reports import format_certificate_check
@@ -145,7 +144,7 @@ def test_the_ellipsoid_search_from_a_thirtieth_of_w_loses_nothing_to_the_full_ra
     except CertificationError:
         assume(False)                  # no common Lyapunov function: nothing to search
     narrow = ultimate_bound_gain(vertices, b, c, decay, sample_time=h)["gain"]
-    with patch.object(lmi, "ALPHA_LOWEST", 1e-4):
+    with patch("aff.verify.certificates.lmi.ALPHA_LOWEST", 1e-4):
         try:
             full = ultimate_bound_gain(vertices, b, c, decay, sample_time=h)["gain"]
         except CertificationError:     # seen: the tiny alphas' bounds led the Q form astray
