@@ -316,9 +316,10 @@ class EllipsoidProblem:
     P-form LMI of the module docstring with rho = 1, by the congruence
     diag(Q, I)); in discrete time its extra term h [F Q, G]^T Q^-1 [F Q, G]
     enters as the Schur complement [[X, Y^T], [Y, -Q/h]], Y = [F Q, G].
-    In Q the bound is linear, and its solution is well conditioned: this is
-    the problem whose Q the certificate states, solved at the alpha that
-    :class:`EllipsoidSearch` found. alpha is a cvxpy ``Parameter``.
+    In Q the bound is linear: the continuous loops' search over alpha and
+    their certificate. (A sampled loop's Q form is twice the size of its P
+    form, :class:`EllipsoidSearch`, which solves the same bound.) alpha is a
+    cvxpy ``Parameter``.
     """
 
     def __init__(self, vertices, b, c, scaling, sample_time):
@@ -357,12 +358,13 @@ class EllipsoidProblem:
 
 SEARCH_OPTIONS = {"CLARABEL": {"tol_feas": 1e-7}}
 """Solver options of :class:`EllipsoidSearch`: near the best alpha Clarabel stops with a dual
-residual just above its default 1e-8 (status AlmostSolved) on some sampled loops. The search's
-bounds only choose alpha; the certificate's figure is solved again in Q at default tolerances."""
+residual just above its default 1e-8 (status AlmostSolved) on some sampled loops. What the
+certificate states is re-checked with a margin (``aff.verify.certificates.recheck``), not taken
+from the solver's tolerances."""
 
 
 class EllipsoidSearch:
-    """The same bound in P, for the line search over alpha: as exact, and faster sampled.
+    """The same bound in P, for a sampled loop: its search over alpha and its certificate.
 
     For a fixed alpha, minimise rho subject to P >= STRICT I, P >= C^T C
     (then lambda_max(C P^-1 C^T) <= 1) and, at every vertex, the ellipsoid
@@ -370,8 +372,10 @@ class EllipsoidSearch:
     In discrete time its delta-form term is linear in P, so the LMIs keep the
     size of the continuous ones where the Q form doubles them (for the
     sampled ads-aff loop with thrust lag a solve takes a fifth of the time).
-    Its P is small in the directions C does not see, too small to re-check
-    with a margin, so only the bound is used.
+    Divided by rho, its P is a Q form's P = Q^-1 with rho = 1, so the best
+    alpha's solution is the certificate, with no further solve; it re-checks
+    with margins of the Q form's (scaled, for ads-aff sampled with the lag:
+    P 0.045, the LMI blocks 1.1e-5).
     """
 
     def __init__(self, vertices, b, c, scaling, sample_time):
@@ -390,8 +394,9 @@ class EllipsoidSearch:
             constraints.append(block << -STRICT * np.eye(n + m))
         self.problem = cp.Problem(cp.Minimize(self.rho), constraints)
 
-    def bound(self, alpha):
-        """t = rho lambda_max(C P^-1 C^T) at this alpha (scaled), the Q form's t.
+    def solve(self, alpha):
+        """(t, Q, solver, status) for this alpha, in scaled coordinates, as the Q form's:
+        t = rho lambda_max(C P^-1 C^T) and Q = rho P^-1.
 
         Raises
         ------
@@ -399,12 +404,13 @@ class EllipsoidSearch:
             If no solver reports optimal, or rho is not positive.
         """
         self.alpha.value = alpha
-        _solve(self.problem, SEARCH_OPTIONS)
+        solver, status = _solve(self.problem, SEARCH_OPTIONS)
         rho = self.rho.value
         if not rho > 0.0:
             raise CertificationError(f"alpha = {alpha:.3g}: the solver returned rho = {rho}")
-        p = 0.5 * (self.p.value + self.p.value.T)
-        return float(rho * np.linalg.eigvalsh(self.c_bar @ np.linalg.solve(p, self.c_bar.T))[-1])
+        q = rho * np.linalg.inv(0.5 * (self.p.value + self.p.value.T))
+        q = 0.5 * (q + q.T)
+        return float(np.linalg.eigvalsh(self.c_bar @ q @ self.c_bar.T)[-1]), q, solver, status
 
 
 ALPHA_LOWEST = 1.0 / 30.0
@@ -428,13 +434,11 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
     alpha [1/s] is searched on log(alpha) in (w / 30, w) (``ALPHA_LOWEST``), w
     the weight of P in the decay LMI (:func:`decay_weight`; 2 decay in
     continuous time), by SciPy's bounded Brent method (``minimize_scalar``),
-    about seven solves,
-    of :class:`EllipsoidSearch` for a sampled loop, whose certificate is
-    then solved in Q (:class:`EllipsoidProblem`) at the best alpha (or the
-    next best, should that solve fail), and in Q throughout in continuous
-    time, where the two forms are of one size. Near w the LMIs approach
-    infeasibility; an alpha whose solve fails counts as worse the larger it
-    is, which keeps the search on the feasible side.
+    about seven solves of :class:`EllipsoidSearch` for a sampled loop and of
+    the Q form (:class:`EllipsoidProblem`) in continuous time, where the two
+    forms are of one size; the best alpha's solution is the certificate.
+    Near w the LMIs approach infeasibility; an alpha whose solve fails counts
+    as worse the larger it is, which keeps the search on the feasible side.
 
     Parameters
     ----------
@@ -467,38 +471,27 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
     """
     vertices, b = delta_form(vertices, b, sample_time)
     scaling = Scaling(vertices, b, c)
-    problem, solved = EllipsoidProblem(vertices, b, c, scaling, sample_time), {}
-
-    def certified(alpha):
-        if alpha not in solved:
-            solved[alpha] = problem.solve(alpha)
-        return solved[alpha]
-
-    # sampled: search in P, whose LMIs keep their size; continuous: the Q form is as small
-    search = (EllipsoidSearch(vertices, b, c, scaling, sample_time).bound
-              if sample_time is not None else lambda alpha: certified(alpha)[0])
+    # sampled: in P, whose LMIs keep their size; continuous: the Q form is as small
+    problem = (EllipsoidSearch if sample_time is not None else EllipsoidProblem)(
+        vertices, b, c, scaling, sample_time)
     largest = decay_weight(decay, sample_time)
     low, high = math.log(largest * ALPHA_LOWEST), math.log(largest * (1.0 - 1e-6))
-    bounds = {}
+    solved = {}
 
     def bound(log_alpha):
         alpha = math.exp(log_alpha)
         try:
-            bounds[alpha] = search(alpha)
+            solved[alpha] = problem.solve(alpha)
         except CertificationError:
             return 1e300 * (1.0 + log_alpha - low)
-        return bounds[alpha]
+        return solved[alpha][0]
 
     minimize_scalar(bound, bounds=(low, high), method="bounded",
                     options={"xatol": ALPHA_TOLERANCE})
-    for alpha in sorted(bounds, key=bounds.get):       # the best alpha first
-        try:
-            t_bar, q_bar, solver, status = certified(alpha)
-            break
-        except CertificationError:
-            continue
-    else:
+    if not solved:
         raise CertificationError("no invariant ellipsoid found for any admissible alpha")
+    alpha = min(solved, key=lambda tried: solved[tried][0])
+    t_bar, q_bar, solver, status = solved[alpha]
     p = scaling.lyapunov_back(np.linalg.inv(q_bar))
     rho = 1.0 / scaling.input ** 2
     # back off: a smaller alpha and a larger rho make both diagonal blocks strictly negative
