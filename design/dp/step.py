@@ -56,6 +56,10 @@ INPUTS = ("state", "accelerations", "position", "heading", "gyro", "reference",
           "thrust_feedback", "engaged", "references", "compasses", "gyros")
 OUTPUTS = ("state_next", "tau", "thrust", "angle", "status", "estimate")
 
+FUNCTION_OPTIONS = {"cse": True}
+"""Options of the step's CasADi function: common subexpressions computed once (the pieces
+build some of the same expressions apart: 19 582 operations become 17 892 for ads-aff)."""
+
 COVARIANCE_ENTRIES = 18 * 19 // 2
 _MEASURED_STATES = [int(i) for i in np.flatnonzero(OUTPUT_MATRIX.any(axis=0))]
 
@@ -866,7 +870,7 @@ def step_function(design, sample_time, name="dp_step"):
     state_next = ca.vertcat(*[new[f.name] for f in layout.fields])
     arguments = [symbols[n] for n in INPUTS]
     return ca.Function(name, arguments, [state_next, tau, thrust, angle, status, estimate],
-                       list(INPUTS), list(OUTPUTS))
+                       list(INPUTS), list(OUTPUTS), FUNCTION_OPTIONS)
 
 
 def reference_computer(design, sample_time, references=1, compasses=1, gyros=1):
