@@ -391,6 +391,9 @@ def export_command(args):
 
     if args.name is not None:
         check_name(args.name)                # before any work
+    if args.fmu and args.no_build:
+        raise ConfigError("--fmu: the FMU holds the compiled step; it cannot be made with "
+                          "--no-build")
     chosen = load_design(args.design)
     sample_time = _sample_time(args.sample_time)
     certificate = None
@@ -404,7 +407,7 @@ def export_command(args):
         check_filter_step(chosen, sample_time)
     _progress(f"exporting {chosen.name} to {args.out} ...")
     report = export_and_build(chosen, sample_time, Path(args.out), args.name, certificate,
-                              build=not args.no_build)
+                              build=not args.no_build, fmu=args.fmu)
     report["design"] = chosen.name
     _emit(args, report, format_export_report)
     return 0
@@ -670,6 +673,9 @@ def build_parser():
                           "and its figures go into manifest.json")
     sub.add_argument("--no-build", action="store_true",
                      help="write the files only; do not compile or run the self test")
+    sub.add_argument("--fmu", action="store_true",
+                     help="also write NAME.fmu: an FMI 2.0 co-simulation FMU of the same step "
+                          "(needs fmpy, for the FMI headers: pip install 'aff[fmu]')")
     sub.add_argument("--json", action="store_true", help="print the report as JSON")
     sub.set_defaults(handler=export_command)
 

@@ -241,6 +241,8 @@ def format_export_report(report):
         lines += [f"  compiled (-std=c99 -Wall -Wextra -Werror -pedantic) in "
                   f"{report['compile_s']:.2g} s: {report['library']}",
                   f"  {report['selftest']}"]
+    if "fmu" in report:
+        lines.append(f"  FMU (FMI 2.0 co-simulation): {report['fmu']}")
     return "\n".join(lines)
 
 

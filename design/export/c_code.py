@@ -43,6 +43,7 @@ from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, HEADI
                                     POSITION_GATE, RANGES, REACQUIRE_FIXES, TAU_LIMIT, status_bits)
 from aff.design.dp.step import (input_layout, output_layout, pack_state, reference_computer,
                                 state_layout, step_function)
+from aff.design.export import fmu as fmu_export
 from aff.design.export.rendering import render_templates
 from aff.design.sensing import accelerometer_monitor
 from aff.design.sensing.measurement_gate import STALE_TIME
@@ -258,7 +259,7 @@ def template_fields(manifest, initial_state):
 
 
 RESERVED_NAMES = ("main", "selftest", "loop_timer", "all", "clean", "help", "install", "test",
-                  "package", "m")
+                  "package", "m", "fmu")
 """Names that collide with a file the export or the bench writes, or with a Make or CMake target."""
 
 
@@ -349,7 +350,7 @@ def validate_export(design, sample_time, name=None, certificate=None):
         raise ExportError(str(error)) from None
 
 
-def export_design(design, sample_time, directory, name=None, certificate=None):
+def export_design(design, sample_time, directory, name=None, certificate=None, fmu=False):
     """Write the C export of a design into ``directory`` (an earlier export there is replaced).
 
     The files are written into a staging folder beside ``directory`` and
@@ -366,6 +367,10 @@ def export_design(design, sample_time, directory, name=None, certificate=None):
     certificate : dict, optional
         A certificate of ``aff.verify.certificates.certificate`` for this design; its figures
         go into the manifest.
+    fmu : bool
+        Also write the sources of an FMI 2.0 co-simulation FMU (``aff.design.export.fmu``):
+        NAME_fmi2.c, modelDescription.xml and buildDescription.xml; the manifest's ``fmu``
+        says what its archive will be.
 
     Returns
     -------
@@ -380,6 +385,9 @@ def export_design(design, sample_time, directory, name=None, certificate=None):
     """
     name, computer = validate_export(design, sample_time, name, certificate)
     check_target(directory)
+    if fmu:                                      # before any work
+        fmu_export.fmu_platform()
+        fmu_export.fmi_headers()
     function = step_function(design, sample_time, f"{name}_step")
     flops, instructions = operation_counts(function)
     staging = staging_folder(directory)
@@ -389,9 +397,12 @@ def export_design(design, sample_time, directory, name=None, certificate=None):
         generator.generate(str(staging) + "/")
         manifest = _manifest(name, design, sample_time, function, flops, instructions,
                              certificate)
-        files = render_templates("c", C_TEMPLATES,
-                                 template_fields(manifest, pack_state(computer)))
-        manifest["files"] = sorted({*files, "manifest.json", f"{name}.c", f"{name}.h"})
+        fields = template_fields(manifest, pack_state(computer))
+        files = render_templates("c", C_TEMPLATES, fields)
+        if fmu:
+            files.update(_fmu_sources(manifest, fields, design))
+        manifest["files"] = sorted({*files, "manifest.json", f"{name}.c", f"{name}.h",
+                                    *([f"{name}.fmu"] if fmu else [])})
         files["manifest.json"] = json.dumps(manifest, indent=2) + "\n"
         for file_name, text in files.items():
             (staging / file_name).write_text(text)
@@ -400,6 +411,20 @@ def export_design(design, sample_time, directory, name=None, certificate=None):
         shutil.rmtree(staging, ignore_errors=True)
         raise
     return manifest
+
+
+def _fmu_sources(manifest, fields, design):
+    """The FMU's files of an export, {name: text}; notes the FMU in the manifest."""
+    name = manifest["name"]
+    variables = fmu_export.fmu_variables(manifest, [sensor.name for sensor in
+                                                    design.suite.sensors] if design.suite else [])
+    manifest["fmu"] = {"fmi_version": "2.0", "kind": "co-simulation", "file": f"{name}.fmu",
+                       "guid": fmu_export.guid(manifest), "platform": fmu_export.fmu_platform(),
+                       "variables": len(variables)}
+    return {f"{name}_fmi2.c": fmu_export.fmu_wrapper(manifest, fields, variables),
+            "modelDescription.xml": fmu_export.model_description(
+                manifest, variables, design.description),
+            "buildDescription.xml": fmu_export.build_description(name)}
 
 
 def _controller_bytes(function, design):

@@ -23,6 +23,7 @@ import numpy as np
 from aff.design.dp.computer import ThrusterCommand
 from aff.design.export.c_code import (check_target, export_design, move_into_place, staging_folder,
                                       validate_export)
+from aff.design.export.fmu import fmi_headers, pack_fmu
 from aff.models.errors import BuildError
 from aff.verify.runtime import available_cores
 
@@ -237,13 +238,15 @@ def compare_runs(run, reference):
 
 
 def export_and_build(design, sample_time, directory, name=None, certificate=None, build=True,
-                     flags=None):
+                     flags=None, fmu=False):
     """Export a design, compile it and run its self test; report what was made and how fast.
 
     Everything happens in a staging folder beside ``directory``, which is
     moved into place only when complete: with ``build``, only when the
     export compiled and passed its self test. ``flags`` replace the
-    Makefile's CFLAGS (-O2), as in :func:`build_export`.
+    Makefile's CFLAGS (-O2), as in :func:`build_export`. With ``fmu`` the
+    export also holds NAME.fmu (``aff.design.export.fmu``), its binary built
+    by the Makefile's ``fmu`` target.
 
     Returns
     -------
@@ -252,7 +255,7 @@ def export_and_build(design, sample_time, directory, name=None, certificate=None
         ``operations``; with ``build``, also ``compile_s`` (library, example
         and self test, at -O2 or ``flags``), the ``compiler`` command that took it (a
         compiler cache in ``$CC`` makes a repeated build quick), ``library``
-        and the self test's last line.
+        and the self test's last line; with ``fmu`` and ``build``, ``fmu`` (its path).
 
     Raises
     ------
@@ -263,7 +266,8 @@ def export_and_build(design, sample_time, directory, name=None, certificate=None
     staging = staging_folder(directory)
     try:
         started = time.perf_counter()
-        manifest = export_design(design, sample_time, staging / "export", name, certificate)
+        manifest = export_design(design, sample_time, staging / "export", name, certificate,
+                                 fmu=fmu)
         report = {"directory": str(directory), "name": manifest["name"],
                   "export_s": time.perf_counter() - started,
                   "operations": manifest["operations"], "sample_time": manifest["sample_time"],
@@ -279,13 +283,23 @@ def export_and_build(design, sample_time, directory, name=None, certificate=None
                 raise BuildError(f"the self test failed: {result.stderr.strip()}")
             report["selftest"] = result.stdout.strip()
             report["library"] = str(Path(directory) / library.name)
+            if fmu:
+                report["fmu"] = str(Path(directory) / _build_fmu(staging / "export",
+                                                                 manifest["name"]).name)
         report["files"] = sorted(p.name for p in (staging / "export").iterdir()
-                                 if p.is_file() and p.suffix not in (".o", ".so")
+                                 if p.is_file() and p.suffix not in (".o", ".so", ".fmu")
                                  and not p.name.endswith(("_example", "_selftest")))
         move_into_place(staging / "export", directory)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     return report
+
+
+def _build_fmu(directory, name):
+    """Compile the FMU's binary with the export's Makefile and pack NAME.fmu; its path."""
+    headers = fmi_headers()
+    make(directory, [f"FMI_INCLUDE={headers}", "fmu"])
+    return pack_fmu(directory, name, Path(directory) / f"{name}_fmu.so", headers)
 
 
 def loop_timer_source(name, inputs, steps):

@@ -1,0 +1,113 @@
+"""The exported FMU in the loop: fmpy, the FMI library a user's tools would use, runs it.
+
+:class:`FmuStepComputer` instantiates an export's NAME.fmu
+(``aff.design.export.fmu``) with fmpy's ``FMU2Slave`` and steps it once per
+sample, with the interface of ``aff.design.dp.computer.DpComputer``, so
+``aff.verify.simulation.vessel`` closes the loop through the FMI calls a
+co-simulation master makes: set the inputs, ``fmi2DoStep``, get the outputs.
+"""
+
+import shutil
+
+import numpy as np
+
+from aff.design.dp.computer import ThrusterCommand
+
+
+class FmuStepComputer:
+    """A DP computer backed by an FMU of the exported step, run by fmpy.
+
+    The FMU is extracted and instantiated at the first sample, when the
+    numbers of position references, compasses and gyros (its fixed
+    parameters) are known from the measurement.
+
+    Parameters
+    ----------
+    fmu : path-like
+        NAME.fmu of ``aff export --fmu``.
+    instance_name : str
+        The instance's name in fmpy's log.
+    """
+
+    def __init__(self, fmu, instance_name="aff"):
+        from fmpy import extract, read_model_description  # a test and FMU dependency
+
+        self.description = read_model_description(str(fmu))
+        self._directory = extract(str(fmu))
+        self.instance_name = instance_name
+        variables = self.description.modelVariables
+        self.references = {v.name: v.valueReference for v in variables}
+        self._inputs = [v.valueReference for v in variables
+                        if v.type == "Real" and v.causality == "input"]
+        outputs = [v for v in variables if v.type == "Real" and v.causality == "output"]
+        self._outputs = [v.valueReference for v in outputs]
+        names = [v.name for v in outputs]
+        self._tau = [names.index(f"tau.{axis}") for axis in "XYN"]
+        self._delta = [names.index(f"delta_hat.{axis}") for axis in "XYN"]
+        self._thrust = [i for i, name in enumerate(names) if name.endswith("].thrust")]
+        self._angle = [i for i, name in enumerate(names) if name.endswith("].angle")]
+        sizes = {}
+        for v in variables:
+            if v.type == "Real" and v.causality == "input":
+                group = v.name.split("[")[0].split(".")[0]
+                sizes[group] = sizes.get(group, 0) + 1
+        self._sizes = sizes
+        self.step_size = float(self.description.defaultExperiment.stepSize)
+        self.slave, self.steps, self._last = None, 0, np.zeros(len(self._outputs))
+
+    def _start(self, references, compasses, gyros):
+        from fmpy.fmi2 import FMU2Slave
+
+        slave = FMU2Slave(guid=self.description.guid, unzipDirectory=self._directory,
+                          modelIdentifier=self.description.coSimulation.modelIdentifier,
+                          instanceName=self.instance_name)
+        slave.instantiate()
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.setInteger([self.references[name] for name in ("references", "compasses", "gyros")],
+                         [references, compasses, gyros])
+        slave.exitInitializationMode()
+        self.slave = slave
+
+    def _input_vector(self, measurement, reference, thrust_feedback):
+        """The Real inputs in value-reference order; slots past the counts are zero."""
+        sizes = self._sizes
+        blocks = []
+        if "accelerometer" in sizes:
+            blocks.append(np.asarray(measurement.accelerations, dtype=float))
+        for group, values in (("position_reference", measurement.position),
+                              ("compass", measurement.heading), ("gyro", measurement.gyro)):
+            values = np.atleast_1d(np.asarray(values, dtype=float))
+            blocks.append(np.concatenate([values, np.zeros(sizes[group] - values.size)]))
+        blocks += [np.asarray(reference, dtype=float).ravel(),
+                   np.asarray(thrust_feedback, dtype=float)]
+        return np.concatenate(blocks)
+
+    @property
+    def delta(self):
+        """The controller's disturbance estimate [N, N, N m] after the last step."""
+        return self._last[self._delta].copy()
+
+    def step(self, measurement, reference, thrust_feedback, engaged=True):
+        """One sample through the FMU; the interface of ``DpComputer.step``."""
+        if self.slave is None:
+            self._start(np.size(measurement.position) // 2, np.size(measurement.heading),
+                        np.size(measurement.gyro) // 3)
+        self.slave.setReal(self._inputs,
+                           self._input_vector(measurement, reference, thrust_feedback).tolist())
+        self.slave.setBoolean([self.references["engaged"]], [bool(engaged)])
+        self.slave.doStep(currentCommunicationPoint=self.steps * self.step_size,
+                          communicationStepSize=self.step_size)
+        self.steps += 1
+        self._last = np.array(self.slave.getReal(self._outputs))
+        status = self.slave.getInteger([self.references["status"]])[0]
+        return ThrusterCommand(self._last[self._tau], self._last[self._thrust],
+                               self._last[self._angle], int(status))
+
+    def close(self):
+        """Terminate and free the instance, and remove the extracted FMU."""
+        if self.slave is not None:
+            self.slave.terminate()
+            self.slave.freeInstance()
+            self.slave = None
+        shutil.rmtree(self._directory, ignore_errors=True)
