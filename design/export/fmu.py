@@ -19,6 +19,15 @@ bits (an Integer). Value references number each type from 0 in that order.
 The communication step must be a multiple of the sample time (the FMU runs
 that many updates on the inputs held); ``canHandleVariableCommunicationStepSize``
 is false.
+
+Timing. ``fmi2DoStep(t, h)`` updates the controller with the inputs set at t;
+its outputs are then those of that update, and FMI's co-simulation masters
+apply them from t + h. That is one sample of delay more than the loop
+``aff simulate`` verifies, whose command acts from the sample it was computed
+at (the FMU's own loop test, ``aff.verify.simulation.fmu_in_loop``, applies
+them at t, as the C step in the loop does). The outputs therefore declare no
+direct dependency on the inputs (``dependencies=""``): they change only in
+``fmi2DoStep``, so a master sees no algebraic loop through the plant.
 """
 
 import hashlib
@@ -81,6 +90,12 @@ class Variable:
     description: str
     unit: str = ""
     start: object = None
+    most: int = 0              # a parameter's largest value
+
+
+LOG_CATEGORIES = {"logStatusError": "a call refused, with the reason",
+                  "logAll": "everything (with fmi2SetDebugLogging on)"}
+"""The categories the FMU logs under (the wrapper's ``say``)."""
 
 
 def _real_inputs(manifest, sensors):
@@ -143,7 +158,8 @@ def fmu_variables(manifest, sensors=()):
     variables += [Variable(name, "Real", len(inputs) + k, "output", "discrete", text, unit, 0.0)
                   for k, (name, unit, text) in enumerate(outputs)]
     variables += [Variable(name, "Integer", k, "parameter", "fixed",
-                           f"{what} connected: the first 1 to {most} slots", start=1)
+                           f"{what} connected: the first 1 to {most} slots", start=1,
+                           most=most)
                   for k, (name, what, most) in enumerate((
                       ("references", "position references", MAX_REFERENCES),
                       ("compasses", "compasses", MAX_COMPASSES),
@@ -172,18 +188,24 @@ def model_description(manifest, variables, design_description=""):
         "generationTool": f"aff {manifest['generator']['aff']} (CasADi "
                           f"{manifest['generator']['casadi']})",
         "variableNamingConvention": "structured", "numberOfEventIndicators": "0"})
-    ElementTree.SubElement(root, "CoSimulation", {
+    co_simulation = ElementTree.SubElement(root, "CoSimulation", {
         "modelIdentifier": manifest["name"], "needsExecutionTool": "false",
         "canHandleVariableCommunicationStepSize": "false", "canInterpolateInputs": "false",
         "maxOutputDerivativeOrder": "0", "canRunAsynchronuously": "false",
         "canBeInstantiatedOnlyOncePerProcess": "false",
         "canNotUseMemoryManagementFunctions": "false", "canGetAndSetFMUstate": "false",
         "canSerializeFMUstate": "false", "providesDirectionalDerivative": "false"})
+    sources = ElementTree.SubElement(co_simulation, "SourceFiles")   # FMI 2's build list
+    for source in source_files(manifest["name"]):
+        ElementTree.SubElement(sources, "File", {"name": source})
     units = ElementTree.SubElement(root, "UnitDefinitions")
     for name in sorted({v.unit for v in variables if v.unit}):
         unit = ElementTree.SubElement(units, "Unit", {"name": name})
         ElementTree.SubElement(unit, "BaseUnit", {key: str(value)
                                                   for key, value in UNITS[name].items()})
+    categories = ElementTree.SubElement(root, "LogCategories")
+    for category, text in LOG_CATEGORIES.items():
+        ElementTree.SubElement(categories, "Category", {"name": category, "description": text})
     step = repr(float(manifest["sample_time"]))
     ElementTree.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stepSize": step})
     scalars = ElementTree.SubElement(root, "ModelVariables")
@@ -197,12 +219,15 @@ def model_description(manifest, variables, design_description=""):
         typed = {"start": _xml_value(variable.start)}
         if variable.unit:
             typed["unit"] = variable.unit
+        if variable.causality == "parameter":
+            typed.update(min="1", max=str(variable.most))
         ElementTree.SubElement(scalar, variable.kind, typed)
     structure = ElementTree.SubElement(root, "ModelStructure")
     outputs = ElementTree.SubElement(structure, "Outputs")
     for index, variable in enumerate(variables, start=1):
-        if variable.causality == "output":
-            ElementTree.SubElement(outputs, "Unknown", {"index": str(index)})
+        if variable.causality == "output":           # set by fmi2DoStep only
+            ElementTree.SubElement(outputs, "Unknown", {"index": str(index),
+                                                        "dependencies": ""})
     ElementTree.indent(root)
     return ('<?xml version="1.0" encoding="UTF-8"?>\n'
             + ElementTree.tostring(root, encoding="unicode") + "\n")

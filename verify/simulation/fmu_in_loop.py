@@ -27,13 +27,22 @@ class FmuStepComputer:
         NAME.fmu of ``aff export --fmu``.
     instance_name : str
         The instance's name in fmpy's log.
+    unzipped : path-like, optional
+        A folder the FMU is extracted in already, to share one loaded binary
+        between instances (default: a folder of its own, removed by ``close``).
+
+    Notes
+    -----
+    The outputs of ``fmi2DoStep(t, h)`` are applied at t, as the C step in
+    the loop applies its command (``aff.design.export.fmu``, Timing).
     """
 
-    def __init__(self, fmu, instance_name="aff"):
+    def __init__(self, fmu, instance_name="aff", unzipped=None):
         from fmpy import extract, read_model_description  # a test and FMU dependency
 
         self.description = read_model_description(str(fmu))
-        self._directory = extract(str(fmu))
+        self._owned = unzipped is None
+        self._directory = extract(str(fmu)) if unzipped is None else str(unzipped)
         self.instance_name = instance_name
         variables = self.description.modelVariables
         self.references = {v.name: v.valueReference for v in variables}
@@ -81,7 +90,10 @@ class FmuStepComputer:
             blocks.append(np.concatenate([values, np.zeros(sizes[group] - values.size)]))
         blocks += [np.asarray(reference, dtype=float).ravel(),
                    np.asarray(thrust_feedback, dtype=float)]
-        return np.concatenate(blocks)
+        vector = np.concatenate(blocks)
+        if vector.size != len(self._inputs):           # fmpy would pad a short list with zeros
+            raise ValueError(f"{vector.size} input values for the FMU's {len(self._inputs)}")
+        return vector
 
     @property
     def delta(self):
@@ -110,4 +122,5 @@ class FmuStepComputer:
             self.slave.terminate()
             self.slave.freeInstance()
             self.slave = None
-        shutil.rmtree(self._directory, ignore_errors=True)
+        if self._owned:
+            shutil.rmtree(self._directory, ignore_errors=True)

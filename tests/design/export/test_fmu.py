@@ -12,7 +12,7 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 from aff.design.design_file import load_design
-from aff.design.export.fmu import guid
+from aff.design.export.fmu import guid, source_files
 from aff.models.sensors.dp_sensors import DpMeasurement
 from aff.models.sensors.faults import SensorFault
 from aff.verify.cli import main
@@ -39,6 +39,11 @@ def test_fmpy_finds_no_problem_in_the_fmu(fmus, design_name):
     assert float(description.defaultExperiment.stepSize) == H
     names = {v.name for v in description.modelVariables}
     assert {"tau.X", "delta_hat.N", "status", "engaged", "references"} <= names
+    configuration = description.buildConfigurations[0]        # FMI 2's <SourceFiles>
+    assert configuration.sourceFileSets[0].sourceFiles == source_files(
+        configuration.modelIdentifier)
+    outputs = description.outputs
+    assert outputs and all(unknown.dependencies == [] for unknown in outputs)
 
 
 def test_the_fmu_in_the_loop_is_the_c_step_and_the_python_reference(fmus):
@@ -60,6 +65,7 @@ def test_the_fmu_in_the_loop_is_the_c_step_and_the_python_reference(fmus):
     python_run = simulate_design(design, scenario)
     assert compare_runs(fmu_run, c_run)["max_rel_difference"] == 0.0
     assert compare_runs(fmu_run, python_run)["max_rel_difference"] < 1e-9
+    assert np.array_equal(fmu_run.status, c_run.status)
     assert np.any(fmu_run.status != 0)                  # the faults were flagged
 
 
@@ -75,11 +81,14 @@ def _run(computer, measurements):
                      for m in measurements])
 
 
-def test_two_instances_in_one_process_do_not_share_a_state(fmus):
+def test_two_instances_of_one_loaded_binary_do_not_share_a_state(fmus, tmp_path):
+    """Both instances from one extracted folder, so one copy of NAME.so in the process."""
     first, second = _measurements(1), _measurements(2)
     alone = [FmuStepComputer(fmus["ads-aff"]["fmu"], name) for name in ("a", "b")]
     expected = [_run(alone[0], first), _run(alone[1], second)]
-    together = [FmuStepComputer(fmus["ads-aff"]["fmu"], name) for name in ("c", "d")]
+    shared = extract(fmus["ads-aff"]["fmu"], str(tmp_path / "shared"))
+    together = [FmuStepComputer(fmus["ads-aff"]["fmu"], name, unzipped=shared)
+                for name in ("c", "d")]
     got = [[], []]
     for one, other in zip(first, second):
         got[0].append(together[0].step(one, np.zeros((3, 3)), np.zeros(3)).tau)
