@@ -2,7 +2,8 @@
 
 Subpackages: ``vessel`` (error dynamics (33)-(35), the law families of
 Props. 1-2 and the nPID, the rejection filters (58), (61), (65), the
-closed and sampled loops, the sampled controllers), ``sensing`` (the
+closed and sampled loops and their python-control systems, the sampled
+controllers), ``sensing`` (the
 observer of eqs. (30)-(32), the figures of merit and placement of a
 suite, the load estimator (68)), ``dp`` (the DP computer and its CasADi
 step), ``export`` (the export targets), ``scalar`` (the motivating
@@ -24,6 +25,7 @@ _LOCATIONS = {
     "register_law": "aff.design.vessel.law_families",
     "DpComputer": "aff.design.dp.computer",
     "export_design": "aff.design.export.c_code",
+    "closed_loop_system": "aff.design.vessel.control_systems",
 }
 __all__ = sorted(_LOCATIONS)
 __getattr__, __dir__ = lazy_names(__name__, _LOCATIONS)

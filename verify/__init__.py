@@ -19,6 +19,7 @@ _LOCATIONS = {
     "run_metrics": "aff.verify.simulation.vessel",
     "export_and_build": "aff.verify.simulation.software_in_loop",
     "CStepComputer": "aff.verify.simulation.software_in_loop",
+    "FmuStepComputer": "aff.verify.simulation.fmu_in_loop",
     "IceScenario": "aff.verify.studies.ice_scenario",
     "run_case_study": "aff.verify.studies.ice_case_study",
     "run_single_failure_table": "aff.verify.studies.single_failure",
