@@ -26,6 +26,10 @@ from aff.models.sensors.suite_presets import preset_names
 from aff.verify.runtime import single_threaded_blas
 
 
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+"""The file suffixes ``--plot`` takes: matplotlib writes the figure in the format they name."""
+
+
 def load_design(spec):
     """A design by name or file (``aff.design.design_file.load_design``, loaded on first use)."""
     from aff.design.design_file import load_design as read_design
@@ -98,7 +102,7 @@ def sensors_place(args):
 
     placement = load_placement(args.problem)
     if args.plot:
-        prepare_output(args.plot, ".png")
+        prepare_output(args.plot, FIGURE_SUFFIXES)
     problem = placement.problem
     _progress(f"placing {problem.sensors} accelerometers ({problem.criterion}"
               f"{', fault tolerant' if problem.fault_tolerant else ''}) with IPOPT from "
@@ -120,7 +124,7 @@ def estimate(args):
     vessel = _vessel_preset(args.vessel)
     mu = _positive_number(args.mu, "--mu", "1/s")
     if args.plot:
-        prepare_output(args.plot, ".png")
+        prepare_output(args.plot, FIGURE_SUFFIXES)
     log = read_motion_log(args.log, gaps=args.gaps)
     report, series = estimate_report(log, vessel, mu, args.log)
     _plot(args, report, lambda figures, path: figures.plot_load_estimate(
@@ -153,7 +157,7 @@ def sensors_check(args):
     from aff.verify.result_files import prepare_output
 
     if args.plot:
-        prepare_output(args.plot, ".png")
+        prepare_output(args.plot, FIGURE_SUFFIXES)
     report = suite_report(load_suite(args.suite))
     _plot(args, report, lambda figures, path: figures.plot_suite(report, path))
     _emit(args, report, format_suite_report)
@@ -174,7 +178,7 @@ def example_scalar(args):
     else:
         disturbance, source = None, "default"
     if args.plot:
-        prepare_output(args.plot, ".png")
+        prepare_output(args.plot, FIGURE_SUFFIXES)
     run = run_example(disturbance, source, progress=_progress)
     summary = summarize(run)
     _plot(args, summary, lambda figures, path: figures.plot_scalar_example(run, path))
@@ -248,7 +252,7 @@ def simulate(args):
 
     chosen = load_design(args.design)
     if args.plot:
-        prepare_output(args.plot, ".png")
+        prepare_output(args.plot, FIGURE_SUFFIXES)
     if args.compare_python and args.backend != "c":
         raise ConfigError("--compare-python: only with --backend c (it compares the C step "
                           "with the Python reference)")
@@ -312,7 +316,7 @@ def faults(args):
         if counts[option] < 1:
             raise ConfigError(f"--{option}: expected 1 to {most}, got {counts[option]}")
     if args.plot:
-        prepare_output(args.plot, ".png")
+        prepare_output(args.plot, FIGURE_SUFFIXES)
     scenario = table_scenario(duration, **counts)
     bar = ProgressBar(len(single_failures(chosen, scenario)) + 1, "runs")
     report = run_single_failure_table(chosen, scenario, args.backend, workers, _progress,
@@ -346,7 +350,7 @@ def case_study_ice(args):
              if args.first_seed is not None else scenario.seed)
     workers = _workers(args.workers)
     if args.plot:
-        prepare_output(args.plot, ".png")
+        prepare_output(args.plot, FIGURE_SUFFIXES)
     bar = ProgressBar(2 * seeds, "runs")
     report = run_case_study(designs, scenario, range(first, first + seeds), args.backend,
                             workers, progress=_progress,
@@ -569,9 +573,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _add_report_arguments(sub, report, figure):
-    """``--json`` (print ``report`` as JSON) and ``--plot FILE`` (write ``figure`` as PNG)."""
+    """``--json`` (print ``report`` as JSON) and ``--plot FILE`` (write ``figure`` as PNG, PDF or
+    SVG, by the file's suffix)."""
     sub.add_argument("--json", action="store_true", help=f"print {report} as JSON")
-    sub.add_argument("--plot", metavar="FILE", help=f"write {figure} (PNG) to FILE")
+    sub.add_argument("--plot", metavar="FILE", help=f"write {figure} to FILE (PNG, PDF or SVG, by its suffix)")
 
 
 def build_parser():

@@ -79,7 +79,7 @@ def plot_scalar_example(run, path):
         axes.set_title("Close-up of u: PID" if column == 0 else "Close-up of u: AFF")
         axes.legend(fontsize=8)
         axes.grid(alpha=0.3)
-    figure.savefig(path, dpi=110, format="png")
+    figure.savefig(path, dpi=110)
     pyplot.close(figure)
 
 
@@ -135,7 +135,7 @@ def plot_suite(report, path):
         f"condition number {report['condition_number']:.3g}, "
         f"volume {report['enclosed_volume']:.3g} m³")
     figure.suptitle(f"sensor suite {report['suite']}: {state}", fontsize=10)
-    figure.savefig(path, dpi=110, format="png")
+    figure.savefig(path, dpi=110)
     pyplot.close(figure)
 
 
@@ -209,7 +209,7 @@ def plot_placement(report, regions, path):
     figure = _body_views(draw, "top view (dashed: mounting regions)")
     figure.suptitle(f"placement {report['problem']}: criterion {report['criterion_value']:.4g}, "
                     f"condition number {report['condition_number']:.3g}", fontsize=10)
-    figure.savefig(path, dpi=110, format="png")
+    figure.savefig(path, dpi=110)
     pyplot.close(figure)
 
 
@@ -268,7 +268,7 @@ def _finish_time_columns(figure, axes, column_titles, title, path):
         axes[-1, column].set_xlabel("time [s]")
         axes[0, column].set_title(column_title)
     figure.suptitle(title, fontsize=11)
-    figure.savefig(path, dpi=100, format="png")
+    figure.savefig(path, dpi=100)
     pyplot.close(figure)
 
 
@@ -354,5 +354,5 @@ def plot_single_failure_table(report, path):
     figure.suptitle(f"single failures of {report['design']} ({report['backend']}): "
                     f"{report['passed']} of {len(report['runs'])} within "
                     f"{limit:.3g} m, {report['footprint']['heading']:.3g} deg", fontsize=10)
-    figure.savefig(path, dpi=110, format="png")
+    figure.savefig(path, dpi=110)
     pyplot.close(figure)

@@ -47,8 +47,9 @@ def prepare_output(path, suffix):
     ----------
     path : str or Path
         The file to be written.
-    suffix : str
-        The suffix its format needs, e.g. ``".png"``.
+    suffix : str or tuple of str
+        The suffix its format needs, e.g. ``".png"``, or the suffixes of the
+        formats it may be written in.
 
     Raises
     ------
@@ -60,9 +61,10 @@ def prepare_output(path, suffix):
         later leaves none behind.
     """
     path = Path(path)
-    if path.suffix.lower() != suffix:
-        raise ConfigError(f"{path}: expected a {suffix} file name (the figure is written as "
-                          f"{suffix[1:].upper()})")
+    suffixes = (suffix,) if isinstance(suffix, str) else tuple(suffix)
+    if path.suffix.lower() not in suffixes:
+        raise ConfigError(f"{path}: expected a {' or '.join(suffixes)} file name (the figure "
+                          f"is written in the format its suffix names)")
     if path.is_dir():
         raise ConfigError(f"{path}: is a folder; expected a file name")
     _refuse_locked(path)
@@ -87,7 +89,8 @@ def atomic_path(path):
     path = Path(path)
     prepare_folder(path.parent)
     _refuse_locked(path)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix,
+                                         dir=path.parent)   # a writer may go by the suffix
     os.close(handle)
     try:
         yield temporary

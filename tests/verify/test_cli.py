@@ -183,11 +183,21 @@ def test_bad_disturbance_files_exit_2_in_one_line(tmp_path):
     assert_bad_input(aff_here("sensors", "check", "no-such-preset"), "presets:")
 
 
+@pytest.mark.parametrize("suffix, magic", [(".png", b"\x89PNG"), (".pdf", b"%PDF"),
+                                           (".svg", b"<?xml")])
+def test_a_figure_is_written_in_the_format_its_suffix_names(tmp_path, suffix, magic):
+    figure = tmp_path / f"suite{suffix}"
+    assert main(["sensors", "check", "ads", "--plot", str(figure)]) == 0
+    assert figure.read_bytes().startswith(magic)
+    assert [p.name for p in tmp_path.iterdir()] == [figure.name]      # no temporary left
+
+
 def test_unwritable_outputs_are_refused_before_any_work(tmp_path):
     afile = tmp_path / "afile"
     afile.write_text("x")
     assert_bad_input(aff_here("example", "scalar", "--plot", tmp_path), "expected a .png")
-    assert_bad_input(aff_here("example", "scalar", "--plot", tmp_path / "f.pdf"), "expected a .png")
+    assert_bad_input(aff_here("example", "scalar", "--plot", tmp_path / "f.jpg"),
+                     "expected a .png or .pdf or .svg")
     assert_bad_input(aff_here("sensors", "check", "ads", "--plot", afile / "x.png"),
                      "not a folder")
     assert_bad_input(aff_here("demo", "--out", afile), "not a folder")
