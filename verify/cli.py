@@ -25,7 +25,6 @@ from aff.models.sensors.sampling import SAMPLE_TIME
 from aff.models.sensors.suite_presets import preset_names
 from aff.verify.runtime import single_threaded_blas
 
-
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 """The file suffixes ``--plot`` takes: matplotlib writes the figure in the format they name."""
 
@@ -243,6 +242,7 @@ def _optimise(args, chosen):
 def simulate(args):
     """``aff simulate DESIGN [--backend c [--compare-python]]``."""
     from aff.design.vessel.controllers import check_filter_step
+    from aff.verify.progress import RunProgress
     from aff.verify.reports import format_run_report
     from aff.verify.result_files import prepare_output
     from aff.verify.simulation.scenario_file import load_scenario
@@ -271,7 +271,9 @@ def simulate(args):
     _progress(f"simulating {chosen.name} ({args.backend}) for {scenario.duration:g} s at "
               f"{1.0 / scenario.sample_time:g} Hz ...")
     started = time.perf_counter()
-    run = simulate_design(chosen, scenario, computer=computer)
+    shown = RunProgress()                   # a bar once the run has taken two seconds
+    run = simulate_design(chosen, scenario, progress=shown, computer=computer)
+    shown.finish()
     wall = time.perf_counter() - started
     if args.compare_python:
         _progress(f"simulating {chosen.name} (python reference) ...")

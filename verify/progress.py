@@ -38,3 +38,28 @@ class ProgressBar:
         else:
             self.stream.write(text + "\n")
         self.stream.flush()
+
+
+class RunProgress:
+    """The fraction done of one long run, as a :class:`ProgressBar` in per cent, shown only once
+    the run has taken ``after`` seconds (a short run stays quiet).
+
+    Call it with the fraction done (what ``simulate_design`` reports), and
+    :meth:`finish` at the end.
+    """
+
+    def __init__(self, what="simulated", after=2.0, stream=None):
+        self.what, self.after, self.stream = what, after, stream
+        self.started, self.bar = time.perf_counter(), None
+
+    def __call__(self, fraction):
+        if self.bar is None and time.perf_counter() - self.started >= self.after:
+            self.bar = ProgressBar(100, f"% {self.what}", self.stream)
+            self.bar.started = self.started
+        if self.bar is not None:
+            self.bar.update(int(100 * fraction))
+
+    def finish(self):
+        """Show the run complete, if the bar was shown at all."""
+        if self.bar is not None:
+            self.bar.update(100)
