@@ -578,7 +578,8 @@ def _add_report_arguments(sub, report, figure):
     """``--json`` (print ``report`` as JSON) and ``--plot FILE`` (write ``figure`` as PNG, PDF or
     SVG, by the file's suffix)."""
     sub.add_argument("--json", action="store_true", help=f"print {report} as JSON")
-    sub.add_argument("--plot", metavar="FILE", help=f"write {figure} to FILE (PNG, PDF or SVG, by its suffix)")
+    sub.add_argument("--plot", metavar="FILE",
+                     help=f"write {figure} to FILE (PNG, PDF or SVG, by its suffix)")
 
 
 def build_parser():
