@@ -614,4 +614,9 @@ def format_demo_summary(summary):
                  f"compiled in {sil['compile_s']:.2g} s; {sil['selftest']}")
     lines.append(f"software in the loop: C step against the Python run, max_rel_difference "
                  f"{sil['max_rel_difference']:.3g}")
+    ice = summary["ice_case_study"]
+    lines.append("DP in ice (generated C, short run, seed 0): " + "; ".join(
+        f"{label} RMS position error {ice[label]['rms_position_error']:.3g} m, largest "
+        f"{ice[label]['max_position_error']:.3g} m, largest heading error "
+        f"{ice[label]['max_heading_error']:.3g} deg" for label in ("aff", "npid")))
     return "\n".join(lines)

@@ -21,6 +21,7 @@ from aff.models.sensors.parity import minimum_detectable_bias
 from aff.models.sensors.suites import load_suite
 from aff.verify.cli import OUTPUT_CLOSED, main
 from aff.verify.provenance import provenance
+from aff.verify.reports import format_demo_summary
 from aff.verify.studies.scalar_example import run_example, summarize
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -347,6 +348,9 @@ def test_demo_writes_its_results(tmp_path):
     for label in ("aff", "npid"):
         assert ice[label]["mean_ice_load"][0] < 0.0                # the ice resists the drift
         assert ice[label]["max_position_error"] < 1.0
+    text = format_demo_summary(summary)
+    assert (f"aff RMS position error {ice['aff']['rms_position_error']:.3g} m" in text
+            and f"npid RMS position error {ice['npid']['rms_position_error']:.3g} m" in text)
     for name in summary["files"]:
         assert (out / name).stat().st_size > 0
     written = sorted(p.name for p in out.iterdir())
