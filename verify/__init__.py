@@ -14,6 +14,7 @@ from aff.models.public_api import lazy_names
 _LOCATIONS = {
     "certify": "aff.verify.certificates.certificate",
     "check_certificate": "aff.verify.certificates.recheck",
+    "certify_polytope": "aff.verify.certificates.polytope",
     "Scenario": "aff.verify.simulation.vessel",
     "simulate_design": "aff.verify.simulation.vessel",
     "run_metrics": "aff.verify.simulation.vessel",

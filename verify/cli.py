@@ -439,6 +439,27 @@ def certify_command(args):
     return 0 if document["certified"] else 1
 
 
+def certify_system_command(args):
+    """``aff certify-system FILE``: the LMIs on a polytopic system the user brings."""
+    from aff.verify.certificates.polytope import certify_polytope, read_system_file
+    from aff.verify.reports import format_system_certificate
+    from aff.verify.result_files import prepare_output, write_json
+
+    vertices, dt, name = read_system_file(args.system)
+    if args.out:
+        prepare_output(args.out, ".json")
+    sample_time = _sample_time(args.sample_time) if args.sample_time is not None else dt
+    _progress(f"certifying {name}: {len(vertices)} vertices, "
+              + (f"discrete time, h = {sample_time:g} s" if sample_time else "continuous time")
+              + " ...")
+    document = certify_polytope(vertices, sample_time, name)
+    if args.out and document["certified"]:
+        write_json(args.out, document)
+        document["out"] = args.out
+    _emit(args, document, format_system_certificate)
+    return 0 if document["certified"] else 1
+
+
 def check_certificate_command(args):
     """``aff check-certificate FILE``."""
     from aff.verify.certificates.recheck import check_certificate
@@ -574,6 +595,13 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+def _add_certificate_outputs(sub):
+    """``--json`` and ``--out FILE.json`` of a command that makes a certificate."""
+    sub.add_argument("--json", action="store_true", help="print the certificate as JSON")
+    sub.add_argument("--out", metavar="FILE.json",
+                     help="write the certificate to FILE.json (only when certified)")
+
+
 def _add_report_arguments(sub, report, figure):
     """``--json`` (print ``report`` as JSON) and ``--plot FILE`` (write ``figure`` as PNG, PDF or
     SVG, by the file's suffix)."""
@@ -697,9 +725,7 @@ def build_parser():
                     "tracking error, side by side with the analytic k, lambda, gamma. "
                     "Exit 0 certified, 1 not certifiable (with the reason), 2 bad input.")
     _add_design_argument(sub)
-    sub.add_argument("--json", action="store_true", help="print the certificate as JSON")
-    sub.add_argument("--out", metavar="FILE.json",
-                     help="write the certificate to FILE.json (only when certified)")
+    _add_certificate_outputs(sub)
     sub.add_argument("--with-actuators", action="store_true",
                      help="certify the loop with first-order thrusters (the design's "
                           "[actuators] time_constant, 0.3 s by default); if it fails, report "
@@ -710,6 +736,22 @@ def build_parser():
                           "filters); if it fails, report the largest gain scaling that certifies")
     _add_sample_time_argument(sub, "controller sample time for --sampled")
     sub.set_defaults(handler=certify_command)
+
+    sub = commands.add_parser(
+        "certify-system", help="LMI certificate of a polytopic system of your own",
+        description="Certify a polytopic LTI family x' = A_i x + B_i w, y = C x (discrete "
+                    "with dt) given by its vertices in a JSON file (A: a list of matrices, B: "
+                    "one or one per vertex, C, optional dt and name) or an .npz archive (arrays "
+                    "A, B, C, dt): the decay rate, the ultimate-bound (ISS) gain and the L2 "
+                    "gain from w to y, each with one Lyapunov function for the whole convex "
+                    "hull, in a certificate check-certificate re-checks. Exit 0 certified, 1 "
+                    "not certifiable (with the reason), 2 bad input.")
+    sub.add_argument("system", metavar="FILE", help="the vertices: FILE.json or FILE.npz")
+    sub.add_argument("--sample-time", metavar="H",
+                     help="the vertices are discrete-time with this sample time [s] (default: "
+                          "the file's dt, else continuous time)")
+    _add_certificate_outputs(sub)
+    sub.set_defaults(handler=certify_system_command)
 
     sub = commands.add_parser(
         "check-certificate", help="re-check a certificate with numpy alone",

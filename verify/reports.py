@@ -256,6 +256,23 @@ def format_comparison(comparison):
     return "vessel, step and ice impacts:\n" + "\n".join(lines)
 
 
+def format_system_certificate(document):
+    """Render an ``aff certify-system`` document for a person."""
+    lines = [f"certificate for {document['name']}: "
+             + ("CERTIFIED" if document["certified"] else "NOT CERTIFIED")]
+    if not document["certified"]:
+        return "\n".join(lines + [f"  reason: {document['reason']}"])
+    h = document["sample_time"]
+    vertices = len(document["systems"]["user"]["A_vertices"])
+    return "\n".join(lines + [
+        f"  {vertices} vertices, " + (f"discrete time, h = {h:g} s" if h else "continuous time")
+        + f"; solver {document['solver']}, status {document['status']}",
+        f"  decay rate: {document['decay_rate']:.4g} 1/s",
+        f"  ISS gain w -> y: {document['iss_gain']:.4g}; L2 gain {document['l2_gain']:.4g}",
+        f"  re-check margins (scaled eigenvalues): P {document['min_eig_margin']['P']:.3g}, "
+        f"LMI blocks {document['min_eig_margin']['lmi']:.3g}"])
+
+
 def format_certificate(document):
     """Render an ``aff certify`` document for a person."""
     lines = [f"certificate for {document['design']}: "

@@ -418,7 +418,9 @@ ALPHA_LOWEST = 1.0 / 30.0
 
 Every alpha in (0, w) gives a valid bound; the best one of a single mode is w / 2, and that of
 the shipped loops 0.30-0.35 w (continuous and sampled, with and without the thrust lag). On
-(w 1e-4, w) the search took 2 to 5 more solves per certificate for the same gains (to 1e-5)."""
+(w 1e-4, w) the search took 2 to 5 more solves per certificate for the same gains (to 1e-5).
+The bound need not be unimodal in alpha: on random loops either range's search can settle in
+a local minimum a few per cent above the other's (a valid bound either way)."""
 
 ALPHA_TOLERANCE = 0.05
 """Width in log(alpha) at which the line search of :func:`ultimate_bound_gain` stops.

@@ -29,6 +29,10 @@ from aff.verify.certificates.inequalities import MARGIN, delta_form, lmi_matrix,
 
 FORMAT = "aff-certificate/1"
 
+SYSTEM_FORMAT = "aff-system-certificate/1"
+"""The format of a certificate of a user's polytopic system (``aff.verify.certificates.polytope``):
+no design, one family of vertices ``systems["user"]``, its output matrix ``C``."""
+
 DENSE_RATES = 201
 """Frozen yaw rates at which a sampled certificate's inequalities are also evaluated."""
 
@@ -68,6 +72,33 @@ FIELDS = {
 }
 """How :func:`check_certificate` checks each field of a certificate ("with the design": when
 the certified design is given; a refusal's ``reason`` and gain scales make it INVALID)."""
+
+SYSTEM_FIELDS = {
+    "format": f"must be {SYSTEM_FORMAT}",
+    "name": "provenance: what the user called the system",
+    "systems": "user: the vertex matrices every LMI is checked at (the certificate holds on "
+               "their convex hull)",
+    "C": "the output every gain is stated for; each gain LMI's C must equal it",
+    "sample_time": "null or a positive number (the vertices are then discrete-time)",
+    "certified": "must be true", "status": "must be optimal",
+    "solver": FIELDS["solver"],
+    "lmis": "each P symmetric and positive definite, each block negative definite at every "
+            "vertex, by the margin after scaling; an ellipsoid's gain no less than its P "
+            "implies",
+    "decay_rate": "equal to its LMI's", "iss_gain": "equal to its LMI's",
+    "l2_gain": "equal to its LMI's",
+    "min_eig_margin": FIELDS["min_eig_margin"],
+}
+"""How :func:`check_certificate` checks each field of a system certificate."""
+
+_STATED_FIGURES = {
+    FORMAT: {"decay_rate": ("decay", "full", "rate"), "decay_rate_nominal":
+             ("decay", "nominal", "rate"), "iss_gain": ("ellipsoid", "nominal", "gain"),
+             "l2_gain": ("l2", "nominal", "gain"), "iss_gain_d_dot": ("ellipsoid", "full", "gain"),
+             "l2_gain_d_dot": ("l2", "full", "gain")},
+    SYSTEM_FORMAT: {"decay_rate": ("decay", "user", "rate"),
+                    "iss_gain": ("ellipsoid", "user", "gain"), "l2_gain": ("l2", "user", "gain")}}
+"""Per format, each stated figure and the (kind, system, key) of the LMI it repeats."""
 
 
 def frozen_systems(design, thrust_lag, sample_time):
@@ -176,7 +207,8 @@ def check_certificate(document, design=None):
 def _check(document, design):
     if not isinstance(document, dict):
         raise TypeError(f"a certificate is a JSON object, not a {type(document).__name__}")
-    unknown = sorted(set(map(str, document)) - set(FIELDS))
+    system = document.get("format") == SYSTEM_FORMAT
+    unknown = sorted(set(map(str, document)) - set(SYSTEM_FIELDS if system else FIELDS))
     if unknown:
         return False, [f"{', '.join(unknown)}: not a field of a certificate (a refusal, or a "
                        "claim nothing re-checks)"], {}
@@ -221,12 +253,9 @@ def _check(document, design):
             if not bound <= lmi["gain"]:                     # NaN (an overflow) fails too
                 reasons.append(f"LMI {index}: the stated gain {lmi['gain']:.6g} is below what "
                                f"P implies ({bound:.6g})")
-    stated = {"decay_rate": ("decay", "full", "rate"), "decay_rate_nominal":
-              ("decay", "nominal", "rate"), "iss_gain": ("ellipsoid", "nominal", "gain"),
-              "l2_gain": ("l2", "nominal", "gain"), "iss_gain_d_dot": ("ellipsoid", "full", "gain"),
-              "l2_gain_d_dot": ("l2", "full", "gain")}
-    for figure, (kind, system, key) in stated.items():
-        entries = [lmi[key] for lmi in lmis if lmi["kind"] == kind and lmi["system"] == system]
+    for figure, (kind, family, key) in _STATED_FIGURES[SYSTEM_FORMAT if system
+                                                        else FORMAT].items():
+        entries = [lmi[key] for lmi in lmis if lmi["kind"] == kind and lmi["system"] == family]
         if not entries or document.get(figure) != entries[0]:
             reasons.append(f"{figure}: does not match its LMI")
     if sample_time is not None and document.get("r_max", 0.0) > 0.0:
@@ -272,7 +301,8 @@ def _check(document, design):
     margins = {"P": p_margin, "lmi": block_margin}
     if not lmis:
         reasons.append("lmis: the certificate holds no LMI")
-    reasons += _stated_claims(document, margins)
+    reasons += (_system_claims(document, margins) if system
+                else _stated_claims(document, margins))
     if design is not None and document.get("design_digest") == design.digest:
         reasons += _design_claims(document, design)
     return not reasons, reasons, {key: value if math.isfinite(value) else None   # none found,
@@ -331,11 +361,7 @@ def _stated_claims(document, margins):
                    "P": decay[0] if decay else None}
     reasons += [f"{key}: is not the full loop's entry it repeats" for key, value in
                 at_a_glance.items() if key in document and _differs(document[key], value)]
-    if "min_eig_margin" in document:
-        stated = document["min_eig_margin"]
-        if not isinstance(stated, dict) or any(_differs(stated.get(key), margins[key])
-                                               for key in margins):
-            reasons.append(f"min_eig_margin: {stated!r}, re-derived {margins!r}")
+    reasons += _margin_claims(document, margins)
     if "comparison" in document:
         analytic, stated = document["analytic"], document["comparison"]
         try:
@@ -347,6 +373,30 @@ def _stated_claims(document, margins):
                     for key, value in derived.items()
                     if not isinstance(stated, dict) or _differs(stated.get(key), value)]
     return reasons
+
+
+def _system_claims(document, margins):
+    """Reasons a system certificate's own statements contradict what it holds."""
+    reasons = [f"{key}: {document.get(key)!r}; a certificate states {value!r}" for key, value in
+               (("certified", True), ("status", "optimal")) if document.get(key) != value]
+    if set(document["systems"]) != {"user"}:
+        reasons.append("systems: a system certificate holds one family, user")
+    output = np.asarray(document["C"], dtype=float)
+    reasons += [f"LMI {index} ({lmi['kind']}): C is not the certificate's output C"
+                for index, lmi in enumerate(document["lmis"])
+                if "C" in lmi and _differs(lmi["C"], output)]
+    reasons += [f"LMI {index}: stated for {lmi['system']!r}, not the user's system"
+                for index, lmi in enumerate(document["lmis"]) if lmi["system"] != "user"]
+    return reasons + _margin_claims(document, margins)
+
+
+def _margin_claims(document, margins):
+    """Reasons the stated ``min_eig_margin`` (if any) is not the re-derived one."""
+    stated = document.get("min_eig_margin", margins)
+    if not isinstance(stated, dict) or any(_differs(stated.get(key), margins[key])
+                                           for key in margins):
+        return [f"min_eig_margin: {stated!r}, re-derived {margins!r}"]
+    return []
 
 
 def _design_claims(document, design):

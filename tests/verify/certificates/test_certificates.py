@@ -10,7 +10,6 @@ import casadi as ca
 import control
 import numpy as np
 import pytest
-import scipy.linalg
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
@@ -128,28 +127,18 @@ def test_ellipsoid_gain_of_a_first_order_lag_is_its_exact_ultimate_bound(rate):
     assert found["alpha"] == pytest.approx(rate * (1.0 - SLACK), rel=0.02)
 
 
-@settings(max_examples=10, deadline=None)
-@given(st.integers(0, 10_000), st.integers(2, 4), st.floats(0.05, 2.0), st.booleans())
-def test_the_ellipsoid_search_from_a_thirtieth_of_w_loses_nothing_to_the_full_range(
-        seed, n, shift, sampled):
-    """The best alpha of random loops (two vertices, an input per state) lies above w / 30."""
-    h = 0.02 if sampled else None
-    first = random_matrix(seed, n, shift)
-    vertices = [first, first + 0.3 * shift * np.random.default_rng(seed).normal(size=(n, n))]
-    if sampled:
-        vertices = [scipy.linalg.expm(a * h) for a in vertices]
-    b, c = np.eye(n) * (h or 1.0), np.eye(n)[:1]
-    try:
-        decay = decay_rate(vertices, sample_time=h)[0]
-    except CertificationError:
-        assume(False)                  # no common Lyapunov function: nothing to search
-    narrow = ultimate_bound_gain(vertices, b, c, decay, sample_time=h)["gain"]
+@pytest.mark.parametrize("sample_time", [None, 0.02])
+def test_the_ellipsoid_search_from_a_thirtieth_of_w_loses_nothing_on_the_shipped_loop(
+        sample_time):
+    """The claim ALPHA_LOWEST rests on: the shipped loop's gain is the full range's."""
+    vertices = vertex_systems(load_design("ads-aff"), sample_time=sample_time)["full"]
+    a, b = vertices["A"], vertices["B"]
+    c = np.hstack([np.eye(6), np.zeros((6, a[0].shape[0] - 6))])
+    decay = decay_rate(a, sample_time=sample_time)[0]
+    narrow = ultimate_bound_gain(a, b, c, decay, sample_time=sample_time)
     with patch("aff.verify.certificates.lmi.ALPHA_LOWEST", 1e-4):
-        try:
-            full = ultimate_bound_gain(vertices, b, c, decay, sample_time=h)["gain"]
-        except CertificationError:     # seen: the tiny alphas' bounds led the Q form astray
-            full = math.inf
-    assert narrow <= full * (1.0 + 1e-3)
+        full = ultimate_bound_gain(a, b, c, decay, sample_time=sample_time)
+    assert narrow["gain"] == pytest.approx(full["gain"], rel=1e-4)
 
 
 def test_sampled_inequalities_hold_between_the_vertices_they_were_solved_at():
