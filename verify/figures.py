@@ -83,6 +83,45 @@ def plot_scalar_example(run, path):
     pyplot.close(figure)
 
 
+COINCIDENT = 0.03
+"""Points closer than this fraction of a view's span, on both of its axes, share one label."""
+
+
+def shared_labels(points, labels, first, second):
+    """[(point, label)]: the points of one view, those that (nearly) coincide in it grouped.
+
+    In a side view a port and a starboard sensor at the same x and z fall on
+    one spot; their labels are joined ("starboard, port") instead of printed
+    over each other. Points within ``COINCIDENT`` of the view's span of each
+    other, on both axes, count as one spot.
+
+    Parameters
+    ----------
+    points : (N, 3) array_like
+    labels : sequence of str
+    first, second : int
+        The coordinates the view shows (0, 1 top view; 0, 2 side view).
+    """
+    points = np.asarray(points, dtype=float)
+    span = max(np.ptp(points[:, first]), np.ptp(points[:, second]), 1e-9)
+    groups = []
+    for point, label in zip(points, labels):
+        for spot, names in groups:
+            if (abs(spot[first] - point[first]) <= COINCIDENT * span
+                    and abs(spot[second] - point[second]) <= COINCIDENT * span):
+                names.append(label)
+                break
+        else:
+            groups.append((point, [label]))
+    return [(point, ", ".join(names)) for point, names in groups]
+
+
+def _annotate(view, points, labels, first, second):
+    for point, label in shared_labels(points, labels, first, second):
+        view.annotate(label, (point[first], point[second]), textcoords="offset points",
+                      xytext=(5, 5), fontsize=8)
+
+
 def _body_views(draw, top_title):
     """A top and a side view in body axes; ``draw(view, first, second)`` fills each.
 
@@ -126,9 +165,7 @@ def plot_suite(report, path):
                 view.plot(levers[[i, j], first], levers[[i, j], second], color="0.8", lw=0.8,
                           zorder=1)
         view.scatter(levers[:, first], levers[:, second], s=45, color="tab:blue", zorder=3)
-        for name, lever in zip(names, levers):
-            view.annotate(name, (lever[first], lever[second]), textcoords="offset points",
-                          xytext=(5, 5), fontsize=8)
+        _annotate(view, levers, names, first, second)
 
     figure = _body_views(draw, "top view")
     state = ("SINGULAR: " + report["reason"]) if report["singular"] else (
@@ -198,9 +235,8 @@ def plot_placement(report, regions, path):
                                              edgecolor="0.4", linestyle="--", lw=1.0))
         view.scatter(levers[:, first], levers[:, second], s=50, color="tab:blue", zorder=3,
                      label=f"optimum ({report['criterion']})")
-        for index, lever in enumerate(levers):
-            view.annotate(str(index + 1), (lever[first], lever[second]),
-                          textcoords="offset points", xytext=(5, 5), fontsize=8)
+        _annotate(view, levers, [str(index + 1) for index in range(len(levers))], first,
+                  second)
         if baseline:
             base = np.asarray(baseline["positions"], dtype=float)
             view.scatter(base[:, first], base[:, second], s=60, facecolors="none",
