@@ -180,25 +180,27 @@ _RUN_COLOURS = ("tab:blue", "tab:red", "tab:green", "tab:orange")
 
 
 def plot_vessel_runs(runs, path, title):
-    """Errors of one or more closed-loop runs, and each controller's Delta against d.
+    """Errors of one or more closed-loop runs, each controller's Delta against d, and thrust.
 
-    Left column: x and y position error [m] and heading error [deg]. Right
-    column: the true load d (grey) and each controller's estimate Delta, per
-    axis (for the nPID, its observer bias R^T b_hat), as Figure 10 shows.
+    Per axis (rows): x and y position error [m] and heading error [deg]
+    (left); the true load d (grey) and each controller's estimate Delta (for
+    the nPID, its observer bias R^T b_hat), as Figure 10 shows (middle); the
+    thrust tau each controller commanded (right).
 
     Parameters
     ----------
     runs : dict
         Label -> aff.verify.simulation.vessel.VesselRun, sharing a time grid.
     path : str or Path
-        Where to write the PNG.
+        Where to write the figure.
     title : str
     """
-    figure, axes = pyplot.subplots(3, 2, figsize=(12, 8.5), sharex=True, layout="constrained")
+    figure, axes = pyplot.subplots(3, 3, figsize=(16, 8.5), sharex=True, layout="constrained")
     first = next(iter(runs.values()))
     for row, (name, unit) in enumerate((("surge X", "N"), ("sway Y", "N"), ("yaw N", "N m"))):
         axes[row, 1].plot(first.t, first.d[:, row], color="0.6", lw=2.5, label="true load d")
         axes[row, 1].set_ylabel(f"{name} [{unit}]")
+        axes[row, 2].set_ylabel(f"commanded {name} [{unit}]")
     for colour, (label, run) in zip(_RUN_COLOURS, runs.items()):
         error = run.eta - run.eta_d
         heading = np.degrees(np.angle(np.exp(1j * error[:, 2])))
@@ -207,8 +209,11 @@ def plot_vessel_runs(runs, path, title):
         for row in range(3):
             axes[row, 1].plot(run.t[:-1], run.delta[:, row], color=colour, lw=1.0,
                               label=f"{label}: estimate")
+            axes[row, 2].plot(run.t[:-1], run.tau_command[:, row], color=colour, lw=0.8,
+                              label=label)
     _finish_error_and_load_columns(figure, axes, ("tracking errors (NED)",
-                                                  "disturbance and its estimate (body frame)"),
+                                                  "disturbance and its estimate (body frame)",
+                                                  "commanded thrust tau (body frame)"),
                                    title, path)
 
 
@@ -281,20 +286,21 @@ def plot_load_estimate(series, title, path):
         view.plot(t, delta[:, row], color="tab:red", lw=1.0, label="Delta, eq. (68)")
         view.set_ylabel(label)
         view.grid(alpha=0.3)
-        view.legend(loc="upper right", fontsize=7)
+    axes[0, 1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)   # off the data
     _finish_time_columns(figure, axes, ("position and heading",
                                         "body-frame load estimate against the actuation"),
                          title, path)
 
 
 def _finish_error_and_load_columns(figure, axes, column_titles, title, path):
-    """Figure 10's layout: errors on the left, loads on the right; label, grid, legends, write."""
+    """Figure 10's layout: errors on the left, loads (and thrust) to the right; label, grid,
+    legends, write."""
     for row, label in enumerate(("x error [m]", "y error [m]", "heading error [deg]")):
         axes[row, 0].set_ylabel(label)
     for axis in axes.ravel():
         axis.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=8)
-    axes[0, 1].legend(fontsize=8)
+    for column in range(len(column_titles)):
+        axes[0, column].legend(fontsize=8)
     _finish_time_columns(figure, axes, column_titles, title, path)
 
 
@@ -308,13 +314,34 @@ def _finish_time_columns(figure, axes, column_titles, title, path):
     pyplot.close(figure)
 
 
-def plot_ice_case_study(report, path, title):
-    """Figure 10's panels from a case-study report: one seed, both designs.
+def setpoint_steps(t, setpoint):
+    """[(time a change of the setpoint starts, the value it goes to)]: one per slew or step;
+    the value is None for a change still under way at the end.
 
-    Left column: x, y and heading error of AFF and the nPID. Right column:
-    the simulated ice load per axis (faint: averaged over each series
-    interval; bold: low-passed at the filter bandwidth mu, what Delta is
-    judged against) and AFF's Delta.
+    Parameters
+    ----------
+    t : (n,) array_like
+        Times [s].
+    setpoint : (n,) array_like
+        The setpoint at those times; it is constant between its changes.
+    """
+    t, setpoint = np.asarray(t, dtype=float), np.asarray(setpoint, dtype=float)
+    moving = np.abs(np.diff(setpoint)) > 1e-9
+    starts = np.flatnonzero(moving & ~np.r_[False, moving[:-1]])
+    ends = np.flatnonzero(moving & ~np.r_[moving[1:], False])
+    return [(float(t[start]), float(setpoint[end + 1]) if end + 2 < len(setpoint) else None)
+            for start, end in zip(starts, ends)]
+
+
+def plot_ice_case_study(report, path, title):
+    """Figure 10's panels from a case-study report, one seed, both designs, and their thrust.
+
+    Per axis (rows X, Y, N): the position or heading error of AFF and the
+    nPID (left); the ice load each design met on the same field, low-passed at
+    the filter bandwidth mu (what Delta is judged against; AFF's also averaged
+    over each series interval, faint), and AFF's Delta (middle); the thrust
+    each design commanded (right). Dotted lines mark the heading setpoint's
+    steps.
 
     Parameters
     ----------
@@ -323,26 +350,45 @@ def plot_ice_case_study(report, path, title):
     path : str or Path
     title : str
     """
-    figure, axes = pyplot.subplots(3, 2, figsize=(12, 8.5), sharex=True, layout="constrained")
-    series = report["series"]
+    figure, axes = pyplot.subplots(3, 3, figsize=(16, 8.5), sharex=True, layout="constrained")
+    series, mu = report["series"], report["filter_bandwidth"]
+    axis_names = (("surge X", "N"), ("sway Y", "N"), ("yaw N", "N m"))
     for colour, label in zip(_RUN_COLOURS, ("aff", "npid")):
-        run = series[label]
+        run, design = series[label], report[label]["design"]
+        t = np.array(run["t"])
         for row, key in enumerate(("x_error", "y_error", "heading_error")):
-            axes[row, 0].plot(run["t"], run[key], color=colour, lw=0.9,
-                              label=report[label]["design"])
+            axes[row, 0].plot(t, run[key], color=colour, lw=0.9, label=design)
+        smooth, thrust = np.array(run["load_filtered"]), np.array(run["thrust"])
+        for row in range(3):
+            axes[row, 1].plot(t, smooth[:, row], color=colour, lw=1.3,
+                              linestyle="-" if label == "aff" else "--",
+                              label=f"ice load on {design}, low-passed at mu = {mu:g} 1/s")
+            axes[row, 2].plot(t, thrust[:, row], color=colour, lw=0.8, label=design)
     aff = series["aff"]
     t, load, delta = np.array(aff["t"]), np.array(aff["load"]), np.array(aff["delta"])
-    smooth = np.array(aff["load_filtered"])
-    for row, (name, unit) in enumerate((("surge X", "N"), ("sway Y", "N"), ("yaw N", "N m"))):
-        view = axes[row, 1]
-        view.plot(t, load[:, row], color="0.75", lw=0.6, label="simulated ice load")
-        view.plot(t, smooth[:, row], color="0.3", lw=1.4, label="ice load, low-passed at mu")
-        view.plot(t, delta[:, row], color=_RUN_COLOURS[0], lw=0.9,
-                  label=f"{report['aff']['design']}: Delta")
-        view.set_ylabel(f"{name} [{unit}]")
-    _finish_error_and_load_columns(figure, axes,
-                                   ("position and heading error in the drifting frame",
-                                    "ice load and AFF's estimate (body frame)"), title, path)
+    for row, (name, unit) in enumerate(axis_names):
+        axes[row, 1].plot(t, load[:, row], color="0.8", lw=0.6, zorder=0,
+                          label=f"ice load on {report['aff']['design']}")
+        axes[row, 1].plot(t, delta[:, row], color="k", lw=0.8,
+                          label=f"{report['aff']['design']}: Delta")
+        axes[row, 1].set_ylabel(f"load {name} [{unit}]")
+        axes[row, 2].set_ylabel(f"commanded {name} [{unit}]")
+    for start, heading in setpoint_steps(t, aff["heading_setpoint"]):
+        for view in axes.ravel():
+            view.axvline(start, color="0.5", lw=0.8, linestyle=":")
+        axes[2, 0].annotate("psi_d changes" if heading is None else f"psi_d to {heading:.0f} deg",
+                            (start, 1.0),
+                            xycoords=("data", "axes fraction"), xytext=(3, -12),
+                            textcoords="offset points", fontsize=8, color="0.4")
+    for view in axes.ravel():
+        view.grid(alpha=0.3)
+    for row, label in enumerate(("x error [m]", "y error [m]", "heading error [deg]")):
+        axes[row, 0].set_ylabel(label)
+    for column in range(3):
+        axes[0, column].legend(fontsize=7)
+    _finish_time_columns(figure, axes, ("position and heading error in the drifting frame",
+                                        "ice load and AFF's estimate (body frame)",
+                                        "commanded thrust tau (body frame)"), title, path)
 
 
 def plot_single_failure_table(report, path):

@@ -130,7 +130,8 @@ def run_ice(design, scenario, seed, computer=None, progress=None):
 def _series(run, bandwidth):
     """The run at SERIES_RATE for the figure (JSON-ready lists).
 
-    Errors and Delta are sampled; the ice load is averaged over each series
+    Errors, the heading setpoint [deg], the commanded thrust tau [N, N, N m]
+    and Delta are sampled; the ice load is averaged over each series
     interval (``load``) and low-passed at ``bandwidth`` at the full rate first
     (``load_filtered``), the target of :func:`disturbance_tracking`.
     """
@@ -142,6 +143,8 @@ def _series(run, bandwidth):
     return {"t": run.t[:samples:every].tolist(), "x_error": error[:, 0].tolist(),
             "y_error": error[:, 1].tolist(),
             "heading_error": np.degrees(np.angle(np.exp(1j * error[:, 2]))).tolist(),
+            "heading_setpoint": np.degrees(run.eta_d[:samples:every, 2]).tolist(),
+            "thrust": run.tau_command[:samples:every].tolist(),
             "delta": run.delta[:samples:every].tolist(),
             "load": load.reshape(-1, every, 3).mean(axis=1).tolist(),
             "load_filtered": low_pass(load, bandwidth, sample_time)[::every].tolist()}
