@@ -67,7 +67,7 @@ CODEGEN_OPTIONS = {"with_header": True, "static_aux": True}
 """CasADi's code generator options. ``static_aux`` makes its helpers (casadi_sq,
 casadi_fmax, ...) static: compiled -fPIC for the shared library, a global helper
 may be interposed, so the compiler calls each of the ~1400 uses instead of
-inlining it, and every call spills the xmm registers (the step took 1.6 times
+inlining it, and every call spills the xmm registers (the step took about 1.4 times
 as long)."""
 
 FLOATING_OPERATIONS = ("OP_ADD", "OP_SUB", "OP_MUL", "OP_DIV", "OP_SQ", "OP_TWICE", "OP_NEG",
