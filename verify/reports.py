@@ -247,12 +247,15 @@ def format_export_report(report):
 
 
 def format_comparison(comparison):
-    """Render design -> metrics as a table for a person."""
-    lines = [f"  {'design':<10} {'RMS pos [m]':>12} {'max pos [m]':>12} {'max hdg [deg]':>14} "
-             f"{'mean |X| [N]':>13}"]
+    """Render design -> metrics as a table for a person: the position error (RMS and largest),
+    the largest sway and heading errors apart (a design can be better on the whole and worse on
+    an axis), and the mean surge thrust."""
+    lines = [f"  {'design':<10} {'RMS pos [m]':>12} {'max pos [m]':>12} {'max |y| [m]':>12} "
+             f"{'max hdg [deg]':>14} {'mean |X| [N]':>13}"]
     for name, m in comparison.items():
         lines.append(f"  {name:<10} {m['rms_position_error']:12.4g} {m['max_position_error']:12.4g}"
-                     f" {m['max_heading_error']:14.4g} {m['mean_abs_thrust'][0]:13.4g}")
+                     f" {m['max_abs_y_error']:12.4g} {m['max_heading_error']:14.4g}"
+                     f" {m['mean_abs_thrust'][0]:13.4g}")
     return "vessel, step and ice impacts:\n" + "\n".join(lines)
 
 

@@ -349,6 +349,10 @@ def test_demo_writes_its_results(tmp_path):
         assert ice[label]["mean_ice_load"][0] < 0.0                # the ice resists the drift
         assert ice[label]["max_position_error"] < 1.0
     text = format_demo_summary(summary)
+    for name, metrics in comparison.items():             # sway and heading peaks, per design
+        row = next(line.split() for line in text.splitlines() if line.split()[:1] == [name])
+        assert float(row[3]) == pytest.approx(metrics["max_abs_y_error"], rel=1e-3)
+        assert float(row[4]) == pytest.approx(metrics["max_heading_error"], rel=1e-3)
     assert (f"aff RMS position error {ice['aff']['rms_position_error']:.3g} m" in text
             and f"npid RMS position error {ice['npid']['rms_position_error']:.3g} m" in text)
     for name in summary["files"]:
