@@ -33,14 +33,18 @@ never reaches the arithmetic; per signal group:
   monitor's wild points do (four in a row exclude the reference: a jump
   that stays, a bias, a noisy reference),
   and it comes back once its fixes have passed the gate for
-  ``RETURN_TIME``. A fix identical to the one before for
-  ``STALE_TIME`` (a frozen reference) is lost until it changes;
+  ``RETURN_TIME``. A fix identical to the one before is held (a
+  reference slower than the computer repeats its last fix): it is not
+  taken again, and the reference's bit keeps the verdict on its last new
+  fix; one held for ``STALE_TIME`` (a frozen reference) is lost until it
+  changes;
 - heading and gyro: the heading filter of ``aff.design.sensing.heading_filter``
   tests each compass and the gyro's yaw rate against each other and the
   accelerometers' alpha_z. The heading is the mean of the compass headings
   it takes; a compass it does not take (lost, frozen, beyond its gate,
   excluded) sets its own bit (``compass_bit``), and with none taken the
-  filter's heading stands in. The gyro's yaw rate, if not taken, is
+  filter's heading stands in (a held compass reading, as a held fix, is not
+  taken and keeps its bit as it was). The gyro's yaw rate, if not taken, is
   replaced by the filter's rate (the roll and pitch
   rates hold their last good value: on those axes only other gyros check a
   gyro). A gyro whose bias estimate has left its error (a
@@ -300,11 +304,11 @@ class ObserverFrontEnd:
             status |= STATUS["accelerometers"]
         status |= _bits(accelerometer_bit, checked.out)
         rotation = yaw_matrix(self.heading)
-        used = self._accept_fixes(measurement.position, rotation)
+        used, references_good = self._accept_fixes(measurement.position, rotation)
         position_good = bool(used.any())
-        if not position_good:
+        if not references_good.any():
             status |= STATUS["position"]
-        status |= _bits(reference_bit, ~used)
+        status |= _bits(reference_bit, ~references_good)
         fixes = np.asarray(measurement.position, dtype=float).reshape(-1, 2)[:used.size]
         local = (np.append(np.mean(fixes[used], axis=0) - self.origin, 0.0) if position_good
                  else np.zeros(3))
@@ -342,14 +346,15 @@ class ObserverFrontEnd:
         rate, gyros_used = self.gyro_vote.vote(measurement.gyro)
         status |= _bits(gyro_bit, ~gyros_used)
         gyro_good = self._accept_gyro(rate)
-        compasses_used, gyro_used = self.heading_filter.update(
+        compasses_used, compasses_good, gyro_used = self.heading_filter.update(
             np.where(headings_good, headings, 0.0), headings_good,
             rate if gyro_good else np.zeros(3), gyro_good)
-        status |= _bits(compass_bit, ~compasses_used)
+        status |= _bits(compass_bit, ~compasses_good)
         if compasses_used.any():
             self.heading = float(np.sum(headings[compasses_used])) / int(compasses_used.sum())
         else:
-            status |= STATUS["heading"]
+            if not compasses_good.any():
+                status |= STATUS["heading"]
             if self.heading_filter.started:
                 self.heading = self.heading_filter.heading
         if gyro_used:
@@ -381,27 +386,31 @@ class ObserverFrontEnd:
         return True
 
     def _accept_fixes(self, position, rotation):
-        """Which references' fixes are used: finite, not frozen, within the NIS gate, and the
-        reference not excluded. (K,) bool.
+        """Which references' fixes are used, and which references are good.
 
-        The first fix of all sets the local origin (p_v restarts at zero there);
-        later references of that sample are gated against it.
+        A fix is used when it is finite, new (not held, not frozen), within the
+        NIS gate, and its reference not excluded; a reference whose fix is held
+        is good if its last new fix was used. Returns (used, good), (K,) bool
+        each. The first fix of all sets the local origin (p_v restarts at
+        zero there); later references of that sample are gated against it.
         """
         h = self.observer.h
         fixes = np.asarray(position, dtype=float).reshape(-1, 2)
         used = np.zeros(self.references.count, dtype=bool)
+        good = np.zeros(self.references.count, dtype=bool)
         for k, gate in enumerate(self.references.gates):
-            gate.decay(h)
             fix = fixes[k].copy()
-            if not (_good(fix, "position") and gate.fresh(fix, h)):
+            if not gate.receive(fix, _good(fix, "position"), h):
+                good[k] = gate.held and gate.used
                 continue
             if not self.started:
                 self.origin, self.started = fix, True
                 self.observer.x[0:3] = 0.0
-                used[k] = True
+                used[k] = good[k] = gate.used = True
                 continue
-            used[k] = gate.judge(bool(self.position_nis(fix, rotation) <= self.position_gate), h)
-        return used
+            used[k] = good[k] = gate.judge(
+                bool(self.position_nis(fix, rotation) <= self.position_gate), h)
+        return used, good
 
     def position_nis(self, fix, rotation):
         """nu^T S^-1 nu of a fix [m] against the observer's predicted position (NED, planar)."""

@@ -27,21 +27,33 @@ def gate_fresh(previous, stale, value, in_range, sample_time, stale_time=STALE_T
     return fresh, previous, stale, ca.logic_and(in_range, ca.logic_not(fresh))
 
 
-def gate_judge(wild, excluded, agreeing, checked, agrees, frozen, sample_time, decays=1):
-    """MeasurementGate.decay, then .judge for a ``checked`` measurement.
+def gate_held(fresh, stale):
+    """1 for a fresh measurement that repeats the one before (``stale``: the new stale count):
+    MeasurementGate.held."""
+    return ca.logic_and(fresh, stale > 0)
+
+
+def gate_judge(wild, excluded, agreeing, checked, agrees, frozen, sample_time, decays=1,
+               held=0):
+    """MeasurementGate.decay, then .judge for a ``checked`` measurement (.hold for a ``held``
+    one).
 
     Returns (used, wild, excluded, agreeing): used is 1 for a checked
     measurement that passed the gate while its sensor was not excluded.
     ``decays`` is 0 for a slot whose sensor is not connected.
     """
-    wild = wild * select(decays, 1.0 - sample_time / WILD_MEMORY, 1.0)
+    wild = wild * select(ca.logic_and(decays, ca.logic_not(held)),
+                         1.0 - sample_time / WILD_MEMORY, 1.0)
     agrees = ca.logic_and(checked, agrees)
     rejected = ca.logic_and(checked, ca.logic_not(agrees))
     used = ca.logic_and(agrees, ca.logic_not(excluded))
     wild = select(rejected, wild + 1.0, wild)
     excluded = ca.logic_or(excluded, ca.logic_and(rejected, wild >= WILD_LIMIT))
     counting = ca.logic_and(excluded, checked)
-    agreeing = select(counting, select(agrees, agreeing + 1, 0), select(frozen, 0, agreeing))
-    back = ca.logic_and(counting, agreeing >= round(RETURN_TIME / sample_time))
+    passing = ca.logic_and(ca.logic_and(excluded, held), agreeing > 0)    # time goes on
+    agreeing = select(counting, select(agrees, agreeing + 1, 0),
+                      select(passing, agreeing + 1, select(frozen, 0, agreeing)))
+    back = ca.logic_and(ca.logic_or(counting, passing),
+                        agreeing >= round(RETURN_TIME / sample_time))
     return (used, select(back, 0, wild), ca.logic_and(excluded, ca.logic_not(back)),
             select(back, 0, agreeing))

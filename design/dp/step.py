@@ -41,7 +41,7 @@ from aff.design.dp.computer import (GYRO_GATE, GYRO_RANGE, GYRO_REACQUIRE, HEADI
                                     TAU_LIMIT, DpComputer, ObserverFrontEnd, PositionFrontEnd,
                                     accelerometer_bit, compass_bit, gyro_bit, reference_bit)
 from aff.design.dp.expressions import all_finite, all_within, select
-from aff.design.dp.gate_expressions import gate_fresh, gate_judge
+from aff.design.dp.gate_expressions import gate_fresh, gate_held, gate_judge
 from aff.design.dp.monitor_expressions import monitor_sizes, monitor_step, monitor_values
 from aff.design.sensing.observer import (COVARIANCE_LIMIT, OUTPUT_MATRIX, STATE_LIMIT,
                                          transition_blocks)
@@ -177,14 +177,18 @@ def _aff_state_layout(n, sensors, filter_state):
         *_reference_fields(),
         Field("fix_wild", MAX_REFERENCES, "-", "decaying count of fixes beyond the NIS gate"),
         Field("fix_excluded", MAX_REFERENCES, "-", "1 while the position reference is excluded"),
-        Field("fix_agreeing", MAX_REFERENCES, "-", "fixes within the gate in a row, excluded"),
+        Field("fix_agreeing", MAX_REFERENCES, "-", "samples since fixes began to pass the "
+              "gate, excluded"),
+        Field("fix_used", MAX_REFERENCES, "-", "1 if the reference's last new fix was used"),
         *monitor_fields(sensors),
         Field("heading", 1, "rad", "last good heading"),
         Field("gyro", 3, "rad/s", "last good angular rate"),
         Field("heading_x", 3, "rad, rad/s, rad/s", "heading filter state (psi, r, gyro bias)"),
         Field("heading_P", 6, "(units of heading_x)^2", "its covariance, lower triangle"),
         Field("heading_started", 1, "-", "1 once a compass heading set psi"),
-        *_gate_fields("compass", 1, "rad", MAX_COMPASSES), *_gate_fields("gyro_gate", 3, "rad/s"),
+        *_gate_fields("compass", 1, "rad", MAX_COMPASSES),
+        Field("compass_used", MAX_COMPASSES, "-", "1 if the compass's last new reading was used"),
+        *_gate_fields("gyro_gate", 3, "rad/s"),
         *_gate_fields("gyro_vote", 3, "rad/s", MAX_GYROS),
         Field("gyro_healthy_bias", 1, "rad/s", "heading filter's gyro bias when last used "
               "unflagged"),
@@ -458,7 +462,7 @@ def _aff_front_end(computer, state, accelerations, position, heading, rates, ref
     headings, headings_good = _compass_inputs(heading, compasses)
     gyro, voted, gyros_used = _gyro_vote(front.gyro_vote, state, rates, gyros, new)
     gyro_checked, reacquired = _accept_gyro(state, gyro, voted, h, new)
-    filtered, compasses_used, mean_heading, gyro_good = _heading_update(
+    filtered, compasses_used, compasses_good, mean_heading, gyro_good = _heading_update(
         front.heading_filter, state, headings, headings_good, compasses,
         select(gyro_checked, gyro, 0), gyro_checked, new)
     compass_used = functools.reduce(ca.logic_or, compasses_used)
@@ -474,7 +478,8 @@ def _aff_front_end(computer, state, accelerations, position, heading, rates, ref
     for k in range(1, len(front.input_covariances)):
         covariance = select(config == k, ca.DM(front.input_covariances[k]), covariance)
     rotation = _rotation(new["heading"])
-    used, fixes, origin, x = _accept_fixes(front, state, position, references, rotation, new)
+    used, references_good, fixes, origin, x = _accept_fixes(front, state, position, references,
+                                                            rotation, new)
     count = sum(used)
     position_good = count > 0
     fused = sum(u_k * fix for u_k, fix in zip(used, fixes)) / ca.fmax(count, 1)
@@ -484,14 +489,14 @@ def _aff_front_end(computer, state, accelerations, position, heading, rates, ref
         rotation.T @ ca.vertcat(select(position_good, fused - origin, 0), 0),
         new["gyro"], position_good, gyro_good, ca.fmax(count, 1))
     status += (STATUS["accelerometers"] * (1 - readings_good) + STATUS["heading"] * (
-        1 - compass_used) + STATUS["gyro"] * ca.logic_or(1 - gyro_good, ca.logic_and(
-            gyro_good, biased)) + STATUS["position"] * (
-        1 - position_good) + STATUS["observer"] * reset
+        1 - functools.reduce(ca.logic_or, compasses_good)) + STATUS["gyro"] * ca.logic_or(
+            1 - gyro_good, ca.logic_and(gyro_good, biased)) + STATUS["position"] * (
+        1 - functools.reduce(ca.logic_or, references_good)) + STATUS["observer"] * reset
         + sum(accelerometer_bit(i) * left_out for i, left_out in enumerate(out))
-        + sum(reference_bit(k) * ca.logic_and(k < references, 1 - u_k)
-              for k, u_k in enumerate(used))
-        + sum(compass_bit(k) * ca.logic_and(k < compasses, 1 - u_k)
-              for k, u_k in enumerate(compasses_used))
+        + sum(reference_bit(k) * ca.logic_and(k < references, 1 - g_k)
+              for k, g_k in enumerate(references_good))
+        + sum(compass_bit(k) * ca.logic_and(k < compasses, 1 - g_k)
+              for k, g_k in enumerate(compasses_good))
         + sum(gyro_bit(k) * ca.logic_and(k < gyros, 1 - u_k) for k, u_k in enumerate(gyros_used)))
     planar = (rotation @ x_updated[0:3])[0:2]
     rebase = ca.norm_2(planar) > REBASE_DISTANCE                    # p_v moved on by Q
@@ -509,12 +514,12 @@ def _aff_front_end(computer, state, accelerations, position, heading, rates, ref
 
 def _heading_update(heading_filter, state, headings, headings_good, compasses, gyro, gyro_good,
                     new):
-    """HeadingFilter.update: (x after the updates, each compass slot used, the mean of the
-    headings used, gyro used); the filter's and its gates' new state go into ``new`` (the
-    covariance as its lower triangle)."""
+    """HeadingFilter.update: (x after the updates, each compass slot used, each slot good,
+    the mean of the headings used, gyro used); the filter's and its gates' new state go into
+    ``new`` (the covariance as its lower triangle)."""
     h = heading_filter.h
-    x, p, used, heading = _compass_updates(heading_filter, state, headings, headings_good,
-                                           compasses, new)
+    x, p, used, good, heading = _compass_updates(heading_filter, state, headings,
+                                                 headings_good, compasses, new)
     gyro_fresh, new["gyro_gate_previous"], new["gyro_gate_stale"], gyro_frozen = gate_fresh(
         state["gyro_gate_previous"], state["gyro_gate_stale"], gyro, gyro_good, h,
         heading_filter.gyro.stale_time)
@@ -530,29 +535,35 @@ def _heading_update(heading_filter, state, headings, headings_good, compasses, g
     new["gyro_healthy_bias"] = select(ca.logic_and(gyro_used, ca.logic_not(biased)), x[2],
                                       healthy)
     new["heading_x"], new["heading_P"] = x, lower_entries(p)
-    return x, used, heading, gyro_used
+    return x, used, good, heading, gyro_used
 
 
 def _compass_updates(heading_filter, state, headings, headings_good, compasses, new):
-    """The compasses' part of HeadingFilter.update: (x, P, each slot used, the mean of the
-    headings used); their gates' and the filter's started flag go into ``new``."""
+    """The compasses' part of HeadingFilter.update: (x, P, each slot used, each slot good, the
+    mean of the headings used); their gates' and the filter's started flag go into ``new``."""
     h = heading_filter.h
     x = state["heading_x"]
     p = symmetric_from_lower(state["heading_P"], 3)
     started = state["heading_started"]
     variance = p[0, 0] + heading_filter.compass_noise
-    used, blocks = [], {key: [] for key in ("previous", "stale", "wild", "excluded", "agreeing")}
+    used, good = [], []
+    blocks = {key: [] for key in ("previous", "stale", "wild", "excluded", "agreeing", "used")}
     for k in range(MAX_COMPASSES):
         fresh, previous, stale, frozen = gate_fresh(
             state["compass_previous"][k], state["compass_stale"][k], headings[k],
             headings_good[k], h, heading_filter.compasses[0].stale_time)
+        held = gate_held(fresh, stale)
+        arrived = ca.logic_and(fresh, ca.logic_not(held))
         innovation = headings[k] - x[0]
         judged, wild, excluded, agreeing = gate_judge(
             state["compass_wild"][k], state["compass_excluded"][k], state["compass_agreeing"][k],
-            ca.logic_and(fresh, started), innovation * innovation <= heading_filter.gate
-            * variance, frozen, h, k < compasses)
-        used.append(ca.logic_or(ca.logic_and(fresh, ca.logic_not(started)), judged))
-        for key, value in zip(blocks, (previous, stale, wild, excluded, agreeing)):
+            ca.logic_and(arrived, started), innovation * innovation <= heading_filter.gate
+            * variance, frozen, h, k < compasses, held)
+        used.append(ca.logic_or(ca.logic_and(arrived, ca.logic_not(started)), judged))
+        last = state["compass_used"][k]
+        good.append(select(held, last, used[-1]))
+        for key, value in zip(blocks, (previous, stale, wild, excluded, agreeing,
+                                       select(arrived, used[-1], last))):
             blocks[key].append(value)
     new.update({f"compass_{key}": ca.vertcat(*values) for key, values in blocks.items()})
     count = sum(used)
@@ -565,7 +576,7 @@ def _compass_updates(heading_filter, state, headings, headings_good, compasses, 
     seeded = p * ca.DM([[0, 0, 0], [0, 1, 1], [0, 1, 1]])
     seeded[0, 0] = noise
     new["heading_started"] = ca.logic_or(started, count > 0)
-    return (select(first, ca.vertcat(heading, x[1:]), x), select(first, seeded, p), used,
+    return (select(first, ca.vertcat(heading, x[1:]), x), select(first, seeded, p), used, good,
             heading)
 
 
@@ -665,15 +676,15 @@ def _reference_fresh(state, k, fix, in_range, h, new):
 
 
 def _accept_fixes(front, state, position, references, rotation, new):
-    """ObserverFrontEnd._accept_fixes: (used per slot, the fixes (finite: 0 where lost),
-    origin, observer state before the update). Slots at or past ``references`` are left as
-    they are."""
+    """ObserverFrontEnd._accept_fixes: (used per slot, good per slot, the fixes (finite: 0
+    where lost), origin, observer state before the update). Slots at or past ``references``
+    are left as they are."""
     h, observer = front.observer.h, front.observer
     started, origin, x = state["started"], state["origin"], state["x"]
     p_planar = rotation[0:2, :] @ symmetric_from_lower(state["P"])[0:3, 0:3] @ rotation[0:2, :].T
     covariance = p_planar + observer.noise.position ** 2 * ca.DM.eye(2)
     determinant = covariance[0, 0] * covariance[1, 1] - covariance[0, 1] ** 2
-    used, fixes, wilds, excludeds, agreeings = [], [], [], [], []
+    used, good, fixes, wilds, excludeds, agreeings, lasts = [], [], [], [], [], [], []
     for k in range(MAX_REFERENCES):
         connected = k < references
         raw = position[2 * k:2 * k + 2]
@@ -681,25 +692,31 @@ def _accept_fixes(front, state, position, references, rotation, new):
         fix = select(in_range, raw, 0)
         fixes.append(fix)
         fresh, frozen = _reference_fresh(state, k, fix, in_range, h, new)
-        first = ca.logic_and(fresh, ca.logic_not(started))
+        held = gate_held(fresh, new["fix_stale"][k])
+        arrived = ca.logic_and(fresh, ca.logic_not(held))
+        first = ca.logic_and(arrived, ca.logic_not(started))
         innovation = fix - origin - (rotation @ x[0:3])[0:2]
         nis = (covariance[1, 1] * innovation[0] ** 2 + covariance[0, 0] * innovation[1] ** 2
                - 2.0 * covariance[0, 1] * innovation[0] * innovation[1]) / determinant
         judged, wild, excluded, agreeing = gate_judge(
             state["fix_wild"][k], state["fix_excluded"][k], state["fix_agreeing"][k],
-            ca.logic_and(fresh, started), nis <= front.position_gate, frozen, h, connected)
+            ca.logic_and(arrived, started), nis <= front.position_gate, frozen, h, connected,
+            held)
         used.append(ca.logic_or(first, judged))
+        good.append(select(held, state["fix_used"][k], used[-1]))
+        lasts.append(select(arrived, used[-1], state["fix_used"][k]))
         wilds.append(wild)
         excludeds.append(excluded)
         agreeings.append(agreeing)
         origin = select(first, fix, origin)             # the first fix of all: a new origin
         x = ca.vertcat(select(first, 0, x[0:3]), x[3:])
-        started = ca.logic_or(started, fresh)
+        started = ca.logic_or(started, arrived)
     new["previous_fix"] = ca.vertcat(*new["previous_fix"])
     new["fix_stale"] = ca.vertcat(*new["fix_stale"])
     new["fix_wild"], new["fix_excluded"] = ca.vertcat(*wilds), ca.vertcat(*excludeds)
     new["fix_agreeing"], new["started"] = ca.vertcat(*agreeings), started
-    return used, fixes, origin, x
+    new["fix_used"] = ca.vertcat(*lasts)
+    return used, good, fixes, origin, x
 
 
 def _aff_controller(computer, state, eta, nu, nu_dot, nu_dot_valid, reference, feedback,
@@ -919,6 +936,7 @@ def pack_state(computer):
         values.update(
             x=front.observer.x, P=front.observer.p[np.triu_indices(18)], origin=front.origin,
             started=[float(front.started)], **_reference_values(front.references),
+            fix_used=_padded([g.used for g in front.references.gates], MAX_REFERENCES),
             **monitor_values(front.monitor), heading=[front.heading], gyro=front.gyro,
             **_heading_values(front.heading_filter),
             **_gate_values("gyro_vote", front.gyro_vote.gates, MAX_GYROS),
@@ -966,4 +984,5 @@ def _heading_values(heading_filter):
             "heading_started": [float(heading_filter.started)],
             "gyro_healthy_bias": [heading_filter.healthy_bias],
             **_gate_values("compass", heading_filter.compasses, MAX_COMPASSES),
+            "compass_used": _padded([g.used for g in heading_filter.compasses], MAX_COMPASSES),
             **_gate_values("gyro_gate", [heading_filter.gyro], 1)}

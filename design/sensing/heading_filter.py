@@ -84,8 +84,8 @@ class HeadingFilter:
         self.transition = np.array([[1.0, h, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
         self.input = np.array([h * h / 2.0, h, 0.0])
         self.input_outer = np.outer(self.input, self.input)
-        self.compasses = [MeasurementGate(1, 0.0) for _ in range(compasses)]   # read anew
-        self.gyro = MeasurementGate(3, 0.0)                                     # every sample
+        self.compasses = [MeasurementGate(1) for _ in range(compasses)]
+        self.gyro = MeasurementGate(3, 0.0)                 # read anew every sample
         self.healthy_bias = 0.0     # b_hat when the gyro was last used unflagged [rad/s]
 
     def update(self, headings, headings_good, gyro, gyro_good):
@@ -93,11 +93,12 @@ class HeadingFilter:
 
         ``headings_good`` (K,) and ``gyro_good`` say whether each passed the
         DP computer's own checks (finite, in range). Returns (which compasses
-        were used (K,) bool, whether the gyro was).
+        were used (K,) bool, which are good (K,) bool: used, or held after a
+        reading that was, whether the gyro was used).
         """
         h = self.h
         self.gyro.decay(h)
-        used = self._take_compasses(np.asarray(headings, dtype=float), headings_good)
+        used, good = self._take_compasses(np.asarray(headings, dtype=float), headings_good)
         gyro_used = False
         if gyro_good and self.gyro.fresh(gyro, h):
             excluded = self.gyro.excluded             # then judged at its healthy bias
@@ -108,22 +109,26 @@ class HeadingFilter:
                 self.x[2] = self.healthy_bias
             if gyro_used and not self.gyro_biased:
                 self.healthy_bias = float(self.x[2])
-        return used, gyro_used
+        return used, good, gyro_used
 
     def _take_compasses(self, headings, headings_good):
-        """Gate each compass against the predicted psi, update with the mean of those that
-        pass (the first of all sets psi); which were used, (K,) bool."""
+        """Gate each new compass reading against the predicted psi, update with the mean of
+        those that pass (the first of all sets psi); (which were used, which are good: used,
+        or held after a reading that was), (K,) bool each."""
         h = self.h
-        for gate in self.compasses:
-            gate.decay(h)
-        used = np.array([bool(good) and gate.fresh([heading], h) for heading, good, gate in
+        used = np.array([gate.receive([heading], good, h) for heading, good, gate in
                          zip(headings, headings_good, self.compasses)])
+        good = np.array([gate.held and gate.used for gate in self.compasses])
         if self.started:
             innovations = headings - self.x[0]
             variance = self.p[0, 0] + self.compass_noise
             for k in np.flatnonzero(used):
                 used[k] = self.compasses[k].judge(
                     bool(innovations[k] * innovations[k] <= self.gate * variance), h)
+        else:
+            for k in np.flatnonzero(used):
+                self.compasses[k].used = True
+        good |= used
         count = int(used.sum())
         if count:
             heading = float(np.sum(headings[used])) / count
@@ -132,7 +137,7 @@ class HeadingFilter:
                 self.p[0, 0], self.started = self.compass_noise / count, True
             else:
                 self._update(np.array([1.0, 0.0, 0.0]), heading, self.compass_noise / count)
-        return used
+        return used, good
 
     def _take(self, row, measured, noise, gate):
         """Gate one scalar measurement = row x + noise; update with it if used."""

@@ -24,8 +24,12 @@ class Compass:
         a fault's ``sensor`` gives.
     noise : float
         Standard deviation of its white noise [rad].
+    period : float
+        Time from one reading to the next [s], a whole number of samples
+        (``aff.models.sensors.held_readings``); 0: a new reading every sample.
     """
 
     name: str
     noise: float
+    period: float = 0.0
 

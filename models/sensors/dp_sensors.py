@@ -16,6 +16,7 @@ import numpy as np
 from aff.models.sensors.accelerometers import AccelerometerArray
 from aff.models.sensors.compasses import Compass
 from aff.models.sensors.gyros import Gyro
+from aff.models.sensors.held_readings import samples_per_reading
 from aff.models.sensors.position_references import PositionReference, PositionReferenceSet
 from aff.models.sensors.redundancy import RedundantSensors
 from aff.models.sensors.sampling import SAMPLE_TIME
@@ -49,7 +50,7 @@ class DpSensors:
     references : sequence of PositionReference, optional
         Default: one, ``position:1``, with the position noise of ``eta_noise``.
     sample_time : float
-        h [s], for the references' latencies.
+        h [s], for the references' latencies and the update periods.
     compasses : sequence of Compass, optional
         Default: one, ``compass:1``, with the heading noise of ``eta_noise``.
     gyros : sequence of Gyro, optional
@@ -69,7 +70,8 @@ class DpSensors:
         self.references = PositionReferenceSet(references, sample_time, seed + 2)
         compasses = compasses or (Compass("compass:1", float(self.eta_noise[2])),)
         self.eta_noise[2] = compasses[0].noise
-        self.compasses = RedundantSensors(compasses, seed + 3)
+        self.compasses = RedundantSensors(compasses, seed + 3, every=[
+            samples_per_reading(compass.period, sample_time) for compass in compasses])
         gyros = gyros or (Gyro("gyro:1", float(gyro_noise)),)
         self.gyro_noise = gyros[0].noise
         self.gyros = RedundantSensors(gyros, seed + 4, noisy=2)       # noise on r only

@@ -10,6 +10,8 @@ fixes also lag, in ``aff.models.sensors.position_references``).
 
 import numpy as np
 
+from aff.models.sensors.held_readings import HeldReadings
+
 
 class RedundantSensors:
     """The readings of K sensors of one kind at each sample, stacked sensor by sensor.
@@ -25,11 +27,16 @@ class RedundantSensors:
     noisy : int
         The entry of a reading that carries the noise (a gyro's r: 2; a
         compass reads one entry, 0).
+    every : sequence of int, optional
+        Samples from one reading to the next, per sensor
+        (``aff.models.sensors.held_readings``); default: every sample.
     """
 
-    def __init__(self, sensors, seed=0, noisy=0):
+    def __init__(self, sensors, seed=0, noisy=0, every=None):
         self.sensors = tuple(sensors)
         self.noisy = noisy
+        self._every = tuple(every) if every is not None else (1,) * len(self.sensors)
+        self._held = None
         self._rng = np.random.default_rng(seed)
         self._std = np.array([sensor.noise for sensor in self.sensors[1:]], dtype=float)
 
@@ -40,5 +47,8 @@ class RedundantSensors:
         others = np.tile(truth, (self._std.size, 1))
         others[:, self.noisy] = (truth[self.noisy]
                                  + self._rng.normal(0.0, 1.0, self._std.size) * self._std)
-        return np.concatenate([np.atleast_1d(np.asarray(first_reading, dtype=float)),
-                               others.ravel()])
+        readings = np.concatenate([np.atleast_1d(np.asarray(first_reading, dtype=float)),
+                                   others.ravel()])
+        if self._held is None:
+            self._held = HeldReadings(self._every, truth.size)
+        return self._held.hold(readings)

@@ -39,10 +39,13 @@ A scenario file reads (every key optional; the defaults are
     name = "position:1"           # default "position:K", K from 1 in file order
     noise = 0.002                 # m per horizontal axis, or [x, y] (default: [noise] eta)
     latency = 0.0                 # s, at most 1 s (rounded to whole samples)
+    period = 1.0                  # s from one fix to the next, one sample to 2 s (rounded to
+                                  # whole samples; default: a new fix every sample)
 
     [[compass]]                   # up to 3; none: one, "compass:1", with [noise] eta
     name = "compass:1"            # default "compass:K", K from 1 in file order
     noise = 0.1                   # deg (default: [noise] eta's heading noise)
+    period = 0.1                  # s from one reading to the next, as for a position reference
 
     [[gyro]]                      # up to 3; none: one, "gyro:1", with [noise] gyro
     name = "gyro:1"               # default "gyro:K", K from 1 in file order
@@ -81,6 +84,7 @@ from aff.models.errors import ConfigError
 from aff.models.sensors.compasses import MAX_COMPASSES, Compass
 from aff.models.sensors.faults import FAULT_KINDS, MAGNITUDE_FREE, SIGNAL_SIZES, SensorFault
 from aff.models.sensors.gyros import MAX_GYROS, Gyro
+from aff.models.sensors.held_readings import MAX_PERIOD
 from aff.models.sensors.position_references import MAX_LATENCY, MAX_REFERENCES, PositionReference
 from aff.models.vessel.loads import IceLoad, LoadSum, RampLoad, StepLoad
 from aff.models.vessel.thrusters import ThrusterDynamics
@@ -300,7 +304,8 @@ def scenario_from_dict(document, source, vessel):
             fields.get("eta_noise", defaults.eta_noise)[0], sample_time)
     if "compass" in document:
         fields["compasses"] = _compasses(_tables(document["compass"], source, "compass"), source,
-                                         fields.get("eta_noise", defaults.eta_noise)[2])
+                                         fields.get("eta_noise", defaults.eta_noise)[2],
+                                         sample_time)
     if "gyro" in document:
         fields["gyros"] = _gyros(_tables(document["gyro"], source, "gyro"), source,
                                  fields.get("gyro_noise", defaults.gyro_noise))
@@ -332,14 +337,26 @@ def _sensor_tables(tables, source, kind, prefix, most, keys):
         yield where, table, name
 
 
-def _compasses(tables, source, default_noise):
+def _update_period(table, where, sample_time):
+    """A sensor table's ``period`` [s], rounded to whole samples; 0 (every sample) if absent."""
+    if "period" not in table:
+        return 0.0
+    period = finite_float(table["period"], f"{where}: period")
+    if not sample_time / 2.0 <= period <= MAX_PERIOD:
+        raise ConfigError(f"{where}: period: expected one sample ({sample_time:g} s) to "
+                          f"{MAX_PERIOD:g} s, got {period:g}")
+    return round(period / sample_time) * sample_time
+
+
+def _compasses(tables, source, default_noise, sample_time):
     """The [[compass]] tables as Compasses (module docstring); noise in deg in the file."""
     return tuple(
         Compass(name, math.radians(bounded_float(table["noise"], f"{where}: noise", "deg", 0.0,
                                                  NOISE_RANGES["eta"][1][2]))
-                if "noise" in table else default_noise)
+                if "noise" in table else default_noise,
+                _update_period(table, where, sample_time))
         for where, table, name in _sensor_tables(tables, source, "compass", "compass",
-                                                 MAX_COMPASSES, ("name", "noise")))
+                                                 MAX_COMPASSES, ("name", "noise", "period")))
 
 
 def _gyros(tables, source, default_noise):
@@ -356,7 +373,8 @@ def _position_references(tables, source, default_noise, sample_time):
     """The [[position_reference]] tables as PositionReferences (module docstring)."""
     references = []
     for where, table, name in _sensor_tables(tables, source, "position_reference", "position",
-                                             MAX_REFERENCES, ("name", "noise", "latency")):
+                                             MAX_REFERENCES,
+                                             ("name", "noise", "latency", "period")):
         noise = table.get("noise", default_noise)
         noise = finite_vector(noise if isinstance(noise, list) else [noise, noise], 2,
                               f"{where}: noise", "x, y in m")
@@ -368,7 +386,8 @@ def _position_references(tables, source, default_noise, sample_time):
             raise ConfigError(f"{where}: latency: expected 0 to {MAX_LATENCY:g} s, got "
                               f"{latency:g}")
         references.append(PositionReference(name, noise,
-                                            round(latency / sample_time) * sample_time))
+                                            round(latency / sample_time) * sample_time,
+                                            _update_period(table, where, sample_time)))
     return tuple(references)
 
 

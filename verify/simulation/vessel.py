@@ -29,6 +29,7 @@ from aff.models.sensors.compasses import Compass
 from aff.models.sensors.dp_sensors import DpMeasurement, DpSensors
 from aff.models.sensors.faults import FaultInjector
 from aff.models.sensors.gyros import Gyro
+from aff.models.sensors.held_readings import samples_per_reading
 from aff.models.sensors.position_references import PositionReference, PositionReferenceSet
 from aff.models.sensors.redundancy import RedundantSensors
 from aff.models.sensors.sampling import SAMPLE_TIME
@@ -114,7 +115,8 @@ class EtaSensors:
                                        seed=scenario.seed + 1)
         self.references = PositionReferenceSet(references, scenario.sample_time,
                                                scenario.seed + 3)
-        self.compasses = RedundantSensors(headings, scenario.seed + 4)
+        self.compasses = RedundantSensors(headings, scenario.seed + 4, every=[
+            samples_per_reading(compass.period, scenario.sample_time) for compass in headings])
 
     def measure(self, eta, nu, nu_dot):
         """A DpMeasurement of the fixes and the headings (no accelerometers, no gyro)."""

@@ -435,6 +435,52 @@ def test_step_function_votes_among_three_position_references_as_the_python_compu
         assert jumped.size == 0
 
 
+@pytest.mark.parametrize("name", ["ads-aff", "ads-npid"])
+def test_step_function_takes_slow_references_and_compasses_as_the_python_computer(name):
+    """References with a new fix every 1 s, 0.5 s and 0.1 s, compasses with a new reading
+    every 0.1 s, 1 s and every sample, on a vessel at rest. A held reading is no fault: none
+    is flagged until the 1 s reference jumps 20 m for 10 s (from sample 200) and the 0.1 s
+    compass freezes (from sample 1000). The AFF observer flags the jumping reference from its
+    first jumped fix until RETURN_TIME after its first good one (it was excluded; the held
+    samples count as time), the nPID while its held fix is beyond POSITION_GATE from the
+    median; both flag the frozen compass STALE_TIME after its last new reading. Every
+    sample's state and status as the Python computer's."""
+    design = load_design(name)
+    function = step_function(design, H)
+    computer = reference_computer(design, H, references=3, compasses=3)
+    levers = design.suite.levers if design.suite is not None else np.zeros((4, 3))
+    references = [PositionReference(f"position:{k}", (0.002, 0.002), period=period)
+                  for k, period in ((1, 1.0), (2, 0.5), (3, 0.1))]
+    compasses = [Compass(f"compass:{k}", 0.002, period=period)
+                 for k, period in ((1, 0.1), (2, 1.0), (3, 0.0))]
+    sensors = DpSensors(levers, 0.01, 0.02, (0.002, 0.002, 0.002), 0.001, seed=13,
+                        references=references, compasses=compasses)
+    frozen, statuses = None, []
+    for k in range(1400):
+        measurement = sensors.measure(np.zeros(3), np.zeros(3), np.zeros(3))
+        position, heading = measurement.position.copy(), measurement.heading.copy()
+        if 200 <= k < 700:
+            position[0:2] += 20.0
+        if k >= 1000:
+            frozen = heading[0] if frozen is None else frozen
+            heading[0] = frozen
+        measurement = replace(measurement, position=position, heading=heading)
+        if name == "ads-npid":
+            measurement = replace(measurement, accelerations=np.zeros(0))
+        statuses.append(_step_both(function, computer, measurement, k >= 50, k).status)
+    references_named = np.array([[bool(status & reference_bit(r)) for r in range(3)]
+                                 for status in statuses])
+    compasses_named = np.array([[bool(status & compass_bit(c)) for c in range(3)]
+                                for status in statuses])
+    assert not any(status & (STATUS["position"] | STATUS["heading"]) for status in statuses)
+    back = 700 + round(RETURN_TIME / H) if name == "ads-aff" else 700
+    assert np.flatnonzero(references_named[:, 0]).tolist() == list(range(200, back))
+    assert not references_named[:, 1:].any()
+    frozen_at = 1000 + round(STALE_TIME / H)
+    assert np.flatnonzero(compasses_named[:, 0]).tolist() == list(range(frozen_at, 1400))
+    assert not compasses_named[:, 1:].any()
+
+
 @pytest.mark.parametrize("group, value", [("accelerations", np.nan), ("position", np.inf),
                                           ("heading", np.nan), ("gyro", -np.inf),
                                           ("reference", np.nan), ("thrust_feedback", 1e300)])
@@ -512,10 +558,10 @@ def test_step_function_votes_among_three_compasses_as_the_python_computer(name):
     stepped = np.flatnonzero(named[:, 1])
     if name == "ads-aff":     # gated at once, excluded, back RETURN_TIME after it agrees again
         assert stepped.tolist() == list(range(200, 400 + round(RETURN_TIME / H)))
-        assert named[1001:, 0].all() and not named[:1000, 0].any()   # a repeat: stale at once
     else:                     # named while 2 deg (beyond HEADING_GATE) from the median
         assert stepped.tolist() == list(range(200, 400))
-        assert named[1000 + round(STALE_TIME / H):, 0].all() and not named[:1000, 0].any()
+    frozen_at = 1000 + round(STALE_TIME / H)        # held (a slow compass) until then
+    assert named[frozen_at:, 0].all() and not named[:frozen_at, 0].any()
 
 
 def test_step_function_votes_among_three_gyros_as_the_python_computer():

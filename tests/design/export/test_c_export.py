@@ -12,12 +12,16 @@ import pytest
 from numpy.testing import assert_allclose
 
 from aff.design.design_file import load_design
-from aff.design.dp.computer import REACQUIRE_FIXES, STATUS, TAU_LIMIT, compass_bit, gyro_bit
+from aff.design.dp.computer import (REACQUIRE_FIXES, STATUS, TAU_LIMIT, compass_bit, gyro_bit,
+                                    reference_bit)
 from aff.design.dp.step import reference_computer
 from aff.design.export.c_code import C_TEMPLATES, export_design, template_fields
 from aff.design.export.rendering import template_text
 from aff.models.errors import BuildError, ExportError
+from aff.models.sensors.compasses import Compass
 from aff.models.sensors.dp_sensors import DpMeasurement
+from aff.models.sensors.faults import SensorFault
+from aff.models.sensors.position_references import PositionReference
 from aff.verify.cli import main
 from aff.verify.simulation.software_in_loop import (SANITIZERS, CStepComputer, build_export,
                                                     compare_runs, compiler, make)
@@ -198,6 +202,38 @@ def test_c_closed_loop_agrees_with_the_python_reference(exports, design_name):
     comparison = compare_runs(c_run, python_run)
     assert comparison["max_rel_difference"] < 1e-9, comparison
     assert np.max(np.abs(c_run.eta[:, :2])) > 1e-3          # the load did move the vessel
+
+
+@pytest.mark.parametrize("design_name", ["ads-aff", "ads-npid"])
+def test_c_closed_loop_with_slow_sensors_and_faults_agrees_with_the_python_reference(
+        exports, design_name):
+    """References with a fix every 1 s, 0.5 s and 0.1 s and compasses every 0.1 s, 1 s and
+    every sample; the 1 s reference jumps 20 m for 6 s, the 0.1 s compass freezes. The C and
+    Python runs within 1e-9, their statuses equal at every sample; the jumping reference and
+    the frozen compass named, the others never."""
+    _, library, manifest = exports[design_name]
+    design = load_design(design_name)
+    scenario = Scenario(
+        duration=20.0,
+        position_references=tuple(PositionReference(f"position:{k}", (0.002, 0.002),
+                                                    period=period)
+                                  for k, period in ((1, 1.0), (2, 0.5), (3, 0.1))),
+        compasses=tuple(Compass(f"compass:{k}", 0.002, period=period)
+                        for k, period in ((1, 0.1), (2, 1.0), (3, 0.0))),
+        faults=(SensorFault("position:1", "jump", 4.0, 6.0, (20.0, 20.0)),
+                SensorFault("compass:1", "stuck", 12.0)))
+    c_run = simulate_design(design, scenario, computer=CStepComputer(library, manifest))
+    python_run = simulate_design(design, scenario)
+    assert compare_runs(c_run, python_run)["max_rel_difference"] < 1e-9
+    assert np.array_equal(c_run.status, python_run.status)
+    references = np.array([[bool(s & reference_bit(r)) for r in range(3)]
+                           for s in python_run.status])
+    compasses = np.array([[bool(s & compass_bit(c)) for c in range(3)]
+                          for s in python_run.status])
+    assert references[round(4.0 / H):round(10.0 / H), 0].all()
+    assert not references[:round(4.0 / H)].any() and not references[:, 1:].any()
+    assert compasses[round(14.5 / H):, 0].all() and not compasses[:round(12.0 / H)].any()
+    assert not compasses[:, 1:].any()
 
 
 def test_c_step_replaces_lost_inputs_as_the_python_reference_does(exports):

@@ -13,6 +13,7 @@ from scipy.integrate import solve_ivp
 from aff.design.design_file import design_from_dict, load_design
 from aff.design.dp.computer import STATUS, accelerometer_bit
 from aff.design.sensing.accelerometer_monitor import RETURN_TIME
+from aff.design.sensing.measurement_gate import STALE_TIME
 from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.laws import iss_constants, prop1_law, prop2_law
 from aff.design.vessel.rejection import injection
@@ -305,6 +306,23 @@ def test_position_references_are_read_and_bad_ones_refused():
         simulate_design(load_design("ads-aff"), scenario)
 
 
+def test_update_periods_are_read_rounded_to_samples_and_bad_ones_refused():
+    """A reference's and a compass's ``period`` rounds to whole samples (default: every
+    sample, 0); below one sample, beyond MAX_PERIOD or on a gyro it is refused."""
+    document = {"position_reference": [{"period": 1.0}, {"period": 0.51}, {}],
+                "compass": [{"period": 0.1}, {}]}
+    scenario = scenario_from_dict(document, "s.toml", ads())
+    assert [r.period for r in scenario.position_references] == [
+        pytest.approx(1.0), pytest.approx(0.52), 0.0]
+    assert [c.period for c in scenario.compasses] == [pytest.approx(0.1), 0.0]
+    for kind, table, fragment in (("position_reference", {"period": 0.005}, "period: expected "
+                                   "one sample"), ("compass", {"period": 2.5}, "to 2 s"),
+                                  ("compass", {"period": "fast"}, "period"),
+                                  ("gyro", {"period": 0.1}, "period")):
+        with pytest.raises(ConfigError, match=fragment):
+            scenario_from_dict({kind: [table]}, "s.toml", ads())
+
+
 def test_compasses_are_read_and_bad_ones_refused():
     """Names default to compass:K, noise (deg in the file) to [noise] eta's heading noise; a
     fault on a compass the scenario lacks is refused when the run is set up."""
@@ -350,7 +368,8 @@ def test_gyros_are_read_and_bad_ones_refused():
 
 def test_the_redundant_sensor_example_has_three_of_each_for_an_hour():
     """examples/redundant-sensors.toml, the README's false-alarm hour: three references,
-    compasses and gyros, each with the default noise."""
+    compasses and gyros, each with the default noise; the references with a fix every 1, 1
+    and 2 s, the compasses with a heading every 0.1 s."""
     path = Path(__file__).parents[3] / "examples" / "redundant-sensors.toml"
     scenario = load_scenario(path, ads())
     assert scenario.duration == 3600.0 and not scenario.faults
@@ -360,6 +379,8 @@ def test_the_redundant_sensor_example_has_three_of_each_for_an_hour():
     defaults = Scenario()
     assert {c.noise for c in scenario.compasses} == {defaults.eta_noise[2]}
     assert {g.noise for g in scenario.gyros} == {defaults.gyro_noise}
+    assert [r.period for r in scenario.position_references] == pytest.approx([1.0, 1.0, 2.0])
+    assert [c.period for c in scenario.compasses] == pytest.approx([0.1, 0.1, 0.1])
 
 
 def test_the_first_reference_keeps_its_noise_and_the_others_their_latency():
@@ -427,8 +448,8 @@ def test_the_fault_report_names_what_the_dp_computer_flagged_and_when():
         {"sensor": "gyro", "kind": "spike", "start": 8.0, "magnitude": [300.0, 0, 0]},
         {"sensor": "position:1", "kind": "jump", "start": 10.0, "duration": 2.0,
          "magnitude": [50.0, 0.0]},
-        {"sensor": "compass", "kind": "stuck", "start": 13.0, "duration": 1.0})
-    run = simulate_design(load_design("ads-aff"), replace(Scenario(duration=16.0), faults=faults))
+        {"sensor": "compass", "kind": "stuck", "start": 13.0, "duration": 3.0})
+    run = simulate_design(load_design("ads-aff"), replace(Scenario(duration=16.5), faults=faults))
     report = fault_report(run, faults)
     dropout, spike, jump, stuck = report["faults"]
     assert dropout["detected_at"] == pytest.approx(4.0) and dropout["isolated"]
@@ -440,7 +461,8 @@ def test_the_fault_report_names_what_the_dp_computer_flagged_and_when():
     assert spike["excluded_for"] == pytest.approx(0.02)
     assert jump["detected_at"] == pytest.approx(10.0) and jump["isolated"]
     assert jump["excluded_for"] == pytest.approx(2.0)              # under the 5 s reacquire
-    assert stuck["detected_at"] == pytest.approx(13.02) and stuck["isolated"]   # repeated
+    assert stuck["detected_at"] == pytest.approx(13.0 + STALE_TIME) and stuck["isolated"]
+    assert stuck["excluded_for"] == pytest.approx(3.0 - STALE_TIME)   # held first, then frozen
     assert report["false_alarms"] == 0
     quiet = simulate_design(load_design("ads-aff"), Scenario(duration=16.0))
     assert fault_report(quiet, ())["false_alarms"] == 0 and not np.any(quiet.status)
