@@ -65,6 +65,7 @@ from aff.design.vessel.rejection import REJECTION_FILTERS
 from aff.models.config import (check_keys, entries_at_most, finite_vector, load_named_or_file,
                                matrix3, positive_float, symmetric_positive_definite)
 from aff.models.errors import ConfigError
+from aff.models.file_format import REQUIRED, FileFormat, Key, Table
 from aff.models.sensors.accelerometers import singularity_reason
 from aff.models.sensors.suites import MAX_LEVER_ARM, load_suite
 from aff.models.vessel.dynamics import Vessel
@@ -99,6 +100,95 @@ LIMIT_RANGES = {"bandwidth": ("rad/s", 1e3), "decay_rate": ("1/s", 1e3),
 
 LIMIT_KEYS = ("bandwidth", "noise_thrust", "error_range", "thrust", "decay_rate",
               "max_heading_error")
+
+
+def _format():
+    """The design file's :class:`aff.models.file_format.FileFormat`."""
+    noise_meaning = {"accelerometer": "each accelerometer, per axis",
+                     "position": "the position reference, per axis",
+                     "gyro": "the rate gyro", "heading": "the compass"}
+    laws = tuple(Table("[law]", f"The {kind} law: {family.__doc__.splitlines()[0]}",
+                       (Key("kind", "string", "-", REQUIRED, f'"{kind}"', "the law"),
+                        *family.fields), variant=f'kind = "{kind}"')
+                 for kind, family in LAW_FAMILIES.items())
+    filters = ", ".join(f'"{kind}" eq. {cls.equation}' for kind, cls in REJECTION_FILTERS.items())
+    return FileFormat("design", (
+        "A controller design: `aff design FILE`, and every command that takes a DESIGN "
+        "(`design/design_file.py`; shipped designs in `design/designs/`)."), (
+        Table("", "The design.", (
+            Key("name", "string", "-", "the file's stem", "any", "what reports call it"),
+            Key("description", "string", "-", '""', "any", "a line about it"),
+            Key("vessel", "table", "-", REQUIRED, "", "the vessel model"),
+            Key("law", "table", "-", REQUIRED, "", "the nominal law"),
+            Key("rejection", "table", "-", "required for an AFF law, absent for npid", "",
+                "the disturbance rejection filter"),
+            Key("envelope", "table", "-", "r_max = 0", "", "the yaw-rate envelope"),
+            Key("actuators", "table", "-", f"time_constant = {DEFAULT_THRUST_TIME_CONSTANT:g}",
+                "", "the thrusters' lag"),
+            Key("sensors", "table", "-", "none (AFF designs without it cannot run the "
+                "observer)", "", "the accelerometer suite and the observer's noise model"),
+            Key("limits", "table", "-", "none", "", "what gain tuning must respect"),
+            Key("footprint", "table", "-", "twice the fault-free errors plus 2 cm and 0.5 deg",
+                "", "what a single sensor failure may cost (aff faults)"))),
+        Table("[vessel]", "The vessel: a preset, or its matrices (not both).", (
+            Key("preset", "string", "-", "none", ", ".join(f'"{name}"' for name in PRESETS),
+                "a shipped vessel"),
+            Key("M", "3x3", "kg, kg m, kg m^2", "required without a preset",
+                f"symmetric positive definite, |entries| at most {MATRIX_LIMIT:g}",
+                "mass matrix with added mass"),
+            Key("D", "3x3", "N s/m, N s, N m s", "required without a preset",
+                f"D + D^T positive definite, |entries| at most {MATRIX_LIMIT:g}",
+                "linear damping"),
+            Key("M_A", "3x3", "kg, kg m, kg m^2", "zero",
+                "symmetric positive definite, M - M_A positive definite",
+                "added mass (the rest of M is the rigid body)"),
+            Key("D_quadratic", "[3 floats]", "N s^2/m^2, N s^2/m^2, N m s^2", "[0, 0, 0]",
+                f"0 to {MATRIX_LIMIT:g}", "quadratic damping d_u, d_v, d_r", (0.0, MATRIX_LIMIT)),
+            Key("length", "float", "m", "1", f"> 0, at most {MAX_LEVER_ARM:g}",
+                "length, where ice impacts act", (0.0, MAX_LEVER_ARM)))),
+        *laws,
+        Table("[rejection]", "The disturbance rejection filter of an AFF law.", (
+            Key("kind", "string", "-", REQUIRED, filters, "the filter"),
+            Key("mu", "float", "1/s", REQUIRED, "> 0, at most 1e6", "its gain",
+                (0.0, 1e6)))),
+        Table("[envelope]", "The yaw rates the certificate covers.", (
+            Key("r_max", "float", "rad/s", "0", f"> 0, at most {MAX_YAW_RATE:g}",
+                "the bound on |r|", (0.0, MAX_YAW_RATE)),)),
+        Table("[actuators]", "The thrusters as the certificate with actuators models them.", (
+            Key("time_constant", "float", "s", f"{DEFAULT_THRUST_TIME_CONSTANT:g}",
+                f"> 0, at most {MAX_TIME_CONSTANT:g}", "first-order thrust lag T_t",
+                (0.0, MAX_TIME_CONSTANT)),)),
+        Table("[sensors]", "An AFF design's accelerometer suite and the noise its observer is "
+              "tuned for.", (
+            Key("suite", "string", "-", "required when the table is given",
+                "a suite preset or a suite file (found beside this file)",
+                f"the accelerometers (at most {MAX_SENSORS})"),
+            *(Key(key, "float", unit, f"{getattr(DEFAULT_OBSERVER_NOISE, name):g}",
+                  f"> 0, at most {largest:g}", f"noise of {noise_meaning[name]}",
+                  (0.0, largest))
+              for key, (name, unit, largest) in OBSERVER_NOISE_KEYS.items()))),
+        Table("[limits]", "What `aff design --optimise` must respect (error_range and thrust "
+              "together).", tuple(
+            Key(key, "float" if key in _SCALAR_LIMITS else "[3 floats]", unit, "none",
+                f"> 0, at most {largest:g}", _LIMIT_MEANINGS[key], (0.0, largest))
+            for key, (unit, largest) in ((key, LIMIT_RANGES[key]) for key in LIMIT_KEYS))),
+        Table("[footprint]", "What a single sensor failure may cost (both or neither).", tuple(
+            Key(key, "float", unit, "twice the fault-free error plus "
+                + ("2 cm" if key == "position" else "0.5 deg"), f"> 0, at most {largest:g}",
+                f"largest {key} error", (0.0, largest))
+            for key, (unit, largest) in FOOTPRINT_KEYS.items())),
+    ))
+
+
+_SCALAR_LIMITS = ("bandwidth", "decay_rate", "max_heading_error")
+
+_LIMIT_MEANINGS = {
+    "bandwidth": "largest |pole| of the loop (53) at r = 0",
+    "noise_thrust": "largest RMS thrust from measurement noise",
+    "error_range": "expected |eta~| at which the thrust below must suffice",
+    "thrust": "feedback thrust available at error_range",
+    "decay_rate": "smallest certified decay rate of the sampled loop",
+    "max_heading_error": "largest simulated peak heading error"}
 
 
 @dataclass(frozen=True)
@@ -146,7 +236,7 @@ class Design:
 
 
 def _vessel(table, where):
-    check_keys(table, ("preset", "M", "D", "M_A", "D_quadratic", "length"), where)
+    check_keys(table, DESIGN_FORMAT.allowed("[vessel]"), where)
     if "preset" in table:
         if set(table) != {"preset"}:
             raise ConfigError(f"{where}: give either preset or matrices, not both")
@@ -188,13 +278,12 @@ def design_from_dict(document, source):
         For unknown laws, rejections or keys, gains that are not symmetric
         positive definite, mu <= 0, or a missing table.
     """
-    check_keys(document, ("name", "description", "vessel", "law", "rejection", "envelope",
-                          "actuators", "limits", "footprint", "sensors"), source,
-               required=("vessel", "law"))
+    check_keys(document, DESIGN_FORMAT.allowed(""), source,
+               required=DESIGN_FORMAT.required(""))
     vessel = _vessel(document["vessel"], f"{source}: [vessel]")
     law_table = document["law"]
-    check_keys(law_table, ("kind",) + tuple(key for family in LAW_FAMILIES.values()
-                                            for key in family.keys),
+    check_keys(law_table, [key for kind in LAW_FAMILIES
+                           for key in DESIGN_FORMAT.allowed("[law]", f'kind = "{kind}"')],
                f"{source}: [law]", required=("kind",))
     law = law_table["kind"]
     if not isinstance(law, str) or law not in LAW_FAMILIES:
@@ -202,7 +291,8 @@ def design_from_dict(document, source):
                           f"{', '.join(LAW_FAMILIES)}")
     family = LAW_FAMILIES[law]()
     where = f"{source}: [law] ({law})"
-    check_keys(law_table, ("kind",) + family.keys, where, required=("kind",) + family.keys)
+    check_keys(law_table, DESIGN_FORMAT.allowed("[law]", f'kind = "{law}"'), where,
+               required=DESIGN_FORMAT.required("[law]", f'kind = "{law}"'))
     fields = {"name": document.get("name", Path(source).stem), "law": law,
               "description": document.get("description", ""), "vessel": vessel,
               "document": document, **family.gains(law_table, vessel, where)}
@@ -213,7 +303,8 @@ def design_from_dict(document, source):
         if "rejection" not in document:
             raise ConfigError(f"{source}: missing table [rejection] (kind, mu)")
         table = document["rejection"]
-        check_keys(table, ("kind", "mu"), f"{source}: [rejection]", required=("kind", "mu"))
+        check_keys(table, DESIGN_FORMAT.allowed("[rejection]"), f"{source}: [rejection]",
+                   required=DESIGN_FORMAT.required("[rejection]"))
         if not isinstance(table["kind"], str) or table["kind"] not in REJECTION_FILTERS:
             raise ConfigError(f"{source}: [rejection] kind: unknown filter {table['kind']!r}; "
                               f"allowed: {', '.join(REJECTION_FILTERS)}")
@@ -223,12 +314,12 @@ def design_from_dict(document, source):
             raise ConfigError(f"{source}: [rejection] mu: expected at most 1e6 1/s, got "
                               f"{fields['mu']:g}")
     envelope = document.get("envelope", {})
-    check_keys(envelope, ("r_max",), f"{source}: [envelope]")
+    check_keys(envelope, DESIGN_FORMAT.allowed("[envelope]"), f"{source}: [envelope]")
     if "r_max" in envelope:
         fields["r_max"] = positive_float(envelope["r_max"], f"{source}: [envelope] r_max",
                                          "rad/s", MAX_YAW_RATE)
     actuators = document.get("actuators", {})
-    check_keys(actuators, ("time_constant",), f"{source}: [actuators]")
+    check_keys(actuators, DESIGN_FORMAT.allowed("[actuators]"), f"{source}: [actuators]")
     if "time_constant" in actuators:
         fields["thrust_time_constant"] = positive_float(
             actuators["time_constant"], f"{source}: [actuators] time_constant", "s",
@@ -236,7 +327,7 @@ def design_from_dict(document, source):
     fields["limits"] = _limits(document.get("limits", {}), f"{source}: [limits]")
     fields["footprint"] = _footprint(document.get("footprint", {}), f"{source}: [footprint]")
     sensors = document.get("sensors", {})
-    check_keys(sensors, ("suite", *OBSERVER_NOISE_KEYS), f"{source}: [sensors]",
+    check_keys(sensors, DESIGN_FORMAT.allowed("[sensors]"), f"{source}: [sensors]",
                required=("suite",) if sensors else ())
     if sensors:
         if not family.feedforward:
@@ -265,7 +356,7 @@ def design_from_dict(document, source):
 def _limits(table, where):
     """The [limits] table: positive numbers (bandwidth, decay rate, heading error), positive
     3-vectors for the rest."""
-    check_keys(table, LIMIT_KEYS, where)
+    check_keys(table, DESIGN_FORMAT.allowed("[limits]"), where)
     if ("error_range" in table) != ("thrust" in table):
         raise ConfigError(f"{where}: give error_range and thrust together (the thrust "
                           "available at that error)")
@@ -292,13 +383,17 @@ FOOTPRINT_KEYS = {"position": ("m", 1000.0), "heading": ("deg", 180.0)}
 def _footprint(table, where):
     """The [footprint] table: the largest position [m] and heading [deg] errors of a single
     failure, both given (``aff.verify.studies.single_failure``)."""
-    check_keys(table, tuple(FOOTPRINT_KEYS), where,
-               required=tuple(FOOTPRINT_KEYS) if table else ())
+    check_keys(table, DESIGN_FORMAT.allowed("[footprint]"), where,
+               required=DESIGN_FORMAT.allowed("[footprint]") if table else ())
     footprint = {}
     for key, (unit, largest) in FOOTPRINT_KEYS.items():
         if key in table:
             footprint[key] = positive_float(table[key], f"{where} {key}", unit, largest)
     return footprint
+
+
+DESIGN_FORMAT = _format()
+"""The design file, table by table (``aff.models.file_format``)."""
 
 
 def load_design(spec):

@@ -460,6 +460,22 @@ def certify_system_command(args):
     return 0 if document["certified"] else 1
 
 
+def formats_command(args):
+    """``aff formats [KIND ...]``."""
+    from aff.verify.formats import FORMATS, reference, reference_document
+
+    unknown = [kind for kind in args.kinds if kind not in FORMATS]
+    if unknown:
+        raise ConfigError(f"formats: {unknown[0]!r}: not a kind of file; kinds: "
+                          f"{', '.join(FORMATS)}")
+    kinds = args.kinds or None
+    if args.json:
+        _print_json(reference_document(kinds))
+    else:
+        print(reference(kinds), end="")
+    return 0
+
+
 def check_certificate_command(args):
     """``aff check-certificate FILE``."""
     from aff.verify.certificates.recheck import check_certificate
@@ -762,6 +778,18 @@ def build_parser():
     sub.add_argument("certificate", metavar="FILE.json", help="a certificate from aff certify")
     sub.add_argument("--json", action="store_true", help="print the verdict as JSON")
     sub.set_defaults(handler=check_certificate_command)
+
+    sub = commands.add_parser(
+        "formats", help="the reference of every input file",
+        description="Print every key of the input files the workbench reads (design, suite, "
+                    "placement, scenario, ice scenario, motion log, disturbance series, "
+                    "certificate, system), with its type, unit, default, allowed values and "
+                    "meaning, as Markdown (docs/input-files.md is this output). Name kinds to "
+                    "print only those; quote a kind of two words.")
+    sub.add_argument("kinds", nargs="*", metavar="KIND",
+                     help="kinds of file (default: all)")
+    sub.add_argument("--json", action="store_true", help="print the formats as JSON")
+    sub.set_defaults(handler=formats_command)
 
     sub = commands.add_parser("bench", help="speed figures, as ratios within one run",
                               description="Time the workbench in one run, so that the ratios "

@@ -29,17 +29,49 @@ from aff.design.sensing.placement import CRITERIA, DP_WEIGHTS, PlacementProblem
 from aff.models.config import (bounded_float, check_keys, entries_at_most, finite_vector,
                                load_named_or_file, positive_float, whole_number)
 from aff.models.errors import ConfigError
+from aff.models.file_format import REQUIRED, FileFormat, Key, Table
 from aff.models.sensors.accelerometers import QUANTITIES
 from aff.models.sensors.suites import MAX_LEVER_ARM, load_suite
 
 PLACEMENT_DIR = Path(__file__).parent / "placements"
 
-_KEYS = ("name", "sensors", "criterion", "min_spacing", "noise_std", "weights", "fault_tolerant",
-         "starts", "seed", "baseline", "region")
-
-
 MAX_NOISE_STD = 10.0
 """Largest accelerometer noise [m/s^2] a problem may state: a g of noise is no sensor."""
+
+MAX_SENSORS, MAX_STARTS = 32, 200
+"""Most sensors a problem places, and most random starts of IPOPT."""
+
+PLACEMENT_FORMAT = FileFormat("placement", (
+    "A sensor placement problem: `aff sensors place FILE` (`design/sensing/placement_file.py`; "
+    "shipped problems in `design/sensing/placements/`)."), (
+    Table("", "The problem.", (
+        Key("name", "string", "-", "the file's stem", "any", "what reports call it"),
+        Key("sensors", "int", "-", REQUIRED, f"4 to {MAX_SENSORS}",
+            "N, the triaxial accelerometers to place", (4, MAX_SENSORS)),
+        Key("criterion", "string", "-", REQUIRED, ", ".join(f'"{c}"' for c in CRITERIA),
+            "what the placement optimises (the conditioning of G(l_c))"),
+        Key("min_spacing", "float", "m", REQUIRED, f"0 to {MAX_LEVER_ARM:g}",
+            "least distance between two sensors", (0.0, MAX_LEVER_ARM)),
+        Key("noise_std", "float", "m/s^2", REQUIRED, f"> 0, at most {MAX_NOISE_STD:g}",
+            "each sensor's noise per axis", (0.0, MAX_NOISE_STD)),
+        Key("weights", "[12 floats]", "-", "the DP weights", ">= 0, not all zero; a-optimal "
+            "only", "weights of the a-optimal criterion on z: " + ", ".join(QUANTITIES)),
+        Key("fault_tolerant", "bool", "-", "false", "true needs at least 5 sensors",
+            "optimise the worst case over one sensor lost"),
+        Key("starts", "int", "-", "12", f"1 to {MAX_STARTS}", "random starts of IPOPT",
+            (1, MAX_STARTS)),
+        Key("seed", "int", "-", "0", "0 to 2^31 - 1", "seeds the starts", (0, 2 ** 31 - 1)),
+        Key("baseline", "string", "-", "none", "a suite preset or file (found beside this "
+            "file)", "a suite to compare the placement with"),
+        Key("region", "array of tables", "-", REQUIRED, "one, or one per sensor",
+            "where the sensors may go"))),
+    Table("[[region]]", "A box in the body frame (relative to CO).", (
+        Key("lower", "[3 floats]", "m", REQUIRED, f"each entry at most {MAX_LEVER_ARM:g} in "
+            "size, below upper", "the box's lower corner", (-MAX_LEVER_ARM, MAX_LEVER_ARM)),
+        Key("upper", "[3 floats]", "m", REQUIRED, "the same, above lower",
+            "the box's upper corner", (-MAX_LEVER_ARM, MAX_LEVER_ARM)))),
+))
+"""The placement file, table by table (``aff.models.file_format``)."""
 
 
 @dataclass(frozen=True)
@@ -62,7 +94,8 @@ def _regions(tables, sensors, source):
         where = f"{source}: [[region]] {index + 1}"
         if not isinstance(table, dict):
             raise ConfigError(f"{where}: expected a table with lower and upper")
-        check_keys(table, ("lower", "upper"), where, required=("lower", "upper"))
+        check_keys(table, PLACEMENT_FORMAT.allowed("[[region]]"), where,
+                   required=PLACEMENT_FORMAT.required("[[region]]"))
         low, high = (np.asarray(entries_at_most(
             finite_vector(table[side], 3, f"{where} {side}", "x, y, z in m"), f"{where} {side}",
             MAX_LEVER_ARM, "m")) for side in ("lower", "upper"))
@@ -84,9 +117,9 @@ def placement_from_dict(document, source):
     ConfigError
         Naming the field and the reason.
     """
-    check_keys(document, _KEYS, source, required=("sensors", "criterion", "min_spacing",
-                                                  "noise_std", "region"))
-    sensors = whole_number(document["sensors"], f"{source}: sensors", 4, 32)
+    check_keys(document, PLACEMENT_FORMAT.allowed(""), source,
+               required=PLACEMENT_FORMAT.required(""))
+    sensors = whole_number(document["sensors"], f"{source}: sensors", 4, MAX_SENSORS)
     criterion = document["criterion"]
     if criterion not in CRITERIA:
         raise ConfigError(f"{source}: criterion: unknown {criterion!r}; allowed: "
@@ -121,7 +154,7 @@ def placement_from_dict(document, source):
         positive_float(document["noise_std"], f"{source}: noise_std", "m/s^2", MAX_NOISE_STD),
         criterion,
         tuple(weights), fault_tolerant,
-        whole_number(document.get("starts", 12), f"{source}: starts", 1, 200),
+        whole_number(document.get("starts", 12), f"{source}: starts", 1, MAX_STARTS),
         whole_number(document.get("seed", 0), f"{source}: seed", 0, 2 ** 31 - 1))
     name = document.get("name", Path(source).stem)
     if not isinstance(name, str):

@@ -17,6 +17,7 @@ from aff.design.vessel.laws import iss_constants, prop1_law, prop2_gains, prop2_
 from aff.design.vessel.npid import tuned_gains
 from aff.models.config import entries_at_most, positive_float, symmetric_positive_definite
 from aff.models.errors import ConfigError
+from aff.models.file_format import REQUIRED, Key
 
 LAW_FAMILIES = {}
 """The laws a design's ``[law] kind`` may name: kind -> :class:`LawFamily` class."""
@@ -37,8 +38,11 @@ class LawFamily(ABC):
 
     kind = None
     """The ``[law] kind`` of a design file."""
+    fields = ()
+    """The keys of the ``[law]`` table besides ``kind``, all required, as
+    ``aff.models.file_format.Key``s (the design file's reference)."""
     keys = ()
-    """The keys of the ``[law]`` table besides ``kind``, all required."""
+    """Their names."""
     feedforward = False
     """True for an AFF law: tau = Gamma - Delta, with a rejection filter and the accelerometer
     observer; False for a law that measures the position alone."""
@@ -106,7 +110,14 @@ class Proposition1(_BacksteppingLaw):
     """Proposition 1, eq. (37): gains K_1, K_2."""
 
     kind = "prop1"
-    keys = ("K1", "K2")
+    fields = (
+        Key("K1", "[3 floats] or 3x3", GAIN_LIMITS["K1"][0], REQUIRED,
+            f"symmetric positive definite, |entries| at most {GAIN_LIMITS['K1'][1]:g}",
+            "K_1 of eq. (37) (three numbers: a diagonal matrix)"),
+        Key("K2", "[3 floats] or 3x3", GAIN_LIMITS["K2"][0], REQUIRED,
+            f"symmetric positive definite, |entries| at most {GAIN_LIMITS['K2'][1]:g}",
+            "K_2 of eq. (37)"))
+    keys = tuple(key.name for key in fields)
     tuned_gains = ("K1", "K2")
 
     def gains(self, table, vessel, where):
@@ -126,7 +137,16 @@ class Proposition2(_BacksteppingLaw):
     """Proposition 2, eq. (49): K_1 = C_1 + kappa_1 I, K_2 = C_2 + I / (4 kappa_1)."""
 
     kind = "prop2"
-    keys = ("C1", "C2", "kappa1")
+    fields = (
+        Key("C1", "[3 floats] or 3x3", GAIN_LIMITS["C1"][0], REQUIRED,
+            f"symmetric positive definite, |entries| at most {GAIN_LIMITS['C1'][1]:g}",
+            "C_1 of eq. (49): K_1 = C_1 + kappa_1 I (three numbers: a diagonal matrix)"),
+        Key("C2", "[3 floats] or 3x3", GAIN_LIMITS["C2"][0], REQUIRED,
+            f"symmetric positive definite, |entries| at most {GAIN_LIMITS['C2'][1]:g}",
+            "C_2 of eq. (49): K_2 = C_2 + I / (4 kappa_1)"),
+        Key("kappa1", "float", "1/s", REQUIRED, "1e-6 to 1e6", "kappa_1 of eq. (49)",
+            (1e-6, 1e6)))
+    keys = tuple(key.name for key in fields)
     tuned_gains = ("C1", "C2")
     tuned_scalars = ("kappa1",)
 
@@ -158,7 +178,14 @@ class NonlinearPid(LawFamily):
     """The ice-adapted nPID baseline with its passive observer (``aff.design.vessel.npid``)."""
 
     kind = "npid"
-    keys = ("bandwidth", "damping_ratio", "observer_bandwidth")
+    fields = (
+        Key("bandwidth", "float", "rad/s", REQUIRED, f"> 0, at most {MAX_BANDWIDTH:g}",
+            "closed-loop bandwidth of the tuning rule", (0.0, MAX_BANDWIDTH)),
+        Key("damping_ratio", "float", "-", REQUIRED, "> 0, at most 100",
+            "relative damping of the tuning rule", (0.0, 100.0)),
+        Key("observer_bandwidth", "float", "rad/s", REQUIRED, f"> 0, at most {MAX_BANDWIDTH:g}",
+            "bandwidth of the passive observer", (0.0, MAX_BANDWIDTH)))
+    keys = tuple(key.name for key in fields)
 
     def gains(self, table, vessel, where):
         tuning = {key: positive_float(table[key], f"{where}: {key}",

@@ -14,6 +14,7 @@ import numpy as np
 
 from aff.models.config import parse_file
 from aff.models.errors import ConfigError
+from aff.models.file_format import FileFormat, Key, Table
 from aff.models.scalar.severity import SEVERITY_EVENTS
 
 
@@ -74,6 +75,18 @@ class SampledDisturbance:
 HEADER_UNITS = ({"s": 1.0, "ms": 1e-3, "min": 60.0, "h": 3600.0},
                 {"N": 1.0, "kN": 1e3, "MN": 1e6})
 """The units a CSV header may give t and d in (factor to s and N)."""
+
+DISTURBANCE_FORMAT = FileFormat("disturbance series", (
+    "A load d(t) for the scalar example: `aff example scalar --disturbance FILE` "
+    "(`models/scalar/disturbances.py`), interpolated linearly. Two columns; an optional "
+    "header names their units (`t [min],d [kN]`)."), (
+    Table("columns", "The columns, in this order.", tuple(
+        Key(name, "number", " or ".join(units), "required", allowed, meaning)
+        for name, units, allowed, meaning in zip(
+            ("t", "d"), HEADER_UNITS, ("finite, increasing strictly; at least 2 rows",
+                                       "finite"), ("time", "the load")))),
+))
+"""The disturbance CSV, column by column (``aff.models.file_format``)."""
 
 _HEADER_CELL = re.compile(r"^\s*([^\[\]]*?)\s*(?:\[([^\]]*)\])?\s*$")
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from aff.models.config import parse_file
 from aff.models.errors import ConfigError
+from aff.models.file_format import FileFormat, Key, Table
 
 MIN_TIME_STEP = 1e-6
 """Smallest time step [s] between rows: a microsecond, far below any sensor's sample time."""
@@ -49,6 +50,34 @@ LIMITS = {"t": 1e10, "u_dot": 1e3, "v_dot": 1e3, "a_x": 1e3, "a_y": 1e3, "r": 50
           "d_n": 1e12, "x": 1e7, "y": 1e7, "psi": 1e6}
 """Largest |value| of each column in SI units (s, m/s^2, rad/s, rad/s^2, N, N m, m, rad): a
 time stamp may be a Unix time, a heading unwrapped; beyond these a cell is a corrupted one."""
+
+_COLUMNS = {
+    "t": ("required", f"time, increasing by at least {MIN_TIME_STEP:g} s from row to row"),
+    "u_dot": ("required, or a_x and a_y", "surge acceleration (body frame)"),
+    "v_dot": ("required, or a_x and a_y", "sway acceleration (body frame)"),
+    "a_x": ("instead of u_dot and v_dot", "accelerometer reading near CO, x (level vessel)"),
+    "a_y": ("instead of u_dot and v_dot", "accelerometer reading near CO, y"),
+    "r": ("required without r_dot", "yaw rate (gyro), then differentiated"),
+    "r_dot": ("required, or r", "yaw acceleration"),
+    "tau_x": ("required", "measured thrust, surge (body frame)"),
+    "tau_y": ("required", "measured thrust, sway"),
+    "tau_n": ("required", "measured thrust, yaw"),
+    "d_x": ("optional", "true load of a synthetic log, surge"),
+    "d_y": ("optional", "true load, sway"), "d_n": ("optional", "true load, yaw"),
+    "x": ("optional", "position, NED x (for the plot)"), "y": ("optional", "position, NED y"),
+    "psi": ("optional", "heading")}
+"""When each column is needed, and what it holds."""
+
+MOTION_LOG_FORMAT = FileFormat("motion log", (
+    "A CSV log of motion and thrust: `aff estimate FILE` (`models/sensors/motion_log.py`). "
+    "The header names each column and its unit, `name [unit]`; a row with an empty or "
+    "non-finite cell is an error naming the row and the column (`--gaps hold` drops it)."), (
+    Table("columns", "The columns, in any order.", tuple(
+        Key(name, "number", " or ".join(units), needed, f"|value| at most {LIMITS[name]:g} "
+            "in SI units", meaning, (-LIMITS[name], LIMITS[name]))
+        for name, units in UNITS.items() for needed, meaning in (_COLUMNS[name],))),
+))
+"""The motion log, column by column (``aff.models.file_format``)."""
 
 HEADER = ("t [s]", "u_dot [m/s^2]", "v_dot [m/s^2]", "r [deg/s]", "tau_x [N]", "tau_y [N]",
           "tau_n [N m]", "x [m]", "y [m]", "psi [deg]", "d_x [N]", "d_y [N]", "d_n [N m]")

@@ -20,13 +20,29 @@ import numpy as np
 
 from aff.models.config import check_keys, finite_vector, load_named_or_file
 from aff.models.errors import ConfigError
+from aff.models.file_format import REQUIRED, FileFormat, Key, Table
 from aff.models.sensors.suite_presets import PRESET_DIR
 
 MAX_LEVER_ARM = 1000.0
 """Largest lever-arm coordinate accepted [m]: well beyond any hull, far below overflow."""
 
-_SUITE_KEYS = ("name", "description", "sensor")
-_SENSOR_KEYS = ("name", "position", "note")
+SUITE_FORMAT = FileFormat("suite", (
+    "An accelerometer suite: `aff sensors check FILE`, or a design's `[sensors] suite` "
+    "(`models/sensors/suites.py`; presets in `models/sensors/suites/`)."), (
+    Table("", "The suite.", (
+        Key("name", "string", "-", "the file's path", "any", "what reports call it"),
+        Key("description", "string", "-", '""', "any", "a line about it"),
+        Key("sensor", "array of tables", "-", REQUIRED, "at least one", "the accelerometers"))),
+    Table("[[sensor]]", "One triaxial accelerometer, aligned with the body axes.", (
+        Key("name", "string", "-", '"sensor K", K from 1', "non-empty, each once",
+            "what faults and reports name it by"),
+        Key("position", "[3 floats]", "m", REQUIRED,
+            f"each entry at most {MAX_LEVER_ARM:g} in size",
+            "lever arm l from CO, body frame (x forward, y starboard, z down)",
+            (-MAX_LEVER_ARM, MAX_LEVER_ARM)),
+        Key("note", "string", "-", '""', "any", "a remark (the mounting, say)"))),
+))
+"""The suite file, table by table (``aff.models.file_format``)."""
 
 
 @dataclass(frozen=True)
@@ -67,14 +83,15 @@ def suite_from_dict(document, source):
         For unknown keys, missing or malformed positions, non-finite numbers
         and repeated sensor names.
     """
-    check_keys(document, _SUITE_KEYS, source, required=("sensor",))
+    check_keys(document, SUITE_FORMAT.allowed(""), source, required=SUITE_FORMAT.required(""))
     entries = document["sensor"]
     if not isinstance(entries, list) or not entries:
         raise ConfigError(f"{source}: 'sensor' must be a non-empty array of tables ([[sensor]])")
     sensors = []
     for index, entry in enumerate(entries, start=1):
         where = f"{source}: sensor {index}"
-        check_keys(entry, _SENSOR_KEYS, where, required=("position",))
+        check_keys(entry, SUITE_FORMAT.allowed("[[sensor]]"), where,
+                   required=SUITE_FORMAT.required("[[sensor]]"))
         name = entry.get("name", f"sensor {index}")
         if not isinstance(name, str) or not name:
             raise ConfigError(f"{where}: name must be a non-empty string, got {name!r}")

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from aff.models.errors import CertificationError, ConfigError
+from aff.models.file_format import REQUIRED, FileFormat, Key, Table
 from aff.verify.certificates.lmi import decay_rate, l2_gain, ultimate_bound_gain
 from aff.verify.certificates.recheck import SYSTEM_FORMAT, check_certificate
 
@@ -141,6 +142,23 @@ def certify_polytope(vertices, sample_time=None, name="system"):
     return document
 
 
+SYSTEM_FILE_FORMAT = FileFormat("system", (
+    "A polytopic LTI family of one's own: `aff certify-system FILE.json` or `FILE.npz` "
+    "(`verify/certificates/polytope.py`); the certificate holds on the vertices' convex "
+    "hull."), (
+    Table("", "The fields (an object in JSON, arrays in .npz).", (
+        Key("A", "matrix or list of matrices", "-", REQUIRED, "n x n each",
+            "the vertices A_i (continuous time, or discrete with dt)"),
+        Key("B", "matrix or list of matrices", "-", REQUIRED, "n x m, one, or one per vertex",
+            "the input matrix"),
+        Key("C", "matrix", "-", REQUIRED, "p x n", "the output every gain is stated for"),
+        Key("dt", "number", "s", "continuous time", "> 0", "the sample time of discrete "
+            "vertices"),
+        Key("name", "string", "-", "the file's stem", "any", "what the certificate calls it"))),
+))
+"""The system file, field by field (``aff.models.file_format``)."""
+
+
 def read_system_file(path):
     """(vertices, sample time or None, name) of a system file for ``aff certify-system``.
 
@@ -169,12 +187,13 @@ def read_system_file(path):
         raise ConfigError(f"{path}: expected a .json or .npz file")
     if not isinstance(document, dict):
         raise ConfigError(f"{path}: expected an object with A, B and C")
-    missing = [key for key in ("A", "B", "C") if key not in document]
+    fields = SYSTEM_FILE_FORMAT.allowed("")
+    missing = [key for key in SYSTEM_FILE_FORMAT.required("") if key not in document]
     if missing:
         raise ConfigError(f"{path}: {', '.join(missing)}: missing")
-    unknown = sorted(set(document) - {"A", "B", "C", "dt", "name"})
+    unknown = sorted(set(document) - set(fields))
     if unknown:
-        raise ConfigError(f"{path}: {', '.join(unknown)}: not a field (A, B, C, dt, name)")
+        raise ConfigError(f"{path}: {', '.join(unknown)}: not a field ({', '.join(fields)})")
     try:
         a = np.asarray(document["A"], dtype=float)
         b = np.asarray(document["B"], dtype=float)

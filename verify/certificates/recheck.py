@@ -25,6 +25,7 @@ import math
 import numpy as np
 
 from aff.design.vessel.closed_loop import error_system
+from aff.models.file_format import FileFormat, Key, Table
 from aff.verify.certificates.inequalities import MARGIN, delta_form, lmi_matrix, scaled_eigenvalues
 
 FORMAT = "aff-certificate/1"
@@ -90,6 +91,50 @@ SYSTEM_FIELDS = {
     "min_eig_margin": FIELDS["min_eig_margin"],
 }
 """How :func:`check_certificate` checks each field of a system certificate."""
+
+_MEANINGS = {
+    "format": ("string", "the format and its version"),
+    "design": ("string", "the certified design's name"),
+    "design_digest": ("string", "SHA-256 of the design document"),
+    "design_source": ("string", "the design's preset name or file"),
+    "law": ("string", "the nominal law"), "rejection": ("string", "the rejection filter"),
+    "mu": ("number", "the filter gain [1/s]"), "r_max": ("number", "the yaw-rate bound [rad/s]"),
+    "yaw_rates": ("list", "the vertex yaw rates [rad/s]"),
+    "systems": ("object", "per system (nominal, full) the vertex matrices A_vertices and "
+                "B_vertices"),
+    "analytic": ("object", "the paper's k, lambda, gamma"),
+    "with_actuators": ("bool", "whether the loop has the thrust lag"),
+    "thrust_time_constant": ("number or null", "T_t [s]"),
+    "sample_time": ("number or null", "h [s] of the sampled loop"),
+    "certified": ("bool", "whether every claim holds"), "status": ("string", "the solves' status"),
+    "solver": ("string", "the solvers used"),
+    "lmis": ("list", "the LMIs: kind (decay, ellipsoid, l2), system, P, and its figures"),
+    "decay_rate": ("number", "certified decay rate of the full loop [1/s]"),
+    "decay_rate_nominal": ("number", "of the nominal loop [1/s]"),
+    "iss_gain": ("number", "ultimate bound of |x~| per unit sup|d'| (nominal loop)"),
+    "iss_gain_d_dot": ("number", "the same for the full loop"),
+    "l2_gain": ("number", "L2 gain to x~ (nominal loop)"),
+    "l2_gain_d_dot": ("number", "the same for the full loop"),
+    "A_vertices": ("list", "the full loop's vertex matrices"),
+    "B": ("matrix", "its input matrix at the first vertex"),
+    "P": ("matrix", "its decay LMI's P"),
+    "min_eig_margin": ("object", "the smallest eigenvalue margins found by the re-check"),
+    "comparison": ("object", "the certified figures over the paper's analytic ones"),
+    "dense_check": ("object", "a sampled loop's inequalities at 201 frozen yaw rates")}
+"""The type and meaning of each certificate field (``CERTIFICATE_FORMAT``)."""
+
+CERTIFICATE_FORMAT = FileFormat("certificate", (
+    "What `aff certify` writes and `aff check-certificate FILE` re-checks "
+    f"(`verify/certificates/recheck.py`), JSON, format {FORMAT}. The allowed column says how "
+    "each field is re-checked; a field not listed makes the certificate INVALID. A "
+    "certificate of a user's system (`aff certify-system`) has the format "
+    f"{SYSTEM_FORMAT} and the fields " + ", ".join(f"`{name}`" for name in SYSTEM_FIELDS)
+    + " (`C`: the output every gain is stated for)."), (
+    Table("", "The fields.", tuple(
+        Key(name, _MEANINGS[name][0], "-", "-", check, _MEANINGS[name][1])
+        for name, check in FIELDS.items())),
+))
+"""The certificate, field by field (``aff.models.file_format``)."""
 
 _STATED_FIGURES = {
     FORMAT: {"decay_rate": ("decay", "full", "rate"), "decay_rate_nominal":

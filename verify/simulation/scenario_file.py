@@ -1,7 +1,8 @@
 """Closed-loop scenarios from TOML, and the built-in ones.
 
 A scenario file reads (every key optional; the defaults are
-``aff.verify.simulation.vessel.Scenario``'s)::
+``aff.verify.simulation.vessel.Scenario``'s; every key with its range is in
+:data:`SCENARIO_FORMAT`, which the reader takes its keys from)::
 
     duration = 200.0              # s
     seed = 0                      # load and measurement noise
@@ -73,6 +74,7 @@ exist depends on the design's suite, and those of the position references,
 compasses and gyros on the scenario's, both checked when the scenario runs.
 """
 
+import inspect
 import math
 from dataclasses import replace
 
@@ -81,6 +83,7 @@ import numpy as np
 from aff.models.config import (bounded_float, check_keys, entries_at_most, finite_float,
                                finite_vector, load_toml, positive_float, whole_number)
 from aff.models.errors import ConfigError
+from aff.models.file_format import REQUIRED, FileFormat, Key, Table
 from aff.models.sensors.compasses import MAX_COMPASSES, Compass
 from aff.models.sensors.faults import FAULT_KINDS, MAGNITUDE_FREE, SIGNAL_SIZES, SensorFault
 from aff.models.sensors.gyros import MAX_GYROS, Gyro
@@ -98,9 +101,6 @@ MAX_DURATION = 3600.0
 FAULT_LIMITS = {"accelerometer": (1000.0, "m/s^2", 1.0), "gyro": (3600.0, "deg/s", math.pi / 180),
                 "compass": (360.0, "deg", math.pi / 180), "position": (1e5, "m", 1.0)}
 """Per signal: the largest |magnitude| a fault may give, its unit in the file, and to SI."""
-
-_ICE_KEYS = ("mean", "mean_variation", "period", "impact_rate", "impact_duration",
-             "impact_force", "sway_share")
 
 ICE_RANGES = {"mean_variation": ("", 10.0), "period": ("s", MAX_DURATION),
               "impact_rate": ("1/s", 100.0), "sway_share": ("", 10.0)}
@@ -121,6 +121,173 @@ MAX_DRIFT_SPEED = 10.0
 
 MAX_SLEW_RATE = 3600.0
 """Largest thruster slew rate [deg/s]."""
+
+
+def _sensor_table(kind, prefix, noise_unit, noise_top, noise_default, extra=()):
+    """The keys of a [[position_reference]], [[compass]] or [[gyro]] table."""
+    return (Key("name", "string", "-", f'"{prefix}:K", K from 1 in file order',
+                f'"{prefix}:SOMETHING", at most 64 characters, each once',
+                "what a fault's sensor names"),
+            Key("noise", noise_unit[0], noise_unit[1], noise_default, f"0 to {noise_top:g}",
+                "standard deviation of its white noise" + noise_unit[2]),
+            *extra)
+
+
+_STEP, _RAMP, _ICE = (f'kind = "{kind}"' for kind in ("step", "ramp", "ice"))
+_DEFAULTS = Scenario()
+_ICE_DEFAULTS = {name: parameter.default for name, parameter in
+                 inspect.signature(IceLoad).parameters.items()}
+
+
+def _listed(values, scale=(1.0, 1.0, 1.0)):
+    """A default vector as the file writes it (entries times ``scale``)."""
+    return "[" + ", ".join(f"{v * k:g}" for v, k in zip(values, scale)) + "]"
+
+
+_DEGREES3 = (1.0, 1.0, 180.0 / math.pi)
+
+_PERIOD = Key("period", "float", "s", "0 (a new reading every sample)",
+              f"one sample to {MAX_PERIOD:g}, rounded to whole samples",
+              "time from one reading to the next; the DP computer receives the last one again "
+              "in between")
+
+SCENARIO_FORMAT = FileFormat("scenario", (
+    "What `aff simulate`, `aff faults --scenario` and the tuning's checks run: "
+    "`aff simulate DESIGN --scenario FILE` (`verify/simulation/scenario_file.py`). Every key "
+    "is optional."), (
+    Table("", "The run.", (
+        Key("duration", "float", "s", f"{_DEFAULTS.duration:g}",
+            f"> 0, ten samples to {MAX_DURATION:g}",
+            "length of the run", (0.0, MAX_DURATION)),
+        Key("seed", "int", "-", f"{_DEFAULTS.seed}",
+            ">= 0", "seeds the load and the measurement noise"),
+        Key("sample_time", "float", "s", f"{_DEFAULTS.sample_time:g}",
+            "1e-4 to 1", "the DP computer's sample time h",
+            (1e-4, 1.0)),
+        Key("substeps", "int", "-", f"{_DEFAULTS.substeps}",
+            "1 to 100", "RK4 steps of the vessel per sample",
+            (1, 100)),
+        Key("motion_source", "string", "-", f'"{_DEFAULTS.motion_source}"', " or ".join(
+            f'"{m}"' for m in MOTION_SOURCES), 'what an AFF design measures: its observer on '
+            'the accelerometers, or the "truth" with white noise ([noise] nu, nu_dot)'),
+        Key("reference", "table", "-", "see [reference]", "", "the reference filter"),
+        Key("setpoint", "array of tables", "-", "one, at the origin", "", "the setpoints"),
+        Key("load", "array of tables", "-", "an ice-like load", "", "the loads, added up"),
+        Key("noise", "table", "-", "see [noise]", "", "the sensors' noise"),
+        Key("thrusters", "table", "-", "see [thrusters]", "", "the thrusters' dynamics"),
+        Key("fault", "array of tables", "-", "none", "", "sensor faults"),
+        Key("position_reference", "array of tables", "-", "one, position:1", "",
+            "the position references"),
+        Key("compass", "array of tables", "-", "one, compass:1", "", "the compasses"),
+        Key("gyro", "array of tables", "-", "one, gyro:1", "", "the rate gyros"))),
+    Table("[reference]", "The reference filter the setpoints go through.", (
+        Key("bandwidth", "float", "rad/s", f"{_DEFAULTS.reference_bandwidth:g}",
+            "> 0, at most pi / sample_time",
+            "bandwidth of the third-order reference filter"),
+        Key("drift_velocity", "[2 floats]", "m/s", _listed(_DEFAULTS.drift_velocity),
+            f"each entry -{MAX_DRIFT_SPEED:g} to {MAX_DRIFT_SPEED:g}",
+            "velocity of the positioning frame (NED x, y): the ice drift of Section V-C",
+            (-MAX_DRIFT_SPEED, MAX_DRIFT_SPEED)))),
+    Table("[[setpoint]]", "Setpoints, each from its time on; the first is the start.", (
+        Key("time", "float", "s", REQUIRED, f"0 to {MAX_DURATION:g}; 0 for the first, then "
+            "increasing", "when it becomes the setpoint", (0.0, MAX_DURATION)),
+        Key("position", "[2 floats]", "m", "[0, 0]", f"each entry at most {MAX_POSITION:g} "
+            "in size", "NED x, y", (-MAX_POSITION, MAX_POSITION)),
+        Key("heading", "float", "deg", "0", "-3600 to 3600", "psi", (-3600.0, 3600.0)))),
+    Table("[[load]]", "A step of the load on the hull.", (
+        Key("kind", "string", "-", REQUIRED, '"step"', "the kind of load"),
+        Key("start", "float", "s", REQUIRED, "finite", "when it steps"),
+        Key("value", "[3 floats]", "N, N, N m", REQUIRED, "each entry at most 1000 times the "
+            "thrust available", "the load in the body frame")), variant=_STEP),
+    Table("[[load]]", "A ramp of the load on the hull.", (
+        Key("kind", "string", "-", REQUIRED, '"ramp"', "the kind of load"),
+        Key("start", "float", "s", REQUIRED, "finite", "when it begins"),
+        Key("duration", "float", "s", REQUIRED, f"> 0, at most {MAX_DURATION:g}",
+            "how long it rises", (0.0, MAX_DURATION)),
+        Key("value", "[3 floats]", "N, N, N m", REQUIRED, "as a step's",
+            "the load reached, body frame")), variant=_RAMP),
+    Table("[[load]]", "An ice-like load (`aff.models.vessel.loads.IceLoad`): a modulated "
+          "mean and random impacts.", (
+        Key("kind", "string", "-", REQUIRED, '"ice"', "the kind of load"),
+        Key("mean", "[3 floats]", "N, N, N m", _listed(_ICE_DEFAULTS["mean"]), "as a step's value",
+            "mean load, body frame"),
+        Key("mean_variation", "float", "-", f"{_ICE_DEFAULTS['mean_variation']:g}",
+            f"0 to {ICE_RANGES['mean_variation'][1]:g}",
+            "amplitude a of the modulation 1 + a sin(2 pi t / period)",
+            (0.0, ICE_RANGES["mean_variation"][1])),
+        Key("period", "float", "s", f"{_ICE_DEFAULTS['period']:g}",
+            f"> 0, at most {ICE_RANGES['period'][1]:g}",
+            "period of the modulation", (0.0, ICE_RANGES["period"][1])),
+        Key("impact_rate", "float", "1/s", f"{_ICE_DEFAULTS['impact_rate']:g}",
+            f"0 to {ICE_RANGES['impact_rate'][1]:g}",
+            "mean rate of the impacts (Poisson)", (0.0, ICE_RANGES["impact_rate"][1])),
+        Key("impact_duration", "[min, max]", "s", _listed(_ICE_DEFAULTS["impact_duration"]),
+            f"0 < min <= max <= {MAX_DURATION:g}", "range of an impact's length"),
+        Key("impact_force", "[min, max]", "N", _listed(_ICE_DEFAULTS["impact_force"]),
+            "0 <= min <= max, at most 1000 "
+            "times the thrust available", "range of an impact's peak force"),
+        Key("sway_share", "float", "-", f"{_ICE_DEFAULTS['sway_share']:g}",
+            f"0 to {ICE_RANGES['sway_share'][1]:g}",
+            "share of an impact's force in sway", (0.0, ICE_RANGES["sway_share"][1]))),
+          variant=_ICE),
+    Table("[noise]", "Standard deviations of the sensors' white noise.", (
+        Key("eta", "[3 floats]", "m, m, deg", _listed(_DEFAULTS.eta_noise, _DEGREES3),
+            f"0 to {list(NOISE_RANGES['eta'][1])}", "the first position reference (x, y) and "
+            "the first compass"),
+        Key("accelerometer", "float", "m/s^2", f"{_DEFAULTS.accelerometer_noise:g}",
+            f"0 to {NOISE_RANGES['accelerometer'][1]:g}", "each accelerometer, per axis "
+            '("observer")', (0.0, NOISE_RANGES["accelerometer"][1])),
+        Key("accelerometer_bias", "float", "m/s^2", f"{_DEFAULTS.accelerometer_bias:g}",
+            f"0 to {NOISE_RANGES['accelerometer_bias'][1]:g}", "each accelerometer's constant "
+            'bias, drawn once per run ("observer")',
+            (0.0, NOISE_RANGES["accelerometer_bias"][1])),
+        Key("gyro", "float", "deg/s", f"{math.degrees(_DEFAULTS.gyro_noise):g}",
+            f"0 to {NOISE_RANGES['gyro'][1]:g}",
+            'the first gyro\'s yaw rate ("observer")', (0.0, NOISE_RANGES["gyro"][1])),
+        Key("nu", "[3 floats]", "m/s, m/s, deg/s", _listed(_DEFAULTS.nu_noise, _DEGREES3),
+            f"0 to {list(NOISE_RANGES['nu'][1])}", 'the measured velocity ("truth")'),
+        Key("nu_dot", "[3 floats]", "m/s^2, m/s^2, deg/s^2",
+            _listed(_DEFAULTS.nu_dot_noise, _DEGREES3),
+            f"0 to {list(NOISE_RANGES['nu_dot'][1])}", 'the measured acceleration ("truth")'))),
+    Table("[thrusters]", "The thrusters' dynamics in the simulated vessel.", (
+        Key("time_constant", "float", "s", f"{_DEFAULTS.thrusters.time_constant:g}",
+            "> 0, at most 100",
+            "first-order lag of each thruster's force", (0.0, 100.0)),
+        Key("slew_rate", "float", "deg/s", f"{math.degrees(_DEFAULTS.thrusters.slew_rate):g}",
+            f"> 0, at most {MAX_SLEW_RATE:g}",
+            "how fast an azimuth turns", (0.0, MAX_SLEW_RATE)))),
+    Table("[[position_reference]]", f"Up to {MAX_REFERENCES} position references; without "
+          "any, one, position:1, with [noise] eta's position noise.", _sensor_table(
+              "position_reference", "position",
+              ("float or [2 floats]", "m", " per horizontal axis (x, y)"),
+              FAULT_LIMITS["position"][0], "[noise] eta's", (
+                  Key("latency", "float", "s", "0", f"0 to {MAX_LATENCY:g}, rounded to whole "
+                      "samples", "age of each fix", (0.0, MAX_LATENCY)), _PERIOD))),
+    Table("[[compass]]", f"Up to {MAX_COMPASSES} compasses; without any, one, compass:1, with "
+          "[noise] eta's heading noise.", _sensor_table(
+              "compass", "compass", ("float", "deg", ""), NOISE_RANGES["eta"][1][2],
+              "[noise] eta's heading", (_PERIOD,))),
+    Table("[[gyro]]", f"Up to {MAX_GYROS} rate gyros, read every sample; without any, one, "
+          "gyro:1, with [noise] gyro.", _sensor_table(
+              "gyro", "gyro", ("float", "deg/s", " on the yaw rate"), NOISE_RANGES["gyro"][1],
+              "[noise] gyro")),
+    Table("[[fault]]", "Sensor faults; they add up (`aff.models.sensors.faults`).", (
+        Key("sensor", "string", "-", REQUIRED, '"accelerometer:NAME", "gyro:NAME", '
+            '"compass:NAME", "position:NAME"; "gyro" and "compass" alone: the first',
+            "the signal it acts on (the names of the design's suite and the scenario's "
+            "sensors)"),
+        Key("kind", "string", "-", REQUIRED, ", ".join(FAULT_KINDS), "what it does"),
+        Key("start", "float", "s", REQUIRED, ">= 0", "when it begins"),
+        Key("duration", "float", "s", "to the end", "> 0", "how long it lasts"),
+        Key("magnitude", "float or list", "m/s^2, deg/s, deg or m (per second for a drift)",
+            "none (dropout, stuck take none; the others need one)",
+            "one entry per axis of the signal (3, 3, 1, 2); |entries| at most "
+            + ", ".join(f"{limit:g} {unit}" for limit, unit, _ in FAULT_LIMITS.values()),
+            "offset of a bias, jump or spike, rate of a drift, standard deviation of noise"))),
+))
+"""The scenario file, table by table (``aff.models.file_format``)."""
+
+_ICE_KEYS = SCENARIO_FORMAT.allowed("[[load]]", _ICE)[1:]
 
 
 def _degrees3(value, where, units):
@@ -158,18 +325,19 @@ def _load(table, where, duration, vessel, seed):
     limit = 1000.0 * (sum(t.max_thrust for t in vessel.thrusters)
                       or float(np.max(np.diag(vessel.mass))))
     if kind == "step":
-        check_keys(table, ("kind", "start", "value"), where, required=("start", "value"))
+        check_keys(table, SCENARIO_FORMAT.allowed("[[load]]", _STEP), where,
+                   required=SCENARIO_FORMAT.required("[[load]]", _STEP))
         return StepLoad(finite_float(table["start"], f"{where}: start"),
                         _load_vector(table["value"], f"{where}: value", limit))
     if kind == "ramp":
-        check_keys(table, ("kind", "start", "duration", "value"), where,
-                   required=("start", "duration", "value"))
+        check_keys(table, SCENARIO_FORMAT.allowed("[[load]]", _RAMP), where,
+                   required=SCENARIO_FORMAT.required("[[load]]", _RAMP))
         return RampLoad(finite_float(table["start"], f"{where}: start"),
                         positive_float(table["duration"], f"{where}: duration", "s",
                                        MAX_DURATION),
                         _load_vector(table["value"], f"{where}: value", limit))
     if kind == "ice":
-        check_keys(table, ("kind",) + _ICE_KEYS, where)
+        check_keys(table, SCENARIO_FORMAT.allowed("[[load]]", _ICE), where)
         options = {}
         for key in _ICE_KEYS:
             if key not in table:
@@ -206,10 +374,7 @@ def scenario_from_dict(document, source, vessel):
     ConfigError
         Naming the field and the reason.
     """
-    check_keys(document, ("duration", "seed", "sample_time", "substeps", "motion_source",
-                          "reference", "setpoint", "load", "noise", "thrusters", "fault",
-                          "position_reference", "compass", "gyro"),
-               source)
+    check_keys(document, SCENARIO_FORMAT.allowed(""), source)
     defaults = Scenario()
     fields = {}
     duration = positive_float(document.get("duration", defaults.duration), f"{source}: duration",
@@ -236,7 +401,7 @@ def scenario_from_dict(document, source, vessel):
         fields["motion_source"] = document["motion_source"]
 
     reference = document.get("reference", {})
-    check_keys(reference, ("bandwidth", "drift_velocity"), f"{source}: [reference]")
+    check_keys(reference, SCENARIO_FORMAT.allowed("[reference]"), f"{source}: [reference]")
     if "bandwidth" in reference:
         fields["reference_bandwidth"] = positive_float(       # Nyquist: faster means nothing
             reference["bandwidth"], f"{source}: [reference] bandwidth", "rad/s",
@@ -251,7 +416,8 @@ def scenario_from_dict(document, source, vessel):
         for index, entry in enumerate(_tables(document["setpoint"], source, "setpoint"),
                                       start=1):
             where = f"{source}: setpoint {index}"
-            check_keys(entry, ("time", "position", "heading"), where, required=("time",))
+            check_keys(entry, SCENARIO_FORMAT.allowed("[[setpoint]]"), where,
+                       required=SCENARIO_FORMAT.required("[[setpoint]]"))
             x, y = entries_at_most(finite_vector(entry.get("position", [0.0, 0.0]), 2,
                                                  f"{where}: position", "NED x, y in m"),
                                    f"{where}: position", MAX_POSITION, "m")
@@ -271,8 +437,7 @@ def scenario_from_dict(document, source, vessel):
                                        fields["seed"])
                                  for i, entry in enumerate(entries, start=1))
     noise = document.get("noise", {})
-    check_keys(noise, ("eta", "nu", "nu_dot", "accelerometer", "accelerometer_bias", "gyro"),
-               f"{source}: [noise]")
+    check_keys(noise, SCENARIO_FORMAT.allowed("[noise]"), f"{source}: [noise]")
     for key, unit, scale in (("accelerometer", "m/s^2", 1.0),
                              ("accelerometer_bias", "m/s^2", 1.0),
                              ("gyro", "deg/s", math.pi / 180.0)):
@@ -290,7 +455,7 @@ def scenario_from_dict(document, source, vessel):
             values = _degrees3(list(given), f"{source}: [noise] {key}", units)
             fields[f"{key}_noise"] = values
     thrusters = document.get("thrusters", {})
-    check_keys(thrusters, ("time_constant", "slew_rate"), f"{source}: [thrusters]")
+    check_keys(thrusters, SCENARIO_FORMAT.allowed("[thrusters]"), f"{source}: [thrusters]")
     if thrusters:
         fields["thrusters"] = ThrusterDynamics(
             positive_float(thrusters.get("time_constant", defaults.thrusters.time_constant),
@@ -356,7 +521,8 @@ def _compasses(tables, source, default_noise, sample_time):
                 if "noise" in table else default_noise,
                 _update_period(table, where, sample_time))
         for where, table, name in _sensor_tables(tables, source, "compass", "compass",
-                                                 MAX_COMPASSES, ("name", "noise", "period")))
+                                                 MAX_COMPASSES,
+                                                 SCENARIO_FORMAT.allowed("[[compass]]")))
 
 
 def _gyros(tables, source, default_noise):
@@ -366,7 +532,7 @@ def _gyros(tables, source, default_noise):
                                               NOISE_RANGES["gyro"][1]))
              if "noise" in table else default_noise)
         for where, table, name in _sensor_tables(tables, source, "gyro", "gyro", MAX_GYROS,
-                                                 ("name", "noise")))
+                                                 SCENARIO_FORMAT.allowed("[[gyro]]")))
 
 
 def _position_references(tables, source, default_noise, sample_time):
@@ -374,7 +540,7 @@ def _position_references(tables, source, default_noise, sample_time):
     references = []
     for where, table, name in _sensor_tables(tables, source, "position_reference", "position",
                                              MAX_REFERENCES,
-                                             ("name", "noise", "latency", "period")):
+                                             SCENARIO_FORMAT.allowed("[[position_reference]]")):
         noise = table.get("noise", default_noise)
         noise = finite_vector(noise if isinstance(noise, list) else [noise, noise], 2,
                               f"{where}: noise", "x, y in m")
@@ -393,8 +559,8 @@ def _position_references(tables, source, default_noise, sample_time):
 
 def _fault(table, where):
     """One [[fault]] table as a SensorFault (magnitudes in SI units)."""
-    check_keys(table, ("sensor", "kind", "start", "duration", "magnitude"), where,
-               required=("sensor", "kind", "start"))
+    check_keys(table, SCENARIO_FORMAT.allowed("[[fault]]"), where,
+               required=SCENARIO_FORMAT.required("[[fault]]"))
     sensor, kind = table["sensor"], table["kind"]
     signal = sensor.split(":", 1)[0] if isinstance(sensor, str) else None
     if not (sensor in ("gyro", "compass") or (

@@ -54,10 +54,11 @@ from dataclasses import dataclass, field, replace
 
 from aff.models.config import check_keys, finite_float, finite_vector, load_toml
 from aff.models.errors import ConfigError
+from aff.models.file_format import REQUIRED, FileFormat, Key, Table
 from aff.models.ice.field import IceConditions, managed_ice_field
 from aff.models.ice.tank import (IceTank, IceTankPlant, TankMaterials, breaking_load,
                                  waterline_polygon)
-from aff.verify.simulation.scenario_file import MAX_DURATION, scenario_from_dict
+from aff.verify.simulation.scenario_file import MAX_DURATION, SCENARIO_FORMAT, scenario_from_dict
 from aff.verify.simulation.vessel import Scenario
 
 TABLE_5 = ((0.0, 17.0), (5.0, 17.0), (10.0, 17.0))
@@ -116,11 +117,6 @@ class IceScenario:
         return IceTankPlant(vessel, tank, self.start, self.loop.sample_time, self.loop.substeps)
 
 
-MATERIAL_KEYS = ("ice_friction", "hull_friction", "wall_friction", "drag_time",
-                 "flexural_strength", "breaking_coefficient", "breaking_time", "rubble_size")
-"""The [materials] keys: the fields of aff.models.ice.tank.TankMaterials but the contact radius."""
-
-
 ICE_RANGES = {"tank": 1000.0, "active_range": 1000.0, "density": 2000.0, "thickness": 10.0,
               "drift_speed": 10.0, "floe_size": 100.0, "hull": 1000.0, "angle": 90.0,
               "segment": 10_000.0}
@@ -133,12 +129,98 @@ MAX_FLOES = 20_000
 """Most floes a tank may hold (the default holds about 660): each is a body of the engine."""
 
 
+_MATERIAL_MEANINGS = {
+    "ice_friction": ("-", "0 to 2", "Coulomb coefficient ice-ice"),
+    "hull_friction": ("-", "0 to 2", "ice-hull"),
+    "wall_friction": ("-", "0 to 2", "ice-tank wall"),
+    "drag_time": ("s", "> 0", "e-folding time of a free floe's velocity in water"),
+    "flexural_strength": ("Pa", "> 0", "sigma_f (Table 7)"),
+    "breaking_coefficient": ("-", "> 0", "c of the bending load c sigma_f h^2"),
+    "breaking_time": ("s", "> 0", "how long a push must last to break a floe"),
+    "rubble_size": ("m", "> 0", "pieces smaller than this are pushed under the hull")}
+
+
+def _format():
+    """The ice scenario file's :class:`aff.models.file_format.FileFormat`."""
+    defaults, loop = IceScenario(), SCENARIO_FORMAT.table("")
+    conditions, materials = defaults.conditions, TankMaterials()
+
+    def positive(name, unit, default, largest, meaning):
+        return Key(name, "float", unit, f"{default:g}", f"> 0, at most {largest:g}", meaning,
+                   (0.0, largest))
+
+    return FileFormat("ice scenario", (
+        "The DP-in-ice case study of Section V-C: `aff case-study ice --scenario FILE` "
+        "(`verify/studies/ice_scenario.py`). Every key is optional; the defaults are the "
+        "paper's case (Table 7 ice, Table 5 setpoints, the Table 2 hull)."), (
+        Table("", "The runs.", (
+            *(key for key in loop.keys if key.name in ("seed", "sample_time")),
+            Key("substeps", "int", "-", f"{ENGINE_STEPS}", "1 to 100",
+                "contact-engine and RK4 steps per sample", (1, 100)),
+            Key("tank", "table", "-", "see [tank]", "", "the tank"),
+            Key("ice", "table", "-", "see [ice]", "", "the ice (Table 7)"),
+            Key("materials", "table", "-", "see [materials]", "", "contact and breaking"),
+            Key("hull", "table", "-", "see [hull]", "", "the waterline hull (Table 2)"),
+            Key("segment", "array of tables", "-", "Table 5", "",
+                "heading setpoints, each for a length of ice"),
+            Key("noise", "table", "-", "as a scenario's", "", "the sensors' noise"),
+            Key("thrusters", "table", "-", "as a scenario's", "", "the thrusters' dynamics"))),
+        Table("[tank]", "The numerical ice tank (HSVA's large tank is 78 m x 10 m).", (
+            positive("length", "m", defaults.tank_size[0], ICE_RANGES["tank"],
+                     "along the drift, at least twice the largest floe"),
+            positive("width", "m", defaults.tank_size[1], ICE_RANGES["tank"],
+                     "across it, at least twice the largest floe"),
+            Key("start", "[2 floats]", "m", f"[{defaults.start[0]:g}, {defaults.start[1]:g}]",
+                "inside the tank, the run too", "CO in the tank at the start (the NED origin)"),
+            Key("clearance", "float", "m", f"{defaults.clearance:g}", "0 to 1",
+                "open water around the hull at the start", (0.0, 1.0)),
+            positive("active_range", "m", defaults.active_range, ICE_RANGES["active_range"],
+                     "along the tank from CO, the floes that move (beyond: held still); "
+                     "clears the hull by two of the largest floes"))),
+        Table("[ice]", "The ice (Table 7).", (
+            positive("density", "kg/m^3", conditions.density, ICE_RANGES["density"],
+                     "of the floes"),
+            positive("thickness", "m", conditions.thickness, ICE_RANGES["thickness"],
+                     "of the floes"),
+            Key("concentration", "float", "-", f"{conditions.concentration:g}",
+                f"between 0 and 1, at most {MAX_FLOES} floes in the tank",
+                "fraction of the tank covered", (0.0, 1.0)),
+            Key("floe_size", "[min, max]", "m", f"[{conditions.floe_size[0]:g}, "
+                f"{conditions.floe_size[1]:g}]", f"0 < min < max <= {ICE_RANGES['floe_size']:g}",
+                "range of the floes' sizes"),
+            positive("drift_speed", "m/s", conditions.drift_speed, ICE_RANGES["drift_speed"],
+                     "of the positioning frame through the ice"))),
+        Table("[materials]", "Contact, breaking and drag (`aff.models.ice.tank.TankMaterials`).",
+              tuple(Key(key, "float", unit, f"{getattr(materials, key):g}", allowed, meaning,
+                        (0.0, 2.0) if allowed == "0 to 2" else ())
+                    for key, (unit, allowed, meaning) in _MATERIAL_MEANINGS.items())),
+        Table("[hull]", "The waterline hull (Table 2, model scale).", (
+            positive("length", "m", defaults.hull[0], ICE_RANGES["hull"], "in the waterline"),
+            positive("beam", "m", defaults.hull[1], ICE_RANGES["hull"], "in the waterline"),
+            positive("stem_angle", "deg", defaults.hull[2], ICE_RANGES["angle"],
+                     "the bow's sides to the centre line (waterline)"),
+            Key("frame_angle", "float", "deg", f"{defaults.hull[3]:g}", "> 0, below 90",
+                "the hull's sides to the horizontal (ice bending)", (0.0, ICE_RANGES["angle"])))),
+        Table("[[segment]]", "A heading setpoint held for a length of ice (Table 5); each "
+              "lasts its length over the drift speed.", (
+            Key("heading", "float", "deg", "0", "finite", "the heading setpoint"),
+            Key("length", "float", "m", REQUIRED, f"> 0, at most {ICE_RANGES['segment']:g}, "
+                "one sample at the drift speed at least", "of ice it is held for",
+                (0.0, ICE_RANGES["segment"])))),
+        SCENARIO_FORMAT.table("[noise]"), SCENARIO_FORMAT.table("[thrusters]"),
+    ))
+
+
 def _positive(table, key, where, unit, default, at_most):
     value = finite_float(table.get(key, default), f"{where} {key}")
     if not 0.0 < value <= at_most:
         raise ConfigError(f"{where} {key}: expected > 0 {unit} and at most {at_most:g}, got "
                           f"{value:g}")
     return value
+
+
+ICE_SCENARIO_FORMAT = _format()
+"""The ice scenario file, table by table (``aff.models.file_format``)."""
 
 
 def ice_scenario_from_dict(document, source, vessel):
@@ -149,8 +231,7 @@ def ice_scenario_from_dict(document, source, vessel):
     ConfigError
         Naming the field and the reason.
     """
-    check_keys(document, ("seed", "sample_time", "substeps", "tank", "ice", "materials", "hull",
-                          "segment", "noise", "thrusters"), source)
+    check_keys(document, ICE_SCENARIO_FORMAT.allowed(""), source)
     defaults = IceScenario()
     loop_keys = ("seed", "sample_time", "substeps", "noise", "thrusters")
     loop = scenario_from_dict({"substeps": ENGINE_STEPS}
@@ -158,7 +239,7 @@ def ice_scenario_from_dict(document, source, vessel):
                               vessel)
     tank = document.get("tank", {})
     where = f"{source}: [tank]"
-    check_keys(tank, ("length", "width", "start", "clearance", "active_range"), where)
+    check_keys(tank, ICE_SCENARIO_FORMAT.allowed("[tank]"), where)
     size = tuple(_positive(tank, key, where, "m", default, ICE_RANGES["tank"])
                  for key, default in zip(("length", "width"), defaults.tank_size))
     start = finite_vector(tank.get("start", list(defaults.start)), 2, f"{where} start",
@@ -171,7 +252,7 @@ def ice_scenario_from_dict(document, source, vessel):
 
     ice = document.get("ice", {})
     where = f"{source}: [ice]"
-    check_keys(ice, ("density", "thickness", "concentration", "floe_size", "drift_speed"), where)
+    check_keys(ice, ICE_SCENARIO_FORMAT.allowed("[ice]"), where)
     base = defaults.conditions
     floe_size = finite_vector(ice.get("floe_size", list(base.floe_size)), 2, f"{where} floe_size",
                               "[min, max] in m")
@@ -201,7 +282,7 @@ def ice_scenario_from_dict(document, source, vessel):
 
     materials = document.get("materials", {})
     where = f"{source}: [materials]"
-    check_keys(materials, MATERIAL_KEYS, where)
+    check_keys(materials, ICE_SCENARIO_FORMAT.allowed("[materials]"), where)
     try:
         tank_materials = TankMaterials(**{key: finite_float(value, f"{where} {key}")
                                           for key, value in materials.items()})
@@ -210,7 +291,7 @@ def ice_scenario_from_dict(document, source, vessel):
 
     hull = document.get("hull", {})
     where = f"{source}: [hull]"
-    check_keys(hull, ("length", "beam", "stem_angle", "frame_angle"), where)
+    check_keys(hull, ICE_SCENARIO_FORMAT.allowed("[hull]"), where)
     shape = tuple(_positive(hull, key, where, unit, default, ICE_RANGES[kind])
                   for key, unit, default, kind in
                   zip(("length", "beam", "stem_angle", "frame_angle"), ("m", "m", "deg", "deg"),
@@ -233,7 +314,8 @@ def ice_scenario_from_dict(document, source, vessel):
         segments = []
         for index, entry in enumerate(entries, start=1):
             where = f"{source}: segment {index}"
-            check_keys(entry, ("heading", "length"), where, required=("length",))
+            check_keys(entry, ICE_SCENARIO_FORMAT.allowed("[[segment]]"), where,
+                       required=ICE_SCENARIO_FORMAT.required("[[segment]]"))
             segments.append((finite_float(entry.get("heading", 0.0), f"{where} heading"),
                              _positive(entry, "length", where, "m", None,
                                        ICE_RANGES["segment"])))
