@@ -40,11 +40,12 @@ never reaches the arithmetic; per signal group:
   changes;
 - heading and gyro: the heading filter of ``aff.design.sensing.heading_filter``
   tests each compass and the gyro's yaw rate against each other and the
-  accelerometers' alpha_z. The heading is the mean of the compass headings
-  it takes; a compass it does not take (lost, frozen, beyond its gate,
-  excluded) sets its own bit (``compass_bit``), and with none taken the
-  filter's heading stands in (a held compass reading, as a held fix, is not
-  taken and keeps its bit as it was). The gyro's yaw rate, if not taken, is
+  accelerometers' alpha_z. The heading is the mean of the good compasses'
+  headings: those it takes, and those held after a reading it took (a held
+  reading, as a held fix, is not taken again, and keeps its bit as it was); a
+  compass it does not take (lost, frozen, beyond its gate, excluded) sets its
+  own bit (``compass_bit``), and with none good the filter's heading stands
+  in. The gyro's yaw rate, if not taken, is
   replaced by the filter's rate (the roll and pitch
   rates hold their last good value: on those axes only other gyros check a
   gyro). A gyro whose bias estimate has left its error (a
@@ -145,12 +146,14 @@ def accelerometer_bit(sensor):
 
 
 def reference_bit(reference):
-    """The status bit set when position reference ``reference`` (from 0) gives no fix used."""
+    """The status bit set when position reference ``reference`` (from 0) is not good: its fix
+    is not used, and not held after a fix that was."""
     return REFERENCE_STATUS << reference
 
 
 def compass_bit(compass):
-    """The status bit set when compass ``compass`` (from 0) gives no heading used."""
+    """The status bit set when compass ``compass`` (from 0) is not good: its heading is not
+    used, and not held after one that was."""
     return COMPASS_STATUS << compass
 
 
@@ -346,15 +349,14 @@ class ObserverFrontEnd:
         rate, gyros_used = self.gyro_vote.vote(measurement.gyro)
         status |= _bits(gyro_bit, ~gyros_used)
         gyro_good = self._accept_gyro(rate)
-        compasses_used, compasses_good, gyro_used = self.heading_filter.update(
+        compasses_good, gyro_used = self.heading_filter.update(
             np.where(headings_good, headings, 0.0), headings_good,
             rate if gyro_good else np.zeros(3), gyro_good)
         status |= _bits(compass_bit, ~compasses_good)
-        if compasses_used.any():
-            self.heading = float(np.sum(headings[compasses_used])) / int(compasses_used.sum())
+        if compasses_good.any():          # new, or held after a reading that was taken
+            self.heading = float(np.sum(headings[compasses_good])) / int(compasses_good.sum())
         else:
-            if not compasses_good.any():
-                status |= STATUS["heading"]
+            status |= STATUS["heading"]
             if self.heading_filter.started:
                 self.heading = self.heading_filter.heading
         if gyro_used:

@@ -462,11 +462,12 @@ def _aff_front_end(computer, state, accelerations, position, heading, rates, ref
     headings, headings_good = _compass_inputs(heading, compasses)
     gyro, voted, gyros_used = _gyro_vote(front.gyro_vote, state, rates, gyros, new)
     gyro_checked, reacquired = _accept_gyro(state, gyro, voted, h, new)
-    filtered, compasses_used, compasses_good, mean_heading, gyro_good = _heading_update(
+    filtered, compasses_good, gyro_good = _heading_update(
         front.heading_filter, state, headings, headings_good, compasses,
         select(gyro_checked, gyro, 0), gyro_checked, new)
-    compass_used = functools.reduce(ca.logic_or, compasses_used)
-    new["heading"] = select(compass_used, mean_heading, select(
+    good_count = sum(compasses_good)
+    good_heading = sum(g * y for g, y in zip(compasses_good, headings)) / ca.fmax(good_count, 1)
+    new["heading"] = select(good_count > 0, good_heading, select(
         new["heading_started"], filtered[0], state["heading"]))
     biased = filtered[2] ** 2 > front.heading_filter.gate * new["heading_P"][5]
     new["gyro"] = select(gyro_good, ca.vertcat(gyro[0:2], gyro[2] - select(
@@ -489,7 +490,7 @@ def _aff_front_end(computer, state, accelerations, position, heading, rates, ref
         rotation.T @ ca.vertcat(select(position_good, fused - origin, 0), 0),
         new["gyro"], position_good, gyro_good, ca.fmax(count, 1))
     status += (STATUS["accelerometers"] * (1 - readings_good) + STATUS["heading"] * (
-        1 - functools.reduce(ca.logic_or, compasses_good)) + STATUS["gyro"] * ca.logic_or(
+        good_count == 0) + STATUS["gyro"] * ca.logic_or(
             1 - gyro_good, ca.logic_and(gyro_good, biased)) + STATUS["position"] * (
         1 - functools.reduce(ca.logic_or, references_good)) + STATUS["observer"] * reset
         + sum(accelerometer_bit(i) * left_out for i, left_out in enumerate(out))
@@ -514,12 +515,12 @@ def _aff_front_end(computer, state, accelerations, position, heading, rates, ref
 
 def _heading_update(heading_filter, state, headings, headings_good, compasses, gyro, gyro_good,
                     new):
-    """HeadingFilter.update: (x after the updates, each compass slot used, each slot good,
-    the mean of the headings used, gyro used); the filter's and its gates' new state go into
-    ``new`` (the covariance as its lower triangle)."""
+    """HeadingFilter.update: (x after the updates, each compass slot good, gyro used); the
+    filter's and its gates' new state go into ``new`` (the covariance as its lower
+    triangle)."""
     h = heading_filter.h
-    x, p, used, good, heading = _compass_updates(heading_filter, state, headings,
-                                                 headings_good, compasses, new)
+    x, p, good = _compass_updates(heading_filter, state, headings, headings_good, compasses,
+                                  new)
     gyro_fresh, new["gyro_gate_previous"], new["gyro_gate_stale"], gyro_frozen = gate_fresh(
         state["gyro_gate_previous"], state["gyro_gate_stale"], gyro, gyro_good, h,
         heading_filter.gyro.stale_time)
@@ -535,12 +536,12 @@ def _heading_update(heading_filter, state, headings, headings_good, compasses, g
     new["gyro_healthy_bias"] = select(ca.logic_and(gyro_used, ca.logic_not(biased)), x[2],
                                       healthy)
     new["heading_x"], new["heading_P"] = x, lower_entries(p)
-    return x, used, good, heading, gyro_used
+    return x, good, gyro_used
 
 
 def _compass_updates(heading_filter, state, headings, headings_good, compasses, new):
-    """The compasses' part of HeadingFilter.update: (x, P, each slot used, each slot good, the
-    mean of the headings used); their gates' and the filter's started flag go into ``new``."""
+    """The compasses' part of HeadingFilter.update: (x, P, each slot good); their gates' and
+    the filter's started flag go into ``new``."""
     h = heading_filter.h
     x = state["heading_x"]
     p = symmetric_from_lower(state["heading_P"], 3)
@@ -576,8 +577,7 @@ def _compass_updates(heading_filter, state, headings, headings_good, compasses, 
     seeded = p * ca.DM([[0, 0, 0], [0, 1, 1], [0, 1, 1]])
     seeded[0, 0] = noise
     new["heading_started"] = ca.logic_or(started, count > 0)
-    return (select(first, ca.vertcat(heading, x[1:]), x), select(first, seeded, p), used, good,
-            heading)
+    return select(first, ca.vertcat(heading, x[1:]), x), select(first, seeded, p), good
 
 
 def _heading_take(heading_filter, x, p, row, measured, noise, state, gate, checked, frozen):

@@ -138,22 +138,26 @@ STATUS_TEXT = {
                      "(identical to the last), a wild point, or it is excluded as faulty (until "
                      "it has agreed with the others for the return time); (a_co, alpha) come "
                      "from the others and the gyro",
-    "position": "no position fix is used in this sample: the observer predicts without one "
+    "position": "no position reference is good in this sample (AFF: none gives a new fix "
+                "that is used, or holds one that was): the observer predicts without a fix "
                 "(it dead-reckons on the accelerometers), the nPID holds the last fix (its "
                 "median of the references jumped more than the position gate per NED axis from "
                 "the last fix used; after the reacquire count of such fixes in a row, the next "
                 "one is used)",
-    "position:": "this position reference's fix is not used: lost, frozen (repeated for the "
-                 "stale time), beyond the observer's NIS gate against its prediction "
+    "position:": "this position reference is not good: its fix is lost, frozen (repeated "
+                 "for the stale time; a repeat before then is held, and keeps this bit as "
+                 "the last new fix left it), beyond the observer's NIS gate against its "
+                 "prediction "
                  "(four such fixes in a row exclude the reference until its "
                  "fixes have passed the gate for the return time), or, for the nPID, more "
                  "than the position gate from the median of the references",
-    "heading": "no compass heading is used in this sample (AFF: the heading filter's heading "
-               "stands in; nPID: the last good heading); else the heading is the mean of the "
-               "compass headings the heading filter takes (AFF), or the median of the usable "
-               "compasses (nPID)",
-    "compass:": "this compass's heading is not used: lost, frozen (AFF: identical to the last "
-                "reading; nPID: for the stale time), beyond the heading filter's gate against "
+    "heading": "no compass is good in this sample (AFF: the heading filter's heading stands "
+               "in; nPID: the last good heading); else the heading is the mean of the good "
+               "compasses' headings: those the heading filter takes, and those held after a "
+               "reading it took (AFF), or the median of the usable compasses (nPID)",
+    "compass:": "this compass is not good: its heading is lost, frozen (repeated for the "
+                "stale time; AFF: a repeat before then is held, and keeps this bit as the "
+                "last new reading left it), beyond the heading filter's gate against "
                 "its prediction (four such readings in a row exclude the compass until it has "
                 "agreed for the return time), or, for the nPID, more than the heading gate from "
                 "the median of the compasses",

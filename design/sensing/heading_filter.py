@@ -15,10 +15,12 @@ are the process noise. Each compass measures psi, the gyro r + b; each is
 tested by its normalised innovation squared against the chi-square quantile
 with one degree of freedom at ``FALSE_ALARMS_PER_HOUR`` per sample, and
 goes through its own ``aff.design.sensing.measurement_gate.MeasurementGate``
-(stale, wild points, exclusion, return; all are read anew every sample, so
-a reading repeated exactly is stale at once). The compasses are tested
-against the predicted psi, each on its own, and the n that pass are taken
-as one measurement, their mean, with the noise variance R / n (the compasses
+(held, stale, wild points, exclusion, return). A compass may be slower than
+the filter: a reading it repeats is held, and only a new one is tested (one
+held for ``STALE_TIME`` is a frozen compass); the gyro is read anew every
+sample, so a reading it repeats is stale at once. The compasses are tested
+against the predicted psi, each on its own, and the n new ones that pass are
+taken as one measurement, their mean, with the noise variance R / n (the compasses
 share the design's noise model, as the position references do); with one
 compass this is the single compass's update. Updates are sequential scalar
 Kalman updates, the compasses first. The headings are taken unwrapped, as
@@ -93,12 +95,12 @@ class HeadingFilter:
 
         ``headings_good`` (K,) and ``gyro_good`` say whether each passed the
         DP computer's own checks (finite, in range). Returns (which compasses
-        were used (K,) bool, which are good (K,) bool: used, or held after a
-        reading that was, whether the gyro was used).
+        are good (K,) bool: their new reading used, or held after one that was;
+        whether the gyro's rate was used).
         """
         h = self.h
         self.gyro.decay(h)
-        used, good = self._take_compasses(np.asarray(headings, dtype=float), headings_good)
+        good = self._take_compasses(np.asarray(headings, dtype=float), headings_good)
         gyro_used = False
         if gyro_good and self.gyro.fresh(gyro, h):
             excluded = self.gyro.excluded             # then judged at its healthy bias
@@ -109,12 +111,12 @@ class HeadingFilter:
                 self.x[2] = self.healthy_bias
             if gyro_used and not self.gyro_biased:
                 self.healthy_bias = float(self.x[2])
-        return used, good, gyro_used
+        return good, gyro_used
 
     def _take_compasses(self, headings, headings_good):
         """Gate each new compass reading against the predicted psi, update with the mean of
-        those that pass (the first of all sets psi); (which were used, which are good: used,
-        or held after a reading that was), (K,) bool each."""
+        those that pass (the first of all sets psi); which compasses are good (used, or held
+        after a reading that was), (K,) bool."""
         h = self.h
         used = np.array([gate.receive([heading], good, h) for heading, good, gate in
                          zip(headings, headings_good, self.compasses)])
@@ -137,7 +139,7 @@ class HeadingFilter:
                 self.p[0, 0], self.started = self.compass_noise / count, True
             else:
                 self._update(np.array([1.0, 0.0, 0.0]), heading, self.compass_noise / count)
-        return used, good
+        return good
 
     def _take(self, row, measured, noise, gate):
         """Gate one scalar measurement = row x + noise; update with it if used."""

@@ -10,7 +10,10 @@ prediction (a position reference, the compass, the gyro):
   before, in every entry, is held (:attr:`MeasurementGate.held`): an
   estimator that tests its sensors one by one takes nothing from it (it is
   no new information) and counts the sensor as good or not by its last new
-  measurement (:meth:`MeasurementGate.hold`);
+  measurement (:meth:`MeasurementGate.hold`); before any measurement was taken
+  it is not good. A repeat is known by being equal to the sample before, so a
+  corrupted value between two held ones makes the second new again (judged,
+  and if it passes taken, once more);
 - stale: a measurement held for the gate's stale time (a frozen sensor) is
   not used until it changes: ``STALE_TIME``, longer than the update period
   of any sensor, for the position references and the compasses; one sample
@@ -33,9 +36,9 @@ from aff.design.sensing.accelerometer_monitor import RETURN_TIME, WILD_LIMIT, WI
 STALE_TIME = 2.0
 """How long [s] a measurement may repeat exactly before the sensor counts as frozen.
 
-At least the longest update period of a sensor,
+Twice the longest update period of a sensor,
 ``aff.models.sensors.held_readings.MAX_PERIOD`` (a 1 Hz DGNSS repeats its fix
-49 times at 50 Hz)."""
+49 times at 50 Hz), so that a reading late by up to a period is not a freeze."""
 
 
 class MeasurementGate:
@@ -57,7 +60,7 @@ class MeasurementGate:
         self.excluded = False
         self.agreeing = 0                 # samples since it began to pass the gate, excluded
         self.held = False                 # the last measurement repeated, within the stale time
-        self.used = True                  # whether its last new measurement was used
+        self.used = False                 # whether its last new measurement was used
 
     def decay(self, sample_time):
         """Let the wild-point count decay by one sample [s]."""

@@ -14,9 +14,10 @@ held over one sample.
 
 import numpy as np
 
-MAX_PERIOD = 2.0
-"""Longest update period [s] of a sensor: the DP computer takes a reading that stays the
-same for longer as a frozen sensor."""
+MAX_PERIOD = 1.0
+"""Longest update period [s] of a sensor: half the DP computer's stale time, after which it
+takes a reading that stays the same as a frozen sensor, so that a reading late by up to a
+period is not taken for a freeze."""
 
 
 def samples_per_reading(period, sample_time):

@@ -40,7 +40,7 @@ A scenario file reads (every key optional; the defaults are
     name = "position:1"           # default "position:K", K from 1 in file order
     noise = 0.002                 # m per horizontal axis, or [x, y] (default: [noise] eta)
     latency = 0.0                 # s, at most 1 s (rounded to whole samples)
-    period = 1.0                  # s from one fix to the next, one sample to 2 s (rounded to
+    period = 1.0                  # s from one fix to the next, one sample to 1 s (rounded to
                                   # whole samples; default: a new fix every sample)
 
     [[compass]]                   # up to 3; none: one, "compass:1", with [noise] eta

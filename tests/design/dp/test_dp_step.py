@@ -352,12 +352,14 @@ def test_the_position_gate_drops_what_the_inertial_prediction_contradicts():
 def test_the_heading_filter_names_the_compass_or_the_gyro_as_the_python_computer_does():
     """A vessel turning slowly: a compass wild point, a 2 deg compass step for 2 s (excluded,
     back after agreeing), a gyro drift (its bias taken off, flagged) that ends at once
-    (excluded, back at its healthy bias after agreeing), a frozen compass."""
+    (excluded, back at its healthy bias after agreeing), a compass frozen within its gate
+    (held, then frozen after STALE_TIME)."""
     design = load_design("ads-aff")
     function = step_function(design, H)
     computer = reference_computer(design, H)
     sensors = DpSensors(design.suite.levers, 0.01, 0.02, (0.002, 0.002, 0.002), 0.001, seed=12)
     heading_flags, gyro_flags, compass_excluded, gyro_excluded = [], [], [], []
+    frozen = None
     for k in range(2300):
         rate = 0.001 / H
         truth = sensors.measure([0.0, 0.0, 0.3 * math.sin(0.001 * k)],
@@ -370,8 +372,10 @@ def test_the_heading_filter_names_the_compass_or_the_gyro_as_the_python_computer
             heading += math.radians(2.0)
         if 1200 <= k < 1700:
             gyro[2] += 0.002 * (k - 1200) * H               # 2 mrad/s per second
+        if k == 2000:                                   # frozen within its gate
+            frozen = truth.heading.copy()
         if k >= 2000:
-            heading = 0.1
+            heading = frozen
         measurement = replace(truth, heading=heading, gyro=gyro)
         command = _step_both(function, computer, measurement, k >= 50, k)
         heading_flags.append(bool(command.status & STATUS["heading"]))
@@ -381,7 +385,8 @@ def test_the_heading_filter_names_the_compass_or_the_gyro_as_the_python_computer
     heading_flags, gyro_flags = np.array(heading_flags), np.array(gyro_flags)
     back = 300 + round(RETURN_TIME / H)
     assert np.flatnonzero(heading_flags[:1000]).tolist() == [100] + list(range(200, back))
-    assert heading_flags[2001:].all()                                 # frozen: stale at once
+    stale = 2000 + round(STALE_TIME / H)             # held until then, with its last verdict
+    assert heading_flags[stale:].all() and not heading_flags[2000:stale].any()
     # while the gyro drifts, a compass reading may fall outside its gate now and then, but
     # the compass is not excluded: the drift goes into the gyro's bias
     assert not any(compass_excluded[back:2000]) and heading_flags[back:2000].sum() <= 3
@@ -494,9 +499,9 @@ def test_each_lost_input_sets_its_own_status_bit_and_the_command_stays_finite(gr
             "reference": np.zeros(9), "thrust_feedback": np.zeros(3)}
     rng = np.random.default_rng(0)
 
-    def live(inputs):                      # readings with noise: identical ones would be stale
+    def live(inputs):                      # readings with noise: identical ones are held
         return {**inputs, **{key: inputs[key] + rng.normal(0.0, 1e-3, inputs[key].size)
-                             for key in ("accelerations", "heading", "gyro")}}
+                             for key in ("accelerations", "position", "heading", "gyro")}}
     state = pack_state(computer)
     for _ in range(3):                     # engaged, so that the filter has a previous sample
         state = function(state, *live(good).values(), 1.0, 1.0, 1.0, 1.0)[0]

@@ -21,7 +21,7 @@ def _sensors(periods, seed=3):
         Compass(f"compass:{k}", 0.003, period=p) for k, p in enumerate(periods, start=1)])
 
 
-@pytest.mark.parametrize("periods", [(1.0, 0.1, 0.0), (0.04, 2.0, 0.5)])
+@pytest.mark.parametrize("periods", [(1.0, 0.1, 0.0), (0.04, MAX_PERIOD, 0.5)])
 def test_a_slow_sensor_reads_what_a_fast_twin_reads_at_its_own_instants_and_holds_it(periods):
     """At samples 0, n, 2n, ... a sensor of period n h gives the reading its every-sample twin
     gives there (the same noise draws); in between its last one again, exactly. What is read
@@ -45,10 +45,10 @@ def test_a_slow_sensor_reads_what_a_fast_twin_reads_at_its_own_instants_and_hold
 
 def test_every_sample_is_the_default_and_the_longest_period_is_not_yet_frozen():
     """Period 0 and one sample both give a new reading every sample; a reading held for
-    MAX_PERIOD repeats for less than the DP computer's STALE_TIME."""
+    MAX_PERIOD, and one a period late, repeats for less than the DP computer's STALE_TIME."""
     assert samples_per_reading(0.0, H) == samples_per_reading(H, H) == 1
     assert samples_per_reading(1.0, H) == 50
-    assert (samples_per_reading(MAX_PERIOD, H) - 1) * H < STALE_TIME
+    assert 2 * samples_per_reading(MAX_PERIOD, H) * H <= STALE_TIME   # a period late, too
     hold = HeldReadings([1, 3], 2)
     readings = [hold.hold([k, -k, 10 * k, -10 * k]) for k in range(7)]
     assert [r[0] for r in readings] == list(range(7))

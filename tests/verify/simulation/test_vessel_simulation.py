@@ -316,7 +316,7 @@ def test_update_periods_are_read_rounded_to_samples_and_bad_ones_refused():
         pytest.approx(1.0), pytest.approx(0.52), 0.0]
     assert [c.period for c in scenario.compasses] == [pytest.approx(0.1), 0.0]
     for kind, table, fragment in (("position_reference", {"period": 0.005}, "period: expected "
-                                   "one sample"), ("compass", {"period": 2.5}, "to 2 s"),
+                                   "one sample"), ("compass", {"period": 1.5}, "to 1 s"),
                                   ("compass", {"period": "fast"}, "period"),
                                   ("gyro", {"period": 0.1}, "period")):
         with pytest.raises(ConfigError, match=fragment):
@@ -368,8 +368,8 @@ def test_gyros_are_read_and_bad_ones_refused():
 
 def test_the_redundant_sensor_example_has_three_of_each_for_an_hour():
     """examples/redundant-sensors.toml, the README's false-alarm hour: three references,
-    compasses and gyros, each with the default noise; the references with a fix every 1, 1
-    and 2 s, the compasses with a heading every 0.1 s."""
+    compasses and gyros, each with the default noise; the references with a fix every
+    second, the compasses with a heading every 0.1 s."""
     path = Path(__file__).parents[3] / "examples" / "redundant-sensors.toml"
     scenario = load_scenario(path, ads())
     assert scenario.duration == 3600.0 and not scenario.faults
@@ -379,7 +379,7 @@ def test_the_redundant_sensor_example_has_three_of_each_for_an_hour():
     defaults = Scenario()
     assert {c.noise for c in scenario.compasses} == {defaults.eta_noise[2]}
     assert {g.noise for g in scenario.gyros} == {defaults.gyro_noise}
-    assert [r.period for r in scenario.position_references] == pytest.approx([1.0, 1.0, 2.0])
+    assert [r.period for r in scenario.position_references] == pytest.approx([1.0, 1.0, 1.0])
     assert [c.period for c in scenario.compasses] == pytest.approx([0.1, 0.1, 0.1])
 
 
