@@ -17,11 +17,13 @@ from aff.verify.formats import FORMATS, reference
 
 DOCUMENT = Path(__file__).parents[2] / "docs" / "input-files.md"
 
-TOML_READERS = {"design": ["design ads-aff", "design ads-npid"], "suite": ["suite ads"],
+TOML_READERS = {"design": ["design ads-aff", "design ads-npid", "design prop1"],
+                "suite": ["suite ads"],
                 "placement": ["placement ads-hull"], "scenario": ["scenario"],
                 "ice scenario": ["ice scenario"]}
-"""The READERS of tests/test_malformed_inputs.py whose documents each TOML format is probed
-on (a valid document of that kind, with every table the reader knows or most)."""
+"""The documents each TOML format is probed on: the READERS of tests/test_malformed_inputs.py
+(valid documents of each kind, with every table the reader knows or most) and a design with
+the Proposition 1 law, which no shipped design has."""
 
 
 def test_the_reference_in_docs_is_what_aff_formats_prints(capsys):
@@ -47,8 +49,19 @@ def test_every_key_of_every_format_is_described():
                     assert key.bounds[0] <= key.bounds[1], (kind, key)
 
 
+def _prop1_design():
+    """ads-aff with a Proposition 1 law: the shipped designs use the other two."""
+    build, document = READERS["design ads-aff"]
+    document = copy.deepcopy(document)
+    document["law"] = {"kind": "prop1", "K1": [0.3, 0.3, 0.3], "K2": [600.0, 900.0, 2100.0]}
+    return build, document
+
+
+BASES = {**READERS, "design prop1": _prop1_design()}
+
+
 def _base(reader):
-    build, document = READERS[reader]
+    build, document = BASES[reader]
     return build, copy.deepcopy(document)
 
 
@@ -79,11 +92,24 @@ def _located(document, heading, variant, reader):
     return table
 
 
-def _probes():
+def _probes(bounded=False):
+    """(kind, reader, table) of every table a base document reaches (with ``bounded``, that
+    has a bounded or a required key)."""
     for kind, readers in TOML_READERS.items():
         for reader in readers:
             for table in FORMATS[kind].tables:
+                if _located(_base(reader)[1], table.heading, table.variant, reader) is None:
+                    continue                     # a variant this document does not use
+                if bounded and not any(key.bounds or key.default == REQUIRED
+                                       for key in table.keys):
+                    continue
                 yield pytest.param(kind, reader, table, id=f"{reader}: {table.title}")
+
+
+def test_every_table_of_every_toml_format_is_probed():
+    probed = {(p.values[0], p.values[2].title) for p in _probes()}
+    assert probed == {(kind, table.title) for kind in TOML_READERS
+                      for table in FORMATS[kind].tables}
 
 
 @pytest.mark.parametrize("kind, reader, table", list(_probes()))
@@ -92,8 +118,6 @@ def test_a_reader_allows_exactly_the_keys_its_format_describes(kind, reader, tab
     are the format's (for a [law], whose kind is read after its keys, those of every law)."""
     build, document = _base(reader)
     located = _located(document, table.heading, table.variant, reader)
-    if located is None:
-        pytest.skip("the document does not use this variant")
     located["not_a_key"] = 1.0
     with pytest.raises(ConfigError, match="unknown key 'not_a_key'") as refusal:
         build(document, "file.toml")
@@ -103,7 +127,7 @@ def test_a_reader_allows_exactly_the_keys_its_format_describes(kind, reader, tab
     assert allowed in ([key.name for key in table.keys], list(dict.fromkeys(same_heading)))
 
 
-@pytest.mark.parametrize("kind, reader, table", list(_probes()))
+@pytest.mark.parametrize("kind, reader, table", list(_probes(bounded=True)))
 def test_a_value_beyond_a_key_s_bounds_is_refused_naming_the_key(kind, reader, table):
     """Each bounded key, set just above its upper bound and just below its lower one (every
     entry of a list), makes the reader refuse the file with a message naming the key; a
@@ -119,8 +143,6 @@ def test_a_value_beyond_a_key_s_bounds_is_refused_naming_the_key(kind, reader, t
         for value in values + ([None] if key.default == REQUIRED else []):
             build, document = _base(reader)
             located = _located(document, table.heading, table.variant, reader)
-            if located is None:
-                pytest.skip("the document does not use this variant")
             if value is None:
                 located.pop(key.name, None)
             else:
@@ -130,8 +152,7 @@ def test_a_value_beyond_a_key_s_bounds_is_refused_naming_the_key(kind, reader, t
             with pytest.raises(ConfigError, match=re.escape(key.name)):
                 build(document, "file.toml")
             probed += 1
-    if not probed:
-        pytest.skip("no bounded or required key")
+    assert probed
 
 
 def test_a_suite_reader_and_the_motion_log_s_columns_come_from_their_formats():
