@@ -423,7 +423,7 @@ def certify_command(args):
     """``aff certify DESIGN``."""
     from aff.verify.certificates.certificate import certify
     from aff.verify.reports import format_certificate
-    from aff.verify.result_files import prepare_output, write_json
+    from aff.verify.result_files import prepare_output
 
     chosen = load_design(args.design)
     if args.out:
@@ -432,10 +432,17 @@ def certify_command(args):
     document = certify(chosen, with_actuators=args.with_actuators, sample_time=sample_time,
                        progress=_progress)
     document["design_source"] = args.design
+    return _report_certificate(args, document, format_certificate)
+
+
+def _report_certificate(args, document, render):
+    """Write a certified ``document`` to ``--out``, report it; the exit status (1: refused)."""
+    from aff.verify.result_files import write_json
+
     if args.out and document["certified"]:
         write_json(args.out, document)
         document["out"] = args.out
-    _emit(args, document, format_certificate)
+    _emit(args, document, render)
     return 0 if document["certified"] else 1
 
 
@@ -443,7 +450,7 @@ def certify_system_command(args):
     """``aff certify-system FILE``: the LMIs on a polytopic system the user brings."""
     from aff.verify.certificates.polytope import certify_polytope, read_system_file
     from aff.verify.reports import format_system_certificate
-    from aff.verify.result_files import prepare_output, write_json
+    from aff.verify.result_files import prepare_output
 
     vertices, dt, name = read_system_file(args.system)
     if args.out:
@@ -453,11 +460,7 @@ def certify_system_command(args):
               + (f"discrete time, h = {sample_time:g} s" if sample_time else "continuous time")
               + " ...")
     document = certify_polytope(vertices, sample_time, name)
-    if args.out and document["certified"]:
-        write_json(args.out, document)
-        document["out"] = args.out
-    _emit(args, document, format_system_certificate)
-    return 0 if document["certified"] else 1
+    return _report_certificate(args, document, format_system_certificate)
 
 
 def formats_command(args):

@@ -105,18 +105,20 @@ def _gain(table, key, where):
                            f"{where}: {key}", largest, unit)
 
 
+def _gain_key(name, meaning):
+    """The design file's key of the gain matrix ``name`` (``GAIN_LIMITS``)."""
+    unit, largest = GAIN_LIMITS[name]
+    return Key(name, "[3 floats] or 3x3", unit, REQUIRED,
+               f"symmetric positive definite, |entries| at most {largest:g}", meaning)
+
+
 @register_law
 class Proposition1(_BacksteppingLaw):
     """Proposition 1, eq. (37): gains K_1, K_2."""
 
     kind = "prop1"
-    fields = (
-        Key("K1", "[3 floats] or 3x3", GAIN_LIMITS["K1"][0], REQUIRED,
-            f"symmetric positive definite, |entries| at most {GAIN_LIMITS['K1'][1]:g}",
-            "K_1 of eq. (37) (three numbers: a diagonal matrix)"),
-        Key("K2", "[3 floats] or 3x3", GAIN_LIMITS["K2"][0], REQUIRED,
-            f"symmetric positive definite, |entries| at most {GAIN_LIMITS['K2'][1]:g}",
-            "K_2 of eq. (37)"))
+    fields = (_gain_key("K1", "K_1 of eq. (37) (three numbers: a diagonal matrix)"),
+              _gain_key("K2", "K_2 of eq. (37)"))
     keys = tuple(key.name for key in fields)
     tuned_gains = ("K1", "K2")
 
@@ -138,12 +140,9 @@ class Proposition2(_BacksteppingLaw):
 
     kind = "prop2"
     fields = (
-        Key("C1", "[3 floats] or 3x3", GAIN_LIMITS["C1"][0], REQUIRED,
-            f"symmetric positive definite, |entries| at most {GAIN_LIMITS['C1'][1]:g}",
-            "C_1 of eq. (49): K_1 = C_1 + kappa_1 I (three numbers: a diagonal matrix)"),
-        Key("C2", "[3 floats] or 3x3", GAIN_LIMITS["C2"][0], REQUIRED,
-            f"symmetric positive definite, |entries| at most {GAIN_LIMITS['C2'][1]:g}",
-            "C_2 of eq. (49): K_2 = C_2 + I / (4 kappa_1)"),
+        _gain_key("C1", "C_1 of eq. (49): K_1 = C_1 + kappa_1 I (three numbers: a diagonal "
+                  "matrix)"),
+        _gain_key("C2", "C_2 of eq. (49): K_2 = C_2 + I / (4 kappa_1)"),
         Key("kappa1", "float", "1/s", REQUIRED, "1e-6 to 1e6", "kappa_1 of eq. (49)",
             (1e-6, 1e6)))
     keys = tuple(key.name for key in fields)
