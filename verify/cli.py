@@ -736,7 +736,7 @@ def build_parser():
 
     sub = commands.add_parser(
         "certify", help="LMI certificate: decay rate, ISS and L2 gains",
-        description="Certify a Prop. 1/2 design with LMIs (cvxpy; Clarabel, SCS as fallback) "
+        description="Certify a Prop. 1/2 design with LMIs (Clarabel, SCS as fallback) "
                     "over the yaw-rate envelope |r| <= r_max of its closed-loop error system "
                     "(vertices r = +-r_max; with --sampled or --with-actuators also r = 0, and "
                     "a check at 201 rates between the vertices for --sampled): the decay rate, "

@@ -18,7 +18,7 @@ import aff.verify
 from aff.models.errors import BuildError
 from aff.verify.simulation.software_in_loop import compiler
 
-LIBRARIES = ("numpy", "scipy", "casadi", "cvxpy", "clarabel", "pymunk")
+LIBRARIES = ("numpy", "scipy", "casadi", "cvxpy", "clarabel", "scs", "pymunk")
 """The libraries whose versions can move a figure."""
 
 

@@ -150,12 +150,23 @@ class SampledLoop:
 
     def nominal(self, yaw_rate):
         """The sampled counterpart of (53): x_p,k+1 = (Phi + G_v K S) x_p,k + G_v eps_k."""
-        phi, g_v, _, k, _ = self.plant_step(yaw_rate)
-        return SampledSystem(phi + g_v @ k @ self._tracking_selection(phi), g_v)
+        return self._nominal(self.plant_step(yaw_rate))
 
     def full(self, yaw_rate):
         """The loop with its filter: state (x~, eps[, tau^]), input d'_k [N/s, N/s, N m/s]."""
-        phi, g_v, g_d, k, z = self.plant_step(yaw_rate)
+        return self._full(self.plant_step(yaw_rate))
+
+    def systems(self, yaw_rate):
+        """(:meth:`nominal`, :meth:`full`) at one yaw rate, from one plant step."""
+        step = self.plant_step(yaw_rate)
+        return self._nominal(step), self._full(step)
+
+    def _nominal(self, step):
+        phi, g_v, _, k, _ = step
+        return SampledSystem(phi + g_v @ k @ self._tracking_selection(phi), g_v)
+
+    def _full(self, step):
+        phi, g_v, g_d, k, z = step
         n, gain_h = phi.shape[0], self.gain * self.h
         selection = self._tracking_selection(phi)
         a = np.block([[phi + g_v @ k @ selection, g_v],

@@ -18,11 +18,18 @@ MARGIN = 1e-9
 
 
 def scaled_eigenvalues(matrix):
-    """Eigenvalues of D X D with D = diag(|X_ii|)^-1/2: the signs of X's, units removed."""
-    matrix = 0.5 * (matrix + matrix.T)
-    diagonal = np.abs(np.diag(matrix))
+    """Eigenvalues of D X D with D = diag(|X_ii|)^-1/2: the signs of X's, units removed.
+
+    ``matrix`` may be a stack (..., k, k): the eigenvalues of each, ascending, (..., k).
+    """
+    matrix = 0.5 * (matrix + _transposed(matrix))
+    diagonal = np.abs(np.diagonal(matrix, axis1=-2, axis2=-1))
     scale = 1.0 / np.sqrt(np.where(diagonal > 0.0, diagonal, 1.0))
-    return np.linalg.eigvalsh(matrix * scale[:, None] * scale[None, :])
+    return np.linalg.eigvalsh(matrix * scale[..., :, None] * scale[..., None, :])
+
+
+def _transposed(matrix):
+    return np.swapaxes(matrix, -1, -2)
 
 
 def _vertex_inputs(vertices, b):
@@ -38,7 +45,7 @@ def delta_form(vertices, b, sample_time):
     inputs = None if b is None else _vertex_inputs(vertices, b)
     if sample_time is None:
         return vertices, inputs
-    identity = np.eye(vertices[0].shape[0])
+    identity = np.eye(vertices[0].shape[-1])
     return ([(a - identity) / sample_time for a in vertices],
             None if b is None else [b_i / sample_time for b_i in inputs])
 
@@ -59,18 +66,26 @@ def lmi_matrix(kind, f, p, sample_time=None, g=None, c=None, rate=None, alpha=No
     ``ellipsoid``: [[F^T P + P F + alpha P, P G], [G^T P, -alpha rho I]] + h Y;
     ``l2``: [[F^T P + P F + C^T C, P G], [G^T P, -gain^2 I]] + h Y,
     with Y = [F G]^T P [F G]; h = 0 in continuous time.
+
+    Stacks broadcast: F and G (..., n, n) and (..., n, m), or P (..., n, n), or rho or gain
+    (..., 1, 1) give a stack of matrices, as the re-check at many yaw rates and the solver's
+    evaluation at a basis of P (``aff.verify.certificates.conic_program``) use it.
     """
     h = 0.0 if sample_time is None else sample_time
+    f_t = _transposed(f)
     if kind == "decay":
-        return f.T @ p + p @ f + decay_weight(rate, sample_time) * p + h * f.T @ p @ f
-    m = g.shape[1]
+        return f_t @ p + p @ f + decay_weight(rate, sample_time) * p + h * f_t @ p @ f
+    m = g.shape[-1]
     if kind == "ellipsoid":
         corner, weight = alpha * p, -alpha * rho * np.eye(m)
     else:
         corner, weight = c.T @ c, -gain ** 2 * np.eye(m)
-    stacked = np.hstack([f, g])
-    return (np.block([[f.T @ p + p @ f + corner, p @ g], [g.T @ p, weight]])
-            + h * stacked.T @ p @ stacked)
+    stacked = np.concatenate([f, g], axis=-1)
+    blocks = [[f_t @ p + p @ f + corner, p @ g], [_transposed(g) @ p, weight]]
+    batch = np.broadcast_shapes(*(np.shape(block)[:-2] for row in blocks for block in row))
+    return (np.block([[np.broadcast_to(block, batch + np.shape(block)[-2:]) for block in row]
+                      for row in blocks])
+            + h * _transposed(stacked) @ p @ stacked)
 
 
 def spectral_decay(a, sample_time=None):

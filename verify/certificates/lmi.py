@@ -1,4 +1,4 @@
-"""Linear matrix inequalities for polytopic linear systems, solved with cvxpy.
+"""Linear matrix inequalities for polytopic linear systems, solved by Clarabel (SCS as fallback).
 
 Three figures, each with a common quadratic Lyapunov function V = x^T P x
 over all vertices, for x' = A_i x + B w (continuous time) or, given a sample
@@ -12,9 +12,9 @@ time h, for x_{k+1} = A_i x_k + B w_k (discrete time):
   P > 0 with [[A_i^T P + P A_i + alpha P, P B], [B^T P, -alpha rho I]] <= 0
   gives V' <= -alpha (V - rho |w|^2) (discrete: V_{k+1} <= (1 - alpha h) V_k
   + alpha h rho |w_k|^2), so |C x| ends up below sqrt(rho lambda_max(C P^-1 C^T))
-  sup|w|; the bound is minimised over Q = P^-1 (:class:`EllipsoidProblem`)
-  and over alpha by a line search (SciPy's bounded Brent), for a sampled
-  loop along the equivalent P form (:class:`EllipsoidSearch`);
+  sup|w|; the bound is minimised over P and rho (:class:`EllipsoidProblem`)
+  and over alpha by a line search that starts where the worst vertex alone
+  is least bounded (:func:`vertex_ellipsoid_bound`);
 - L2 gain by the bounded-real lemma: the least gamma with
   [[A_i^T P + P A_i + C^T C, P B], [B^T P, -gamma^2 I]] <= 0 (discrete: the
   l2 gain of the sample sequences).
@@ -23,16 +23,15 @@ Discrete time in delta form: with A = I + h F and B = h G, each discrete
 inequality divided by h is the continuous one in (F, G) plus h [F G]^T P [F G]
 (P scaled by h for the gains). Written so, a loop sampled fast, A close to I,
 is as well conditioned as its continuous limit, which it becomes as h -> 0.
-The extra term is linear in P, so the decay and L2 problems are LMIs of
-the size of the continuous ones (the ellipsoid's, in Q = P^-1, take it as a
-Schur complement); and since it is convex in (F, G) for P > 0, an
+The extra term is linear in P, so every problem is an LMI of the size of
+the continuous one; and since it is convex in (F, G) for P > 0, an
 inequality that holds at the vertices holds on their whole convex hull, as
-an affine one would. ``lmi_matrix`` of ``aff.verify.certificates.inequalities``
-builds the very same matrices in numpy, for the independent re-check. The
-decay and ellipsoid problems are built once with the rate or alpha as a
-cvxpy ``Parameter`` and re-solved along their searches; the L2 problem once
-per shape, with its vertex matrices as Parameters (:class:`L2Problem`), so
-that a tuning re-solves it for each candidate loop without canonicalising.
+an affine one would. Each LMI is posed by ``lmi_matrix`` of
+``aff.verify.certificates.inequalities``, the numpy matrix the independent
+re-check evaluates at the solver's P, and handed to the solver as a conic
+program assembled from it (``aff.verify.certificates.conic_program``): a few
+milliseconds, where a modelling layer (cvxpy, before) took 50-70 ms to
+canonicalise each problem and 1.3 s to import.
 
 Only a solver status of ``optimal`` counts. Clarabel is tried first; SCS
 after it when Clarabel fails or is inaccurate (not when it proves the LMIs
@@ -51,25 +50,24 @@ P is mapped back, so every matrix returned is in the user's coordinates.
 
 import contextlib
 import math
-import warnings
 
-import cvxpy as cp
 import numpy as np
-from scipy.linalg import matrix_balance, solve_continuous_lyapunov
-from scipy.optimize import minimize_scalar
+from scipy.linalg import matrix_balance, solve_continuous_lyapunov, solve_discrete_lyapunov
 
 from aff.models.errors import CertificationError
-from aff.verify.certificates.inequalities import (decay_weight, delta_form, lyapunov_decay,
-                                                  spectral_decay)
+from aff.verify.certificates.conic_program import ConicProgram
+from aff.verify.certificates.inequalities import (decay_weight, delta_form, lmi_matrix,
+                                                  lyapunov_decay, spectral_decay)
 
 SOLVERS = ("CLARABEL", "SCS")
 """Solvers in the order they are tried (see :func:`solvers_tried`)."""
 
-SOLVER_OPTIONS = {"SCS": {"max_iters": 20000}, "CLARABEL": {"input_sparse_dropzeros": True}}
-"""Per-solver options: SCS, a first-order method, is capped so that a problem it
-cannot settle (near the edge of feasibility) costs about a second, not minutes; Clarabel
-drops the explicit zeros a parametrised problem's data carries (:class:`L2Problem`), which
-would otherwise change its factorisation, and near the edge of feasibility its status."""
+SOLVER_OPTIONS = {"SCS": {"max_iters": 20000, "eps_abs": 1e-5, "eps_rel": 1e-5},
+                  "CLARABEL": {"max_threads": 1}}
+"""Per-solver options, by the solvers' own names. SCS, a first-order method, is capped so that
+a problem it cannot settle (near the edge of feasibility) costs about a second, not minutes,
+and asked for 1e-5 (its default is 1e-4). Clarabel runs on one thread: on these LMIs (a
+hundred variables, cones of order 15) two threads took twice as long."""
 
 _order = list(SOLVERS)
 
@@ -108,32 +106,25 @@ SLACK = 1e-3
 """Relative amount by which a reported figure backs off the solver's optimum."""
 
 STRICT = 1e-6
-"""Strictness of the gain LMIs in scaled coordinates: block <= -STRICT I, Q or P >= STRICT I."""
+"""Strictness of the gain LMIs in scaled coordinates: block <= -STRICT I, P >= STRICT I."""
 
 
-def _solve(problem, options=None):
-    """Solve with the first solver that reports optimal; return its name and status.
+def _solve(program, options=None):
+    """(P, s, solver, status) from the first solver that reports optimal.
 
-    ``options`` maps a solver to options of this problem, over ``SOLVER_OPTIONS``.
+    ``program`` is a :class:`ConicProgram`; ``options`` maps a solver to options of this
+    program, over ``SOLVER_OPTIONS``.
     """
     statuses = []
     for solver in _order:
         settings = {**SOLVER_OPTIONS.get(solver, {}), **(options or {}).get(solver, {})}
-        try:
-            with warnings.catch_warnings():   # the status is judged below, not by warnings
-                warnings.simplefilter("ignore")
-                problem.solve(solver=solver, **settings)
-        except cp.SolverError as error:
-            statuses.append(f"{solver}: {error}")
-            for calls in _solve_counters:
-                calls.append((solver, "error"))
-            continue
+        status, p, scalars = program.solve(solver, settings)
         for calls in _solve_counters:
-            calls.append((solver, problem.status))
-        if problem.status == cp.OPTIMAL:
-            return solver, problem.status
-        statuses.append(f"{solver}: {problem.status}")
-        if problem.status in (cp.INFEASIBLE, cp.UNBOUNDED):
+            calls.append((solver, status))
+        if status == "optimal":
+            return p, scalars, solver, status
+        statuses.append(f"{solver}: {status}")
+        if status in ("infeasible", "unbounded"):
             break          # a definite answer: the fallback is for failures and inaccuracy
     raise CertificationError("no solver reported an optimal solution (" + "; ".join(statuses) + ")")
 
@@ -179,49 +170,52 @@ class Scaling:
         return p_bar * inverse[:, None] * inverse[None, :]       # T^-T P_bar T^-1
 
 
-def _symmetric(n):
-    return cp.Variable((n, n), symmetric=True)
+def _vertex_inequality(kind, f, sample_time, variable=None, **fixed):
+    """One vertex's matrix of :func:`lmi_matrix` as a function of (P, s) for a
+    :class:`ConicProgram`: ``fixed`` holds its other arguments, ``variable`` names the one the
+    scalar s_0 stands for, ``rho``, or ``gain``, whose square s_0 is (the program evaluates
+    s_0 at 0 and 1 only, where the square root is exact)."""
+    def matrix(p, scalars):
+        free = {}
+        if variable == "rho":
+            free["rho"] = scalars[..., 0, :, :]
+        elif variable == "gain":
+            free["gain"] = np.sqrt(scalars[..., 0, :, :])
+        return lmi_matrix(kind, f, p, sample_time, **fixed, **free)
+    return matrix
 
 
-def _sampling_term(stacked, p, sample_time):
-    """h [F G]^T P [F G] of the delta form (zero in continuous time): linear in P."""
-    if sample_time is None:
-        return 0.0
-    return sample_time * (stacked.T @ p @ stacked)
+def _at_least(floor):
+    """The inequality floor - P <= 0, i.e. P >= floor (a constant matrix)."""
+    return lambda p, scalars: floor - p
 
 
 class DecayProblem:
-    """The decay LMIs of a set of vertices, built once and solved for any rate.
+    """The decay LMIs of a set of vertices, for any rate.
 
-    The rate enters through a cvxpy ``Parameter`` (the weight of P,
-    :func:`decay_weight`), so a bisection re-solves without rebuilding.
+    P >= I and, at every vertex, the decay matrix of :func:`lmi_matrix` (delta form in
+    discrete time) <= 0, in scaled coordinates: a feasibility problem, whose solver
+    returns a central point, which stays well conditioned closer to the largest rate than
+    a minimal-trace P would.
     """
 
     def __init__(self, vertices, sample_time=None):
         self.sample_time = sample_time
         vertices, _ = delta_form(vertices, None, sample_time)
         self.scaling = Scaling(vertices)
-        n = vertices[0].shape[0]
-        self.p = _symmetric(n)
-        self.weight = cp.Parameter(nonneg=True)
-        constraints = [self.p >> np.eye(n)]
-        for a in vertices:
-            f_bar = self.scaling.system(a)
-            constraints.append(f_bar.T @ self.p + self.p @ f_bar + self.weight * self.p
-                               + _sampling_term(f_bar, self.p, sample_time) << 0)
-        # a pure feasibility problem: the solver returns a central point, which stays
-        # well conditioned closer to the largest rate than a minimal-trace P would
-        self.problem = cp.Problem(cp.Minimize(0), constraints)
+        self.vertices = [self.scaling.system(a) for a in vertices]
 
     def solve(self, rate):
         """(P in user coordinates, solver, status) certifying ``rate`` [1/s], or None."""
-        self.weight.value = decay_weight(rate, self.sample_time)
+        n = self.vertices[0].shape[0]
+        inequalities = [_at_least(np.eye(n))] + [
+            _vertex_inequality("decay", f_bar, self.sample_time, rate=rate)
+            for f_bar in self.vertices]
         try:
-            solver, status = _solve(self.problem)
+            p, _, solver, status = _solve(ConicProgram(n, 0, inequalities))
         except CertificationError:
             return None
-        p = self.p.value
-        return self.scaling.lyapunov_back(0.5 * (p + p.T)), solver, status
+        return self.scaling.lyapunov_back(p), solver, status
 
 
 def decay_feasible(vertices, rate, sample_time=None):
@@ -308,139 +302,193 @@ def _reported_rate(rate, p, solver, status):
     return rate * (1.0 - SLACK), p, solver, status
 
 
-class EllipsoidProblem:
-    """The invariant-ellipsoid LMIs in Q = P^-1, built once and solved for any alpha.
-
-    For a fixed alpha, minimise t subject to Q >= STRICT I, C Q C^T <= t I and,
-    at every vertex, [[F Q + Q F^T + alpha Q, G], [G^T, -alpha I]] < 0 (the
-    P-form LMI of the module docstring with rho = 1, by the congruence
-    diag(Q, I)); in discrete time its extra term h [F Q, G]^T Q^-1 [F Q, G]
-    enters as the Schur complement [[X, Y^T], [Y, -Q/h]], Y = [F Q, G].
-    In Q the bound is linear: the continuous loops' search over alpha and
-    their certificate. (A sampled loop's Q form is twice the size of its P
-    form, :class:`EllipsoidSearch`, which solves the same bound.) alpha is a
-    cvxpy ``Parameter``.
-    """
-
-    def __init__(self, vertices, b, c, scaling, sample_time):
-        n = vertices[0].shape[0]
-        self.q, self.t = _symmetric(n), cp.Variable()
-        self.alpha = cp.Parameter(nonneg=True)
-        c_bar = scaling.output_matrix(c)
-        constraints = [self.q >> STRICT * np.eye(n),
-                       c_bar @ self.q @ c_bar.T << self.t * np.eye(c.shape[0])]
-        for a, b_i in zip(vertices, b):
-            f_bar, g_bar = scaling.system(a), scaling.input_matrix(b_i)
-            block = cp.bmat([[f_bar @ self.q + self.q @ f_bar.T + self.alpha * self.q, g_bar],
-                             [g_bar.T, -self.alpha * np.eye(g_bar.shape[1])]])
-            if sample_time is not None:
-                rows = cp.hstack([f_bar @ self.q, g_bar])
-                block = cp.bmat([[block, rows.T], [rows, -self.q / sample_time]])
-            constraints.append(block << -STRICT * np.eye(block.shape[0]))
-        self.problem = cp.Problem(cp.Minimize(self.t), constraints)
-
-    def solve(self, alpha):
-        """(t, Q, solver, status) for this alpha, in scaled coordinates.
-
-        Raises
-        ------
-        CertificationError
-            If no solver reports optimal, or the bound is not positive.
-        """
-        self.alpha.value = alpha
-        solver, status = _solve(self.problem)
-        if not self.t.value > 0.0:
-            raise CertificationError(f"alpha = {alpha:.3g}: the solver returned a bound "
-                                     f"t = {self.t.value}")
-        q = self.q.value
-        return float(self.t.value), 0.5 * (q + q.T), solver, status
-
-
 SEARCH_OPTIONS = {"CLARABEL": {"tol_feas": 1e-7}}
-"""Solver options of :class:`EllipsoidSearch`: near the best alpha Clarabel stops with a dual
+"""Solver options of :class:`EllipsoidProblem`: near the best alpha Clarabel stops with a dual
 residual just above its default 1e-8 (status AlmostSolved) on some sampled loops. What the
 certificate states is re-checked with a margin (``aff.verify.certificates.recheck``), not taken
 from the solver's tolerances."""
 
 
-class EllipsoidSearch:
-    """The same bound in P, for a sampled loop: its search over alpha and its certificate.
+def _strictly(inequality):
+    """The inequality M + STRICT I <= 0, i.e. M <= -STRICT I."""
+    def strict(p, scalars):
+        matrix = inequality(p, scalars)
+        return matrix + STRICT * np.eye(matrix.shape[-1])
+    return strict
 
-    For a fixed alpha, minimise rho subject to P >= STRICT I, P >= C^T C
-    (then lambda_max(C P^-1 C^T) <= 1) and, at every vertex, the ellipsoid
-    LMI of ``aff.verify.certificates.inequalities.lmi_matrix`` <= -STRICT I.
-    In discrete time its delta-form term is linear in P, so the LMIs keep the
-    size of the continuous ones where the Q form doubles them (for the
-    sampled ads-aff loop with thrust lag a solve takes a fifth of the time).
-    Divided by rho, its P is a Q form's P = Q^-1 with rho = 1, so the best
-    alpha's solution is the certificate, with no further solve; it re-checks
-    with margins of the Q form's (scaled, for ads-aff sampled with the lag:
-    P 0.045, the LMI blocks 1.1e-5).
+
+class EllipsoidProblem:
+    """The invariant-ellipsoid bound of a set of vertices at a fixed alpha, in P.
+
+    Minimise rho subject to P >= STRICT I, P >= C^T C (then lambda_max(C P^-1 C^T) <= 1) and,
+    at every vertex, the ellipsoid LMI of :func:`lmi_matrix` <= -STRICT I (delta form in
+    discrete time, whose extra term is linear in P: the LMIs keep the size of the continuous
+    ones), in scaled coordinates. Divided by rho, P is that of the LMI with rho = 1, the
+    ellipsoid's shape; the bound on |C x|^2 per unit sup|w|^2 is rho lambda_max(C P^-1 C^T).
+
+    Parameters
+    ----------
+    f_bar, g_bar : list of ndarray
+        The vertices' F_i and G_i (delta form), scaled (:class:`Scaling`).
+    c_bar : ndarray
+        The output matrix, scaled.
+    sample_time : float, optional
+        h [s] for a discrete-time system.
     """
 
-    def __init__(self, vertices, b, c, scaling, sample_time):
-        n = vertices[0].shape[0]
-        self.p, self.rho = _symmetric(n), cp.Variable()
-        self.alpha = cp.Parameter(nonneg=True)
-        self.c_bar = scaling.output_matrix(c)
-        constraints = [self.p >> STRICT * np.eye(n), self.p >> self.c_bar.T @ self.c_bar]
-        for a, b_i in zip(vertices, b):
-            f_bar, g_bar = scaling.system(a), scaling.input_matrix(b_i)
-            m = g_bar.shape[1]
-            block = cp.bmat([[f_bar.T @ self.p + self.p @ f_bar + self.alpha * self.p,
-                              self.p @ g_bar],
-                             [g_bar.T @ self.p, -self.alpha * self.rho * np.eye(m)]])
-            block = block + _sampling_term(np.hstack([f_bar, g_bar]), self.p, sample_time)
-            constraints.append(block << -STRICT * np.eye(n + m))
-        self.problem = cp.Problem(cp.Minimize(self.rho), constraints)
+    def __init__(self, f_bar, g_bar, c_bar, sample_time):
+        self.f_bar, self.g_bar, self.c_bar = f_bar, g_bar, c_bar
+        self.sample_time = sample_time
 
     def solve(self, alpha):
-        """(t, Q, solver, status) for this alpha, in scaled coordinates, as the Q form's:
-        t = rho lambda_max(C P^-1 C^T) and Q = rho P^-1.
+        """(t, P, solver, status) for this alpha, in scaled coordinates: the bound
+        t = rho lambda_max(C P^-1 C^T) and the P of the LMI with rho = 1.
 
         Raises
         ------
         CertificationError
             If no solver reports optimal, or rho is not positive.
         """
-        self.alpha.value = alpha
-        solver, status = _solve(self.problem, SEARCH_OPTIONS)
-        rho = self.rho.value
+        n = self.f_bar[0].shape[0]
+        inequalities = [_at_least(STRICT * np.eye(n)), _at_least(self.c_bar.T @ self.c_bar)]
+        inequalities += [
+            _strictly(_vertex_inequality("ellipsoid", f, self.sample_time, "rho", g=g,
+                                         alpha=alpha))
+            for f, g in zip(self.f_bar, self.g_bar)]
+        p, scalars, solver, status = _solve(ConicProgram(n, 1, inequalities, objective=0),
+                                            SEARCH_OPTIONS)
+        rho = float(scalars[0])
         if not rho > 0.0:
             raise CertificationError(f"alpha = {alpha:.3g}: the solver returned rho = {rho}")
-        q = rho * np.linalg.inv(0.5 * (self.p.value + self.p.value.T))
-        q = 0.5 * (q + q.T)
-        return float(np.linalg.eigvalsh(self.c_bar @ q @ self.c_bar.T)[-1]), q, solver, status
+        shape = p / rho
+        bound = float(np.linalg.eigvalsh(self.c_bar @ np.linalg.solve(shape, self.c_bar.T))[-1])
+        return bound, shape, solver, status
 
 
-ALPHA_LOWEST = 1.0 / 30.0
-"""The smallest alpha :func:`ultimate_bound_gain` tries, as a fraction of the decay LMI's weight w.
+ALPHA_RANGE = (1e-4, 1.0 - 1e-6)
+"""The alphas :func:`ultimate_bound_gain` considers, as fractions of the decay LMI's weight w:
+every alpha in (0, w) gives a valid bound."""
 
-Every alpha in (0, w) gives a valid bound; the best one of a single mode is w / 2, and that of
-the shipped loops 0.30-0.35 w (continuous and sampled, with and without the thrust lag). On
-(w 1e-4, w) the search took 2 to 5 more solves per certificate for the same gains (to 1e-5).
-The bound need not be unimodal in alpha: on random loops either range's search can settle in
-a local minimum a few per cent above the other's (a valid bound either way)."""
+ALPHA_START = 1.0 / 3.0
+"""Where the search of :func:`ultimate_bound_gain` for the vertex bound's best alpha starts, as
+a fraction of w: the best alpha of one first-order mode is w / 2, that of the shipped loops
+0.30-0.35 w."""
 
-ALPHA_TOLERANCE = 0.05
-"""Width in log(alpha) at which the line search of :func:`ultimate_bound_gain` stops.
+ALPHA_STEP = 0.1
+"""Spacing in log(alpha) of the first solves of :func:`ultimate_bound_gain` around its start.
 
-The bound is flat near its best alpha: for ads-aff, stopping at 0.05 instead
-of 0.01 moves the certified gains in their sixth digit and saves two solves
-per search."""
+The bound is flat near its best alpha: on the shipped loops a tenth off in log(alpha) costs
+about 1 % of the gain, and the parabola through the three least values then lands within
+about 1e-4 of the best gain (a test compares a fine search over the whole range)."""
+
+
+PARABOLA_GAIN = 1e-4
+"""The least relative decrease of the bound t for which :func:`ultimate_bound_gain` solves at
+the vertex of its parabola: t is the squared gain, so 1e-4 is 5e-5 of the gain, a twentieth of
+the back-off ``SLACK``. On the shipped loops the search's start lies so close to the best
+alpha that the parabola promises less in most searches, and three solves suffice."""
+
+
+def vertex_ellipsoid_bound(f_vertices, g_vertices, c, alpha, sample_time=None):
+    """The least ellipsoid bound t of the worst vertex taken alone: a lower bound of the common
+    one at this alpha, and the bound itself for one vertex.
+
+    For one vertex, the LMI of :class:`EllipsoidProblem` with rho = 1 reads, in Q = P^-1,
+    (F + alpha/2 I) Q + Q (F + alpha/2 I)^T + G G^T / alpha <= 0 in continuous time and
+    Q >= A Q A^T / (1 - alpha h) + B B^T / (alpha h) in discrete time (A = I + h F, B = h G:
+    [A B]^T P [A B] <= diag((1 - alpha h) P, alpha h I), by a Schur complement). Every Q that
+    meets it is at least Q_0, the solution of the Lyapunov (Stein) equation with equality, which
+    meets it too. So the least t of that vertex is lambda_max(C Q_0 C^T), and a Q common to all
+    vertices is at least each one's Q_0.
+    No solver: :func:`ultimate_bound_gain` starts its search at this bound's best alpha.
+
+    Parameters
+    ----------
+    f_vertices, g_vertices : list of ndarray
+        F_i and G_i in delta form (``delta_form``), scaled or not.
+    c : ndarray
+        Output matrix, in the same coordinates.
+    alpha : float
+        [1/s], 0 < alpha < w (:func:`decay_weight` of a rate the vertices share).
+    sample_time : float, optional
+        h [s] for a discrete-time system.
+
+    Returns
+    -------
+    float
+        max_i lambda_max(C Q_0,i C^T) [units of C x, squared, per unit sup|w| squared].
+    """
+    worst = 0.0
+    for f, g in zip(f_vertices, g_vertices):
+        if sample_time is None:
+            shifted = f + 0.5 * alpha * np.eye(f.shape[0])
+            q = solve_continuous_lyapunov(shifted, -(g @ g.T) / alpha)
+        else:
+            h = sample_time
+            a = (np.eye(f.shape[0]) + h * f) / math.sqrt(1.0 - alpha * h)
+            q = solve_discrete_lyapunov(a, h * (g @ g.T) / alpha)
+        worst = max(worst, float(np.linalg.eigvalsh(c @ (0.5 * (q + q.T)) @ c.T)[-1]))
+    return worst
+
+
+def _local_minimum(value, start, step, low, high, gain=PARABOLA_GAIN):
+    """x in [low, high] with the least value(x) found near ``start``, and the values found.
+
+    value is evaluated at start and start +/- step; while the least value found lies at an end
+    of the points evaluated, one more point beyond it, each twice as far as the last; then at
+    the vertex of the parabola through the least value and its two neighbours, if the parabola
+    promises it to be less by more than ``gain`` (relative).
+    """
+    values = {}
+
+    def evaluate(x):
+        x = min(max(x, low), high)
+        if x not in values:
+            values[x] = value(x)
+
+    for x in (start - step, start, start + step):
+        evaluate(x)
+    reach = step
+    while True:
+        points = sorted(values)
+        best = min(points, key=values.get)
+        if best == points[0] and best > low:
+            reach *= 2.0
+            evaluate(best - reach)
+        elif best == points[-1] and best < high:
+            reach *= 2.0
+            evaluate(best + reach)
+        else:
+            break
+    index = points.index(best)
+    if 0 < index < len(points) - 1:
+        (a, f_a), (b, f_b), (c, f_c) = ((x, values[x]) for x in points[index - 1:index + 2])
+        curvature = ((f_c - f_b) / (c - b) - (f_b - f_a) / (b - a)) / (c - a)    # half f''
+        if math.isfinite(f_a + f_c) and curvature > 0.0:
+            slope = (f_b - f_a) / (b - a) + curvature * (b - a)    # f' at b
+            vertex = b - slope / (2.0 * curvature)
+            if a < vertex < c and slope ** 2 / (4.0 * curvature) > gain * abs(f_b):
+                evaluate(vertex)
+    return min(values, key=values.get), values
 
 
 def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
     """The invariant-ellipsoid gain from sup|w| to the ultimate |C x|.
 
-    alpha [1/s] is searched on log(alpha) in (w / 30, w) (``ALPHA_LOWEST``), w
+    alpha [1/s] is searched on log(alpha) in (w 1e-4, w) (``ALPHA_RANGE``), w
     the weight of P in the decay LMI (:func:`decay_weight`; 2 decay in
-    continuous time), by SciPy's bounded Brent method (``minimize_scalar``),
-    about seven solves of :class:`EllipsoidSearch` for a sampled loop and of
-    the Q form (:class:`EllipsoidProblem`) in continuous time, where the two
-    forms are of one size; the best alpha's solution is the certificate.
-    Near w the LMIs approach infeasibility; an alpha whose solve fails counts
-    as worse the larger it is, which keeps the search on the feasible side.
+    continuous time), twice by the same local search (``_local_minimum``:
+    a step either side, downhill until the least value has a neighbour on
+    each side, then the vertex of their parabola). First, from w / 3
+    (``ALPHA_START``), for the alpha at which the worst vertex alone has its
+    least bound (:func:`vertex_ellipsoid_bound`: Lyapunov equations, no
+    solver), which on the shipped loops lies within 0.015 in log(alpha) of
+    the alpha where the common bound is least. Then from there with the LMIs
+    (:class:`EllipsoidProblem`), the parabola's vertex solved only if it
+    promises more than ``PARABOLA_GAIN``: three or four solves on the
+    shipped loops. An alpha whose solve fails (near w the LMIs approach
+    infeasibility) counts as no bound. The best alpha's solution is the
+    certificate.
 
     Parameters
     ----------
@@ -473,11 +521,16 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
     """
     vertices, b = delta_form(vertices, b, sample_time)
     scaling = Scaling(vertices, b, c)
-    # sampled: in P, whose LMIs keep their size; continuous: the Q form is as small
-    problem = (EllipsoidSearch if sample_time is not None else EllipsoidProblem)(
-        vertices, b, c, scaling, sample_time)
+    f_bar = [scaling.system(a) for a in vertices]
+    g_bar = [scaling.input_matrix(b_i) for b_i in b]
+    c_bar = scaling.output_matrix(c)
+    problem = EllipsoidProblem(f_bar, g_bar, c_bar, sample_time)
     largest = decay_weight(decay, sample_time)
-    low, high = math.log(largest * ALPHA_LOWEST), math.log(largest * (1.0 - 1e-6))
+    low, high = (math.log(largest * fraction) for fraction in ALPHA_RANGE)
+    start, _ = _local_minimum(
+        lambda log_alpha: vertex_ellipsoid_bound(f_bar, g_bar, c_bar, math.exp(log_alpha),
+                                                 sample_time),
+        math.log(largest * ALPHA_START), ALPHA_STEP, low, high, gain=0.0)
     solved = {}
 
     def bound(log_alpha):
@@ -485,16 +538,15 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
         try:
             solved[alpha] = problem.solve(alpha)
         except CertificationError:
-            return 1e300 * (1.0 + log_alpha - low)
+            return math.inf
         return solved[alpha][0]
 
-    minimize_scalar(bound, bounds=(low, high), method="bounded",
-                    options={"xatol": ALPHA_TOLERANCE})
+    _local_minimum(bound, start, ALPHA_STEP, low, high)
     if not solved:
         raise CertificationError("no invariant ellipsoid found for any admissible alpha")
     alpha = min(solved, key=lambda tried: solved[tried][0])
-    t_bar, q_bar, solver, status = solved[alpha]
-    p = scaling.lyapunov_back(np.linalg.inv(q_bar))
+    t_bar, p_bar, solver, status = solved[alpha]
+    p = scaling.lyapunov_back(p_bar)
     rho = 1.0 / scaling.input ** 2
     # back off: a smaller alpha and a larger rho make both diagonal blocks strictly negative
     gain = math.sqrt(t_bar) / (scaling.input * scaling.output) * (1.0 + SLACK) ** 2
@@ -502,86 +554,12 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
             "rho": rho * (1.0 + SLACK) ** 2, "solver": solver, "status": status}
 
 
-def _duplication(n):
-    """D with vec(P) = D x for symmetric P (n, n): x its upper triangle, column by column
-    (vec stacks columns, as Fortran order does)."""
-    rows, columns = np.triu_indices(n)
-    duplication = np.zeros((n * n, rows.size))
-    entries = np.arange(rows.size)
-    duplication[rows + n * columns, entries] = 1.0
-    duplication[columns + n * rows, entries] = 1.0
-    return duplication
-
-
-class L2Problem:
-    """The bounded-real LMIs of ``count`` vertices of one shape, built once for any matrices.
-
-    For P and gamma^2, every vertex's block [[F^T P + P F + C^T C, P G],
-    [G^T P, -gamma^2 I]] + h [F G]^T P [F G] is linear in P: with S = [F G]
-    and E = [I 0], vec of its P part is (S^T (x) E^T + E^T (x) S^T + h S^T (x)
-    S^T) vec(P) (Kronecker products; the last term only in discrete time). That
-    operator on P's upper-triangle entries is a cvxpy ``Parameter`` per vertex,
-    as is C^T C, so the problem is canonicalised once and a tuning that solves
-    the same shape for many candidate loops re-solves it with new values.
-
-    Parameters
-    ----------
-    n, m : int
-        States and inputs of the loop.
-    count : int
-        Vertices.
-    """
-
-    def __init__(self, n, m, count):
-        size = n + m
-        self.n, self.m = n, m
-        self.duplication = _duplication(n)
-        self.x, self.gamma_squared = cp.Variable(self.duplication.shape[1]), cp.Variable()
-        self.operators = [cp.Parameter((size * size, self.x.size)) for _ in range(count)]
-        self.output = cp.Parameter((size, size))              # C^T C in the top-left corner
-        corner = np.zeros((size, size))
-        corner[n:, n:] = np.eye(m)
-        p = cp.reshape(self.duplication @ self.x, (n, n), order="F")
-        constraints = [p >> STRICT * np.eye(n)]
-        for operator in self.operators:
-            block = (cp.reshape(operator @ self.x, (size, size), order="F") + self.output
-                     - self.gamma_squared * corner)
-            constraints.append(block << -STRICT * np.eye(size))
-        self.problem = cp.Problem(cp.Minimize(self.gamma_squared), constraints)
-
-    def solve(self, f_vertices, g_vertices, c_bar, sample_time):
-        """(gamma^2, P, solver, status), in scaled coordinates, for the delta-form vertices
-        (F_i, G_i) and the output matrix C (scaled).
-
-        Raises
-        ------
-        CertificationError
-            If no solver reports optimal.
-        """
-        embedding = np.eye(self.n, self.n + self.m)                         # E = [I 0]
-        for operator, f, g in zip(self.operators, f_vertices, g_vertices, strict=True):
-            stacked = np.hstack([f, g])                                      # S = [F G]
-            kronecker = np.kron(stacked.T, embedding.T) + np.kron(embedding.T, stacked.T)
-            if sample_time is not None:
-                kronecker += sample_time * np.kron(stacked.T, stacked.T)
-            operator.value = kronecker @ self.duplication
-        output = np.zeros((self.n + self.m,) * 2)
-        output[:self.n, :self.n] = c_bar.T @ c_bar
-        self.output.value = output
-        solver, status = _solve(self.problem)
-        p = (self.duplication @ self.x.value).reshape(self.n, self.n, order="F")
-        return float(self.gamma_squared.value), p, solver, status
-
-
-L2_PROBLEMS = {}
-"""The :class:`L2Problem` of each shape (n, m, vertices) met so far."""
-
-
 def l2_gain(vertices, b, c, sample_time=None):
     """The bounded-real-lemma L2 (discrete: l2) gain from w to C x over the vertices.
 
     The arguments are those of :func:`ultimate_bound_gain`, without ``decay``.
-    The LMIs are those of :class:`L2Problem`, one per shape (``L2_PROBLEMS``).
+    Minimise gamma^2 subject to P >= STRICT I and, at every vertex, the l2 matrix of
+    :func:`lmi_matrix` <= -STRICT I (delta form in discrete time), in scaled coordinates.
 
     Returns
     -------
@@ -595,14 +573,16 @@ def l2_gain(vertices, b, c, sample_time=None):
     """
     vertices, b = delta_form(vertices, b, sample_time)
     scaling = Scaling(vertices, b, c)
-    shape = (vertices[0].shape[0], b[0].shape[1], len(vertices))
-    if shape not in L2_PROBLEMS:
-        L2_PROBLEMS[shape] = L2Problem(*shape)
-    gamma_squared, p_bar, solver, status = L2_PROBLEMS[shape].solve(
-        [scaling.system(a) for a in vertices], [scaling.input_matrix(b_i) for b_i in b],
-        scaling.output_matrix(c), sample_time)
+    c_bar = scaling.output_matrix(c)
+    n = vertices[0].shape[0]
+    inequalities = [_at_least(STRICT * np.eye(n))] + [
+        _strictly(_vertex_inequality("l2", scaling.system(a), sample_time, "gain",
+                                     g=scaling.input_matrix(b_i), c=c_bar))
+        for a, b_i in zip(vertices, b)]
+    p_bar, scalars, solver, status = _solve(ConicProgram(n, 1, inequalities, objective=0))
+    gamma_squared = float(scalars[0])
     scale = scaling.input * scaling.output
     gain = math.sqrt(max(gamma_squared, 0.0)) / scale * (1.0 + SLACK)
     # (1 + SLACK) P with (1 + SLACK) gamma adds -SLACK C^T C and -SLACK gamma^2 I to the LMI
-    p_user = (1.0 + SLACK) / scaling.output ** 2 * scaling.lyapunov_back(0.5 * (p_bar + p_bar.T))
+    p_user = (1.0 + SLACK) / scaling.output ** 2 * scaling.lyapunov_back(p_bar)
     return {"gain": gain, "P": p_user, "solver": solver, "status": status}

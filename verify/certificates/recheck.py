@@ -155,7 +155,7 @@ def frozen_systems(design, thrust_lag, sample_time):
     from aff.design.vessel.sampled_loop import SampledLoop  # scipy.linalg: sampled loops only
 
     loop = SampledLoop(design, sample_time, thrust_lag)
-    return lambda r: tuple((part.a, part.b) for part in (loop.nominal(r), loop.full(r)))
+    return lambda r: tuple((part.a, part.b) for part in loop.systems(r))
 
 
 def vertex_systems(design, thrust_lag=None, sample_time=None, count=None):
@@ -211,14 +211,16 @@ def dense_check(document, frozen, count=DENSE_RATES):
     every inequality holds at every rate checked.
     """
     r_max = document["r_max"]
+    systems = [frozen(r) for r in np.linspace(-r_max, r_max, count)]
+    stacks = {kind: tuple(np.array([pair[index][part] for pair in systems]) for part in (0, 1))
+              for index, kind in enumerate(("nominal", "full"))}
     largest = -math.inf
-    for r in np.linspace(-r_max, r_max, count):
-        systems = dict(zip(("nominal", "full"), frozen(r)))
-        for lmi in document["lmis"]:
-            a, b = systems[lmi["system"]]
-            for block in _blocks(lmi, [a], [b], document["sample_time"]):
-                eigenvalue = scaled_eigenvalues(block)[-1]
-                largest = max(largest, eigenvalue if math.isfinite(eigenvalue) else math.inf)
+    for lmi in document["lmis"]:
+        a, b = stacks[lmi["system"]]
+        for blocks in _blocks(lmi, [a], [b], document["sample_time"]):   # all rates at once
+            eigenvalues = scaled_eigenvalues(blocks)[:, -1]
+            largest = max(largest, float(eigenvalues.max()) if np.isfinite(eigenvalues).all()
+                          else math.inf)
     return {"yaw_rates": count, "largest_scaled_eigenvalue": float(largest)}
 
 

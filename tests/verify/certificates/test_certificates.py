@@ -4,7 +4,6 @@ import copy
 import json
 import math
 from dataclasses import replace
-from unittest.mock import patch
 
 import casadi as ca
 import control
@@ -13,7 +12,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from aff.design.design_file import design_from_dict, load_design
 from aff.design.vessel.closed_loop import error_system
@@ -22,9 +21,10 @@ from aff.design.vessel.laws import prop2_law
 from aff.models.errors import CertificationError
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
 from aff.verify.certificates.certificate import certify
-from aff.verify.certificates.inequalities import (delta_form, lmi_matrix, lyapunov_decay,
-                                                  scaled_eigenvalues)
-from aff.verify.certificates.lmi import SLACK, decay_rate, l2_gain, ultimate_bound_gain
+from aff.verify.certificates.inequalities import (decay_weight, delta_form, lmi_matrix,
+                                                  lyapunov_decay, scaled_eigenvalues)
+from aff.verify.certificates.lmi import (SLACK, EllipsoidProblem, Scaling, decay_rate, l2_gain,
+                                         ultimate_bound_gain, vertex_ellipsoid_bound)
 from aff.verify.certificates.recheck import FIELDS, check_certificate, vertex_systems
 from aff.verify.reports import format_certificate_check
 
@@ -127,18 +127,59 @@ def test_ellipsoid_gain_of_a_first_order_lag_is_its_exact_ultimate_bound(rate):
     assert found["alpha"] == pytest.approx(rate * (1.0 - SLACK), rel=0.02)
 
 
+def _scaled_ellipsoid_problem(vertices, b, c, sample_time):
+    f, g = delta_form(vertices, b, sample_time)
+    scaling = Scaling(f, g, c)
+    f_bar = [scaling.system(a) for a in f]
+    g_bar = [scaling.input_matrix(b_i) for b_i in g]
+    c_bar = scaling.output_matrix(c)
+    return f_bar, g_bar, c_bar, EllipsoidProblem(f_bar, g_bar, c_bar, sample_time)
+
+
+@pytest.mark.parametrize("thrust_lag", [None, 0.3])
 @pytest.mark.parametrize("sample_time", [None, 0.02])
-def test_the_ellipsoid_search_from_a_thirtieth_of_w_loses_nothing_on_the_shipped_loop(
-        sample_time):
-    """The claim ALPHA_LOWEST rests on: the shipped loop's gain is the full range's."""
-    vertices = vertex_systems(load_design("ads-aff"), sample_time=sample_time)["full"]
+def test_the_ellipsoid_search_finds_the_gain_of_a_fine_search_over_every_alpha(
+        sample_time, thrust_lag):
+    """The local search from the vertex bound's best alpha loses nothing on the shipped loop:
+    a grid over all of (0, w) refined by Brent's method on the LMIs finds no smaller gain."""
+    vertices = vertex_systems(load_design("ads-aff"), thrust_lag, sample_time)["full"]
     a, b = vertices["A"], vertices["B"]
     c = np.hstack([np.eye(6), np.zeros((6, a[0].shape[0] - 6))])
     decay = decay_rate(a, sample_time=sample_time)[0]
-    narrow = ultimate_bound_gain(a, b, c, decay, sample_time=sample_time)
-    with patch("aff.verify.certificates.lmi.ALPHA_LOWEST", 1e-4):
-        full = ultimate_bound_gain(a, b, c, decay, sample_time=sample_time)
-    assert narrow["gain"] == pytest.approx(full["gain"], rel=1e-4)
+    found = ultimate_bound_gain(a, b, c, decay, sample_time=sample_time)
+    *_, problem = _scaled_ellipsoid_problem(a, b, c, sample_time)
+    w = decay_weight(decay, sample_time)
+
+    def bound(log_alpha):
+        try:
+            return problem.solve(math.exp(log_alpha))[0]
+        except CertificationError:
+            return math.inf
+
+    grid = np.linspace(math.log(1e-4 * w), math.log(0.999 * w), 25)
+    best = int(np.argmin([bound(x) for x in grid]))
+    fine = minimize_scalar(bound, bounds=(grid[max(best - 1, 0)], grid[min(best + 1, 24)]),
+                           method="bounded", options={"xatol": 1e-3})
+    chosen = problem.solve(found["alpha"] / (1.0 - SLACK))[0]      # before the back-off
+    assert chosen <= fine.fun * (1.0 + 2e-4)          # t is the squared gain: 1e-4 of the gain
+
+
+@pytest.mark.parametrize("sample_time", [None, 0.02])
+def test_the_vertex_bound_is_the_bound_of_one_vertex_and_below_that_of_several(sample_time):
+    """Q_0 of a Lyapunov (Stein) equation is the least Q of one vertex's ellipsoid LMI."""
+    vertices = vertex_systems(load_design("ads-aff"), 0.3, sample_time)["full"]
+    a, b = vertices["A"], vertices["B"]
+    c = np.hstack([np.eye(6), np.zeros((6, 6))])
+    w = decay_weight(decay_rate(a, sample_time=sample_time)[0], sample_time)
+    for fraction in (0.05, 0.3, 0.7):
+        f_bar, g_bar, c_bar, common = _scaled_ellipsoid_problem(a, b, c, sample_time)
+        several = vertex_ellipsoid_bound(f_bar, g_bar, c_bar, fraction * w, sample_time)
+        assert several <= common.solve(fraction * w)[0] * (1.0 + 1e-6)
+        for index in range(len(a)):
+            *single, problem = _scaled_ellipsoid_problem([a[index]], [b[index]], c, sample_time)
+            exact = vertex_ellipsoid_bound(*single, fraction * w, sample_time)
+            solved = problem.solve(fraction * w)[0]     # held STRICT inside: a little above
+            assert exact <= solved <= exact * (1.0 + 1e-3)
 
 
 def test_sampled_inequalities_hold_between_the_vertices_they_were_solved_at():
