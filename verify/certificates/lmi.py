@@ -12,7 +12,8 @@ time h, for x_{k+1} = A_i x_k + B w_k (discrete time):
   P > 0 with [[A_i^T P + P A_i + alpha P, P B], [B^T P, -alpha rho I]] <= 0
   gives V' <= -alpha (V - rho |w|^2) (discrete: V_{k+1} <= (1 - alpha h) V_k
   + alpha h rho |w_k|^2), so |C x| ends up below sqrt(rho lambda_max(C P^-1 C^T))
-  sup|w|; the bound is minimised over P and rho (:class:`EllipsoidProblem`)
+  sup|w|; the bound is minimised over Q = P^-1, or in discrete time over P
+  and rho (:class:`EllipsoidProblem`),
   and over alpha by a line search that starts where the worst vertex alone
   is least bounded (:func:`vertex_ellipsoid_bound`);
 - L2 gain by the bounded-real lemma: the least gamma with
@@ -37,7 +38,9 @@ Only a solver status of ``optimal`` counts. Clarabel is tried first; SCS
 after it when Clarabel fails or is inaccurate (not when it proves the LMIs
 infeasible). The decay-rate bisection keeps to the solver that certified
 lambda = 0: near the largest rate a step that solver cannot settle counts
-as a no (SCS, capped, would spend seconds on each such step). If no solver
+as a no (SCS, capped, would spend seconds on each such step); the
+ellipsoid's alpha search likewise runs on Clarabel, and tries SCS once, at
+its start, if Clarabel settles no alpha near it. If no solver
 reports optimal the figure is refused with the reason
 (:class:`CertificationError`), never returned. Every figure handed back is a little
 worse than the solver's optimum (by ``SLACK``), so that its LMIs hold with a
@@ -106,7 +109,7 @@ SLACK = 1e-3
 """Relative amount by which a reported figure backs off the solver's optimum."""
 
 STRICT = 1e-6
-"""Strictness of the gain LMIs in scaled coordinates: block <= -STRICT I, P >= STRICT I."""
+"""Strictness of the gain LMIs in scaled coordinates: block <= -STRICT I, Q or P >= STRICT I."""
 
 
 def _solve(program, options=None):
@@ -303,7 +306,7 @@ def _reported_rate(rate, p, solver, status):
 
 
 SEARCH_OPTIONS = {"CLARABEL": {"tol_feas": 1e-7}}
-"""Solver options of :class:`EllipsoidProblem`: near the best alpha Clarabel stops with a dual
+"""Solver options of :class:`EllipsoidProblem` in discrete time: near the best alpha Clarabel stops with a dual
 residual just above its default 1e-8 (status AlmostSolved) on some sampled loops. What the
 certificate states is re-checked with a margin (``aff.verify.certificates.recheck``), not taken
 from the solver's tolerances."""
@@ -317,14 +320,32 @@ def _strictly(inequality):
     return strict
 
 
-class EllipsoidProblem:
-    """The invariant-ellipsoid bound of a set of vertices at a fixed alpha, in P.
+def _q_form_inequality(f, g, alpha):
+    """[[F Q + Q F^T + alpha Q, G], [G^T, -alpha I]] as a function of (Q, s): the ellipsoid LMI
+    of :func:`lmi_matrix` with rho = 1 in Q = P^-1, by the congruence diag(Q, I)."""
+    def matrix(q, scalars):
+        batch = np.shape(q)[:-2]
+        m = g.shape[1]
+        return np.block([[f @ q + q @ f.T + alpha * q, np.broadcast_to(g, batch + g.shape)],
+                         [np.broadcast_to(g.T, batch + g.T.shape),
+                          np.broadcast_to(-alpha * np.eye(m), batch + (m, m))]])
+    return matrix
 
-    Minimise rho subject to P >= STRICT I, P >= C^T C (then lambda_max(C P^-1 C^T) <= 1) and,
-    at every vertex, the ellipsoid LMI of :func:`lmi_matrix` <= -STRICT I (delta form in
-    discrete time, whose extra term is linear in P: the LMIs keep the size of the continuous
-    ones), in scaled coordinates. Divided by rho, P is that of the LMI with rho = 1, the
-    ellipsoid's shape; the bound on |C x|^2 per unit sup|w|^2 is rho lambda_max(C P^-1 C^T).
+
+class EllipsoidProblem:
+    """The invariant-ellipsoid bound of a set of vertices at a fixed alpha, in scaled coordinates.
+
+    The bound is on |C x|^2 per unit sup|w|^2, and the ellipsoid's shape the P of the LMI of
+    :func:`lmi_matrix` with rho = 1. In continuous time, in Q = P^-1, where the bound is
+    linear: minimise t subject to Q >= STRICT I, C Q C^T <= t I and, at every vertex,
+    [[F Q + Q F^T + alpha Q, G], [G^T, -alpha I]] <= -STRICT I. In discrete time, whose
+    delta-form term is linear in P and would double the LMIs in Q (a Schur complement), in P:
+    minimise rho subject to P >= STRICT I, P >= C^T C (then lambda_max(C P^-1 C^T) <= 1) and,
+    at every vertex, the ellipsoid matrix of :func:`lmi_matrix` <= -STRICT I; divided by rho,
+    P is the shape, and the bound rho lambda_max(C P^-1 C^T). (Near the edge of stability the
+    Q form is the better conditioned: on a loop with thrust lag whose gains are 0.95 of the
+    largest that keep it stable, Clarabel settled the P form only to AlmostSolved, the Q form
+    to Solved.)
 
     Parameters
     ----------
@@ -341,15 +362,26 @@ class EllipsoidProblem:
         self.sample_time = sample_time
 
     def solve(self, alpha):
-        """(t, P, solver, status) for this alpha, in scaled coordinates: the bound
-        t = rho lambda_max(C P^-1 C^T) and the P of the LMI with rho = 1.
+        """(t, P, solver, status) for this alpha: the bound t and the shape P.
 
         Raises
         ------
         CertificationError
-            If no solver reports optimal, or rho is not positive.
+            If no solver reports optimal, or the bound is not positive.
         """
-        n = self.f_bar[0].shape[0]
+        n, outputs = self.f_bar[0].shape[0], self.c_bar.shape[0]
+        if self.sample_time is None:
+            inequalities = [_at_least(STRICT * np.eye(n)),
+                            lambda q, scalars: (self.c_bar @ q @ self.c_bar.T
+                                                - scalars[..., 0, :, :] * np.eye(outputs))]
+            inequalities += [_strictly(_q_form_inequality(f, g, alpha))
+                             for f, g in zip(self.f_bar, self.g_bar)]
+            q, scalars, solver, status = _solve(ConicProgram(n, 1, inequalities, objective=0))
+            bound = float(scalars[0])
+            if not bound > 0.0:
+                raise CertificationError(f"alpha = {alpha:.3g}: the solver returned a bound "
+                                         f"t = {bound}")
+            return bound, np.linalg.inv(q), solver, status
         inequalities = [_at_least(STRICT * np.eye(n)), _at_least(self.c_bar.T @ self.c_bar)]
         inequalities += [
             _strictly(_vertex_inequality("ellipsoid", f, self.sample_time, "rho", g=g,
@@ -437,7 +469,8 @@ def _local_minimum(value, start, step, low, high, gain=PARABOLA_GAIN):
     value is evaluated at start and start +/- step; while the least value found lies at an end
     of the points evaluated, one more point beyond it, each twice as far as the last; then at
     the vertex of the parabola through the least value and its two neighbours, if the parabola
-    promises it to be less by more than ``gain`` (relative).
+    promises it to be less by more than ``gain`` (relative). If value is infinite at all three
+    first points, nothing more is evaluated.
     """
     values = {}
 
@@ -452,6 +485,8 @@ def _local_minimum(value, start, step, low, high, gain=PARABOLA_GAIN):
     while True:
         points = sorted(values)
         best = min(points, key=values.get)
+        if not math.isfinite(values[best]):
+            break                              # no value near start: nothing to go down
         if best == points[0] and best > low:
             reach *= 2.0
             evaluate(best - reach)
@@ -486,9 +521,11 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
     the alpha where the common bound is least. Then from there with the LMIs
     (:class:`EllipsoidProblem`), the parabola's vertex solved only if it
     promises more than ``PARABOLA_GAIN``: three or four solves on the
-    shipped loops. An alpha whose solve fails (near w the LMIs approach
-    infeasibility) counts as no bound. The best alpha's solution is the
-    certificate.
+    shipped loops. The search runs on the first solver (Clarabel) alone: an
+    alpha whose solve fails (near w the LMIs approach infeasibility) counts
+    as no bound, and if all three first solves fail, the fallback (SCS) is
+    tried once, at the start, before the bound is refused. The best alpha's
+    solution is the certificate.
 
     Parameters
     ----------
@@ -533,17 +570,25 @@ def ultimate_bound_gain(vertices, b, c, decay, sample_time=None):
         math.log(largest * ALPHA_START), ALPHA_STEP, low, high, gain=0.0)
     solved = {}
 
+    failures = []
+
     def bound(log_alpha):
         alpha = math.exp(log_alpha)
         try:
             solved[alpha] = problem.solve(alpha)
-        except CertificationError:
+        except CertificationError as failure:
+            failures.append(str(failure))
             return math.inf
         return solved[alpha][0]
 
-    _local_minimum(bound, start, ALPHA_STEP, low, high)
+    with solvers_tried(_order[:1]):        # a failed alpha only means: no bound there
+        _local_minimum(bound, start, ALPHA_STEP, low, high)
+    if not solved and len(_order) > 1:     # the fallback, once, at the start
+        with solvers_tried(_order[1:]):
+            bound(start)
     if not solved:
-        raise CertificationError("no invariant ellipsoid found for any admissible alpha")
+        raise CertificationError("no invariant ellipsoid found at the alpha where the vertices "
+                                 f"alone are least bounded, nor beside it ({failures[-1]})")
     alpha = min(solved, key=lambda tried: solved[tried][0])
     t_bar, p_bar, solver, status = solved[alpha]
     p = scaling.lyapunov_back(p_bar)
