@@ -306,10 +306,10 @@ def _reported_rate(rate, p, solver, status):
 
 
 SEARCH_OPTIONS = {"CLARABEL": {"tol_feas": 1e-7}}
-"""Solver options of :class:`EllipsoidProblem` in discrete time: near the best alpha Clarabel stops with a dual
-residual just above its default 1e-8 (status AlmostSolved) on some sampled loops. What the
-certificate states is re-checked with a margin (``aff.verify.certificates.recheck``), not taken
-from the solver's tolerances."""
+"""Solver options of :class:`EllipsoidProblem` in discrete time: near the best alpha Clarabel
+stops with a dual residual just above its default 1e-8 (status AlmostSolved) on some sampled
+loops. What the certificate states is re-checked with a margin
+(``aff.verify.certificates.recheck``), not taken from the solver's tolerances."""
 
 
 def _strictly(inequality):

@@ -23,7 +23,7 @@ def test_svec_keeps_the_inner_product_of_symmetric_matrices(seed, n, triangle):
 
 
 def test_svec_orders_the_triangles_as_the_solvers_read_them():
-    """Clarabel: the upper triangle by columns (00, 01, 11, 02, ...); SCS: the lower (00, 10, ...)."""
+    """Clarabel: the upper triangle by columns (00, 01, 11, 02, ...); SCS: the lower (00, 10)."""
     matrix = np.array([[1.0, 2.0, 4.0], [2.0, 3.0, 5.0], [4.0, 5.0, 6.0]])
     root = np.sqrt(2.0)
     assert svec(matrix, "upper") == pytest.approx([1, 2 * root, 3, 4 * root, 5 * root, 6])
