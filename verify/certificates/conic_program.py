@@ -27,7 +27,9 @@ costs is the solver's.
 
 import math
 
+import clarabel
 import numpy as np
+import scs
 from scipy import sparse
 
 SOLVER_STATUSES = {
@@ -129,8 +131,6 @@ class ConicProgram:
 
 
 def _clarabel(program, options):
-    import clarabel
-
     a, b, orders = program.standard_form("upper")
     settings = clarabel.DefaultSettings()
     settings.verbose = False
@@ -148,8 +148,6 @@ def _clarabel(program, options):
 
 
 def _scs(program, options):
-    import scs  # the fallback: loaded when it is needed
-
     a, b, orders = program.standard_form("lower")
     try:
         solution = scs.SCS({"A": a, "b": b, "c": program.cost}, {"s": orders}, verbose=False,
