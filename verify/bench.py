@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aff.design.design_file import load_design
+from aff.design.design_file import design_from_dict, load_design
 from aff.design.dp.step import pack_state, reference_computer, step_function
 from aff.design.sensing.observer import AccelerationObserver
 from aff.design.sensing.placement import optimise_placement
@@ -89,9 +89,10 @@ def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS, quick=False):
         second of ``aff simulate``, the Python reference) and
         ``aff_over_npid_cost``; ``certificates``: ``certificate`` (per solver,
         one LMI solve and a decay-rate search of ads-aff, the rate and its
-        margin), ``scs_over_clarabel_time`` and ``certificate_variants`` (of
-        :func:`certificate_variant_timing`); ``placement``: per N (4 and 6, the
-        ``ads-hull`` problem) the IPOPT time per start and for all starts, and
+        margin), ``scs_over_clarabel_time``, ``certificate_variants`` (of
+        :func:`certificate_variant_timing`) and ``refusal`` (of
+        :func:`refusal_timing`); ``placement``: per N (4 and 6, the ``ads-hull``
+        problem) the IPOPT time per start and for all starts, and
         ``placement_6_over_4``; ``observer``: ``observer_step_us`` (one update
         of the LTV Kalman observer, Table 6 suite) and
         ``observer_share_of_sample``; ``export``: the figures of
@@ -117,8 +118,11 @@ def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS, quick=False):
         clarabel, scs = solvers["CLARABEL"], solvers["SCS"]
         progress("bench: aff certify ads-aff, continuous and sampled, without and with the "
                  "thrust lag ...")
+        progress("bench: refusing a design too fast for its thrusters, continuous and "
+                 "sampled ...")
         report.update(certificate=solvers, certificate_variants=certificate_variant_timing(
             load_design("ads-aff"), scenario.sample_time),
+            refusal=refusal_timing(scenario.sample_time),
             scs_over_clarabel_time=(scs["decay_search_s"] / clarabel["decay_search_s"]
                                     if scs["certified"] and clarabel["certified"] else None))
     if "placement" in sections:
@@ -185,6 +189,43 @@ def certificate_variant_timing(design, sample_time):
         figures[name] = {"seconds": elapsed, "solves": len(calls),
                          "certified": document["certified"],
                          "decay_rate": document.get("decay_rate")}
+    return figures
+
+
+TOO_FAST = {"vessel": {"preset": "ads"},
+            "law": {"kind": "prop2", "C1": [5.0, 5.0, 5.0], "C2": [85000.0, 140000.0, 360000.0],
+                    "kappa1": 0.1},
+            "rejection": {"kind": "direct", "mu": 2.0}, "envelope": {"r_max": 0.05},
+            "actuators": {"time_constant": 0.3}}
+"""A Prop. 2 design whose gains its 0.3 s thrusters cannot follow (a design document): it
+certifies with instant thrust, and with the lag it is refused, naming a gain scale."""
+
+
+def refusal_timing(sample_time):
+    """Wall time and solver calls of refusing ``TOO_FAST`` with its thrust lag, in continuous
+    time and sampled, and whether the gain scale each refusal names certifies.
+
+    Returns
+    -------
+    dict
+        Per variant (``with_actuators``, ``sampled_with_actuators``): ``seconds``, ``solves``,
+        ``certified`` (False for a refusal), ``max_gain_scale`` (0 if none is named) and
+        ``named_scale_certifies``.
+    """
+    design = design_from_dict(TOO_FAST, "too-fast")
+    figures = {}
+    for name, h in (("with_actuators", None), ("sampled_with_actuators", sample_time)):
+        with counted_solves() as calls:
+            started = time.perf_counter()
+            document = certify(design, with_actuators=True, sample_time=h)
+            elapsed = time.perf_counter() - started
+        scale = document.get("max_gain_scale") or 0.0
+        named = scale > 0.0 and certify(replace(design, k1=scale * design.k1,
+                                                k2=scale * design.k2),
+                                        with_actuators=True, sample_time=h)["certified"]
+        figures[name] = {"seconds": elapsed, "solves": len(calls),
+                         "certified": document["certified"], "max_gain_scale": scale,
+                         "named_scale_certifies": bool(named)}
     return figures
 
 

@@ -578,6 +578,14 @@ def format_bench_report(report):
                  else "NOT certified")
         lines.append(f"aff certify ads-aff ({variant.replace('_', ' ')}): "
                      f"{figures['seconds']:.3g} s, {figures['solves']} solver calls, {state}")
+    for variant, figures in report.get("refusal", {}).items():
+        named = (f"names the gain scale {figures['max_gain_scale']:.3g}, which "
+                 + ("certifies" if figures["named_scale_certifies"] else "does NOT certify")
+                 if figures["max_gain_scale"] else "names no gain scale")
+        lines.append(f"aff certify too-fast ({variant.replace('_', ' ')}): "
+                     + ("certified" if figures["certified"] else "refused")
+                     + f" in {figures['seconds']:.3g} s, {figures['solves']} solver calls; "
+                     f"it {named}")
     for sensors, figures in report.get("placement", {}).items():
         lines.append(f"placement ads-hull, N = {sensors}: {figures['per_start_s']:.3g} s per "
                      f"IPOPT start, {figures['total_s']:.3g} s for {figures['starts']} starts")

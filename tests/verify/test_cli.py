@@ -502,6 +502,10 @@ def test_bench_reports_simulation_certificates_and_start_up():
                for v in variants.values())
     # the thrust lag slows the loop: its certified decay is below the loop without it
     assert variants["with_actuators"]["decay_rate"] < variants["continuous"]["decay_rate"]
+    refusal = report["refusal"]
+    assert set(refusal) == {"with_actuators", "sampled_with_actuators"}
+    assert all(not r["certified"] and 0.0 < r["max_gain_scale"] < 1.0
+               and r["named_scale_certifies"] and r["solves"] > 0 for r in refusal.values())
     placement = report["placement"]
     assert set(placement) == {"4", "6"} and all(p["solved"] > 0 for p in placement.values())
     assert np.isclose(report["placement_6_over_4"],

@@ -20,6 +20,7 @@ from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.laws import prop2_law
 from aff.models.errors import CertificationError
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
+from aff.verify.bench import TOO_FAST
 from aff.verify.certificates.certificate import certify
 from aff.verify.certificates.inequalities import (decay_weight, delta_form, lmi_matrix,
                                                   lyapunov_decay, scaled_eigenvalues)
@@ -271,13 +272,6 @@ def test_simulated_loop_stays_inside_the_certified_ellipsoid(certificate):
     assert np.max(v / bound) > 0.01                          # the bound is not vacuous here
 
 
-HOT = {"vessel": {"preset": "ads"},
-       "law": {"kind": "prop2", "C1": [5.0, 5.0, 5.0], "C2": [85000.0, 140000.0, 360000.0],
-               "kappa1": 0.1},
-       "rejection": {"kind": "direct", "mu": 2.0}, "envelope": {"r_max": 0.05},
-       "actuators": {"time_constant": 0.3}}
-
-
 def test_the_loop_with_thrusters_is_piecewise_affine_in_r():
     """|r| enters through the damping, so r = -r_max, 0, r_max are the vertices."""
     system = error_system(load_design("ads-aff"), thrust_lag=0.3)
@@ -297,7 +291,7 @@ def test_shipped_design_certifies_with_its_thrusters():
 
 
 def test_gains_too_fast_for_the_thrusters_are_refused_with_the_scaling_that_works():
-    design = design_from_dict(HOT, "hot")
+    design = design_from_dict(TOO_FAST, "too-fast")
     assert certify(design)["certified"]                    # the paper's instant thrust: fine
     refusal = certify(design, with_actuators=True)
     scale = refusal["max_gain_scale"]
