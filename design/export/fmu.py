@@ -276,21 +276,34 @@ def fmi_headers():
     return folder
 
 
+def fmi2_source(model_part, fields):
+    """An FMU's NAME_fmi2.c: the head every aff FMU shares, the model's part (a template named in
+    ``templates/``) and the shared tail (``templates/fmu/fmi2_head.c.in``, ``fmi2_tail.c.in``),
+    rendered with ``fields``: ``summary``, ``guid``, ``aff_version`` and the part's own."""
+    folder, name = model_part
+    return Template("\n".join((template_text("fmu", "fmi2_head.c.in"),
+                               template_text(folder, name),
+                               template_text("fmu", "fmi2_tail.c.in")))).substitute(fields)
+
+
 def fmu_wrapper(manifest, fields, variables):
-    """NAME_fmi2.c: the FMI 2 functions around NAME_update (``templates/fmu/fmi2.c.in``).
+    """NAME_fmi2.c: the FMI 2 functions around NAME_update (``templates/fmu/fmi2.c.in``, within
+    :func:`fmi2_source`).
 
     ``fields`` are the C templates' (``aff.design.export.c_code.template_fields``).
     """
     inputs = [v for v in variables if v.kind == "Real" and v.causality == "input"]
     outputs = [v for v in variables if v.kind == "Real" and v.causality == "output"]
-    return Template(template_text("fmu", "fmi2.c.in")).substitute(
-        fields, real_inputs=str(len(inputs)), real_outputs=str(len(outputs)),
+    return fmi2_source(("fmu", "fmi2.c.in"), dict(
+        fields, summary=f"{manifest['name']}: the DP computer of design "
+                        f"\"{manifest['design']['name']}\"",
+        real_inputs=str(len(inputs)), real_outputs=str(len(outputs)),
         guid=guid(manifest), start_inputs=",\n  ".join(repr(float(v.start)) for v in inputs),
         gather_input=_copy_lines(manifest["inputs"], "input->{name}[{k}] = real[{i}];",
                                  ("accelerations", "position", "heading", "gyro", "reference",
                                   "thrust_feedback")),
         scatter_output=_copy_lines(manifest["outputs"], "real[{i}] = controller->{name}[{k}];",
-                                   ("tau", "thrust", "angle", "estimate"), interleave=True))
+                                   ("tau", "thrust", "angle", "estimate"), interleave=True)))
 
 
 def _copy_lines(layout, pattern, names, interleave=False):
