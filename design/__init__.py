@@ -25,6 +25,7 @@ _LOCATIONS = {
     "register_law": "aff.design.vessel.law_families",
     "DpComputer": "aff.design.dp.computer",
     "export_design": "aff.design.export.c_code",
+    "export_plant": "aff.design.export.plant",
     "closed_loop_system": "aff.design.vessel.control_systems",
 }
 __all__ = sorted(_LOCATIONS)

@@ -15,6 +15,7 @@ _LOCATIONS = {
     "ConfigError": "aff.models.errors",
     "Vessel": "aff.models.vessel.dynamics",
     "vessel_dynamics": "aff.models.vessel.dynamics",
+    "plant_step": "aff.models.vessel.plant",
     "PRESETS": "aff.models.vessel.presets",
     "SensorSuite": "aff.models.sensors.suites",
     "load_suite": "aff.models.sensors.suites",

@@ -21,6 +21,8 @@ _LOCATIONS = {
     "export_and_build": "aff.verify.simulation.software_in_loop",
     "CStepComputer": "aff.verify.simulation.software_in_loop",
     "FmuStepComputer": "aff.verify.simulation.fmu_in_loop",
+    "FmuPlant": "aff.verify.simulation.fmu_in_loop",
+    "export_plant_fmu": "aff.verify.simulation.software_in_loop",
     "IceScenario": "aff.verify.studies.ice_scenario",
     "run_case_study": "aff.verify.studies.ice_case_study",
     "run_single_failure_table": "aff.verify.studies.single_failure",

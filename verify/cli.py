@@ -419,6 +419,30 @@ def export_command(args):
     return 0
 
 
+def export_plant_command(args):
+    """``aff export-plant DESIGN --out DIR``."""
+    from aff.design.export.c_code import check_name
+    from aff.design.export.plant import check_vessel
+    from aff.verify.reports import format_plant_export_report
+    from aff.verify.simulation.scenario_file import load_scenario
+    from aff.verify.simulation.software_in_loop import export_plant_fmu
+    from aff.verify.simulation.vessel import Scenario
+
+    if args.name is not None:
+        check_name(args.name)                # before any work
+    chosen = load_design(args.design)
+    check_vessel(chosen.vessel)
+    scenario = load_scenario(args.scenario, chosen.vessel) if args.scenario else Scenario()
+    sample_time = _sample_time(args.sample_time)
+    _progress(f"exporting the vessel of {chosen.name} with its thrusters to {args.out} ...")
+    report = export_plant_fmu(chosen.vessel, scenario.thrusters, sample_time, scenario.substeps,
+                              Path(args.out), args.name)
+    report.update(design=chosen.name, vessel=chosen.vessel.name, sample_time=sample_time,
+                  substeps=scenario.substeps)
+    _emit(args, report, format_plant_export_report)
+    return 0
+
+
 def certify_command(args):
     """``aff certify DESIGN``."""
     from aff.verify.certificates.certificate import certify
@@ -599,6 +623,16 @@ def _add_sample_time_argument(sub, what):
                      help=f"{what} [s] (default: %(default)s, 50 Hz as in Section V)")
 
 
+def _add_export_arguments(sub, default_name):
+    """DESIGN, --out and --name of an export command; ``default_name`` says what NAME is
+    without --name."""
+    _add_design_argument(sub)
+    sub.add_argument("--out", metavar="DIR", required=True,
+                     help="folder to write (created; an earlier export there is replaced)")
+    sub.add_argument("--name", metavar="NAME",
+                     help=f"prefix of every file and C symbol (default: {default_name})")
+
+
 def _add_design_argument(sub):
     sub.add_argument("design", metavar="DESIGN",
                      help=f"a shipped design ({', '.join(design_names())}) or a design TOML file")
@@ -716,12 +750,7 @@ def build_parser():
                     "README, then compile it with -std=c99 -Wall -Wextra -Werror -pedantic "
                     "and run the self test. Exit 0 done, 1 the compiler or self test "
                     "failed, 2 bad input.")
-    _add_design_argument(sub)
-    sub.add_argument("--out", metavar="DIR", required=True,
-                     help="folder to write (created; an earlier export there is replaced)")
-    sub.add_argument("--name", metavar="NAME",
-                     help="prefix of every file and C symbol (default: the design's name "
-                          "with - as _)")
+    _add_export_arguments(sub, "the design's name with - as _")
     _add_sample_time_argument(sub, "controller sample time the step is generated for")
     sub.add_argument("--certificate", metavar="FILE.json",
                      help="a certificate of this design (aff certify --out); it is re-checked "
@@ -733,6 +762,23 @@ def build_parser():
                           "(needs fmpy, for the FMI headers: pip install 'aff[fmu]')")
     sub.add_argument("--json", action="store_true", help="print the report as JSON")
     sub.set_defaults(handler=export_command)
+
+    sub = commands.add_parser(
+        "export-plant", help="the vessel with its thrusters as an FMU, for any FMI master",
+        description="Generate the design's vessel with its thrusters (the 3-DOF model of eq. "
+                    "(18), first-order thrust, slew-limited azimuths, the load on the hull as "
+                    "an input) as C with CasADi's code generator and pack it as an FMI 2.0 "
+                    "co-simulation FMU, NAME.fmu, built with -std=c99 -Wall -Wextra -Werror "
+                    "-pedantic: to run a DP controller of your own against this plant, or "
+                    "aff export --fmu's against it. Needs fmpy (its FMI headers): pip install "
+                    "'aff[fmu]'. Exit 0 done, 1 the compiler failed, 2 bad input.")
+    _add_export_arguments(sub, "the vessel's name and _plant")
+    _add_sample_time_argument(sub, "the FMU's sample, its smallest communication step")
+    sub.add_argument("--scenario", metavar="FILE.toml",
+                     help="take the thrusters' dynamics ([thrusters]) and the RK4 substeps "
+                          "from this scenario (default: the default scenario's)")
+    sub.add_argument("--json", action="store_true", help="print the report as JSON")
+    sub.set_defaults(handler=export_plant_command)
 
     sub = commands.add_parser(
         "certify", help="LMI certificate: decay rate, ISS and L2 gains",

@@ -227,6 +227,14 @@ def format_run_report(report):
         + ([f"  false alarms: {report['false_alarms']}"] if report.get("faults") else []))
 
 
+def format_plant_export_report(report):
+    """Render an ``aff export-plant`` report for a person."""
+    return (f"exported the vessel {report['vessel']} of {report['design']} with its thrusters "
+            f"as {report['name']} (h = {report['sample_time']:g} s, {report['substeps']} RK4 "
+            f"steps a sample) in {report['export_s']:.2g} s, compiled in "
+            f"{report['compile_s']:.2g} s\n  FMU (FMI 2.0 co-simulation): {report['fmu']}")
+
+
 def format_export_report(report):
     """Render an ``aff export`` report for a person."""
     operations = report["operations"]

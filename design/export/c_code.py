@@ -27,6 +27,7 @@ Every file but CasADi's two and the manifest is a template of
 new template folder and its list beside this one.
 """
 
+import contextlib
 import json
 import os
 import platform
@@ -394,27 +395,47 @@ def export_design(design, sample_time, directory, name=None, certificate=None, f
         fmu_export.fmi_headers()
     function = step_function(design, sample_time, f"{name}_step")
     flops, instructions = operation_counts(function)
-    staging = staging_folder(directory)
-    try:
-        generator = ca.CodeGenerator(f"{name}.c", CODEGEN_OPTIONS)
-        generator.add(function)
-        generator.generate(str(staging) + "/")
+    with staged(directory) as staging:
+        generate_c(name, [function], staging)
         manifest = _manifest(name, design, sample_time, function, flops, instructions,
                              certificate)
         fields = template_fields(manifest, pack_state(computer))
         files = render_templates("c", C_TEMPLATES, fields)
         if fmu:
             files.update(_fmu_sources(manifest, fields, design))
-        manifest["files"] = sorted({*files, "manifest.json", f"{name}.c", f"{name}.h",
-                                    *([f"{name}.fmu"] if fmu else [])})
-        files["manifest.json"] = json.dumps(manifest, indent=2) + "\n"
-        for file_name, text in files.items():
-            (staging / file_name).write_text(text)
+        write_files(staging, files, manifest, [f"{name}.fmu"] if fmu else [])
+    return manifest
+
+
+@contextlib.contextmanager
+def staged(directory):
+    """A new folder to write an export into, moved into place at ``directory`` when the block
+    ends (:func:`move_into_place`) and removed if it fails: nothing is left half-written."""
+    staging = staging_folder(directory)
+    try:
+        yield staging
         move_into_place(staging, directory)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
-    return manifest
+
+
+def generate_c(name, functions, folder):
+    """CasADi's NAME.c and NAME.h of ``functions`` in ``folder`` (``CODEGEN_OPTIONS``)."""
+    generator = ca.CodeGenerator(f"{name}.c", CODEGEN_OPTIONS)
+    for function in functions:
+        generator.add(function)
+    generator.generate(str(folder) + "/")
+
+
+def write_files(folder, files, manifest, products=()):
+    """Write ``files`` ({name: text}) and manifest.json into ``folder``; the manifest's
+    ``files`` lists them, CasADi's NAME.c and NAME.h and ``products`` (what a build adds)."""
+    name = manifest["name"]
+    manifest["files"] = sorted({*files, "manifest.json", f"{name}.c", f"{name}.h", *products})
+    everything = {**files, "manifest.json": json.dumps(manifest, indent=2) + "\n"}
+    for file_name, text in everything.items():
+        (Path(folder) / file_name).write_text(text)
 
 
 def _fmu_sources(manifest, fields, design):

@@ -91,6 +91,7 @@ class Variable:
     unit: str = ""
     start: object = None
     most: int = 0              # a parameter's largest value
+    dependencies: tuple = ()   # an output's direct dependencies: names of inputs
 
 
 LOG_CATEGORIES = {"logStatusError": "a call refused, with the reason",
@@ -181,23 +182,46 @@ def guid(manifest):
 
 
 def model_description(manifest, variables, design_description=""):
-    """modelDescription.xml of the FMU, as text."""
+    """modelDescription.xml of the DP computer's FMU, as text (:func:`describe_model`)."""
+    return describe_model(
+        manifest["design"]["name"], manifest["name"], guid(manifest),
+        design_description or f"DP computer of {manifest['design']['name']}",
+        manifest["generator"], manifest["sample_time"], source_files(manifest["name"]),
+        variables)
+
+
+def describe_model(model_name, identifier, unique_id, description, generator, sample_time,
+                   sources, variables):
+    """modelDescription.xml of a co-simulation FMU, as text.
+
+    Parameters
+    ----------
+    model_name, identifier, unique_id, description : str
+        ``modelName``, ``modelIdentifier`` (the binary's name), ``guid``, ``description``.
+    generator : dict
+        With the versions of ``aff`` and ``casadi``.
+    sample_time : float
+        The default (and smallest) communication step [s].
+    sources : sequence of str
+        The C files of the binary.
+    variables : sequence of Variable
+        An output lists the inputs it depends on directly (``dependencies``).
+    """
     root = ElementTree.Element("fmiModelDescription", {
-        "fmiVersion": "2.0", "modelName": manifest["design"]["name"], "guid": guid(manifest),
-        "description": design_description or f"DP computer of {manifest['design']['name']}",
-        "generationTool": f"aff {manifest['generator']['aff']} (CasADi "
-                          f"{manifest['generator']['casadi']})",
+        "fmiVersion": "2.0", "modelName": model_name, "guid": unique_id,
+        "description": description,
+        "generationTool": f"aff {generator['aff']} (CasADi {generator['casadi']})",
         "variableNamingConvention": "structured", "numberOfEventIndicators": "0"})
     co_simulation = ElementTree.SubElement(root, "CoSimulation", {
-        "modelIdentifier": manifest["name"], "needsExecutionTool": "false",
+        "modelIdentifier": identifier, "needsExecutionTool": "false",
         "canHandleVariableCommunicationStepSize": "false", "canInterpolateInputs": "false",
         "maxOutputDerivativeOrder": "0", "canRunAsynchronuously": "false",
         "canBeInstantiatedOnlyOncePerProcess": "false",
         "canNotUseMemoryManagementFunctions": "false", "canGetAndSetFMUstate": "false",
         "canSerializeFMUstate": "false", "providesDirectionalDerivative": "false"})
-    sources = ElementTree.SubElement(co_simulation, "SourceFiles")   # FMI 2's build list
-    for source in source_files(manifest["name"]):
-        ElementTree.SubElement(sources, "File", {"name": source})
+    listed = ElementTree.SubElement(co_simulation, "SourceFiles")   # FMI 2's build list
+    for source in sources:
+        ElementTree.SubElement(listed, "File", {"name": source})
     units = ElementTree.SubElement(root, "UnitDefinitions")
     for name in sorted({v.unit for v in variables if v.unit}):
         unit = ElementTree.SubElement(units, "Unit", {"name": name})
@@ -206,28 +230,36 @@ def model_description(manifest, variables, design_description=""):
     categories = ElementTree.SubElement(root, "LogCategories")
     for category, text in LOG_CATEGORIES.items():
         ElementTree.SubElement(categories, "Category", {"name": category, "description": text})
-    step = repr(float(manifest["sample_time"]))
-    ElementTree.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stepSize": step})
+    ElementTree.SubElement(root, "DefaultExperiment", {"startTime": "0.0",
+                                                       "stepSize": repr(float(sample_time))})
     scalars = ElementTree.SubElement(root, "ModelVariables")
     for variable in variables:
         attributes = {"name": variable.name, "valueReference": str(variable.reference),
                       "description": variable.description, "causality": variable.causality,
                       "variability": variable.variability}
         if variable.causality == "output":
-            attributes["initial"] = "exact"
+            attributes["initial"] = "exact" if not variable.dependencies else "calculated"
         scalar = ElementTree.SubElement(scalars, "ScalarVariable", attributes)
-        typed = {"start": _xml_value(variable.start)}
+        typed = {} if variable.dependencies else {"start": _xml_value(variable.start)}
         if variable.unit:
             typed["unit"] = variable.unit
-        if variable.causality == "parameter":
+        if variable.causality == "parameter" and variable.kind == "Integer":
             typed.update(min="1", max=str(variable.most))
         ElementTree.SubElement(scalar, variable.kind, typed)
     structure = ElementTree.SubElement(root, "ModelStructure")
     outputs = ElementTree.SubElement(structure, "Outputs")
+    index_of = {variable.name: index for index, variable in enumerate(variables, start=1)}
     for index, variable in enumerate(variables, start=1):
-        if variable.causality == "output":           # set by fmi2DoStep only
-            ElementTree.SubElement(outputs, "Unknown", {"index": str(index),
-                                                        "dependencies": ""})
+        if variable.causality == "output":           # "": set by fmi2DoStep only
+            ElementTree.SubElement(outputs, "Unknown", {"index": str(index), "dependencies": (
+                " ".join(str(index_of[name]) for name in variable.dependencies))})
+    calculated = [(index, variable) for index, variable in enumerate(variables, start=1)
+                  if variable.causality == "output" and variable.dependencies]
+    if calculated:                     # computed when asked, in initialisation mode too
+        initial = ElementTree.SubElement(structure, "InitialUnknowns")
+        for index, variable in calculated:
+            ElementTree.SubElement(initial, "Unknown", {"index": str(index), "dependencies": (
+                " ".join(str(index_of[name]) for name in variable.dependencies))})
     ElementTree.indent(root)
     return ('<?xml version="1.0" encoding="UTF-8"?>\n'
             + ElementTree.tostring(root, encoding="unicode") + "\n")
@@ -239,12 +271,13 @@ def _xml_value(value):
     return repr(float(value)) if isinstance(value, float) else str(value)
 
 
-def build_description(name):
-    """sources/buildDescription.xml: the C files to compile into the FMU's binary elsewhere."""
+def build_description(name, sources=None):
+    """sources/buildDescription.xml: the C files to compile into the FMU's binary elsewhere
+    (default: the DP computer's, :func:`source_files`)."""
     root = ElementTree.Element("fmiBuildDescription", {"fmiVersion": "3.0"})
     configuration = ElementTree.SubElement(root, "BuildConfiguration", {"modelIdentifier": name})
     files = ElementTree.SubElement(configuration, "SourceFileSet", {"language": "C99"})
-    for source in source_files(name):
+    for source in sources or source_files(name):
         ElementTree.SubElement(files, "SourceFile", {"name": source})
     ElementTree.SubElement(configuration, "Library", {"name": "m"})
     ElementTree.indent(root)
@@ -331,11 +364,12 @@ def documentation(readme):
             f"<body><pre>{html.escape(readme)}</pre></body></html>\n")
 
 
-def pack_fmu(directory, name, binary, headers):
+def pack_fmu(directory, name, binary, headers, sources=None):
     """Write ``directory``/NAME.fmu from the export in ``directory`` and the built ``binary``.
 
     The archive holds modelDescription.xml, binaries/linux64/NAME.so, the
-    sources with the FMI headers they include and buildDescription.xml, and
+    ``sources`` (default the DP computer's C files and headers) with the FMI
+    headers they include and buildDescription.xml, and
     documentation/index.html. It is written to a temporary file and renamed.
 
     Returns
@@ -349,7 +383,7 @@ def pack_fmu(directory, name, binary, headers):
     with zipfile.ZipFile(temporary, "w", zipfile.ZIP_DEFLATED) as archive:
         archive.write(directory / "modelDescription.xml", "modelDescription.xml")
         archive.write(binary, f"binaries/{fmu_platform()}/{name}.so")
-        for source in [*source_files(name), f"{name}.h", f"{name}_controller.h"]:
+        for source in sources or [*source_files(name), f"{name}.h", f"{name}_controller.h"]:
             archive.write(directory / source, f"sources/{source}")
         for header in sorted(Path(headers).glob("fmi2*.h")):
             archive.write(header, f"sources/{header.name}")

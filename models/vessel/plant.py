@@ -80,7 +80,7 @@ def thruster_stages(thrusters, dynamics, stages):
                                                                 "alpha_end"])
 
 
-def plant_step(vessel, dynamics, sample_time, substeps):
+def plant_step(vessel, dynamics, sample_time, substeps, name="plant_step"):
     """One sample of the plant as a CasADi function ``(x, F_c, alpha_c, d) -> x_next``.
 
     Parameters
@@ -92,6 +92,8 @@ def plant_step(vessel, dynamics, sample_time, substeps):
         h [s].
     substeps : int
         RK4 steps per sample.
+    name : str
+        The function's name (that of its C code).
     """
     n = len(vessel.thrusters)
     state = ca.SX.sym("x", plant_state_size(vessel))
@@ -102,18 +104,19 @@ def plant_step(vessel, dynamics, sample_time, substeps):
         sample_time / (2 * substeps))
     eta, nu = vessel_interval(vessel, substeps)(state[:3], state[3:6], taus,
                                                 ca.repmat(load, 1, 2 * substeps + 1), sample_time)
-    return ca.Function("plant_step", [state, thrust_command, angle_command, load],
+    return ca.Function(name, [state, thrust_command, angle_command, load],
                        [ca.vertcat(eta, nu, thrust, angle)], ["x", "F_c", "alpha_c", "d"],
                        ["x_next"])
 
 
-def plant_outputs(vessel):
+def plant_outputs(vessel, name="plant_outputs"):
     """What the plant shows now, as a CasADi function ``(x, d) -> (tau, nu_dot)``: the force its
-    thrusters produce [N, N, N m] and eq. (18)'s acceleration under it and the load d."""
+    thrusters produce [N, N, N m] and eq. (18)'s acceleration under it and the load d; ``name``
+    is the function's."""
     n = len(vessel.thrusters)
     state, load = ca.SX.sym("x", plant_state_size(vessel)), ca.SX.sym("d", 3)
     tau = _generalized_force(vessel.thrusters, ca.vertsplit(state[6:6 + n]),
                              ca.vertsplit(state[6 + n:]))
     nu_dot = vessel_dynamics(vessel)(state[:3], state[3:6], tau, load)[1]
-    return ca.Function("plant_outputs", [state, load], [tau, nu_dot], ["x", "d"],
+    return ca.Function(name, [state, load], [tau, nu_dot], ["x", "d"],
                        ["tau", "nu_dot"])

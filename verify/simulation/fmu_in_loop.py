@@ -1,10 +1,12 @@
-"""The exported FMU in the loop: fmpy, the FMI library a user's tools would use, runs it.
+"""The exported FMUs in the loop: fmpy, the FMI library a user's tools would use, runs them.
 
 :class:`FmuStepComputer` instantiates an export's NAME.fmu
 (``aff.design.export.fmu``) with fmpy's ``FMU2Slave`` and steps it once per
 sample, with the interface of ``aff.design.dp.computer.DpComputer``, so
 ``aff.verify.simulation.vessel`` closes the loop through the FMI calls a
 co-simulation master makes: set the inputs, ``fmi2DoStep``, get the outputs.
+:class:`FmuPlant` does the same for the plant FMU of ``aff export-plant``
+(``aff.design.export.plant``), as the simulation's plant and thrusters.
 """
 
 import shutil
@@ -124,3 +126,106 @@ class FmuStepComputer:
             self.slave = None
         if self._owned:
             shutil.rmtree(self._directory, ignore_errors=True)
+
+
+class FmuPlant:
+    """The vessel and its thrusters backed by the plant FMU (``aff export-plant``), run by fmpy.
+
+    It is both the ``plant`` and the ``actuators`` of
+    ``aff.verify.simulation.vessel.simulate_design``: ``force`` reads tau, ``command`` sets the
+    thrusters' commands, ``advance`` sets the load of the sample and calls ``fmi2DoStep``.
+    The FMU holds the load over each sample (``aff.design.export.plant``): give it a load
+    constant over each sample to compare with the simulator's plant.
+
+    Parameters
+    ----------
+    fmu : path-like
+        NAME.fmu of ``aff export-plant``.
+    load : callable
+        times -> loads (..., 3) [N, N, N m], as ``PrescribedLoadPlant`` takes it.
+    times : (n + 1,) ndarray
+        The sample instants [s].
+    eta_start : (3,) array_like
+        The pose at the start [m, m, rad] (the FMU's parameters).
+    """
+
+    def __init__(self, fmu, load, times, eta_start, instance_name="plant"):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        self.description = read_model_description(str(fmu))
+        self._directory = extract(str(fmu))
+        references = {v.name: v.valueReference for v in self.description.modelVariables}
+        thrusters = sum(name.endswith("].thrust_command") for name in references)
+        self._thrust_command = [references[f"thruster[{i}].thrust_command"]
+                                for i in range(1, thrusters + 1)]
+        self._angle_command = [references[f"thruster[{i}].angle_command"]
+                               for i in range(1, thrusters + 1)]
+        self._load = [references[f"load.{axis}"] for axis in "XYN"]
+        self._tau = [references[f"tau.{axis}"] for axis in "XYN"]
+        self._nu_dot = [references[f"nu_dot.{axis}"] for axis in "uvr"]
+        self._pose = ([references[f"eta.{axis}"] for axis in ("x", "y", "psi")]
+                      + [references[f"nu.{axis}"] for axis in "uvr"])
+        self.step_size = float(self.description.defaultExperiment.stepSize)
+        self.times, self._loads = np.asarray(times, dtype=float), load(np.asarray(times))
+        if not np.allclose(np.diff(self.times), self.step_size, rtol=1e-12, atol=0.0):
+            raise ValueError(f"the samples are not the plant FMU's {self.step_size:g} s apart")
+        slave = FMU2Slave(guid=self.description.guid, unzipDirectory=self._directory,
+                          modelIdentifier=self.description.coSimulation.modelIdentifier,
+                          instanceName=instance_name)
+        slave.instantiate()
+        slave.setupExperiment(startTime=float(self.times[0]))
+        slave.enterInitializationMode()
+        slave.setReal([references[f"eta_start.{axis}"] for axis in ("x", "y", "psi")],
+                      [float(v) for v in eta_start])
+        slave.exitInitializationMode()
+        self.slave = slave
+
+    def force(self):
+        """tau [N, N, N m] the thrusters produce now."""
+        return np.array(self.slave.getReal(self._tau))
+
+    def acceleration(self, k):
+        """nu' [m/s^2, m/s^2, rad/s^2] at sample k, under the load of that sample."""
+        self.slave.setReal(self._load, [float(v) for v in self._loads[k]])
+        return np.array(self.slave.getReal(self._nu_dot))
+
+    def command(self, order):
+        """Set each thruster's commanded thrust [N] and angle [rad] (held over the sample)."""
+        self.slave.setReal(self._thrust_command, [float(v) for v in order.thrust])
+        self.slave.setReal(self._angle_command, [float(v) for v in order.angle])
+
+    def stage_forces(self, dt, stages):
+        """Nothing: the FMU moves its thrusters itself within ``advance``."""
+        return None
+
+    def load_now(self, k):
+        """d(t_k) [N, N, N m]."""
+        return self._loads[k]
+
+    def advance(self, k, eta, nu, tau_stages):
+        """(eta, nu) at t_{k+1}: one ``fmi2DoStep`` of a sample, the load of sample k held.
+
+        Raises
+        ------
+        ValueError
+            If (eta, nu) is not the FMU's state (the plant is advanced out of turn).
+        """
+        state = np.array(self.slave.getReal(self._pose))
+        if not np.array_equal(state, np.concatenate([eta, nu])):
+            raise ValueError(f"sample {k}: (eta, nu) is not the plant FMU's state")
+        self.slave.setReal(self._load, [float(v) for v in self._loads[k]])
+        self.slave.doStep(currentCommunicationPoint=float(self.times[k]),
+                          communicationStepSize=self.step_size)
+        state = np.array(self.slave.getReal(self._pose))
+        return state[:3], state[3:]
+
+    def loads(self):
+        """(n + 1, 3) d at the sample instants."""
+        return self._loads
+
+    def close(self):
+        """Terminate and free the instance, and remove the extracted FMU."""
+        self.slave.terminate()
+        self.slave.freeInstance()
+        shutil.rmtree(self._directory, ignore_errors=True)

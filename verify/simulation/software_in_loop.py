@@ -24,6 +24,7 @@ from aff.design.dp.computer import ThrusterCommand
 from aff.design.export.c_code import (check_target, export_design, move_into_place, staging_folder,
                                       validate_export)
 from aff.design.export.fmu import fmi_headers, pack_fmu
+from aff.design.export.plant import export_plant, plant_sources
 from aff.models.errors import BuildError
 from aff.verify.runtime import available_cores
 
@@ -295,11 +296,46 @@ def export_and_build(design, sample_time, directory, name=None, certificate=None
     return report
 
 
-def _build_fmu(directory, name):
-    """Compile the FMU's binary with the export's Makefile and pack NAME.fmu; its path."""
+def _build_fmu(directory, name, sources=None):
+    """Compile the FMU's binary with the export's Makefile and pack NAME.fmu; its path.
+
+    ``sources``: the files the archive's ``sources/`` holds (default the DP computer's)."""
     headers = fmi_headers()
     make(directory, [f"FMI_INCLUDE={headers}", "fmu"])
-    return pack_fmu(directory, name, Path(directory) / f"{name}_fmu.so", headers)
+    return pack_fmu(directory, name, Path(directory) / f"{name}_fmu.so", headers, sources)
+
+
+def export_plant_fmu(vessel, dynamics, sample_time, substeps, directory, name=None):
+    """Export the plant FMU (``aff.design.export.plant``), build its binary and pack NAME.fmu.
+
+    As :func:`export_and_build`, everything happens in a staging folder beside
+    ``directory``, moved into place only when the FMU is packed.
+
+    Returns
+    -------
+    dict
+        ``directory``, ``name``, ``fmu`` (its path), ``export_s`` and ``compile_s``.
+
+    Raises
+    ------
+    aff.design.export.c_code.ExportError, BuildError
+    """
+    check_target(directory)
+    staging = staging_folder(directory)
+    try:
+        started = time.perf_counter()
+        manifest = export_plant(vessel, dynamics, sample_time, substeps, staging / "export",
+                                name)
+        exported = time.perf_counter()
+        sources, headers = plant_sources(manifest["name"])
+        packed = _build_fmu(staging / "export", manifest["name"], [*sources, *headers])
+        report = {"directory": str(directory), "name": manifest["name"],
+                  "fmu": str(Path(directory) / packed.name), "export_s": exported - started,
+                  "compile_s": time.perf_counter() - exported}
+        move_into_place(staging / "export", directory)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return report
 
 
 def loop_timer_source(name, inputs, steps):

@@ -345,7 +345,8 @@ def fault_injector(design, scenario, sensors):
                          references=references, compasses=headings, gyros=rates)
 
 
-def simulate_design(design, scenario=Scenario(), progress=None, computer=None, plant=None):
+def simulate_design(design, scenario=Scenario(), progress=None, computer=None, plant=None,
+                    actuators=None):
     """Run a design's controller in closed loop over a scenario.
 
     Parameters
@@ -363,6 +364,12 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None, p
         ``loads`` of ``PrescribedLoadPlant`` (the ice tank of
         ``aff.models.ice.tank.IceTankPlant``, say); default: the vessel under
         ``scenario.load``.
+    actuators : object, optional
+        The thrusters the DP computer commands, with the ``force``, ``command``
+        and ``stage_forces`` of ``ThrusterActuators``; default: the vessel's
+        thrusters with ``scenario.thrusters`` (ideal thrust for a vessel
+        without any). A plant FMU, which holds its thrusters, is both ``plant``
+        and ``actuators`` (``aff.verify.simulation.fmu_in_loop.FmuPlant``).
 
     Returns
     -------
@@ -388,8 +395,9 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None, p
         sensors, _ = dp_computer(design, scenario)
         warm_up(computer, sensors, eta_d[0], h)
     faults = fault_injector(design, scenario, sensors)
-    actuators = (ThrusterActuators(vessel.thrusters, scenario.thrusters) if vessel.thrusters
-                 else IdealActuators())
+    if actuators is None:
+        actuators = (ThrusterActuators(vessel.thrusters, scenario.thrusters) if vessel.thrusters
+                     else IdealActuators())
 
     eta = np.zeros((samples + 1, 3))
     nu = np.zeros((samples + 1, 3))
