@@ -4,7 +4,7 @@ Subpackages: ``simulation`` (sampled-data simulators, the vessel closed
 loop, scenarios, metrics, software in the loop), ``certificates`` (LMIs and
 the certificates anyone can re-check), ``studies`` (the motivating example,
 DP in ice, gain tuning, the load estimate on a log, the single-failure
-table). The shell around them: ``cli`` (the ``aff`` command), ``demo``,
+table, Pareto fronts). The shell around them: ``cli`` (the ``aff`` command), ``demo``,
 ``bench``, ``reports``, ``figures``, ``progress``, ``result_files``,
 ``runtime`` (worker processes), ``provenance``.
 """
