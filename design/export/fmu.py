@@ -92,6 +92,8 @@ class Variable:
     start: object = None
     most: int = 0              # a parameter's largest value
     dependencies: tuple = ()   # an output's direct dependencies: names of inputs
+    initial: tuple = ()        # what an output is computed from at initialisation, if not
+                               # its start: names of inputs or parameters
 
 
 LOG_CATEGORIES = {"logStatusError": "a call refused, with the reason",
@@ -205,7 +207,8 @@ def describe_model(model_name, identifier, unique_id, description, generator, sa
     sources : sequence of str
         The C files of the binary.
     variables : sequence of Variable
-        An output lists the inputs it depends on directly (``dependencies``).
+        An output lists the inputs it depends on directly (``dependencies``), and what it is
+        computed from at initialisation when that is not its start (``initial``).
     """
     root = ElementTree.Element("fmiModelDescription", {
         "fmiVersion": "2.0", "modelName": model_name, "guid": unique_id,
@@ -237,10 +240,11 @@ def describe_model(model_name, identifier, unique_id, description, generator, sa
         attributes = {"name": variable.name, "valueReference": str(variable.reference),
                       "description": variable.description, "causality": variable.causality,
                       "variability": variable.variability}
+        calculated = bool(variable.dependencies or variable.initial)
         if variable.causality == "output":
-            attributes["initial"] = "exact" if not variable.dependencies else "calculated"
+            attributes["initial"] = "calculated" if calculated else "exact"
         scalar = ElementTree.SubElement(scalars, "ScalarVariable", attributes)
-        typed = {} if variable.dependencies else {"start": _xml_value(variable.start)}
+        typed = {} if calculated else {"start": _xml_value(variable.start)}
         if variable.unit:
             typed["unit"] = variable.unit
         if variable.causality == "parameter" and variable.kind == "Integer":
@@ -254,12 +258,14 @@ def describe_model(model_name, identifier, unique_id, description, generator, sa
             ElementTree.SubElement(outputs, "Unknown", {"index": str(index), "dependencies": (
                 " ".join(str(index_of[name]) for name in variable.dependencies))})
     calculated = [(index, variable) for index, variable in enumerate(variables, start=1)
-                  if variable.causality == "output" and variable.dependencies]
+                  if variable.causality == "output" and (variable.dependencies
+                                                          or variable.initial)]
     if calculated:                     # computed when asked, in initialisation mode too
         initial = ElementTree.SubElement(structure, "InitialUnknowns")
         for index, variable in calculated:
             ElementTree.SubElement(initial, "Unknown", {"index": str(index), "dependencies": (
-                " ".join(str(index_of[name]) for name in variable.dependencies))})
+                " ".join(str(index_of[name]) for name in (variable.initial
+                                                          or variable.dependencies)))})
     ElementTree.indent(root)
     return ('<?xml version="1.0" encoding="UTF-8"?>\n'
             + ElementTree.tostring(root, encoding="unicode") + "\n")

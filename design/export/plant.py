@@ -19,7 +19,9 @@ and the load d on the hull (held too); the outputs are eta, nu, the force tau th
 produce now, nu' of eq. (18) under tau and the load input (the one output
 that depends on an input directly: it is what an accelerometer reads), and
 each thruster's actual thrust and angle; ``eta_start`` (fixed parameters)
-is the pose at the start. Value references number the Reals from 0 in that
+is the pose at the start, which eta is from initialisation on (its
+``initial`` is calculated from it). Every input must be finite; a sample
+that leaves the state not finite fails the step. Value references number the Reals from 0 in that
 order. ``fmi2DoStep(t, h)`` advances the plant from t to t + h, h a multiple
 of the sample time. The load is held over each sample, where ``aff
 simulate`` evaluates it at every RK4 stage: the two agree exactly for a
@@ -102,13 +104,15 @@ def plant_variables(vessel):
     rows += [("parameter", f"eta_start.{axis}", unit, f"pose at the start, {axis}", 0.0)
              for axis, unit in AXES["eta"]]
     loads = tuple(f"load.{axis}" for axis, _ in AXES["force"])
+    starts = {f"eta.{axis}": (f"eta_start.{axis}",) for axis, _ in AXES["eta"]}
     variables = []
     for reference, (role, name, unit, text, start) in enumerate(rows):
         causality = {"derived": "output"}.get(role, role)
         variables.append(fmu_export.Variable(
             name, "Real", reference, causality,
             "fixed" if role == "parameter" else "discrete", text, unit, start,
-            dependencies=loads if role == "derived" else ()))
+            dependencies=loads if role == "derived" else (),
+            initial=loads if role == "derived" else starts.get(name, ())))
     return variables
 
 

@@ -82,7 +82,8 @@ class ConicProgram:
         Number of scalar variables s.
     inequalities : list of callable
         M_j(p, s): p of shape (..., n, n), s of shape (..., scalars, 1, 1); returns (..., k_j, k_j),
-        affine in (p, s), symmetric.
+        affine in (p, s), symmetric (its symmetric part is taken, so that the two solvers,
+        which read different triangles, see one matrix).
     objective : int, optional
         Index of the scalar to minimise; None for a feasibility problem.
     """
@@ -97,6 +98,7 @@ class ConicProgram:
         self.blocks = []                        # per inequality: M_0 and the stack of M_k
         for inequality in inequalities:
             evaluated = inequality(points, values)
+            evaluated = 0.5 * (evaluated + np.swapaxes(evaluated, -1, -2))   # one triangle each
             self.blocks.append((evaluated[0], evaluated[1:] - evaluated[0]))
         self.cost = np.zeros(count)
         if objective is not None:

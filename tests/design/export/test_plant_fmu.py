@@ -44,6 +44,10 @@ def test_fmpy_finds_no_problem_in_the_plant_fmu(plant):
     for unknown in description.outputs:          # only nu' follows an input, the load, at once
         expected = loads if unknown.variable.name.startswith("nu_dot.") else set()
         assert {names.index(v.name) + 1 for v in unknown.dependencies} == expected
+    initial = {unknown.variable.name: {v.name for v in unknown.dependencies}
+               for unknown in description.initialUnknowns}
+    assert initial["eta.psi"] == {"eta_start.psi"} and initial["nu_dot.u"] == {
+        f"load.{axis}" for axis in "XYN"}
     assert {"thruster[6].angle_command", "eta_start.psi", "tau.N"} <= set(names)
 
 
@@ -87,21 +91,34 @@ def test_the_plant_fmu_refuses_calls_out_of_order(plant, tmp_path):
     slave, references = _slave(plant["fmu"], extract(plant["fmu"], str(tmp_path / "x")))
     with pytest.raises(FMICallException):                       # not initialised
         slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=H)
+    with pytest.raises(FMICallException):                       # a start time of NaN
+        slave.setupExperiment(startTime=float("nan"))
     slave.setupExperiment(startTime=0.0)
     slave.enterInitializationMode()
     slave.setReal([references["eta_start.x"]], [12.0])
+    assert slave.getReal([references["eta.x"]]) == [12.0]      # eta is eta_start from now on
     slave.exitInitializationMode()
     assert slave.getReal([references["eta.x"]]) == [12.0]
+    thrust = references["thruster[1].thrust_command"]
     for call in (lambda: slave.setReal([references["eta_start.y"]], [1.0]),   # fixed now
                  lambda: slave.setReal([references["tau.X"]], [1.0]),         # an output
+                 lambda: slave.setReal([thrust], [float("nan")]),             # not finite
+                 lambda: slave.setReal([references["load.X"]], [float("inf")]),
                  lambda: slave.doStep(currentCommunicationPoint=0.0,
                                       communicationStepSize=1.5 * H),
+                 lambda: slave.doStep(currentCommunicationPoint=float("nan"),
+                                      communicationStepSize=H),
                  lambda: slave.doStep(currentCommunicationPoint=H,             # wrong time
                                       communicationStepSize=H)):
         with pytest.raises(FMICallException):
             call()
     slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=3 * H)   # a multiple
     slave.doStep(currentCommunicationPoint=3 * H, communicationStepSize=H)
+    slave.setReal([references["load.X"]], [1e300])             # finite, but the vessel is not
+    with pytest.raises(FMICallException):
+        slave.doStep(currentCommunicationPoint=4 * H, communicationStepSize=100 * H)
+    with pytest.raises(FMICallException):                       # failed: no step after it
+        slave.doStep(currentCommunicationPoint=4 * H, communicationStepSize=H)
     slave.terminate()
     slave.freeInstance()
 
