@@ -35,6 +35,7 @@ from aff.models.vessel.presets import PRESETS
 from aff.verify.certificates.certificate import certify
 from aff.verify.cli import main
 from aff.verify.simulation.scenario_file import scenario_from_dict
+from aff.verify.studies.campaign_file import campaign_from_dict
 from aff.verify.studies.ice_scenario import ice_scenario_from_dict
 
 SCENARIO = {
@@ -62,6 +63,13 @@ ICE = {"seed": 1, "tank": {"length": 78.0, "width": 10.0, "start": [10.0, 5.0]},
        "hull": {"length": 6.0, "beam": 1.3}, "segment": [{"heading": 0.0, "length": 1.0}]}
 """An ice scenario with the tables the ice reader knows."""
 
+CAMPAIGN = {"name": "study", "seeds": [0, 1], "backend": "python",
+            "design": [{"source": "ads-aff", "family": "aff",
+                        "sweep": [{"key": "law.C2", "scale": [0.5, 2.0]},
+                                  {"key": "rejection.mu", "values": [1.0, 4.0]}]}],
+            "scenario": [{"kind": "vessel", "name": "short", "duration": 10.0}]}
+"""A campaign with every table the campaign reader knows (no file: the scenario's default)."""
+
 EXTREMES = (math.nan, math.inf, -math.inf, 1e308, -1e308, -0.0, 0, 10 ** 400, "text", True,
             [], {}, [[[[[1.0]]]]], [1e308, 1e308, 1e308])
 
@@ -79,6 +87,7 @@ READERS = {
        for path in sorted(PLACEMENT_DIR.glob("*.toml"))},
     "scenario": (lambda d, s: scenario_from_dict(d, s, PRESETS["ads"]()), SCENARIO),
     "ice scenario": (lambda d, s: ice_scenario_from_dict(d, s, PRESETS["ads"]()), ICE),
+    "campaign": (campaign_from_dict, CAMPAIGN),
 }
 
 

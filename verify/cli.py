@@ -419,6 +419,23 @@ def export_command(args):
     return 0
 
 
+def campaign_command(args):
+    """``aff campaign FILE``."""
+    from aff.verify.reports import format_campaign_summary
+    from aff.verify.studies.campaign import campaign_summary, run_campaign
+    from aff.verify.studies.campaign_file import load_campaign
+
+    campaign = load_campaign(args.campaign)
+    folder = Path(args.out) if args.out else Path("aff-out") / f"campaign-{campaign.name}"
+    rows = run_campaign(campaign, folder, resume=args.resume, progress=_progress)
+    summary = campaign_summary(campaign, rows)
+    summary.update(folder=str(folder), table=str(folder / "runs.parquet"))
+    if args.json:
+        summary["rows"] = rows
+    _emit(args, summary, format_campaign_summary)
+    return 0 if summary["failed"] == 0 else 1
+
+
 def export_plant_command(args):
     """``aff export-plant DESIGN --out DIR``."""
     from aff.design.export.c_code import check_name
@@ -762,6 +779,27 @@ def build_parser():
                           "(needs fmpy, for the FMI headers: pip install 'aff[fmu]')")
     sub.add_argument("--json", action="store_true", help="print the report as JSON")
     sub.set_defaults(handler=export_command)
+
+    sub = commands.add_parser(
+        "campaign", help="a study: designs and their gain grids x scenarios x seeds",
+        description="Run every run of a campaign file (aff formats campaign): each design "
+                    "variant of its grids in each scenario with each seed, one after another "
+                    "on this machine. Each run's row (its swept values, figures of merit and "
+                    "provenance, or its error) goes into runs.jsonl in the output folder as "
+                    "it finishes, and the table runs.parquet is written at the end; the "
+                    "summary gives each design's medians over the seeds and each family's "
+                    "Pareto front of (thrust cost, RMS position error). Exit 0 every run "
+                    "done, 1 some failed (they are rows with their error), 2 bad input.")
+    sub.add_argument("campaign", metavar="CAMPAIGN.toml", help="the campaign file")
+    sub.add_argument("--out", metavar="DIR",
+                     help="folder of the journal and the table (default: "
+                          "aff-out/campaign-NAME)")
+    sub.add_argument("--resume", action="store_true",
+                     help="continue the campaign whose journal --out holds: only the runs it "
+                          "lacks are run")
+    sub.add_argument("--json", action="store_true",
+                     help="print the summary and every row (rows) as JSON")
+    sub.set_defaults(handler=campaign_command)
 
     sub = commands.add_parser(
         "export-plant", help="the vessel with its thrusters as an FMU, for any FMI master",

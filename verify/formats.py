@@ -16,11 +16,13 @@ from aff.models.sensors.suites import SUITE_FORMAT
 from aff.verify.certificates.polytope import SYSTEM_FILE_FORMAT
 from aff.verify.certificates.recheck import CERTIFICATE_FORMAT
 from aff.verify.simulation.scenario_file import SCENARIO_FORMAT
+from aff.verify.studies.campaign_file import CAMPAIGN_FORMAT
 from aff.verify.studies.ice_scenario import ICE_SCENARIO_FORMAT
 
 FORMATS = {file_format.kind: file_format for file_format in (
     DESIGN_FORMAT, SUITE_FORMAT, PLACEMENT_FORMAT, SCENARIO_FORMAT, ICE_SCENARIO_FORMAT,
-    MOTION_LOG_FORMAT, DISTURBANCE_FORMAT, CERTIFICATE_FORMAT, SYSTEM_FILE_FORMAT)}
+    CAMPAIGN_FORMAT, MOTION_LOG_FORMAT, DISTURBANCE_FORMAT, CERTIFICATE_FORMAT,
+    SYSTEM_FILE_FORMAT)}
 """Every input file's format, by kind."""
 
 INTRODUCTION = """# Input files

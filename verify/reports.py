@@ -227,6 +227,25 @@ def format_run_report(report):
         + ([f"  false alarms: {report['false_alarms']}"] if report.get("faults") else []))
 
 
+def format_campaign_summary(summary):
+    """Render an ``aff campaign`` summary for a person: medians per design, fronts per family."""
+    lines = [f"campaign {summary['campaign']}: {summary['runs']} runs, {summary['failed']} "
+             f"failed; table {summary['table']}"]
+    for entry in summary["designs"]:
+        medians = entry["medians"]
+        cost = sum(medians.get(f"mean_abs_thrust.{axis}", 0.0) for axis in "XYN")
+        lines.append(f"  {entry['design']} in {entry['scenario']} ({entry['family']}, "
+                     f"{len(entry['seeds'])} seeds): median RMS position error "
+                     f"{medians.get('rms_position_error', float('nan')):.3g} m, thrust cost "
+                     f"{cost:.3g}")
+    for scenario, families in summary["fronts"].items():
+        for family, front in families.items():
+            lines.append(f"  front of {family} in {scenario}: " + "; ".join(
+                f"{point['design']} ({point['cost']:.3g}, {point['error']:.3g} m)"
+                for point in front))
+    return "\n".join(lines)
+
+
 def format_plant_export_report(report):
     """Render an ``aff export-plant`` report for a person."""
     return (f"exported the vessel {report['vessel']} of {report['design']} with its thrusters "

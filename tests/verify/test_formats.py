@@ -20,7 +20,7 @@ DOCUMENT = Path(__file__).parents[2] / "docs" / "input-files.md"
 TOML_READERS = {"design": ["design ads-aff", "design ads-npid", "design prop1"],
                 "suite": ["suite ads"],
                 "placement": ["placement ads-hull"], "scenario": ["scenario"],
-                "ice scenario": ["ice scenario"]}
+                "ice scenario": ["ice scenario"], "campaign": ["campaign"]}
 """The documents each TOML format is probed on: the READERS of tests/test_malformed_inputs.py
 (valid documents of each kind, with every table the reader knows or most) and a design with
 the Proposition 1 law, which no shipped design has."""
@@ -71,6 +71,10 @@ def _located(document, heading, variant, reader):
     if heading == "":
         return document
     name = heading.strip("[]")
+    if heading.startswith("[[") and "." in name:          # nested: the first entry of each
+        for part in name.split("."):
+            document = document.setdefault(part, [{}])[0]
+        return document
     if heading.startswith("[["):
         entries = document.setdefault(name, [{}])
         if variant:

@@ -1,0 +1,106 @@
+"""Running a campaign: its rows against direct runs, a failed run, the journal and resume."""
+
+import copy
+import json
+from dataclasses import replace
+
+import pyarrow.parquet as pq
+import pytest
+
+from aff.design.design_file import load_design
+from aff.models.errors import ConfigError
+from aff.verify.cli import main
+from aff.verify.simulation.vessel import Scenario, run_metrics, simulate_design
+from aff.verify.studies.campaign import JOURNAL, TABLE, campaign_summary, run_campaign
+from aff.verify.studies.campaign_file import campaign_from_dict, campaign_runs
+
+SMALL = {"name": "small", "seeds": [0, 3],
+         "design": [{"source": "ads-aff", "family": "aff",
+                     "sweep": [{"key": "rejection.mu", "values": [1.0, 150.0]}]},
+                    {"source": "ads-npid", "family": "npid"}],
+         "scenario": [{"name": "short", "duration": 3.0}]}
+"""Six runs, two of which fail: mu = 150 1/s is too fast a filter for the 0.02 s sample."""
+
+PROVENANCE = ("aff", "host", "wall_s")
+
+
+def _campaign():
+    return campaign_from_dict(copy.deepcopy(SMALL), "small.toml")
+
+
+def _figures(rows):
+    """The rows without provenance, and without the nulls a table gives a row's missing
+    columns."""
+    return [{k: v for k, v in row.items() if k not in PROVENANCE and v is not None}
+            for row in rows]
+
+
+def test_each_row_is_the_run_s_own_figures_and_a_failed_run_is_a_row(tmp_path):
+    rows = run_campaign(_campaign(), tmp_path / "out")
+    assert [row["run"] for row in rows] == list(range(6))
+    failed = [row for row in rows if row["error"] is not None]
+    assert [row["design"] for row in failed] == ["ads-aff[mu=150.0]"] * 2
+    assert "too fast for the sample time" in failed[0]["error"]
+    row = next(r for r in rows if r["design"] == "ads-npid" and r["seed"] == 3)
+    expected = run_metrics(simulate_design(load_design("ads-npid"),
+                                           replace(Scenario(), seed=3, duration=3.0)))
+    assert row["rms_position_error"] == expected["rms_position_error"]      # bit for bit
+    assert [row[f"mean_abs_thrust.{a}"] for a in "XYN"] == expected["mean_abs_thrust"]
+    table = pq.read_table(tmp_path / "out" / TABLE).to_pylist()
+    assert _figures(table) == _figures(rows)
+    assert len((tmp_path / "out" / JOURNAL).read_text().splitlines()) == 6
+
+
+def test_an_interrupted_campaign_resumed_gives_the_rows_of_an_uninterrupted_one(tmp_path):
+    whole = run_campaign(_campaign(), tmp_path / "whole")
+
+    def interrupt(line):
+        if line.startswith("campaign small: 2 of"):
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_campaign(_campaign(), tmp_path / "part", progress=interrupt)
+    journal = tmp_path / "part" / JOURNAL
+    journal.write_text(journal.read_text() + '{"key": "torn')      # a write cut short
+    assert not (tmp_path / "part" / TABLE).exists()
+    with pytest.raises(ConfigError, match="--resume"):
+        run_campaign(_campaign(), tmp_path / "part")
+    ran = []
+    resumed = run_campaign(_campaign(), tmp_path / "part", resume=True, progress=ran.append)
+    assert len(ran) == 4                                          # only the runs it lacked
+    assert _figures(resumed) == _figures(whole)
+
+
+def test_a_journal_of_another_campaign_is_refused(tmp_path):
+    run_campaign(_campaign(), tmp_path / "out")
+    other = copy.deepcopy(SMALL)
+    other["scenario"][0]["duration"] = 4.0
+    with pytest.raises(ConfigError, match="another campaign"):
+        run_campaign(campaign_from_dict(other, "small.toml"), tmp_path / "out", resume=True)
+
+
+def test_the_summary_gives_medians_over_seeds_and_each_family_s_front(tmp_path):
+    campaign = _campaign()
+    rows = run_campaign(campaign, tmp_path / "out")
+    summary = campaign_summary(campaign, rows)
+    assert summary["runs"] == 6 and summary["failed"] == 2
+    aff = next(d for d in summary["designs"] if d["design"] == "ads-aff[mu=1.0]")
+    errors = sorted(r["rms_position_error"] for r in rows if r["design"] == "ads-aff[mu=1.0]")
+    assert aff["seeds"] == [0, 3] and aff["medians"]["rms_position_error"] == (
+        pytest.approx(0.5 * sum(errors)))
+    assert [p["design"] for p in summary["fronts"]["short"]["aff"]] == ["ads-aff[mu=1.0]"]
+    assert len(campaign_runs(campaign)) == 6
+
+
+def test_aff_campaign_runs_a_file_and_refuses_a_bad_one(tmp_path, capsys):
+    path = tmp_path / "small.toml"
+    path.write_text('name = "tiny"\nseeds = [0]\n[[design]]\nsource = "ads-npid"\n'
+                    '[[scenario]]\nduration = 2.0\n')
+    assert main(["campaign", str(path), "--out", str(tmp_path / "out"), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["runs"] == 1 and summary["failed"] == 0 and len(summary["rows"]) == 1
+    path.write_text('seeds = [0]\n[[design]]\nsource = "ads-npid"\nfamliy = "x"\n')
+    assert main(["campaign", str(path), "--out", str(tmp_path / "bad")]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and "unknown key 'famliy'" in error[0]
+    assert not (tmp_path / "bad").exists()

@@ -1,0 +1,100 @@
+"""Campaign files: the grid of runs they expand to, their keys, and the refusals."""
+
+import copy
+from importlib.resources import files
+
+import numpy as np
+import pytest
+
+from aff.design.design_file import design_from_dict, load_design
+from aff.models.errors import ConfigError
+from aff.verify.studies.campaign_file import (MAX_RUNS, campaign_from_dict, campaign_runs,
+                                              load_campaign)
+
+SMOKE = {"name": "smoke", "seeds": [0, 1], "backend": "python",
+         "design": [{"source": "ads-aff", "family": "aff",
+                     "sweep": [{"key": "law.C2", "scale": [0.5, 1.0, 2.0]},
+                               {"key": "rejection.mu", "values": [1.0, 4.0]}]},
+                    {"source": "ads-npid", "family": "npid"}],
+         "scenario": [{"kind": "vessel", "duration": 10.0, "name": "short"},
+                      {"kind": "vessel", "name": "default"}]}
+
+
+def test_a_grid_is_every_combination_of_its_sweeps_and_each_design_is_validated():
+    campaign = campaign_from_dict(copy.deepcopy(SMOKE), "smoke.toml")
+    assert len(campaign.designs) == 3 * 2 + 1
+    runs = campaign_runs(campaign)
+    assert len(runs) == 7 * 2 * 2 and [run.index for run in runs] == list(range(28))
+    base = load_design("ads-aff")
+    seen = set()
+    for variant in campaign.designs[:6]:
+        (_, scale), (_, mu) = variant.swept
+        design = design_from_dict(variant.document, variant.source)
+        factor = float(scale.lstrip("x"))
+        assert np.allclose(variant.document["law"]["C2"],
+                           factor * np.asarray(base.document["law"]["C2"]))
+        assert design.mu == mu and variant.family == "aff"
+        seen.add((factor, mu))
+    assert seen == {(f, m) for f in (0.5, 1.0, 2.0) for m in (1.0, 4.0)}
+    assert campaign.designs[6].name == "ads-npid" and campaign.designs[6].swept == ()
+    assert campaign.designs[6].family == "npid"
+
+
+def test_a_run_s_key_names_what_it_depends_on_and_nothing_else():
+    runs = campaign_runs(campaign_from_dict(copy.deepcopy(SMOKE), "smoke.toml"))
+    keys = [run.key for run in runs]
+    assert len(set(keys)) == len(keys)                          # every run its own
+    again = campaign_runs(campaign_from_dict(copy.deepcopy(SMOKE), "other-name.toml"))
+    assert [run.key for run in again] == keys                   # the file's name is not in it
+    reordered = copy.deepcopy(SMOKE)
+    reordered["design"].reverse()
+    reordered["seeds"] = [1, 0]
+    assert {run.key for run in campaign_runs(campaign_from_dict(reordered, "x.toml"))} == set(keys)
+    other = copy.deepcopy(SMOKE)
+    other["scenario"][0]["duration"] = 11.0
+    changed = {run.key for run in campaign_runs(campaign_from_dict(other, "x.toml"))}
+    assert len(changed - set(keys)) == 7 * 2                    # the runs of that scenario
+
+
+def test_relative_paths_are_taken_from_the_campaign_file_s_folder(tmp_path):
+    folder = tmp_path / "study"
+    folder.mkdir()
+    shipped = files("aff.design") / "designs" / "ads-aff.toml"
+    (folder / "mine.toml").write_text(shipped.read_text().replace('name = "ads-aff"',
+                                                                  'name = "mine"'))
+    (folder / "calm.toml").write_text("duration = 20.0\n")
+    (folder / "campaign.toml").write_text(
+        'seeds = [3]\n[[design]]\nsource = "mine.toml"\n'
+        '[[scenario]]\nfile = "calm.toml"\n')
+    campaign = load_campaign(folder / "campaign.toml")
+    assert campaign.name == "campaign" and campaign.designs[0].name == "mine"
+    assert campaign.scenarios[0].name == "calm" and campaign.seeds == (3,)
+    before = campaign_runs(campaign)[0].key
+    (folder / "calm.toml").write_text("duration = 30.0\n")         # the scenario's text counts
+    assert campaign_runs(load_campaign(folder / "campaign.toml"))[0].key != before
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda c: c["design"][0]["sweep"][1].update(values=[-1.0]), "mu"),
+    (lambda c: c["design"][0]["sweep"][0].update(values=[1.0]), "one of scale and values"),
+    (lambda c: c["design"][0]["sweep"].append({"key": "law.K9", "scale": [2.0]}),
+     "does not set it"),
+    (lambda c: c["design"][0]["sweep"].append({"key": "C2", "scale": [2.0]}), "table.key"),
+    (lambda c: c.update(backend="fortran"), "backend"),
+    (lambda c: c.update(seeds=[1, 1]), "listed twice"),
+    (lambda c: c.update(seeds=[-1]), "seeds"),
+    (lambda c: c["scenario"][0].update(kind="storm"), "kind"),
+    (lambda c: c["scenario"][0].update(duration=0.0), "duration"),
+    (lambda c: c["scenario"][1].update(name="short"), "two scenarios"),
+    (lambda c: c["design"].append(copy.deepcopy(c["design"][1])), "one name"),
+    (lambda c: c["design"][0]["sweep"].append(
+        {"key": "envelope.r_max", "values": [0.01 * k for k in range(1, 101)]})
+     or c["design"][0]["sweep"].append({"key": "law.kappa1", "scale": [1.0 + k / 100
+                                                                        for k in range(100)]}),
+     f"at most {MAX_RUNS}"),
+])
+def test_a_bad_campaign_is_refused_naming_the_field(change, message):
+    document = copy.deepcopy(SMOKE)
+    change(document)
+    with pytest.raises(ConfigError, match=message):
+        campaign_from_dict(document, "smoke.toml")
