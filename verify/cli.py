@@ -790,7 +790,8 @@ def build_parser():
                     "summary gives each design's medians over the seeds and each family's "
                     "Pareto front of (thrust cost, RMS position error). Exit 0 every run "
                     "done, 1 some failed (they are rows with their error), 2 bad input.")
-    sub.add_argument("campaign", metavar="CAMPAIGN.toml", help="the campaign file")
+    sub.add_argument("campaign", metavar="CAMPAIGN",
+                     help="a shipped campaign (smoke) or a campaign TOML file")
     sub.add_argument("--out", metavar="DIR",
                      help="folder of the journal and the table (default: "
                           "aff-out/campaign-NAME)")

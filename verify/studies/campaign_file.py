@@ -38,7 +38,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from aff.design.design_file import design_from_dict, load_design
-from aff.models.config import check_keys, finite_float, load_toml, positive_float, whole_number
+from aff.models.config import (check_keys, finite_float, load_named_or_file, positive_float,
+                               whole_number)
 from aff.models.errors import ConfigError
 from aff.models.file_format import REQUIRED, FileFormat, Key, Table
 
@@ -317,9 +318,18 @@ def campaign_from_dict(document, source, folder=Path(".")):
     return Campaign(name, seeds, backend, tuple(designs), scenarios)
 
 
-def load_campaign(path):
-    """Read and validate a campaign file (:func:`campaign_from_dict`)."""
-    return campaign_from_dict(load_toml(path), str(path), Path(path).parent)
+CAMPAIGN_DIR = Path(__file__).parent / "campaigns"
+"""The shipped campaigns (``aff campaign NAME``)."""
+
+
+def load_campaign(spec):
+    """Read and validate a shipped campaign (by name) or a campaign file
+    (:func:`campaign_from_dict`); a relative path in it is taken from its folder."""
+    def build(document, source):
+        folder = Path(source).parent if source.endswith(".toml") else CAMPAIGN_DIR
+        return campaign_from_dict(document, source, folder)
+
+    return load_named_or_file(spec, CAMPAIGN_DIR, "campaign", "campaigns", build)
 
 
 def campaign_runs(campaign):

@@ -56,6 +56,13 @@ def test_a_run_s_key_names_what_it_depends_on_and_nothing_else():
     assert len(changed - set(keys)) == 7 * 2                    # the runs of that scenario
 
 
+def test_the_shipped_smoke_campaign_is_eight_runs():
+    runs = campaign_runs(load_campaign("smoke"))
+    assert len(runs) == 8 and {run.design.family for run in runs} == {"aff", "npid"}
+    with pytest.raises(ConfigError, match="campaigns: smoke"):
+        load_campaign("smoek")
+
+
 def test_relative_paths_are_taken_from_the_campaign_file_s_folder(tmp_path):
     folder = tmp_path / "study"
     folder.mkdir()
