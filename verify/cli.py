@@ -422,12 +422,21 @@ def export_command(args):
 def campaign_command(args):
     """``aff campaign FILE``."""
     from aff.verify.reports import format_campaign_summary
-    from aff.verify.studies.campaign import campaign_summary, run_campaign
+    from aff.verify.runtime import available_cores
+    from aff.verify.studies.campaign import campaign_client, campaign_summary, run_campaign
     from aff.verify.studies.campaign_file import load_campaign
 
     campaign = load_campaign(args.campaign)
     folder = Path(args.out) if args.out else Path("aff-out") / f"campaign-{campaign.name}"
-    rows = run_campaign(campaign, folder, resume=args.resume, progress=_progress)
+    workers = _whole_number(args.workers, "--workers", 256) if args.workers else available_cores()
+    if workers < 1:
+        raise ConfigError("--workers: expected at least 1")
+    if args.scheduler and args.workers:
+        raise ConfigError("--workers: the scheduler's workers run the campaign; give one of "
+                          "--scheduler and --workers")
+    with campaign_client(args.scheduler, workers) as client:
+        rows = run_campaign(campaign, folder, resume=args.resume, progress=_progress,
+                            client=client)
     summary = campaign_summary(campaign, rows)
     summary.update(folder=str(folder), table=str(folder / "runs.parquet"))
     if args.json:
@@ -798,6 +807,12 @@ def build_parser():
     sub.add_argument("--resume", action="store_true",
                      help="continue the campaign whose journal --out holds: only the runs it "
                           "lacks are run")
+    sub.add_argument("--scheduler", metavar="ADDRESS",
+                     help="run on the workers of this Dask scheduler (tcp://host:8786, from "
+                          "dask scheduler and dask worker, or dask-jobqueue)")
+    sub.add_argument("--workers", metavar="N",
+                     help="worker processes of a Dask LocalCluster on this machine (default: "
+                          "its cores; 1: the runs one after another in this process)")
     sub.add_argument("--json", action="store_true",
                      help="print the summary and every row (rows) as JSON")
     sub.set_defaults(handler=campaign_command)

@@ -7,13 +7,17 @@ swept values, the figures of merit of ``aff.verify.simulation.vessel.run_metrics
 version, host, wall time) and, for a run that failed, the error, so that one
 failure is a row and not the end of the campaign.
 
-Rows stream into ``runs.jsonl`` in the campaign's folder as the runs finish,
-each line flushed to disk. ``--resume`` reads it and runs only the runs whose
-key it lacks; so an interrupted campaign resumed gives the same rows. The
-table ``runs.parquet`` (pyarrow) is written from the journal when the
-campaign ends, one row per run in run order, through a temporary file.
+The runs are tasks of a Dask client (``dask.distributed``: a LocalCluster's
+worker processes, or an existing scheduler's workers), or run here one after
+another. Rows stream into ``runs.jsonl`` in the campaign's folder as the runs
+finish, in whatever order, each line flushed to disk. ``--resume`` reads it
+and runs only the runs whose key it lacks; so an interrupted campaign
+resumed gives the same rows. The table ``runs.parquet`` (pyarrow) is written
+from the journal when the campaign ends, one row per run in run order,
+through a temporary file.
 """
 
+import contextlib
 import json
 import math
 import os
@@ -48,14 +52,19 @@ def _scenario(run, vessel):
                    duration=spec.duration if spec.duration else scenario.duration)
 
 
+def _row_of(run, error):
+    """The fields of a run's row that say what it is, and its ``error`` (None: none yet)."""
+    return {"run": run.index, "key": run.key, "family": run.design.family,
+            "design": run.design.name, "scenario": run.scenario.name, "seed": run.seed,
+            "backend": run.backend,
+            **{f"sweep:{key}": json.dumps(value) for key, value in run.design.swept},
+            "error": error}
+
+
 def campaign_row(run):
     """Run one campaign run; its row (JSON-ready): what it is, its figures or its error."""
     started = time.perf_counter()
-    row = {"run": run.index, "key": run.key, "family": run.design.family,
-           "design": run.design.name, "scenario": run.scenario.name, "seed": run.seed,
-           "backend": run.backend,
-           **{f"sweep:{key}": json.dumps(value) for key, value in run.design.swept},
-           "error": None}
+    row = _row_of(run, None)
     try:
         design = design_from_dict(run.design.document, run.design.source)
         metrics = run_metrics(simulate_design(design, _scenario(run, design.vessel)))
@@ -87,7 +96,58 @@ def read_journal(folder):
     return rows
 
 
-def run_campaign(campaign, folder, resume=False, progress=lambda line: None):
+def _finished_rows(runs, client):
+    """The rows of ``runs`` as they finish: here, one after another, or as tasks of a Dask
+    ``client``. A run whose worker was lost more often than the scheduler allows
+    (``KilledWorker``) is a row with that error; any other exception of a task is raised."""
+    if client is None:
+        for run in runs:
+            yield campaign_row(run)
+        return
+    from distributed import KilledWorker, as_completed
+
+    futures = {client.submit(campaign_row, run, key=f"aff-run-{run.key}", pure=False): run
+               for run in runs}
+    for future in as_completed(futures):
+        try:
+            yield future.result()
+        except KilledWorker as error:
+            yield _row_of(futures[future], f"KilledWorker: {error}")
+
+
+@contextlib.contextmanager
+def campaign_client(scheduler=None, workers=1):
+    """The Dask client a campaign runs on: the scheduler's at ``scheduler`` (an address), else
+    a LocalCluster of ``workers`` processes of one thread each, else (one worker) None: the
+    runs go one after another in this process. The cluster is closed with the block.
+
+    Raises
+    ------
+    ConfigError
+        If the scheduler cannot be reached.
+    """
+    if scheduler is None and workers <= 1:
+        yield None
+        return
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    logging.getLogger("distributed").setLevel(logging.ERROR)   # the progress lines say it all
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout=10)
+        except (OSError, TimeoutError) as error:
+            raise ConfigError(f"--scheduler: {scheduler}: cannot reach it ({error})") from None
+        with client:
+            yield client
+        return
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        yield client
+
+
+def run_campaign(campaign, folder, resume=False, progress=lambda line: None, client=None):
     """Run every run of ``campaign`` not yet in ``folder``'s journal; the rows in run order.
 
     Parameters
@@ -100,6 +160,9 @@ def run_campaign(campaign, folder, resume=False, progress=lambda line: None):
         folder is refused.
     progress : callable
         Called with a line after each run: runs done, failed, time left.
+    client : distributed.Client, optional
+        Run the runs as its tasks (a LocalCluster's or a scheduler's workers), in the
+        order they finish; default: here, one after another.
 
     Raises
     ------
@@ -121,12 +184,11 @@ def run_campaign(campaign, folder, resume=False, progress=lambda line: None):
     pending = [run for run in runs if run.key not in done]
     started = time.perf_counter()
     with open(folder / JOURNAL, "a") as journal:
-        for count, run in enumerate(pending, start=1):
-            row = campaign_row(run)
+        for count, row in enumerate(_finished_rows(pending, client), start=1):
             journal.write(json.dumps(row) + "\n")
             journal.flush()
             os.fsync(journal.fileno())
-            done[run.key] = row
+            done[row["key"]] = row
             left = (time.perf_counter() - started) / count * (len(pending) - count)
             failed = sum(r["error"] is not None for r in done.values())
             progress(f"campaign {campaign.name}: {len(done)} of {len(runs)} runs done, "

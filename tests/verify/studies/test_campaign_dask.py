@@ -1,0 +1,74 @@
+"""A campaign on a real Dask cluster: `dask scheduler` and two `dask worker` processes on
+127.0.0.1, against the same campaign run here, one run after another."""
+
+import json
+import signal
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import tomli_w
+from distributed import Client
+from test_campaign import SMALL, _campaign, _figures
+
+from aff.verify.cli import main
+from aff.verify.studies.campaign import run_campaign
+
+DASK = str(Path(sys.executable).parent / "dask")
+
+
+def _port():
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+@pytest.fixture
+def cluster():
+    """(address, worker processes) of a scheduler and two one-thread workers, ended after."""
+    address = f"tcp://127.0.0.1:{_port()}"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    processes = [subprocess.Popen([DASK, "scheduler", "--host", "127.0.0.1", "--port",
+                                   address.rsplit(":", 1)[1], "--no-dashboard"], **quiet)]
+    workers = [subprocess.Popen([DASK, "worker", address, "--nthreads", "1", "--nworkers", "1",
+                                 "--host", "127.0.0.1", "--no-dashboard", "--name", f"w{k}"],
+                                **quiet) for k in range(2)]
+    processes += workers
+    try:
+        with Client(address, timeout=60) as client:
+            client.wait_for_workers(2, timeout=120)
+        yield address, workers
+    finally:
+        for process in reversed(processes):
+            process.terminate()
+        for process in processes:
+            process.wait(timeout=60)
+
+
+@pytest.mark.slow
+def test_the_cluster_s_table_is_the_serial_one_even_when_a_worker_is_killed(cluster, tmp_path,
+                                                                            capsys):
+    """A worker killed after the first row: every run has its row, and the figures are those
+    of the runs made here one after another; aff campaign --scheduler gives them too."""
+    address, workers = cluster
+    serial = run_campaign(_campaign(), tmp_path / "serial")
+    killed = []
+
+    def kill_one(line):
+        if not killed:
+            workers[0].send_signal(signal.SIGKILL)
+            killed.append(line)
+
+    with Client(address, timeout=60) as client:
+        rows = run_campaign(_campaign(), tmp_path / "cluster", progress=kill_one, client=client)
+    assert killed and workers[0].wait(timeout=60) == -signal.SIGKILL
+    assert _figures(rows) == _figures(serial)
+    path = tmp_path / "small.toml"
+    path.write_text(tomli_w.dumps(SMALL))
+    capsys.readouterr()
+    assert main(["campaign", str(path), "--scheduler", address, "--out", str(tmp_path / "cli"),
+                 "--json"]) == 1                                  # two runs fail, as planned
+    summary = json.loads(capsys.readouterr().out)
+    assert _figures(sorted(summary["rows"], key=lambda row: row["run"])) == _figures(serial)
