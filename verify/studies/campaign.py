@@ -142,8 +142,9 @@ def campaign_client(scheduler=None, workers=1):
         with client:
             yield client
         return
+    # the scheduler's HTTP server on a free port: two campaigns at once do not collide
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+                      dashboard_address=":0") as cluster, Client(cluster) as client:
         yield client
 
 

@@ -24,11 +24,11 @@ SMALL = {"name": "small", "seeds": [0, 3],
 PROVENANCE = ("aff", "host", "wall_s")
 
 
-def _campaign():
+def small_campaign():
     return campaign_from_dict(copy.deepcopy(SMALL), "small.toml")
 
 
-def _figures(rows):
+def figures_of(rows):
     """The rows without provenance, and without the nulls a table gives a row's missing
     columns."""
     return [{k: v for k, v in row.items() if k not in PROVENANCE and v is not None}
@@ -36,7 +36,7 @@ def _figures(rows):
 
 
 def test_each_row_is_the_run_s_own_figures_and_a_failed_run_is_a_row(tmp_path):
-    rows = run_campaign(_campaign(), tmp_path / "out")
+    rows = run_campaign(small_campaign(), tmp_path / "out")
     assert [row["run"] for row in rows] == list(range(6))
     failed = [row for row in rows if row["error"] is not None]
     assert [row["design"] for row in failed] == ["ads-aff[mu=150.0]"] * 2
@@ -47,32 +47,32 @@ def test_each_row_is_the_run_s_own_figures_and_a_failed_run_is_a_row(tmp_path):
     assert row["rms_position_error"] == expected["rms_position_error"]      # bit for bit
     assert [row[f"mean_abs_thrust.{a}"] for a in "XYN"] == expected["mean_abs_thrust"]
     table = pq.read_table(tmp_path / "out" / TABLE).to_pylist()
-    assert _figures(table) == _figures(rows)
+    assert figures_of(table) == figures_of(rows)
     assert len((tmp_path / "out" / JOURNAL).read_text().splitlines()) == 6
 
 
 def test_an_interrupted_campaign_resumed_gives_the_rows_of_an_uninterrupted_one(tmp_path):
-    whole = run_campaign(_campaign(), tmp_path / "whole")
+    whole = run_campaign(small_campaign(), tmp_path / "whole")
 
     def interrupt(line):
         if line.startswith("campaign small: 2 of"):
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        run_campaign(_campaign(), tmp_path / "part", progress=interrupt)
+        run_campaign(small_campaign(), tmp_path / "part", progress=interrupt)
     journal = tmp_path / "part" / JOURNAL
     journal.write_text(journal.read_text() + '{"key": "torn')      # a write cut short
     assert not (tmp_path / "part" / TABLE).exists()
     with pytest.raises(ConfigError, match="--resume"):
-        run_campaign(_campaign(), tmp_path / "part")
+        run_campaign(small_campaign(), tmp_path / "part")
     ran = []
-    resumed = run_campaign(_campaign(), tmp_path / "part", resume=True, progress=ran.append)
+    resumed = run_campaign(small_campaign(), tmp_path / "part", resume=True, progress=ran.append)
     assert len(ran) == 4                                          # only the runs it lacked
-    assert _figures(resumed) == _figures(whole)
+    assert figures_of(resumed) == figures_of(whole)
 
 
 def test_a_journal_of_another_campaign_is_refused(tmp_path):
-    run_campaign(_campaign(), tmp_path / "out")
+    run_campaign(small_campaign(), tmp_path / "out")
     other = copy.deepcopy(SMALL)
     other["scenario"][0]["duration"] = 4.0
     with pytest.raises(ConfigError, match="another campaign"):
@@ -80,7 +80,7 @@ def test_a_journal_of_another_campaign_is_refused(tmp_path):
 
 
 def test_the_summary_gives_medians_over_seeds_and_each_family_s_front(tmp_path):
-    campaign = _campaign()
+    campaign = small_campaign()
     rows = run_campaign(campaign, tmp_path / "out")
     summary = campaign_summary(campaign, rows)
     assert summary["runs"] == 6 and summary["failed"] == 2

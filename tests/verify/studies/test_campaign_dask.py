@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import tomli_w
 from distributed import Client
-from test_campaign import SMALL, _campaign, _figures
+from test_campaign import SMALL, figures_of, small_campaign
 
 from aff.verify.cli import main
 from aff.verify.studies.campaign import run_campaign
@@ -53,7 +53,7 @@ def test_the_cluster_s_table_is_the_serial_one_even_when_a_worker_is_killed(clus
     """A worker killed after the first row: every run has its row, and the figures are those
     of the runs made here one after another; aff campaign --scheduler gives them too."""
     address, workers = cluster
-    serial = run_campaign(_campaign(), tmp_path / "serial")
+    serial = run_campaign(small_campaign(), tmp_path / "serial")
     killed = []
 
     def kill_one(line):
@@ -62,13 +62,14 @@ def test_the_cluster_s_table_is_the_serial_one_even_when_a_worker_is_killed(clus
             killed.append(line)
 
     with Client(address, timeout=60) as client:
-        rows = run_campaign(_campaign(), tmp_path / "cluster", progress=kill_one, client=client)
+        rows = run_campaign(small_campaign(), tmp_path / "cluster", progress=kill_one,
+                            client=client)
     assert killed and workers[0].wait(timeout=60) == -signal.SIGKILL
-    assert _figures(rows) == _figures(serial)
+    assert figures_of(rows) == figures_of(serial)
     path = tmp_path / "small.toml"
     path.write_text(tomli_w.dumps(SMALL))
     capsys.readouterr()
     assert main(["campaign", str(path), "--scheduler", address, "--out", str(tmp_path / "cli"),
                  "--json"]) == 1                                  # two runs fail, as planned
     summary = json.loads(capsys.readouterr().out)
-    assert _figures(sorted(summary["rows"], key=lambda row: row["run"])) == _figures(serial)
+    assert figures_of(sorted(summary["rows"], key=lambda row: row["run"])) == figures_of(serial)
