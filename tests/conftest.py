@@ -15,6 +15,9 @@ and a server port of the run's own, so an export that several tests build
 (the demo's, the README's, the case study's) compiles once, and a miss is an
 ordinary compile. The server stops when the run ends.
 
+The studies' C builds (``aff.verify.simulation.export_cache``) go to a
+folder of the run's own, not to the user's cache, removed when the run ends.
+
 The tests run BLAS single-threaded, as the ``aff`` command does
 (``aff.verify.runtime``): with two workers on two cores, spinning BLAS
 threads would take the other worker's core.
@@ -38,11 +41,13 @@ from aff.design.export.c_code import FLOATING_POINT, OPTIMISE, WARNINGS, export_
 from aff.models.errors import BuildError
 from aff.verify.provenance import source_digest
 from aff.verify.runtime import single_threaded_blas
+from aff.verify.simulation.export_cache import CACHE_VARIABLE
 from aff.verify.simulation.software_in_loop import build_export, compiler
 
 single_threaded_blas()
 
 _SCCACHE = pytest.StashKey()
+_EXPORT_CACHE = pytest.StashKey()
 
 
 def _free_port():
@@ -52,12 +57,18 @@ def _free_port():
 
 
 def pytest_configure(config):
-    """In the controller process: builds through sccache, with this run's own cache and server.
+    """In the controller process: the studies' builds in a folder of the run's own, and
+    builds through sccache, with this run's own cache and server.
 
-    xdist workers and ``aff`` subprocesses inherit the environment. A ``$CC``
-    set by the developer is left alone.
+    xdist workers, Dask workers and ``aff`` subprocesses inherit the environment. A
+    ``$CC`` or ``$AFF_EXPORT_CACHE`` set by the developer is left alone.
     """
-    if hasattr(config, "workerinput") or "CC" in os.environ:
+    if hasattr(config, "workerinput"):
+        return
+    if CACHE_VARIABLE not in os.environ:
+        config.stash[_EXPORT_CACHE] = tempfile.mkdtemp(prefix="aff-export-cache-")
+        os.environ[CACHE_VARIABLE] = config.stash[_EXPORT_CACHE]
+    if "CC" in os.environ:
         return
     sccache = shutil.which("sccache", path=str(Path(sys.executable).parent))
     if sccache is None:
@@ -82,7 +93,10 @@ def pytest_collection_modifyitems(config, items):
 
 
 def pytest_unconfigure(config):
-    """Stop this run's sccache server and remove its cache."""
+    """Stop this run's sccache server and remove its cache and the studies' builds."""
+    if _EXPORT_CACHE in config.stash:
+        shutil.rmtree(config.stash[_EXPORT_CACHE], ignore_errors=True)
+        os.environ.pop(CACHE_VARIABLE, None)
     if _SCCACHE in config.stash:
         sccache, cache = config.stash[_SCCACHE]
         subprocess.run([sccache, "--stop-server"], capture_output=True)

@@ -33,8 +33,11 @@ from aff.verify.certificates.recheck import vertex_systems
 from aff.verify.result_files import read_json, write_json
 from aff.verify.simulation.software_in_loop import CStepComputer, export_and_build, time_c_loop
 from aff.verify.simulation.vessel import WARMED_UP, Scenario, simulate_design
+from aff.verify.studies.campaign import campaign_row, run_campaign
+from aff.verify.studies.campaign_file import campaign_from_dict, campaign_runs
 from aff.verify.studies.ice_scenario import IceScenario
 from aff.verify.studies.tuning import MAX_EVALUATIONS, tune
+from aff.verify.task_engine import local_client
 
 BENCH_DURATION = 30.0
 """Simulated time of each closed-loop benchmark run [s]."""
@@ -53,7 +56,7 @@ def _real_time_factor(design, scenario, computer=None):
 
 
 BENCH_SECTIONS = ("simulate", "certificates", "placement", "observer", "export", "startup",
-                  "optimise")
+                  "optimise", "campaign")
 """What ``aff bench`` measures, in the order it measures it (``--only`` picks some)."""
 
 STARTUP_COMMANDS = {"--help": ["--help"], "sensors check": ["sensors", "check", "ads"],
@@ -64,9 +67,16 @@ STARTUP_COMMANDS = {"--help": ["--help"], "sensors check": ["sensors", "check", 
 STARTUP_REPEATS = 3
 """Runs of each start-up command; the fastest counts (the others met a busier machine)."""
 
-QUICK = {"simulated": 5.0, "ice": 60.0, "startup_repeats": 1, "optimise_evaluations": 10}
-"""``--quick``: simulated seconds, ice-tank seconds, start-up runs and the optimiser's budget of
-evaluations, to check the bench runs."""
+QUICK = {"simulated": 5.0, "ice": 60.0, "startup_repeats": 1, "optimise_evaluations": 10,
+         "campaign_runs": 2}
+"""``--quick``: simulated seconds, ice-tank seconds, start-up runs, the optimiser's budget of
+evaluations and the campaign's runs, to check the bench runs."""
+
+CAMPAIGN_RUNS = 6
+"""Runs of the engine's benchmark campaign (:func:`campaign_timing`)."""
+
+CAMPAIGN_RUN_DURATION = 60.0
+"""Simulated time of each of its runs [s]: the run the engine's overhead is judged against."""
 
 
 def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS, quick=False):
@@ -99,7 +109,8 @@ def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS, quick=False):
         :func:`dp_step_timing` for ads-aff, ``simulate_real_time_factor_c``
         (the same scenario as ``simulate`` through the generated C step) and
         ``ice_tank`` (:func:`ice_tank_timing`); ``startup``: ``startup_s``
-        (:func:`startup_timing`); ``optimise``: ``optimise`` (:func:`optimise_timing`).
+        (:func:`startup_timing`); ``optimise``: ``optimise`` (:func:`optimise_timing`);
+        ``campaign``: ``campaign`` (:func:`campaign_timing`).
     """
     duration = QUICK["simulated"] if quick else BENCH_DURATION
     scenario = Scenario(duration=duration)
@@ -146,7 +157,54 @@ def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS, quick=False):
         progress("bench: aff design ads-aff --optimise --seeds 0 ...")
         report["optimise"] = optimise_timing(load_design("ads-aff"), scenario, (
             QUICK["optimise_evaluations"] if quick else MAX_EVALUATIONS))
+    if "campaign" in sections:
+        runs = QUICK["campaign_runs"] if quick else CAMPAIGN_RUNS
+        progress(f"bench: a campaign of {runs} runs of {CAMPAIGN_RUN_DURATION:g} s (ads-npid), "
+                 "here one after another and on LocalClusters of one and two workers ...")
+        report["campaign"] = campaign_timing(runs)
     return report
+
+
+def campaign_timing(runs=CAMPAIGN_RUNS, duration=CAMPAIGN_RUN_DURATION):
+    """The task engine's cost: one campaign (ads-npid on ``runs`` seeds of a ``duration`` s
+    vessel scenario) run here one after another, then on a LocalCluster of one worker and
+    of two (``aff.verify.task_engine``).
+
+    Each place runs one short warm-up run first (imports, the observer's warm-up), so that
+    the figures are those of a campaign's steady state; a cluster's start is not timed.
+
+    Returns
+    -------
+    dict
+        ``serial_s``, ``one_worker_s``, ``two_workers_s`` [s]; ``two_over_one``
+        (the goal: at most 0.55); ``overhead_per_task_s``, (one worker - here) / runs;
+        and ``overhead_share``, that over the time of one run here (the goal: 5 %).
+    """
+    def campaign(seeds, length):
+        return campaign_from_dict({"name": "bench", "seeds": list(seeds),
+                                   "design": [{"source": "ads-npid"}],
+                                   "scenario": [{"name": "bench", "duration": length}]},
+                                  "bench")
+
+    (warm_up,) = campaign_runs(campaign([10 ** 6], 1.0))
+    timed = campaign(range(runs), duration)
+    figures = {}
+    with tempfile.TemporaryDirectory(prefix="aff-bench-campaign-") as folder:
+        campaign_row(warm_up)
+        started = time.perf_counter()
+        run_campaign(timed, Path(folder) / "here")
+        figures["serial_s"] = time.perf_counter() - started
+        for workers, name in ((1, "one_worker_s"), (2, "two_workers_s")):
+            with local_client(workers) as client:
+                client.run(campaign_row, warm_up)                  # on every worker
+                started = time.perf_counter()
+                run_campaign(timed, Path(folder) / name, client=client)
+                figures[name] = time.perf_counter() - started
+    overhead = (figures["one_worker_s"] - figures["serial_s"]) / runs
+    return {**figures, "runs": runs, "run_duration": duration,
+            "two_over_one": figures["two_workers_s"] / figures["one_worker_s"],
+            "overhead_per_task_s": overhead,
+            "overhead_share": overhead / (figures["serial_s"] / runs)}
 
 
 def _export_timing(scenario, progress, ice_duration):

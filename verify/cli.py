@@ -310,7 +310,7 @@ def faults(args):
     if duration <= FAULT_START:
         raise ConfigError(f"--duration: expected more than the faults' start, {FAULT_START:g} s, "
                           f"got {duration:g}")
-    workers = _workers(args.workers)
+    scheduler, workers = _engine(args)
     counts = {}
     for option, most in (("references", MAX_REFERENCES), ("compasses", MAX_COMPASSES),
                          ("gyros", MAX_GYROS)):
@@ -322,7 +322,8 @@ def faults(args):
     scenario = table_scenario(duration, **counts)
     bar = ProgressBar(len(single_failures(chosen, scenario)) + 1, "runs")
     report = run_single_failure_table(chosen, scenario, args.backend, workers, _progress,
-                                      on_run=lambda done, total: bar.update(done))
+                                      on_run=lambda done, total: bar.update(done),
+                                      scheduler=scheduler)
     _plot(args, report, lambda figures, path: figures.plot_single_failure_table(report, path))
     _emit(args, report, format_single_failure_table)
     return 0 if report["all_passed"] else 1
@@ -350,13 +351,14 @@ def case_study_ice(args):
         raise ConfigError("--seeds: expected at least 1")
     first = (_whole_number(args.first_seed, "--first-seed", largest=10 ** 9)
              if args.first_seed is not None else scenario.seed)
-    workers = _workers(args.workers)
+    scheduler, workers = _engine(args)
     if args.plot:
         prepare_output(args.plot, FIGURE_SUFFIXES)
     bar = ProgressBar(2 * seeds, "runs")
     report = run_case_study(designs, scenario, range(first, first + seeds), args.backend,
                             workers, progress=_progress,
-                            on_run=lambda done, total, note: bar.update(done, note))
+                            on_run=lambda done, total, note: bar.update(done, note),
+                            scheduler=scheduler)
     report["scenario"] = args.scenario or "default: Tables 5 and 7 in a 78 m x 10 m tank"
     _plot(args, report, lambda figures, path: figures.plot_ice_case_study(
         report, path, f"DP in ice, seed {first}: {designs['aff'].name} and "
@@ -422,25 +424,25 @@ def export_command(args):
 def campaign_command(args):
     """``aff campaign FILE``."""
     from aff.verify.reports import format_campaign_summary
+    from aff.verify.result_files import prepare_output
     from aff.verify.runtime import available_cores
-    from aff.verify.studies.campaign import campaign_client, campaign_summary, run_campaign
+    from aff.verify.studies.campaign import campaign_summary, run_campaign
     from aff.verify.studies.campaign_file import load_campaign
+    from aff.verify.task_engine import task_client
 
     campaign = load_campaign(args.campaign)
     folder = Path(args.out) if args.out else Path("aff-out") / f"campaign-{campaign.name}"
-    workers = _whole_number(args.workers, "--workers", 256) if args.workers else available_cores()
-    if workers < 1:
-        raise ConfigError("--workers: expected at least 1")
-    if args.scheduler and args.workers:
-        raise ConfigError("--workers: the scheduler's workers run the campaign; give one of "
-                          "--scheduler and --workers")
-    with campaign_client(args.scheduler, workers) as client:
+    scheduler, workers = _engine(args)
+    if args.plot:
+        prepare_output(args.plot, FIGURE_SUFFIXES)
+    with task_client(scheduler, workers or available_cores(), _progress) as client:
         rows = run_campaign(campaign, folder, resume=args.resume, progress=_progress,
                             client=client)
     summary = campaign_summary(campaign, rows)
     summary.update(folder=str(folder), table=str(folder / "runs.parquet"))
+    _plot(args, summary, lambda figures, path: figures.plot_campaign_fronts(summary, path))
     if args.json:
-        summary["rows"] = rows
+        summary["runs"] = rows
     _emit(args, summary, format_campaign_summary)
     return 0 if summary["failed"] == 0 else 1
 
@@ -591,6 +593,24 @@ def _workers(text):
     if workers == 0:
         raise ConfigError("--workers: expected at least 1")
     return workers
+
+
+def _engine(args):
+    """(scheduler, workers) of a study's --scheduler and --workers: one of them, or neither."""
+    if args.scheduler and args.workers:
+        raise ConfigError("--workers: the scheduler's workers run the runs; give one of "
+                          "--scheduler and --workers")
+    return args.scheduler, _workers(args.workers)
+
+
+def _add_engine_arguments(sub):
+    """A study's --scheduler and --workers (``aff.verify.task_engine``)."""
+    sub.add_argument("--scheduler", metavar="ADDRESS",
+                     help="run on the workers of this Dask scheduler (tcp://host:8786, from "
+                          "dask scheduler and dask worker, dask-jobqueue or dask-kubernetes)")
+    sub.add_argument("--workers", metavar="N",
+                     help="worker processes of a Dask LocalCluster on this machine (default: "
+                          "its cores; 1: the runs one after another in this process)")
 
 
 def _duration(text):
@@ -792,29 +812,30 @@ def build_parser():
     sub = commands.add_parser(
         "campaign", help="a study: designs and their gain grids x scenarios x seeds",
         description="Run every run of a campaign file (aff formats campaign): each design "
-                    "variant of its grids in each scenario with each seed, one after another "
-                    "on this machine. Each run's row (its swept values, figures of merit and "
-                    "provenance, or its error) goes into runs.jsonl in the output folder as "
-                    "it finishes, and the table runs.parquet is written at the end; the "
-                    "summary gives each design's medians over the seeds and each family's "
-                    "Pareto front of (thrust cost, RMS position error). Exit 0 every run "
-                    "done, 1 some failed (they are rows with their error), 2 bad input.")
+                    "variant of its grids or samples in each scenario (a vessel scenario or "
+                    "the ice tank) with each seed, on the Python reference or the generated "
+                    "C, as Dask tasks on the local cores or a scheduler's workers. Each run's "
+                    "row (its swept values, figures of merit and provenance, or its error) "
+                    "goes into runs.jsonl in the output folder as it finishes, and the table "
+                    "runs.parquet is written at the end; the summary gives each design's "
+                    "medians and spread over the seeds and each family's Pareto fronts of "
+                    "RMS position error against thrust cost (mean |tau|, thrust variation). "
+                    "Exit 0 every run done, 1 some failed (they are rows with their error), "
+                    "2 bad input.")
     sub.add_argument("campaign", metavar="CAMPAIGN",
-                     help="a shipped campaign (smoke) or a campaign TOML file")
+                     help="a shipped campaign (smoke, aff-vs-npid-ice) or a campaign TOML file")
     sub.add_argument("--out", metavar="DIR",
                      help="folder of the journal and the table (default: "
                           "aff-out/campaign-NAME)")
     sub.add_argument("--resume", action="store_true",
                      help="continue the campaign whose journal --out holds: only the runs it "
                           "lacks are run")
-    sub.add_argument("--scheduler", metavar="ADDRESS",
-                     help="run on the workers of this Dask scheduler (tcp://host:8786, from "
-                          "dask scheduler and dask worker, or dask-jobqueue)")
-    sub.add_argument("--workers", metavar="N",
-                     help="worker processes of a Dask LocalCluster on this machine (default: "
-                          "its cores; 1: the runs one after another in this process)")
+    _add_engine_arguments(sub)
     sub.add_argument("--json", action="store_true",
-                     help="print the summary and every row (rows) as JSON")
+                     help="print the summary and every row (runs) as JSON")
+    sub.add_argument("--plot", metavar="FILE",
+                     help="write the Pareto fronts, with the seeds' spread, to FILE (PNG, PDF "
+                          "or SVG, by its suffix)")
     sub.set_defaults(handler=campaign_command)
 
     sub = commands.add_parser(
@@ -974,16 +995,15 @@ def build_parser():
                     "position reference), sized from the noise model, from 20 s on. Reports "
                     "per run when the DP computer flagged it and the largest position and "
                     "heading errors from then on, PASS or FAIL against the design's [footprint] "
-                    "(default: twice the fault-free errors plus 2 cm and 0.5 deg). Runs go to "
-                    "worker processes. Exit 0 every single failure within the footprint, 1 not, "
-                    "2 bad input.")
+                    "(default: twice the fault-free errors plus 2 cm and 0.5 deg). Runs are "
+                    "Dask tasks, on the local cores or a scheduler's workers. Exit 0 every "
+                    "single failure within the footprint, 1 not, 2 bad input.")
     _add_design_argument(sub)
     sub.add_argument("--backend", choices=("python", "c"), default="python",
                      help="DP computer: the Python reference (default) or the generated C step")
     sub.add_argument("--duration", metavar="S",
                      help="length of each run [s] (default: 60)")
-    sub.add_argument("--workers", metavar="N",
-                     help="worker processes (default: the cores available)")
+    _add_engine_arguments(sub)
     sub.add_argument("--references", metavar="N", default="3",
                      help="position references of the scenario, 1 to 3 (default: 3, as DP "
                           "class 2/3 vessels run; each one gets every fault)")
@@ -1007,8 +1027,9 @@ def build_parser():
                     "nPID, on the same ice field and sensor noise for each seed, through the "
                     "generated C DP computers. Reports per seed and as medians [min, max]: "
                     "position and heading errors, thrust, the ice load, and how Delta tracks "
-                    "the load low-passed at the filter bandwidth. Runs go to worker processes "
-                    "on the local cores. Exit 0 done, 1 a run failed, 2 bad input.")
+                    "the load low-passed at the filter bandwidth. Runs are Dask tasks, on "
+                    "the local cores or a scheduler's workers. Exit 0 done, 1 a run failed, "
+                    "2 bad input.")
     sub.add_argument("--seeds", default="8", metavar="N",
                      help="number of ice fields (default: %(default)s)")
     sub.add_argument("--first-seed", metavar="S",
@@ -1026,8 +1047,7 @@ def build_parser():
     sub.add_argument("--backend", choices=("c", "python"), default="c",
                      help="DP computers: the generated C steps (default) or the Python "
                           "references")
-    sub.add_argument("--workers", metavar="N",
-                     help="worker processes (default: the cores available)")
+    _add_engine_arguments(sub)
     _add_report_arguments(sub, "the report", "Figure 10's panels for the first seed")
     sub.set_defaults(handler=case_study_ice)
 

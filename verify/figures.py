@@ -438,3 +438,58 @@ def plot_single_failure_table(report, path):
                     f"{limit:.3g} m, {report['footprint']['heading']:.3g} deg", fontsize=10)
     figure.savefig(path, dpi=110)
     pyplot.close(figure)
+
+
+_COST_LABELS = {"mean_abs_thrust": "mean |tau|, summed over X, Y, N [N, N m]",
+                "thrust_variation_per_s": "thrust variation, summed over X, Y, N [N/s, N m/s]"}
+
+
+def plot_campaign_fronts(summary, path):
+    """Per scenario (rows) and thrust cost (columns): every design's median error against
+    its median cost, the seed spread as bars, each family's Pareto front as a line.
+
+    Parameters
+    ----------
+    summary : dict
+        What ``aff.verify.studies.campaign.campaign_summary`` returns.
+    path : str or Path
+        Where to write the figure.
+
+    Each point is one design (a grid or sample point) in one scenario; its
+    bars span the smallest to the largest cost and error over the seeds. The
+    front of a family joins, in order of cost, the designs no other design of
+    the family beats in both cost and error; the error axis is logarithmic.
+    """
+    costs = list(summary["fronts"])
+    scenarios = list(dict.fromkeys(entry["scenario"] for entry in summary["designs"]))
+    families = list(dict.fromkeys(entry["family"] for entry in summary["designs"]))
+    colours = {family: f"C{k % 10}" for k, family in enumerate(families)}
+    figure, axes = pyplot.subplots(max(1, len(scenarios)), len(costs), squeeze=False,
+                                   figsize=(5.2 * len(costs), 3.8 * max(1, len(scenarios))),
+                                   constrained_layout=True)
+    for row, scenario in enumerate(scenarios):
+        for column, cost in enumerate(costs):
+            axis = axes[row, column]
+            for family in families:
+                entries = [e for e in summary["designs"]
+                           if e["scenario"] == scenario and e["family"] == family]
+                x = np.array([e["medians"][cost] for e in entries])
+                y = np.array([e["medians"]["rms_position_error"] for e in entries])
+                x_spread = np.array([e["spread"][cost] for e in entries]).reshape(-1, 2)
+                y_spread = np.array([e["spread"]["rms_position_error"]
+                                     for e in entries]).reshape(-1, 2)
+                axis.errorbar(x, y, xerr=np.abs(x_spread.T - x), yerr=np.abs(y_spread.T - y),
+                              fmt="o", ms=4, color=colours[family], alpha=0.55, lw=0.8)
+                front = summary["fronts"][cost][scenario].get(family, [])
+                axis.plot([p["cost"] for p in front], [p["error"] for p in front], "-",
+                          color=colours[family], lw=1.6, label=f"{family} front")
+            axis.set_yscale("log")
+            axis.set_xlabel(_COST_LABELS.get(cost, cost), fontsize=8)
+            axis.set_ylabel("RMS position error [m]")
+            axis.set_title(scenario, fontsize=9)
+            axis.grid(True, which="both", lw=0.3)
+    axes[0, 0].legend(fontsize=8)
+    figure.suptitle(f"campaign {summary['campaign']}: medians over the seeds, [min, max] "
+                    "bars, Pareto fronts", fontsize=10)
+    figure.savefig(path, dpi=110)
+    pyplot.close(figure)

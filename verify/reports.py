@@ -1,5 +1,7 @@
 """Reports of the workbench's runs: the JSON documents and their text renderings."""
 
+import math
+
 import numpy as np
 
 from aff.design.sensing.accelerometer_monitor import WINDOW_TIME, window_variance
@@ -228,21 +230,28 @@ def format_run_report(report):
 
 
 def format_campaign_summary(summary):
-    """Render an ``aff campaign`` summary for a person: medians per design, fronts per family."""
-    lines = [f"campaign {summary['campaign']}: {summary['runs']} runs, {summary['failed']} "
-             f"failed; table {summary['table']}"]
+    """Render an ``aff campaign`` summary for a person: medians [min, max] over the seeds per
+    design, then each family's fronts."""
+    lines = [f"campaign {summary['campaign']}: {summary['run_count']} runs, {summary['failed']} "
+             f"failed; table {summary['table']}",
+             "  design in scenario (family, seeds): RMS position error [m]; mean |tau| [N, N m]; "
+             "thrust variation [N/s] (each summed over X, Y, N): median [min, max] over the seeds"]
+
+    def spread(entry, name):
+        low, high = entry["spread"].get(name, (math.nan, math.nan))
+        return f"{entry['medians'].get(name, math.nan):.3g} [{low:.3g}, {high:.3g}]"
+
     for entry in summary["designs"]:
-        medians = entry["medians"]
-        cost = sum(medians.get(f"mean_abs_thrust.{axis}", 0.0) for axis in "XYN")
         lines.append(f"  {entry['design']} in {entry['scenario']} ({entry['family']}, "
-                     f"{len(entry['seeds'])} seeds): median RMS position error "
-                     f"{medians.get('rms_position_error', float('nan')):.3g} m, thrust cost "
-                     f"{cost:.3g}")
-    for scenario, families in summary["fronts"].items():
-        for family, front in families.items():
-            lines.append(f"  front of {family} in {scenario}: " + "; ".join(
-                f"{point['design']} ({point['cost']:.3g}, {point['error']:.3g} m)"
-                for point in front))
+                     f"{len(entry['seeds'])}): {spread(entry, 'rms_position_error')}; "
+                     f"{spread(entry, 'mean_abs_thrust')}; "
+                     f"{spread(entry, 'thrust_variation_per_s')}")
+    for cost, scenarios in summary["fronts"].items():
+        for scenario, families in scenarios.items():
+            for family, front in families.items():
+                lines.append(f"  front of {family} in {scenario}, ({cost}, error): " + "; ".join(
+                    f"{point['design']} ({point['cost']:.3g}, {point['error']:.3g} m)"
+                    for point in front))
     return "\n".join(lines)
 
 
@@ -647,6 +656,14 @@ def format_bench_report(report):
                      f"(tuning {figures['tune_s']:.3g} s, {figures['evaluations']} evaluations; "
                      f"certificate {figures['certify_s']:.3g} s; {figures['solves']} solver "
                      f"calls), " + ("certified" if figures["certified"] else "NOT certified"))
+    if "campaign" in report:
+        figures = report["campaign"]
+        lines.append(f"aff campaign, {figures['runs']} runs of {figures['run_duration']:g} s: "
+                     f"{figures['serial_s']:.3g} s here, {figures['one_worker_s']:.3g} s on one "
+                     f"Dask worker, {figures['two_workers_s']:.3g} s on two (ratio "
+                     f"{figures['two_over_one']:.3g}); the engine's overhead "
+                     f"{figures['overhead_per_task_s']:.2g} s a run, "
+                     f"{100 * figures['overhead_share']:.2g} % of a run's time")
     return "\n".join(lines)
 
 

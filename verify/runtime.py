@@ -10,11 +10,10 @@ the ``aff`` command and the test suite run BLAS single-threaded through
 numpy is loaded already) and in the processes they start, unless the user
 has set that variable.
 
-Independent runs (a case study's seeds, the demo's stages) go to a
-:func:`worker_pool` of fresh interpreters that end with the process that
-started them; :func:`run_tasks` maps a function over such runs. The
-process machinery is imported when a pool starts (35-55 ms that every
-command would otherwise wait for at start-up).
+The demo's stages go to a :func:`worker_pool` of fresh interpreters that
+end with the process that started them (the studies' runs are Dask tasks:
+``aff.verify.task_engine``). The process machinery is imported when a pool
+starts (35-55 ms that every command would otherwise wait for at start-up).
 """
 
 import os
@@ -64,46 +63,3 @@ def _die_with_the_parent():
         import signal
 
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-
-
-def run_tasks(function, tasks, workers=None, on_result=lambda done, total, result: None):
-    """``[function(task) for task in tasks]``: in this process for one worker, else on a pool.
-
-    Parameters
-    ----------
-    function : callable
-        A module-level function (a spawned worker imports it by name).
-    tasks : sequence
-        Its arguments, one per call (picklable).
-    workers : int, optional
-        Processes of the :func:`worker_pool`; default: the cores available, at
-        most one per task. 1 runs every task here.
-    on_result : callable
-        ``on_result(done, total, result)`` as each result comes in.
-
-    Returns
-    -------
-    list
-        The results, in the order of ``tasks``. If a task raises, the tasks
-        not yet started are cancelled and the exception propagates.
-    """
-    tasks = list(tasks)
-    workers = max(1, min(workers or available_cores(), len(tasks)))
-    results = [None] * len(tasks)
-    if workers == 1:
-        for index, task in enumerate(tasks):
-            results[index] = function(task)
-            on_result(index + 1, len(tasks), results[index])
-        return results
-    from concurrent.futures import as_completed
-
-    with worker_pool(workers) as pool:
-        futures = {pool.submit(function, task): index for index, task in enumerate(tasks)}
-        try:
-            for done, future in enumerate(as_completed(futures), start=1):
-                results[futures[future]] = future.result()
-                on_result(done, len(tasks), results[futures[future]])
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)        # not the whole queue
-            raise
-    return results

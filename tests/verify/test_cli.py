@@ -485,7 +485,7 @@ def _bench(*sections):
 
 @pytest.mark.slow
 def test_bench_reports_simulation_certificates_and_start_up():
-    report = _bench("simulate", "certificates", "placement", "startup")
+    report = _bench("simulate", "certificates", "placement", "startup", "campaign")
     assert "c_loop_us" not in report and "optimise" not in report      # sections not asked
     factors = report["simulate_real_time_factor"]
     assert set(factors) == {"ads-aff", "ads-npid"} and min(factors.values()) > 0.0
@@ -515,6 +515,13 @@ def test_bench_reports_simulation_certificates_and_start_up():
     assert set(report["startup_s"]) == {"--help", "sensors check", "check-certificate",
                                         "design"}
     assert all(seconds > 0.0 for seconds in report["startup_s"].values())
+    campaign = report["campaign"]
+    assert campaign["runs"] == 2 and min(campaign[key] for key in (
+        "serial_s", "one_worker_s", "two_workers_s")) > 0.0
+    assert np.isclose(campaign["two_over_one"],
+                      campaign["two_workers_s"] / campaign["one_worker_s"])
+    assert np.isclose(campaign["overhead_share"], campaign["overhead_per_task_s"] * 2
+                      / campaign["serial_s"])
 
 
 @pytest.mark.slow

@@ -15,7 +15,6 @@ import shlex
 import shutil
 import subprocess
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -381,24 +380,3 @@ def time_c_loop(directory, inputs, steps=50000):
     result = subprocess.run([str(directory / "loop_timer")], capture_output=True, text=True,
                             check=True)
     return float(result.stdout)
-
-
-def build_exports(designs, sample_time, folder, progress=lambda line: None):
-    """Export and compile each design's C step into ``folder``, the compilers side by side.
-
-    Returns
-    -------
-    dict
-        Label -> ``{"library": path, "manifest": dict}``, what a worker needs
-        for a :class:`CStepComputer`.
-    """
-    def build(item):
-        label, design = item
-        progress(f"exporting and compiling {design.name} (C, h = {sample_time:g} s) ...")
-        report = export_and_build(design, sample_time, Path(folder) / design.name)
-        return label, {"library": report["library"],
-                       "manifest": json.loads((Path(folder) / design.name / "manifest.json")
-                                              .read_text())}
-
-    with ThreadPoolExecutor(len(designs)) as pool:
-        return dict(pool.map(build, designs.items()))

@@ -3,11 +3,14 @@
 Each run (``aff.verify.studies.campaign_file``) is a design variant in a
 scenario with a seed; :func:`campaign_row` runs it and makes its row: its
 swept values, the figures of merit of ``aff.verify.simulation.vessel.run_metrics``
-(a vector figure as one column per axis), its provenance (run key, aff's
-version, host, wall time) and, for a run that failed, the error, so that one
-failure is a row and not the end of the campaign.
+(a vector figure as one column per axis; in the ice tank also the ice load
+and, for an AFF design, how Delta tracks it: ``ice_metrics``), its
+provenance (run key, aff's version, host, wall time) and, for a run that
+failed, the error, so that one failure is a row and not the end of the
+campaign. With the C backend the run's DP computer is the design's
+generated C step, built once per machine (``aff.verify.simulation.export_cache``).
 
-The runs are tasks of a Dask client (``dask.distributed``: a LocalCluster's
+The runs are tasks of Dask (``aff.verify.task_engine``: a LocalCluster's
 worker processes, or an existing scheduler's workers), or run here one after
 another. Rows stream into ``runs.jsonl`` in the campaign's folder as the runs
 finish, in whatever order, each line flushed to disk. ``--resume`` reads it
@@ -17,7 +20,6 @@ from the journal when the campaign ends, one row per run in run order,
 through a temporary file.
 """
 
-import contextlib
 import json
 import math
 import os
@@ -30,10 +32,12 @@ from pathlib import Path
 from aff.design.design_file import design_from_dict
 from aff.models.errors import AffError, ConfigError, SimulationError
 from aff.verify.result_files import atomic_path, prepare_folder
-from aff.verify.simulation.scenario_file import load_scenario
-from aff.verify.simulation.vessel import Scenario, run_metrics, simulate_design
+from aff.verify.simulation.export_cache import c_step_computer
+from aff.verify.simulation.vessel import run_metrics, simulate_design
 from aff.verify.studies.campaign_file import campaign_runs
+from aff.verify.studies.ice_case_study import ice_metrics, run_ice
 from aff.verify.studies.pareto import pareto_front
+from aff.verify.task_engine import completed
 
 JOURNAL = "runs.jsonl"
 """The rows as the runs finish, one JSON object a line."""
@@ -44,21 +48,50 @@ TABLE = "runs.parquet"
 AXES = ("X", "Y", "N")
 """The columns of a figure given per axis (thrust, its variation, the load estimate's error)."""
 
-
-def _scenario(run, vessel):
-    spec = run.scenario
-    scenario = load_scenario(spec.file, vessel) if spec.file else Scenario()
-    return replace(scenario, seed=run.seed,
-                   duration=spec.duration if spec.duration else scenario.duration)
+PROVENANCE = ("run", "key", "family", "design", "scenario", "seed", "backend", "error", "aff",
+              "host", "wall_s")
+"""The columns of a row that say what it is and where it ran, not what it measured."""
 
 
 def _row_of(run, error):
-    """The fields of a run's row that say what it is, and its ``error`` (None: none yet)."""
+    """The fields of a run's row that say what it is, and its ``error`` (None: none yet).
+
+    A swept value is ``scale:KEY`` (the factor on the design's own value) or
+    ``set:KEY`` (the value, a list as JSON text).
+    """
+    swept = {f"{'scale' if scale else 'set'}:{key}":
+             value if isinstance(value, (int, float)) else json.dumps(value)
+             for key, value, scale in run.design.swept}
     return {"run": run.index, "key": run.key, "family": run.design.family,
             "design": run.design.name, "scenario": run.scenario.name, "seed": run.seed,
-            "backend": run.backend,
-            **{f"sweep:{key}": json.dumps(value) for key, value in run.design.swept},
-            "error": error}
+            "backend": run.backend, **swept, "error": error}
+
+
+def flat_figures(figures, prefix=""):
+    """A row's columns of a figures dict: a list per axis (``name.X``, ...), a dict per key
+    (``name.key``), a number as a float."""
+    columns = {}
+    for name, value in figures.items():
+        if isinstance(value, dict):
+            columns.update(flat_figures(value, f"{prefix}{name}."))
+        elif isinstance(value, list):
+            columns.update({f"{prefix}{name}.{axis}": float(v) for axis, v in zip(AXES, value)})
+        else:
+            columns[f"{prefix}{name}"] = float(value)
+    return columns
+
+
+def run_figures(run):
+    """Simulate one campaign run; its figures of merit (nested, JSON-ready)."""
+    design = design_from_dict(run.design.document, run.design.source)
+    scenario = run.scenario.scenario(design.vessel)
+    computer = (c_step_computer(design, run.scenario.sample_time(design.vessel))
+                if run.backend == "c" else None)
+    if run.scenario.kind == "ice":
+        bandwidth = design.mu if design.law_family.feedforward else None
+        return ice_metrics(run_ice(design, scenario, run.seed, computer), bandwidth)
+    return run_metrics(simulate_design(design, replace(scenario, seed=run.seed),
+                                       computer=computer))
 
 
 def campaign_row(run):
@@ -66,16 +99,9 @@ def campaign_row(run):
     started = time.perf_counter()
     row = _row_of(run, None)
     try:
-        design = design_from_dict(run.design.document, run.design.source)
-        metrics = run_metrics(simulate_design(design, _scenario(run, design.vessel)))
+        row.update(flat_figures(run_figures(run)))
     except (AffError, SimulationError, FloatingPointError, ValueError) as error:
         row["error"] = f"{type(error).__name__}: {error}"
-    else:
-        for name, value in metrics.items():
-            if isinstance(value, list):
-                row.update({f"{name}.{axis}": float(v) for axis, v in zip(AXES, value)})
-            else:
-                row[name] = float(value)
     row.update(aff=version("aff"), host=socket.gethostname(),
                wall_s=time.perf_counter() - started)
     return row
@@ -94,58 +120,6 @@ def read_journal(folder):
                 continue
             rows[row["key"]] = row
     return rows
-
-
-def _finished_rows(runs, client):
-    """The rows of ``runs`` as they finish: here, one after another, or as tasks of a Dask
-    ``client``. A run whose worker was lost more often than the scheduler allows
-    (``KilledWorker``) is a row with that error; any other exception of a task is raised."""
-    if client is None:
-        for run in runs:
-            yield campaign_row(run)
-        return
-    from distributed import KilledWorker, as_completed
-
-    futures = {client.submit(campaign_row, run, key=f"aff-run-{run.key}", pure=False): run
-               for run in runs}
-    for future in as_completed(futures):
-        try:
-            yield future.result()
-        except KilledWorker as error:
-            yield _row_of(futures[future], f"KilledWorker: {error}")
-
-
-@contextlib.contextmanager
-def campaign_client(scheduler=None, workers=1):
-    """The Dask client a campaign runs on: the scheduler's at ``scheduler`` (an address), else
-    a LocalCluster of ``workers`` processes of one thread each, else (one worker) None: the
-    runs go one after another in this process. The cluster is closed with the block.
-
-    Raises
-    ------
-    ConfigError
-        If the scheduler cannot be reached.
-    """
-    if scheduler is None and workers <= 1:
-        yield None
-        return
-    import logging
-
-    from distributed import Client, LocalCluster
-
-    logging.getLogger("distributed").setLevel(logging.ERROR)   # the progress lines say it all
-    if scheduler is not None:
-        try:
-            client = Client(scheduler, timeout=10)
-        except (OSError, TimeoutError) as error:
-            raise ConfigError(f"--scheduler: {scheduler}: cannot reach it ({error})") from None
-        with client:
-            yield client
-        return
-    # the scheduler's HTTP server on a free port: two campaigns at once do not collide
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                      dashboard_address=":0") as cluster, Client(cluster) as client:
-        yield client
 
 
 def run_campaign(campaign, folder, resume=False, progress=lambda line: None, client=None):
@@ -182,10 +156,15 @@ def run_campaign(campaign, folder, resume=False, progress=lambda line: None, cli
         raise ConfigError(f"{folder}: its {JOURNAL} holds {len(foreign)} runs of another "
                           "campaign (or of this one before its file changed); choose another "
                           "--out")
-    pending = [run for run in runs if run.key not in done]
+    # seeds outermost: free workers start on different designs, so with the C backend the
+    # builds of a machine's workers overlap instead of waiting on one another's lock
+    pending = sorted((run for run in runs if run.key not in done),
+                     key=lambda run: (campaign.seeds.index(run.seed), run.index))
     started = time.perf_counter()
     with open(folder / JOURNAL, "a") as journal:
-        for count, row in enumerate(_finished_rows(pending, client), start=1):
+        for count, (index, row, lost) in enumerate(completed(campaign_row, pending, client),
+                                                   start=1):
+            row = row if lost is None else _row_of(pending[index], lost)
             journal.write(json.dumps(row) + "\n")
             journal.flush()
             os.fsync(journal.fileno())
@@ -205,14 +184,20 @@ def write_table(path, rows):
     import pyarrow as pa  # the table's format: loaded when a table is written
     import pyarrow.parquet as pq
 
-    columns = list(dict.fromkeys(name for row in rows for name in row))
-    table = pa.table({name: [row.get(name) for row in rows] for name in columns})
+    columns = {name: [row.get(name) for row in rows]
+               for name in dict.fromkeys(name for row in rows for name in row)}
+    for name, values in columns.items():        # a column of mixed kinds: all as JSON text
+        if len({float if type(v) is int else type(v) for v in values if v is not None}) > 1:
+            columns[name] = [None if v is None else json.dumps(v) for v in values]
+    table = pa.table(columns)
     with atomic_path(path) as temporary:
         pq.write_table(table, temporary)
 
 
-COST = "mean_abs_thrust"
-"""The thrust cost of a front: the sum over the axes of the mean |tau| [N, N, N m]."""
+COSTS = ("mean_abs_thrust", "thrust_variation_per_s")
+"""The thrust costs of the fronts, each summed over the axes: the mean |tau| [N, N, N m],
+and the thrust variation, sum |tau_k+1 - tau_k| over the run's length [N/s, N/s, N m/s]
+(the wear of the thrusters)."""
 
 ERROR = "rms_position_error"
 """The error of a front [m]."""
@@ -224,44 +209,55 @@ def _median(values):
     return values[middle] if len(values) % 2 else 0.5 * (values[middle - 1] + values[middle])
 
 
+def row_cost(row, cost):
+    """A row's thrust cost ``cost`` (one of COSTS), summed over the axes (NaN if it lacks
+    one)."""
+    return sum(row.get(f"{cost}.{axis}", math.nan) for axis in AXES)
+
+
 def campaign_summary(campaign, rows):
-    """Per design, the median over the seeds of each figure, and each family's Pareto front of
-    (thrust cost, RMS position error) over its designs' medians (JSON-ready).
+    """Per design, the median and spread over the seeds of each figure, and each family's
+    Pareto fronts of (thrust cost, RMS position error) over its designs' medians.
 
     Returns
     -------
     dict
-        ``runs``, ``failed``; ``designs``: per (design, scenario) the family, the seeds
-        that ran and the medians; ``fronts``: per scenario and family the designs on
-        the front with their cost and error.
+        ``run_count``, ``failed``; ``designs``: per (design, scenario) the family, the
+        swept values, the seeds that ran, ``medians`` and ``spread`` ([min, max]) of
+        each figure and of each cost of COSTS; ``fronts``: per cost, scenario and
+        family the designs on the front with their median cost and error.
     """
-    figures = [name for name in rows[0] if name not in (
-        "run", "key", "family", "design", "scenario", "seed", "backend", "error", "aff",
-        "host", "wall_s") and not name.startswith("sweep:")] if rows else []
     designs = {}
     for row in rows:
         if row["error"] is not None:
             continue
         entry = designs.setdefault((row["design"], row["scenario"]), {
             "design": row["design"], "scenario": row["scenario"], "family": row["family"],
+            "swept": {name: value for name, value in row.items()
+                      if name.startswith(("scale:", "set:"))},
             "seeds": [], "samples": []})
         entry["seeds"].append(row["seed"])
-        entry["samples"].append(row)
+        entry["samples"].append({**{name: value for name, value in row.items()
+                                    if name not in PROVENANCE and name not in entry["swept"]},
+                                 **{cost: row_cost(row, cost) for cost in COSTS}})
     for entry in designs.values():
         samples = entry.pop("samples")
-        entry["medians"] = {name: _median([s[name] for s in samples]) for name in figures
-                            if all(name in s for s in samples)}
+        names = [name for name in samples[0] if all(name in s for s in samples)]
+        entry["medians"] = {name: _median([s[name] for s in samples]) for name in names}
+        entry["spread"] = {name: [min(s[name] for s in samples), max(s[name] for s in samples)]
+                           for name in names}
     fronts = {}
-    for (_, scenario), entry in designs.items():
-        medians = entry["medians"]
-        cost = sum(medians.get(f"{COST}.{axis}", math.nan) for axis in AXES)
-        fronts.setdefault(scenario, {}).setdefault(entry["family"], []).append(
-            (entry["design"], cost, medians.get(ERROR, math.nan)))
-    for families in fronts.values():
-        for family, points in families.items():
-            chosen = pareto_front([(cost, error) for _, cost, error in points])
-            families[family] = [{"design": points[i][0], "cost": points[i][1],
-                                 "error": points[i][2]} for i in chosen]
-    return {"campaign": campaign.name, "runs": len(rows),
+    for cost in COSTS:
+        for (_, scenario), entry in designs.items():
+            medians = entry["medians"]
+            fronts.setdefault(cost, {}).setdefault(scenario, {}).setdefault(
+                entry["family"], []).append((entry["design"], medians[cost],
+                                             medians.get(ERROR, math.nan)))
+        for families in fronts[cost].values():
+            for family, points in families.items():
+                chosen = pareto_front([(c, error) for _, c, error in points])
+                families[family] = [{"design": points[i][0], "cost": points[i][1],
+                                     "error": points[i][2]} for i in chosen]
+    return {"campaign": campaign.name, "run_count": len(rows),
             "failed": sum(row["error"] is not None for row in rows),
             "designs": list(designs.values()), "fronts": fronts}

@@ -3,8 +3,10 @@
 For every seed, both designs run the scenario of ``aff.verify.studies.ice_scenario`` in a
 tank filled with the ice field of that seed (the same field for both), with
 the sensor noise of that seed. The DP computers are the generated C steps of
-``aff.design.export.c_code`` (the default) or the Python references. Runs are
-independent, so they go to a pool of worker processes.
+``aff.design.export.c_code`` (the default; each built once per machine,
+``aff.verify.simulation.export_cache``) or the Python references. Runs are
+independent: they are tasks of Dask (``aff.verify.task_engine``), on the
+local cores or on an existing scheduler's workers.
 
 Besides the figures of ``aff simulate`` (``aff.verify.simulation.vessel.run_metrics``),
 every run reports how well Delta tracks the simulated ice load. The load
@@ -17,16 +19,17 @@ Delta)), per axis: correlation and RMS error.
 
 import math
 import statistics
-import tempfile
 import time
 
 import numpy as np
 
 from aff.design.vessel.controllers import check_filter_step
 from aff.models.errors import ConfigError, DesignError, SimulationError
-from aff.verify.runtime import available_cores, run_tasks
-from aff.verify.simulation.software_in_loop import CStepComputer, build_exports
+from aff.verify.runtime import available_cores
+from aff.verify.simulation.export_cache import c_step_computer
+from aff.verify.simulation.software_in_loop import CStepComputer
 from aff.verify.simulation.vessel import fault_report, run_metrics, simulate_design
+from aff.verify.task_engine import run_tasks
 
 COMPARED = ("rms_position_error", "max_position_error", "max_heading_error")
 """Figures on which AFF should beat the nPID (Section V-C, Figure 10)."""
@@ -81,12 +84,14 @@ def disturbance_tracking(run, bandwidth):
     return {"correlation": correlation, "rms_error": [float(v) for v in rms_error]}
 
 
-def ice_metrics(run, bandwidth):
-    """The figures of ``aff simulate``, the ice load and Delta's tracking of it (JSON-ready)."""
+def ice_metrics(run, bandwidth=None):
+    """The figures of ``aff simulate``, the ice load and (given the filter ``bandwidth``
+    [1/s]) Delta's tracking of it (JSON-ready)."""
     load = run.d[:-1]
+    tracking = ({"disturbance_tracking": disturbance_tracking(run, bandwidth)}
+                if bandwidth is not None else {})
     return {**run_metrics(run), "false_alarms": fault_report(run, ())["false_alarms"],
-            "disturbance_tracking": disturbance_tracking(run, bandwidth),
-            "mean_ice_load": [float(v) for v in np.mean(load, axis=0)],
+            **tracking, "mean_ice_load": [float(v) for v in np.mean(load, axis=0)],
             "rms_ice_load": [float(v) for v in np.sqrt(np.mean(load ** 2, axis=0))]}
 
 
@@ -152,8 +157,12 @@ def _series(run, bandwidth):
 
 def _run_task(task):
     """Worker: one (design, seed) run; returns its metrics (and series, if asked)."""
-    label, design, scenario, seed, build, bandwidth, keep_series = task
-    computer = CStepComputer(build["library"], build["manifest"]) if build else None
+    label, design, scenario, seed, backend, build, bandwidth, keep_series = task
+    if build:
+        computer = CStepComputer(build["library"], build["manifest"])
+    else:
+        computer = (c_step_computer(design, scenario.loop.sample_time) if backend == "c"
+                    else None)
     started = time.perf_counter()
     run = run_ice(design, scenario, seed, computer)
     wall = time.perf_counter() - started
@@ -231,7 +240,7 @@ def check_case_study_designs(designs, sample_time):
 
 def run_case_study(designs, scenario, seeds, backend="c", workers=None,
                    progress=lambda line: None, on_run=lambda done, total, note: None,
-                   builds=None):
+                   builds=None, scheduler=None):
     """Run every design on every seed; per-seed figures, medians, spread and comparison.
 
     Parameters
@@ -244,13 +253,16 @@ def run_case_study(designs, scenario, seeds, backend="c", workers=None,
     workers : int, optional
         Worker processes; default: the cores available, at most the runs. 1
         runs in this process.
+    scheduler : str, optional
+        A Dask scheduler's address: its workers run the runs instead.
     progress : callable
         Receives a line per stage.
     on_run : callable
         ``on_run(done, total, note)`` after every finished run.
     builds : dict, optional
-        Exports already built for this sample time (label -> what
-        :func:`build_exports` returns), used instead of building them.
+        Exports already built on this machine for this sample time (label ->
+        ``{"library": path, "manifest": dict}``), used instead of the workers'
+        builds (``aff.verify.simulation.export_cache``).
 
     Returns
     -------
@@ -272,23 +284,16 @@ def run_case_study(designs, scenario, seeds, backend="c", workers=None,
     total = len(designs) * len(seeds)
     workers = min(workers or available_cores(), total)
     started = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="aff-ice-") as folder:
-        given = builds or {}
-        builds = {label: None for label in designs}
-        if backend == "c":
-            missing = {label: d for label, d in designs.items() if label not in given}
-            builds.update(given)
-            if missing:
-                builds.update(build_exports(missing, scenario.loop.sample_time, folder,
-                                            progress))
-        tasks = [(label, design, scenario, seed, builds[label], bandwidth, seed == seeds[0])
-                 for seed in seeds for label, design in designs.items()]
-        progress(f"running {total} runs of {scenario.duration:g} s ({len(seeds)} "
-                 f"seed{'s' * (len(seeds) > 1)} x {len(designs)} designs) on {workers} "
-                 f"worker{'s' * (workers > 1)} ...")
-        results = run_tasks(_run_task, tasks, workers, lambda done, total, result: on_run(
-            done, total, f"{result[0]} seed {result[1]}"))
-    report = {"seeds": seeds, "backend": backend, "workers": workers,
+    builds = builds or {}
+    tasks = [(label, design, scenario, seed, backend, builds.get(label), bandwidth,
+              seed == seeds[0]) for seed in seeds for label, design in designs.items()]
+    where = (f"the workers of {scheduler}" if scheduler else
+             f"{workers} worker{'s' * (workers > 1)}")
+    progress(f"running {total} runs of {scenario.duration:g} s ({len(seeds)} "
+             f"seed{'s' * (len(seeds) > 1)} x {len(designs)} designs) on {where} ...")
+    results = run_tasks(_run_task, tasks, workers, lambda done, total, result: on_run(
+        done, total, f"{result[0]} seed {result[1]}"), scheduler, progress)
+    report = {"seeds": seeds, "backend": backend, "workers": workers, "scheduler": scheduler,
               "duration": scenario.duration, "sample_time": scenario.loop.sample_time,
               "filter_bandwidth": bandwidth, "wall_s": time.perf_counter() - started,
               "series": {}}

@@ -33,7 +33,6 @@ when its largest position and heading errors are within the footprint and
 every thrust command was finite.
 """
 
-import tempfile
 from dataclasses import replace
 
 import numpy as np
@@ -44,11 +43,11 @@ from aff.models.sensors.dp_sensors import DpSensors
 from aff.models.sensors.faults import MAGNITUDE_FREE, SIGNAL_SIZES, SensorFault
 from aff.models.sensors.gyros import Gyro
 from aff.models.sensors.position_references import PositionReference
-from aff.verify.runtime import run_tasks
-from aff.verify.simulation.software_in_loop import CStepComputer, build_exports
+from aff.verify.simulation.export_cache import c_step_computer
 from aff.verify.simulation.vessel import (Scenario, compass_names, dp_computer, fault_report,
                                           gyro_names, reference_names, simulate_design,
                                           tracking_errors)
+from aff.verify.task_engine import run_tasks
 
 TABLE_DURATION = 60.0
 """Length of each run of the table [s]."""
@@ -142,8 +141,8 @@ def _run(task):
     ``FAULT_START`` on (the start-up transient before it is no fault's doing),
     whether every thrust was finite, and what ``fault_report`` makes of it.
     """
-    design, scenario, build = task
-    computer = CStepComputer(build["library"], build["manifest"]) if build else None
+    design, scenario, backend = task
+    computer = c_step_computer(design, scenario.sample_time) if backend == "c" else None
     try:
         run = simulate_design(design, scenario, computer=computer)
     except SimulationError as error:
@@ -158,7 +157,7 @@ def _run(task):
 
 def run_single_failure_table(design, scenario=None, backend="python", workers=None,
                              progress=lambda line: None, on_run=lambda done, total: None,
-                             faults=None):
+                             faults=None, scheduler=None):
     """Run the design fault-free and under each single failure; the table with PASS/FAIL.
 
     Parameters
@@ -168,9 +167,12 @@ def run_single_failure_table(design, scenario=None, backend="python", workers=No
         What every run faces (its faults replaced by the table's); default:
         :func:`table_scenario`.
     backend : {"python", "c"}
-        The Python DP computer, or its exported C step (built once).
+        The Python DP computer, or its exported C step (built once per machine:
+        ``aff.verify.simulation.export_cache``).
     workers : int, optional
         Worker processes; default: the cores available. 1 runs in this process.
+    scheduler : str, optional
+        A Dask scheduler's address: its workers run the runs (``aff.verify.task_engine``).
     progress : callable
         Receives a line per stage.
     on_run : callable
@@ -196,13 +198,12 @@ def run_single_failure_table(design, scenario=None, backend="python", workers=No
     if not faults or scenario.duration <= FAULT_START:
         raise ValueError(f"a table needs faults and runs longer than {FAULT_START:g} s")
     runs = [replace(scenario, faults=(fault,) if fault else ()) for fault in [None] + faults]
-    with tempfile.TemporaryDirectory(prefix="aff-faults-") as folder:
-        build = (build_exports({"design": design}, scenario.sample_time, folder,
-                               progress)["design"] if backend == "c" else None)
-        progress(f"{design.name}: a fault-free run and {len(faults)} single failures of "
-                 f"{scenario.duration:g} s ({backend}) ...")
-        results = run_tasks(_run, [(design, run, build) for run in runs], workers,
-                            lambda done, total, result: on_run(done, total))
+    progress(f"{design.name}: a fault-free run and {len(faults)} single failures of "
+             f"{scenario.duration:g} s ({backend}{', built once per machine' * (backend == 'c')}"
+             ") ...")
+    results = run_tasks(_run, [(design, run, backend) for run in runs], workers,
+                        lambda done, total, result: on_run(done, total), scheduler,
+                        progress)
     fault_free = results[0]
     if "error" in fault_free or not fault_free["finite_thrust"]:
         raise SimulationError(f"{design.name}: the fault-free run failed: "

@@ -1,4 +1,5 @@
-"""Running a campaign: its rows against direct runs, a failed run, the journal and resume."""
+"""Running a campaign: its rows against direct runs, a failed run, the journal and resume,
+the C backend's builds."""
 
 import copy
 import json
@@ -10,9 +11,13 @@ import pytest
 from aff.design.design_file import load_design
 from aff.models.errors import ConfigError
 from aff.verify.cli import main
+from aff.verify.simulation.export_cache import CACHE_VARIABLE, c_step_computer
 from aff.verify.simulation.vessel import Scenario, run_metrics, simulate_design
-from aff.verify.studies.campaign import JOURNAL, TABLE, campaign_summary, run_campaign
+from aff.verify.studies.campaign import JOURNAL, TABLE, campaign_summary, flat_figures, run_campaign
 from aff.verify.studies.campaign_file import campaign_from_dict, campaign_runs
+from aff.verify.studies.ice_case_study import ice_metrics, run_ice
+from aff.verify.studies.ice_scenario import TABLE_5, IceScenario
+from aff.verify.task_engine import task_client
 
 SMALL = {"name": "small", "seeds": [0, 3],
          "design": [{"source": "ads-aff", "family": "aff",
@@ -39,7 +44,7 @@ def test_each_row_is_the_run_s_own_figures_and_a_failed_run_is_a_row(tmp_path):
     rows = run_campaign(small_campaign(), tmp_path / "out")
     assert [row["run"] for row in rows] == list(range(6))
     failed = [row for row in rows if row["error"] is not None]
-    assert [row["design"] for row in failed] == ["ads-aff[mu=150.0]"] * 2
+    assert [row["design"] for row in failed] == ["ads-aff[mu=150]"] * 2
     assert "too fast for the sample time" in failed[0]["error"]
     row = next(r for r in rows if r["design"] == "ads-npid" and r["seed"] == 3)
     expected = run_metrics(simulate_design(load_design("ads-npid"),
@@ -83,12 +88,19 @@ def test_the_summary_gives_medians_over_seeds_and_each_family_s_front(tmp_path):
     campaign = small_campaign()
     rows = run_campaign(campaign, tmp_path / "out")
     summary = campaign_summary(campaign, rows)
-    assert summary["runs"] == 6 and summary["failed"] == 2
-    aff = next(d for d in summary["designs"] if d["design"] == "ads-aff[mu=1.0]")
-    errors = sorted(r["rms_position_error"] for r in rows if r["design"] == "ads-aff[mu=1.0]")
+    assert summary["run_count"] == 6 and summary["failed"] == 2
+    aff = next(d for d in summary["designs"] if d["design"] == "ads-aff[mu=1]")
+    errors = sorted(r["rms_position_error"] for r in rows if r["design"] == "ads-aff[mu=1]")
     assert aff["seeds"] == [0, 3] and aff["medians"]["rms_position_error"] == (
         pytest.approx(0.5 * sum(errors)))
-    assert [p["design"] for p in summary["fronts"]["short"]["aff"]] == ["ads-aff[mu=1.0]"]
+    assert aff["spread"]["rms_position_error"] == [errors[0], errors[1]]
+    variation = sorted(sum(r[f"thrust_variation_per_s.{a}"] for a in "XYN") for r in rows
+                       if r["design"] == "ads-aff[mu=1]")
+    assert aff["spread"]["thrust_variation_per_s"] == pytest.approx(variation)
+    assert aff["swept"] == {"set:rejection.mu": 1.0}
+    for cost in ("mean_abs_thrust", "thrust_variation_per_s"):
+        assert [p["design"] for p in summary["fronts"][cost]["short"]["aff"]] == [
+            "ads-aff[mu=1]"]
     assert len(campaign_runs(campaign)) == 6
 
 
@@ -96,11 +108,38 @@ def test_aff_campaign_runs_a_file_and_refuses_a_bad_one(tmp_path, capsys):
     path = tmp_path / "small.toml"
     path.write_text('name = "tiny"\nseeds = [0]\n[[design]]\nsource = "ads-npid"\n'
                     '[[scenario]]\nduration = 2.0\n')
-    assert main(["campaign", str(path), "--out", str(tmp_path / "out"), "--json"]) == 0
+    assert main(["campaign", str(path), "--out", str(tmp_path / "out"), "--json", "--plot",
+                 str(tmp_path / "fronts.png")]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert summary["runs"] == 1 and summary["failed"] == 0 and len(summary["rows"]) == 1
+    assert summary["run_count"] == 1 and summary["failed"] == 0 and len(summary["runs"]) == 1
+    assert (tmp_path / "fronts.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert summary["plot"] == str(tmp_path / "fronts.png")
     path.write_text('seeds = [0]\n[[design]]\nsource = "ads-npid"\nfamliy = "x"\n')
     assert main(["campaign", str(path), "--out", str(tmp_path / "bad")]) == 2
     error = capsys.readouterr().err.strip().splitlines()
     assert len(error) == 1 and "unknown key 'famliy'" in error[0]
     assert not (tmp_path / "bad").exists()
+
+
+@pytest.mark.slow
+def test_ice_runs_on_the_c_backend_build_each_design_once_per_machine(tmp_path, monkeypatch):
+    """Two LocalCluster workers, two seeds of one design in the ice tank through its C step:
+    one build in the (fresh) export cache, and rows with the figures of the same runs made
+    directly."""
+    monkeypatch.setenv(CACHE_VARIABLE, str(tmp_path / "builds"))
+    document = {"name": "ice", "seeds": [0, 1], "backend": "c",
+                "design": [{"source": "ads-npid"}],
+                "scenario": [{"kind": "ice", "segment_length": 0.3}]}
+    campaign = campaign_from_dict(document, "ice.toml")
+    with task_client(workers=2) as client:
+        rows = run_campaign(campaign, tmp_path / "out", client=client)
+    assert [row["error"] for row in rows] == [None, None]
+    assert len([p for p in (tmp_path / "builds").iterdir() if p.is_dir()]) == 1
+    design = load_design("ads-npid")
+    scenario = replace(IceScenario(), segments=tuple((h, 0.3) for h, _ in TABLE_5))
+    for row in rows:
+        run = run_ice(design, scenario, row["seed"],
+                      c_step_computer(design, scenario.loop.sample_time))
+        direct = flat_figures(ice_metrics(run))
+        assert {name: row[name] for name in direct} == direct                 # bit for bit
+    assert len([p for p in (tmp_path / "builds").iterdir() if p.is_dir()]) == 1

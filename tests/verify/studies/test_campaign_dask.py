@@ -1,5 +1,5 @@
-"""A campaign on a real Dask cluster: `dask scheduler` and two `dask worker` processes on
-127.0.0.1, against the same campaign run here, one run after another."""
+"""A campaign and the ice case study on a real Dask cluster: `dask scheduler` and two
+`dask worker` processes on 127.0.0.1, against the same runs made here, one after another."""
 
 import json
 import signal
@@ -12,9 +12,13 @@ import pytest
 import tomli_w
 from distributed import Client
 from test_campaign import SMALL, figures_of, small_campaign
+from test_ice_case_study import SHORT
 
+from aff.design.design_file import load_design
 from aff.verify.cli import main
 from aff.verify.studies.campaign import run_campaign
+from aff.verify.studies.ice_case_study import run_case_study
+from aff.verify.studies.ice_scenario import load_ice_scenario
 
 DASK = str(Path(sys.executable).parent / "dask")
 
@@ -72,4 +76,23 @@ def test_the_cluster_s_table_is_the_serial_one_even_when_a_worker_is_killed(clus
     assert main(["campaign", str(path), "--scheduler", address, "--out", str(tmp_path / "cli"),
                  "--json"]) == 1                                  # two runs fail, as planned
     summary = json.loads(capsys.readouterr().out)
-    assert figures_of(sorted(summary["rows"], key=lambda row: row["run"])) == figures_of(serial)
+    assert figures_of(sorted(summary["runs"], key=lambda row: row["run"])) == figures_of(serial)
+
+
+@pytest.mark.slow
+def test_the_ice_case_study_on_a_scheduler_gives_the_figures_of_a_run_here(cluster, tmp_path,
+                                                                           capsys):
+    address, _ = cluster
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(SHORT)
+    assert main(["case-study", "ice", "--scenario", str(scenario), "--seeds", "1",
+                 "--backend", "python", "--scheduler", address, "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    designs = {"aff": load_design("ads-aff"), "npid": load_design("ads-npid")}
+    here = run_case_study(designs, load_ice_scenario(scenario, designs["aff"].vessel), [3],
+                          "python", workers=1)
+    assert report["scheduler"] == address
+    for label in designs:
+        (theirs,), (ours,) = report[label]["per_seed"], here[label]["per_seed"]
+        theirs.pop("real_time_factor"), ours.pop("real_time_factor")
+        assert theirs == json.loads(json.dumps(ours))                      # bit for bit

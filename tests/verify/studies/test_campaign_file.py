@@ -28,9 +28,9 @@ def test_a_grid_is_every_combination_of_its_sweeps_and_each_design_is_validated(
     base = load_design("ads-aff")
     seen = set()
     for variant in campaign.designs[:6]:
-        (_, scale), (_, mu) = variant.swept
+        (_, factor, scaled), (_, mu, set_) = variant.swept
+        assert scaled and not set_
         design = design_from_dict(variant.document, variant.source)
-        factor = float(scale.lstrip("x"))
         assert np.allclose(variant.document["law"]["C2"],
                            factor * np.asarray(base.document["law"]["C2"]))
         assert design.mu == mu and variant.family == "aff"
@@ -56,11 +56,14 @@ def test_a_run_s_key_names_what_it_depends_on_and_nothing_else():
     assert len(changed - set(keys)) == 7 * 2                    # the runs of that scenario
 
 
-def test_the_shipped_smoke_campaign_is_eight_runs():
+def test_the_shipped_campaigns_are_smoke_and_aff_vs_npid_ice():
     runs = campaign_runs(load_campaign("smoke"))
     assert len(runs) == 8 and {run.design.family for run in runs} == {"aff", "npid"}
-    with pytest.raises(ConfigError, match="campaigns: smoke"):
+    with pytest.raises(ConfigError, match="campaigns: aff-vs-npid-ice, smoke"):
         load_campaign("smoek")
+    ice = load_campaign("aff-vs-npid-ice")
+    assert len(campaign_runs(ice)) == (3 * 3 + 5) * 4 and ice.backend == "c"
+    assert [spec.kind for spec in ice.scenarios] == ["ice"]
 
 
 def test_relative_paths_are_taken_from_the_campaign_file_s_folder(tmp_path):
@@ -83,7 +86,7 @@ def test_relative_paths_are_taken_from_the_campaign_file_s_folder(tmp_path):
 
 @pytest.mark.parametrize("change, message", [
     (lambda c: c["design"][0]["sweep"][1].update(values=[-1.0]), "mu"),
-    (lambda c: c["design"][0]["sweep"][0].update(values=[1.0]), "one of scale and values"),
+    (lambda c: c["design"][0]["sweep"][0].update(values=[1.0]), "one of scale, values"),
     (lambda c: c["design"][0]["sweep"].append({"key": "law.K9", "scale": [2.0]}),
      "does not set it"),
     (lambda c: c["design"][0]["sweep"].append({"key": "C2", "scale": [2.0]}), "table.key"),
@@ -92,6 +95,20 @@ def test_relative_paths_are_taken_from_the_campaign_file_s_folder(tmp_path):
     (lambda c: c.update(seeds=[-1]), "seeds"),
     (lambda c: c["scenario"][0].update(kind="storm"), "kind"),
     (lambda c: c["scenario"][0].update(duration=0.0), "duration"),
+    (lambda c: c["scenario"][0].update(segment_length=2.0), "segment_length: only for ice"),
+    (lambda c: c["scenario"].append({"kind": "ice", "duration": 9.0}), "duration: only for"),
+    (lambda c: c["scenario"].append({"kind": "ice", "segment_length": 30.0}), "leaves the"),
+    (lambda c: c["design"][0]["sweep"].append({"key": "law.kappa1", "range": [0.1, 0.2]}),
+     "samples: a sweep gives a range"),
+    (lambda c: c["design"][0].update(samples=4), "samples: a sampled design's sweeps"),
+    (lambda c: c["design"][1].update(sample_seed=4), "sample_seed: only with samples"),
+    (lambda c: c["design"][1].update(samples=2, sweep=[{"key": "law.bandwidth",
+                                                         "scale_range": [0.0, 2.0]}]),
+     "scale_range: expected 0 < low"),
+    (lambda c: c["design"][1].update(samples=2, sampling="sobol", sweep=[
+        {"key": "law.bandwidth", "range": [0.2, 0.4]}]), "sampling"),
+    (lambda c: c["design"][1].update(samples=2, sweep=[{"key": "law.bandwidth",
+                                                         "range": [0.4, 0.2]}]), "low <= high"),
     (lambda c: c["scenario"][1].update(name="short"), "two scenarios"),
     (lambda c: c["design"].append(copy.deepcopy(c["design"][1])), "one name"),
     (lambda c: c["design"][0]["sweep"].append(
@@ -105,3 +122,53 @@ def test_a_bad_campaign_is_refused_naming_the_field(change, message):
     change(document)
     with pytest.raises(ConfigError, match=message):
         campaign_from_dict(document, "smoke.toml")
+
+
+def _sampled(sampling, samples=8, seed=5):
+    document = copy.deepcopy(SMOKE)
+    document["design"] = [{"source": "ads-aff", "samples": samples, "sampling": sampling,
+                           "sample_seed": seed, "sweep": [
+                               {"key": "law.C2", "scale_range": [0.5, 2.0]},
+                               {"key": "rejection.mu", "range": [1.0, 4.0]}]}]
+    return campaign_from_dict(document, "sampled.toml")
+
+
+def test_a_latin_hypercube_puts_one_point_in_each_slice_of_each_range():
+    """Each axis's range cut in n equal slices (log-equal for a scale_range) holds exactly one
+    of the n points, and the documents carry the drawn values."""
+    campaign = _sampled("latin-hypercube")
+    base = np.asarray(load_design("ads-aff").document["law"]["C2"])
+    factors = np.array([variant.swept[0][1] for variant in campaign.designs])
+    mus = np.array([variant.swept[1][1] for variant in campaign.designs])
+    slices = np.floor(8 * np.log(factors / 0.5) / np.log(4.0)).astype(int)
+    assert sorted(slices) == list(range(8))
+    assert sorted(np.floor(8 * (mus - 1.0) / 3.0).astype(int)) == list(range(8))
+    for variant, factor, mu in zip(campaign.designs, factors, mus):
+        assert np.allclose(variant.document["law"]["C2"], factor * base)
+        assert variant.document["rejection"]["mu"] == mu
+    again = _sampled("latin-hypercube")
+    assert [v.document for v in again.designs] == [v.document for v in campaign.designs]
+    other = _sampled("latin-hypercube", seed=6)
+    assert [v.document for v in other.designs] != [v.document for v in campaign.designs]
+
+
+def test_random_sampling_stays_in_its_ranges_and_follows_its_seed():
+    campaign = _sampled("random", samples=20)
+    points = np.array([[value for _, value, _ in variant.swept] for variant in campaign.designs])
+    assert ((0.5 <= points[:, 0]) & (points[:, 0] <= 2.0)).all()
+    assert ((1.0 <= points[:, 1]) & (points[:, 1] <= 4.0)).all()
+    expected = np.random.default_rng(5).random((20, 2))
+    assert np.allclose(points[:, 1], 1.0 + 3.0 * expected[:, 1])
+    assert np.allclose(np.log(points[:, 0]), np.log(0.5) + expected[:, 0] * np.log(4.0))
+    assert len(campaign_runs(campaign)) == 20 * 2 * 2
+
+
+def test_an_ice_scenario_takes_its_segment_length():
+    document = copy.deepcopy(SMOKE)
+    document["scenario"] = [{"kind": "ice", "segment_length": 2.0, "name": "tank"}]
+    campaign = campaign_from_dict(document, "ice.toml")
+    (spec,) = campaign.scenarios
+    scenario = spec.scenario(load_design("ads-aff").vessel)
+    assert [length for _, length in scenario.segments] == [2.0, 2.0, 2.0]
+    assert scenario.duration == pytest.approx(6.0 / scenario.conditions.drift_speed)
+    assert spec.sample_time(load_design("ads-aff").vessel) == scenario.loop.sample_time

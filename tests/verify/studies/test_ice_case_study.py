@@ -163,6 +163,8 @@ def test_case_study_command_reports_both_designs_per_seed(tmp_path):
 
 def test_case_study_refuses_bad_options(tmp_path):
     assert_bad_input(aff_here("case-study", "ice", "--seeds", "0"), "--seeds")
+    assert_bad_input(aff_here("case-study", "ice", "--workers", "2", "--scheduler",
+                              "tcp://127.0.0.1:8786"), "--workers")
     assert_bad_input(aff_here("case-study", "ice", "--aff", "ads-npid"), "--aff")
     assert_bad_input(aff_here("case-study", "ice", "--npid", "ads-aff"), "--npid")
     bad = tmp_path / "bad.toml"
