@@ -4,9 +4,10 @@ Subpackages: ``simulation`` (sampled-data simulators, the vessel closed
 loop, scenarios, metrics, software in the loop), ``certificates`` (LMIs and
 the certificates anyone can re-check), ``studies`` (the motivating example,
 DP in ice, gain tuning, the load estimate on a log, the single-failure
-table, Pareto fronts). The shell around them: ``cli`` (the ``aff`` command), ``demo``,
-``bench``, ``reports``, ``figures``, ``progress``, ``result_files``,
-``runtime`` (worker processes), ``provenance``.
+table, campaigns and their Pareto fronts). The shell around them: ``cli`` (the ``aff``
+command), ``demo``, ``bench``, ``reports``, ``figures``, ``progress``, ``result_files``,
+``runtime`` (BLAS threads, worker processes), ``task_engine`` (the studies' runs as Dask
+tasks), ``provenance``.
 """
 
 from aff.models.public_api import lazy_names

@@ -597,6 +597,8 @@ def _workers(text):
 
 def _engine(args):
     """(scheduler, workers) of a study's --scheduler and --workers: one of them, or neither."""
+    if args.scheduler is not None and not args.scheduler.strip():
+        raise ConfigError("--scheduler: expected an address (tcp://host:8786), got nothing")
     if args.scheduler and args.workers:
         raise ConfigError("--workers: the scheduler's workers run the runs; give one of "
                           "--scheduler and --workers")

@@ -488,7 +488,10 @@ def plot_campaign_fronts(summary, path):
             axis.set_ylabel("RMS position error [m]")
             axis.set_title(scenario, fontsize=9)
             axis.grid(True, which="both", lw=0.3)
-    axes[0, 0].legend(fontsize=8)
+    if families:
+        axes[0, 0].legend(fontsize=8)
+    else:
+        axes[0, 0].text(0.5, 0.5, "no run succeeded", ha="center", transform=axes[0, 0].transAxes)
     figure.suptitle(f"campaign {summary['campaign']}: medians over the seeds, [min, max] "
                     "bars, Pareto fronts", fontsize=10)
     figure.savefig(path, dpi=110)

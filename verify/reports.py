@@ -578,8 +578,9 @@ def format_ice_case_study(report):
     lines.append(f"  false alarms (a status bit raised with no fault injected) in {hours:.2g} h "
                  f"of ice per design: {aff['design']} {aff['false_alarms']}, "
                  f"{npid['design']} {npid['false_alarms']}")
-    lines.append(f"  wall time {report['wall_s']:.0f} s on {report['workers']} "
-                 f"worker{'s' * (report['workers'] > 1)}")
+    where = (f"the workers of {report['scheduler']}" if report.get("scheduler") else
+             f"{report['workers']} worker{'s' * (report['workers'] > 1)}")
+    lines.append(f"  wall time {report['wall_s']:.0f} s on {where}")
     return "\n".join(lines)
 
 

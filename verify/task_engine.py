@@ -51,16 +51,16 @@ def task_client(scheduler=None, workers=1, progress=lambda line: None):
         If the scheduler cannot be reached, has no worker within ``WORKER_TIMEOUT``, or
         a worker runs other workbench sources than this process (a different aff).
     """
-    if scheduler is None and workers <= 1:
+    if not scheduler and workers <= 1:
         yield None
         return
     from distributed import Client
 
     _quiet()
-    if scheduler is not None:
+    if scheduler:
         try:
             client = Client(scheduler, timeout=10)
-        except (OSError, TimeoutError) as error:
+        except (OSError, TimeoutError, ValueError) as error:     # ValueError: no address
             raise ConfigError(f"--scheduler: {scheduler}: cannot reach it ({error})") from None
         with client:
             _check_workers(client, scheduler)
@@ -119,7 +119,7 @@ def _check_workers(client, scheduler):
     mine = source_digest()
     try:
         digests = client.run(source_digest)
-    except ImportError as error:
+    except (ImportError, AttributeError) as error:      # no aff there, or an older one
         raise ConfigError(f"--scheduler: {scheduler}: a worker cannot import aff ({error}); "
                           "install this aff there") from None
     others = sorted(worker for worker, digest in digests.items() if digest != mine)

@@ -3,8 +3,10 @@
 Each run (``aff.verify.studies.campaign_file``) is a design variant in a
 scenario with a seed; :func:`campaign_row` runs it and makes its row: its
 swept values, the figures of merit of ``aff.verify.simulation.vessel.run_metrics``
-(a vector figure as one column per axis; in the ice tank also the ice load
-and, for an AFF design, how Delta tracks it: ``ice_metrics``), its
+(a vector figure as one column per axis), its false alarms and, where the
+scenario file injects faults, how many were detected and isolated
+(:func:`fault_figures`); in the ice tank also the ice load and, for an AFF
+design, how Delta tracks it (``ice_metrics``); its
 provenance (run key, aff's version, host, wall time) and, for a run that
 failed, the error, so that one failure is a row and not the end of the
 campaign. With the C backend the run's DP computer is the design's
@@ -30,10 +32,11 @@ from importlib.metadata import version
 from pathlib import Path
 
 from aff.design.design_file import design_from_dict
-from aff.models.errors import AffError, ConfigError, SimulationError
+from aff.models.errors import ConfigError
 from aff.verify.result_files import atomic_path, prepare_folder
 from aff.verify.simulation.export_cache import c_step_computer
-from aff.verify.simulation.vessel import run_metrics, simulate_design
+from aff.verify.simulation.vessel import (compass_names, fault_report, gyro_names, reference_names,
+                                          run_metrics, simulate_design)
 from aff.verify.studies.campaign_file import campaign_runs
 from aff.verify.studies.ice_case_study import ice_metrics, run_ice
 from aff.verify.studies.pareto import pareto_front
@@ -47,6 +50,9 @@ TABLE = "runs.parquet"
 
 AXES = ("X", "Y", "N")
 """The columns of a figure given per axis (thrust, its variation, the load estimate's error)."""
+
+LOST = "lost"
+"""How the error of a run lost with its workers begins: ``--resume`` runs it again."""
 
 PROVENANCE = ("run", "key", "family", "design", "scenario", "seed", "backend", "error", "aff",
               "host", "wall_s")
@@ -90,8 +96,28 @@ def run_figures(run):
     if run.scenario.kind == "ice":
         bandwidth = design.mu if design.law_family.feedforward else None
         return ice_metrics(run_ice(design, scenario, run.seed, computer), bandwidth)
-    return run_metrics(simulate_design(design, replace(scenario, seed=run.seed),
-                                       computer=computer))
+    scenario = replace(scenario, seed=run.seed)
+    simulated = simulate_design(design, scenario, computer=computer)
+    return {**run_metrics(simulated), **fault_figures(simulated, scenario)}
+
+
+def fault_figures(run, scenario):
+    """A vessel run's fault figures (``fault_report``): its ``false_alarms`` and, when its
+    scenario injects faults (its file's [[fault]] tables), how many the DP computer
+    detected and isolated and, if it detected every one, the longest delay [s] from a
+    fault's start to its detection."""
+    report = fault_report(run, scenario.faults, reference_names(scenario),
+                          compass_names(scenario), gyro_names(scenario))
+    figures = {"false_alarms": report["false_alarms"]}
+    faults = report["faults"]
+    if faults:
+        figures.update(faults=len(faults),
+                       faults_detected=sum(f["detected_at"] is not None for f in faults),
+                       faults_isolated=sum(f["isolated"] for f in faults))
+        if all(f["detected_at"] is not None for f in faults):
+            figures["longest_detection_delay"] = max(f["detected_at"] - f["start"]
+                                                     for f in faults)
+    return figures
 
 
 def campaign_row(run):
@@ -100,7 +126,7 @@ def campaign_row(run):
     row = _row_of(run, None)
     try:
         row.update(flat_figures(run_figures(run)))
-    except (AffError, SimulationError, FloatingPointError, ValueError) as error:
+    except Exception as error:         # any failure of one run is its row's, not the campaign's
         row["error"] = f"{type(error).__name__}: {error}"
     row.update(aff=version("aff"), host=socket.gethostname(),
                wall_s=time.perf_counter() - started)
@@ -122,6 +148,15 @@ def read_journal(folder):
     return rows
 
 
+def _torn(path):
+    """Whether a journal's last line lacks its end (a write cut short)."""
+    with open(path, "rb") as journal:
+        if journal.seek(0, os.SEEK_END) == 0:
+            return False
+        journal.seek(-1, os.SEEK_END)
+        return journal.read(1) != b"\n"
+
+
 def run_campaign(campaign, folder, resume=False, progress=lambda line: None, client=None):
     """Run every run of ``campaign`` not yet in ``folder``'s journal; the rows in run order.
 
@@ -131,8 +166,8 @@ def run_campaign(campaign, folder, resume=False, progress=lambda line: None, cli
     folder : path-like
         Where the journal and the table go.
     resume : bool
-        Continue the campaign whose journal ``folder`` holds; without it, such a
-        folder is refused.
+        Continue the campaign whose journal ``folder`` holds (its runs lost with
+        their workers are run again); without it, such a folder is refused.
     progress : callable
         Called with a line after each run: runs done, failed, time left.
     client : distributed.Client, optional
@@ -157,22 +192,28 @@ def run_campaign(campaign, folder, resume=False, progress=lambda line: None, cli
                           "campaign (or of this one before its file changed); choose another "
                           "--out")
     # seeds outermost: free workers start on different designs, so with the C backend the
-    # builds of a machine's workers overlap instead of waiting on one another's lock
-    pending = sorted((run for run in runs if run.key not in done),
+    # builds of a machine's workers overlap instead of waiting on one another's lock; a run
+    # lost with its workers (not its own failure) is run again
+    pending = sorted((run for run in runs if run.key not in done
+                      or (done[run.key]["error"] or "").startswith(LOST)),
                      key=lambda run: (campaign.seeds.index(run.seed), run.index))
+    again = {run.key for run in pending}
+    failed = sum(row["error"] is not None for key, row in done.items() if key not in again)
     started = time.perf_counter()
     with open(folder / JOURNAL, "a") as journal:
+        if _torn(folder / JOURNAL):
+            journal.write("\n")                 # end the line a write cut short
         for count, (index, row, lost) in enumerate(completed(campaign_row, pending, client),
                                                    start=1):
-            row = row if lost is None else _row_of(pending[index], lost)
+            row = row if lost is None else _row_of(pending[index], f"{LOST}: {lost}")
             journal.write(json.dumps(row) + "\n")
             journal.flush()
             os.fsync(journal.fileno())
             done[row["key"]] = row
+            failed += row["error"] is not None
             left = (time.perf_counter() - started) / count * (len(pending) - count)
-            failed = sum(r["error"] is not None for r in done.values())
-            progress(f"campaign {campaign.name}: {len(done)} of {len(runs)} runs done, "
-                     f"{failed} failed, about {left:.0f} s left")
+            progress(f"campaign {campaign.name}: {len(runs) - len(pending) + count} of "
+                     f"{len(runs)} runs done, {failed} failed, about {left:.0f} s left")
     rows = [done[run.key] for run in runs]
     write_table(folder / TABLE, rows)
     return rows
@@ -246,11 +287,11 @@ def campaign_summary(campaign, rows):
         entry["medians"] = {name: _median([s[name] for s in samples]) for name in names}
         entry["spread"] = {name: [min(s[name] for s in samples), max(s[name] for s in samples)]
                            for name in names}
-    fronts = {}
+    fronts = {cost: {} for cost in COSTS}
     for cost in COSTS:
         for (_, scenario), entry in designs.items():
             medians = entry["medians"]
-            fronts.setdefault(cost, {}).setdefault(scenario, {}).setdefault(
+            fronts[cost].setdefault(scenario, {}).setdefault(
                 entry["family"], []).append((entry["design"], medians[cost],
                                              medians.get(ERROR, math.nan)))
         for families in fronts[cost].values():

@@ -129,7 +129,8 @@ CAMPAIGN_FORMAT = FileFormat("campaign", (
         Key("kind", "string", "-", '"vessel"', ", ".join(f'"{k}"' for k in SCENARIO_KINDS),
             "an `aff simulate` scenario, or the ice tank of `aff case-study ice`"),
         Key("file", "string", "-", "the kind's default", "a scenario file of its kind",
-            "its file (taken from the campaign file's folder)"),
+            "its file (taken from the campaign file's folder); a vessel scenario's [[fault]] "
+            "tables make faulty runs"),
         Key("name", "string", "-", "the file's name, or the kind", "a string, one per scenario",
             "names it in the table"),
         Key("duration", "float", "s", "the scenario's", f"> 0, at most {MAX_DURATION:g}",
@@ -184,7 +185,7 @@ class ScenarioSpec:
             if self.segment_length:
                 scenario = replace(scenario, segments=tuple(
                     (heading, self.segment_length) for heading, _ in scenario.segments))
-                check_fits(scenario, f"scenario {self.name}: segment_length")
+                check_fits(scenario, "segment_length")
             return scenario
         scenario = load_scenario(self.file, vessel) if self.file else Scenario()
         return replace(scenario, duration=self.duration or scenario.duration)
@@ -381,11 +382,12 @@ def _design_variants(grid, where, folder):
         raise ConfigError(f"{where}: source: {error}") from None
     family = family or base.name
     variants = []
-    for point in _grid_points(axes, draw):
+    for number, point in enumerate(_grid_points(axes, draw), 1):
         document = dict(base.document)
         for key, value, scale in point:
             document = _swept_document(document, key, value, scale, where)
-        labels = [_label(key, value, scale) for key, value, scale in point]
+        labels = [f"#{number}"] * (draw is not None)      # drawn values may round alike
+        labels += [_label(key, value, scale) for key, value, scale in point]
         name = base.name + (f"[{','.join(labels)}]" if labels else "")
         document["name"] = name
         try:
@@ -456,6 +458,9 @@ def campaign_from_dict(document, source, folder=Path(".")):
                       for k, entry in enumerate(scenarios, 1))
     if len({s.name for s in scenarios}) != len(scenarios):
         raise ConfigError(f"{source}: scenario: two scenarios have one name (give them names)")
+    if len({s.digest() for s in scenarios}) != len(scenarios):
+        raise ConfigError(f"{source}: scenario: two scenarios are the same (same kind, file "
+                          "and settings): their runs would be the same runs")
     points = sum(_point_count(axes, draw) for _, _, axes, draw in grids)
     runs = points * len(scenarios) * len(seeds)
     if runs > MAX_RUNS:

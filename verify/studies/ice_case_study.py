@@ -271,7 +271,8 @@ def run_case_study(designs, scenario, seeds, backend="c", workers=None,
         has ``design``, ``digest``, ``per_seed`` (metric dicts), ``median``
         and ``spread``, and ``false_alarms``: how often its DP computer raised a
         status bit over all these fault-free runs (``fault_report``);
-        ``series`` holds the first seed's time series per design.
+        ``series`` holds the first seed's time series per design; ``workers``
+        (None on a scheduler's) and ``scheduler`` say where the runs ran.
 
     Raises
     ------
@@ -293,7 +294,8 @@ def run_case_study(designs, scenario, seeds, backend="c", workers=None,
              f"seed{'s' * (len(seeds) > 1)} x {len(designs)} designs) on {where} ...")
     results = run_tasks(_run_task, tasks, workers, lambda done, total, result: on_run(
         done, total, f"{result[0]} seed {result[1]}"), scheduler, progress)
-    report = {"seeds": seeds, "backend": backend, "workers": workers, "scheduler": scheduler,
+    report = {"seeds": seeds, "backend": backend, "workers": None if scheduler else workers,
+              "scheduler": scheduler,
               "duration": scenario.duration, "sample_time": scenario.loop.sample_time,
               "filter_bandwidth": bandwidth, "wall_s": time.perf_counter() - started,
               "series": {}}

@@ -183,7 +183,8 @@ def run_single_failure_table(design, scenario=None, backend="python", workers=No
     Returns
     -------
     dict
-        ``design``, ``digest``, ``backend``, ``duration`` and ``fault_start``
+        ``design``, ``digest``, ``backend``, ``scheduler`` (None: this machine),
+        ``duration`` and ``fault_start``
         [s]; ``fault_free`` (its largest errors from ``fault_start`` on, as
         every run's, and its ``false_alarms``); ``footprint``; ``runs``: per fault
         ``sensor``, ``kind``, ``magnitude`` (SI), ``detected_at`` [s] or None,
@@ -212,6 +213,7 @@ def run_single_failure_table(design, scenario=None, backend="python", workers=No
     rows = [_row(fault, result, fault_free, limit) for fault, result in zip(faults, results[1:])]
     passed = sum(row["passed"] for row in rows)
     return {"design": design.name, "digest": design.digest, "backend": backend,
+            "scheduler": scheduler,
             "duration": scenario.duration, "fault_start": FAULT_START,
             "position_references": len(reference_names(scenario)),
             "compasses": len(compass_names(scenario)), "gyros": len(gyro_names(scenario)),

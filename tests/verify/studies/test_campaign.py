@@ -7,14 +7,17 @@ from dataclasses import replace
 
 import pyarrow.parquet as pq
 import pytest
+import tomli_w
 
 from aff.design.design_file import load_design
 from aff.models.errors import ConfigError
 from aff.verify.cli import main
 from aff.verify.simulation.export_cache import CACHE_VARIABLE, c_step_computer
-from aff.verify.simulation.vessel import Scenario, run_metrics, simulate_design
-from aff.verify.studies.campaign import JOURNAL, TABLE, campaign_summary, flat_figures, run_campaign
-from aff.verify.studies.campaign_file import campaign_from_dict, campaign_runs
+from aff.verify.simulation.scenario_file import load_scenario
+from aff.verify.simulation.vessel import Scenario, fault_report, run_metrics, simulate_design
+from aff.verify.studies.campaign import (JOURNAL, LOST, TABLE, campaign_summary, flat_figures,
+                                         read_journal, run_campaign)
+from aff.verify.studies.campaign_file import campaign_from_dict, campaign_runs, load_campaign
 from aff.verify.studies.ice_case_study import ice_metrics, run_ice
 from aff.verify.studies.ice_scenario import TABLE_5, IceScenario
 from aff.verify.task_engine import task_client
@@ -74,6 +77,40 @@ def test_an_interrupted_campaign_resumed_gives_the_rows_of_an_uninterrupted_one(
     resumed = run_campaign(small_campaign(), tmp_path / "part", resume=True, progress=ran.append)
     assert len(ran) == 4                                          # only the runs it lacked
     assert figures_of(resumed) == figures_of(whole)
+    lines = journal.read_text().splitlines()
+    assert len(lines) == 7 and lines[2] == '{"key": "torn'       # the next row on its own line
+    assert len(read_journal(tmp_path / "part")) == 6
+
+
+def test_a_run_lost_with_its_workers_is_run_again_on_resume(tmp_path):
+    whole = run_campaign(small_campaign(), tmp_path / "out")
+    journal = tmp_path / "out" / JOURNAL
+    rows = [json.loads(line) for line in journal.read_text().splitlines()]
+    lost = next(row for row in rows if row["error"] is None)
+    journal.write_text("".join(json.dumps(row if row is not lost else {
+        key: value for key, value in row.items() if key in ("run", "key", "design", "seed")}
+        | {"error": f"{LOST}: KilledWorker: the workers died"}) + "\n" for row in rows))
+    ran = []
+    resumed = run_campaign(small_campaign(), tmp_path / "out", resume=True, progress=ran.append)
+    assert len(ran) == 1 and ran[0].startswith("campaign small: 6 of 6 runs done, 2 failed")
+    assert figures_of(resumed) == figures_of(whole)
+
+
+def test_a_campaign_whose_every_run_failed_has_a_summary_without_fronts(tmp_path, capsys):
+    document = copy.deepcopy(SMALL)
+    document["design"] = [{"source": "ads-aff", "sweep": [{"key": "rejection.mu",
+                                                           "values": [150.0]}]}]
+    campaign = campaign_from_dict(document, "small.toml")
+    rows = run_campaign(campaign, tmp_path / "out")
+    summary = campaign_summary(campaign, rows)
+    assert summary["failed"] == 2 and summary["designs"] == []
+    assert summary["fronts"] == {"mean_abs_thrust": {}, "thrust_variation_per_s": {}}
+    path = tmp_path / "failing.toml"
+    path.write_text(tomli_w.dumps(document))
+    assert main(["campaign", str(path), "--out", str(tmp_path / "cli"), "--plot",
+                 str(tmp_path / "fronts.png")]) == 1
+    assert "2 runs, 2 failed" in capsys.readouterr().out
+    assert (tmp_path / "fronts.png").stat().st_size > 0
 
 
 def test_a_journal_of_another_campaign_is_refused(tmp_path):
@@ -143,3 +180,21 @@ def test_ice_runs_on_the_c_backend_build_each_design_once_per_machine(tmp_path, 
         direct = flat_figures(ice_metrics(run))
         assert {name: row[name] for name in direct} == direct                 # bit for bit
     assert len([p for p in (tmp_path / "builds").iterdir() if p.is_dir()]) == 1
+
+
+def test_a_scenario_file_s_faults_give_their_detection_figures(tmp_path):
+    """A bias on the bow accelerometer from 5 s: the row counts it detected as the fault
+    report of the same run made directly does, and says when."""
+    (tmp_path / "faulty.toml").write_text(
+        'duration = 8.0\n[[fault]]\nsensor = "accelerometer:bow"\nkind = "bias"\n'
+        'start = 5.0\nmagnitude = [0.5, 0.0, 0.0]\n')
+    (tmp_path / "campaign.toml").write_text(
+        'seeds = [2]\n[[design]]\nsource = "ads-aff"\n[[scenario]]\nfile = "faulty.toml"\n')
+    (row,) = run_campaign(load_campaign(tmp_path / "campaign.toml"), tmp_path / "out")
+    design = load_design("ads-aff")
+    scenario = replace(load_scenario(tmp_path / "faulty.toml", design.vessel), seed=2)
+    (fault,) = fault_report(simulate_design(design, scenario), scenario.faults)["faults"]
+    assert fault["detected_at"] is not None                  # a fact of the run, checked here
+    assert row["faults"] == 1 and row["faults_detected"] == 1
+    assert row["faults_isolated"] == int(fault["isolated"])
+    assert row["longest_detection_delay"] == fault["detected_at"] - 5.0

@@ -110,6 +110,7 @@ def test_relative_paths_are_taken_from_the_campaign_file_s_folder(tmp_path):
     (lambda c: c["design"][1].update(samples=2, sweep=[{"key": "law.bandwidth",
                                                          "range": [0.4, 0.2]}]), "low <= high"),
     (lambda c: c["scenario"][1].update(name="short"), "two scenarios"),
+    (lambda c: c["scenario"].append({"duration": 10.0, "name": "again"}), "are the same"),
     (lambda c: c["design"].append(copy.deepcopy(c["design"][1])), "one name"),
     (lambda c: c["design"][0]["sweep"].append(
         {"key": "envelope.r_max", "values": [0.01 * k for k in range(1, 101)]})
@@ -172,3 +173,12 @@ def test_an_ice_scenario_takes_its_segment_length():
     assert [length for _, length in scenario.segments] == [2.0, 2.0, 2.0]
     assert scenario.duration == pytest.approx(6.0 / scenario.conditions.drift_speed)
     assert spec.sample_time(load_design("ads-aff").vessel) == scenario.loop.sample_time
+
+
+def test_sampled_designs_are_named_by_their_number_so_rounding_cannot_merge_two():
+    document = copy.deepcopy(SMOKE)
+    document["design"] = [{"source": "ads-npid", "samples": 300, "sweep": [
+        {"key": "law.bandwidth", "range": [0.3, 0.31]}]}]
+    campaign = campaign_from_dict(document, "many.toml")
+    names = [variant.name for variant in campaign.designs]
+    assert len(set(names)) == 300 and names[0].startswith("ads-npid[#1,bandwidth=0.3")
