@@ -54,8 +54,8 @@ AXES = ("X", "Y", "N")
 LOST = "lost"
 """How the error of a run lost with its workers begins: ``--resume`` runs it again."""
 
-PROVENANCE = ("run", "key", "family", "design", "scenario", "seed", "backend", "error", "aff",
-              "host", "wall_s")
+PROVENANCE = ("run", "key", "family", "design", "design_digest", "scenario", "scenario_digest",
+              "seed", "backend", "error", "aff", "host", "wall_s")
 """The columns of a row that say what it is and where it ran, not what it measured."""
 
 
@@ -69,8 +69,9 @@ def _row_of(run, error):
              value if isinstance(value, (int, float)) else json.dumps(value)
              for key, value, scale in run.design.swept}
     return {"run": run.index, "key": run.key, "family": run.design.family,
-            "design": run.design.name, "scenario": run.scenario.name, "seed": run.seed,
-            "backend": run.backend, **swept, "error": error}
+            "design": run.design.name, "design_digest": run.design.digest,
+            "scenario": run.scenario.name, "scenario_digest": run.scenario_digest,
+            "seed": run.seed, "backend": run.backend, **swept, "error": error}
 
 
 def flat_figures(figures, prefix=""):
@@ -125,7 +126,9 @@ def campaign_row(run):
     started = time.perf_counter()
     row = _row_of(run, None)
     try:
-        row.update(flat_figures(run_figures(run)))
+        figures = run_figures(run)
+        row.update(flat_figures({name: value for name, value in figures.items()
+                                 if run.metrics is None or name in run.metrics}))
     except Exception as error:         # any failure of one run is its row's, not the campaign's
         row["error"] = f"{type(error).__name__}: {error}"
     row.update(aff=version("aff"), host=socket.gethostname(),

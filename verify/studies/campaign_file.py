@@ -68,6 +68,18 @@ SCENARIO_KINDS = ("vessel", "ice")
 """The scenarios a campaign's runs can use: those of ``aff simulate`` and the ice tank of
 ``aff case-study ice`` (``aff.verify.studies.ice_scenario``)."""
 
+FIGURES = ("rms_position_error", "max_position_error", "rms_x_error", "rms_y_error",
+           "max_abs_x_error", "max_abs_y_error", "rms_heading_error", "max_heading_error",
+           "mean_abs_thrust", "thrust_variation_per_s", "rms_disturbance_estimation_error",
+           "false_alarms", "faults", "faults_detected", "faults_isolated",
+           "longest_detection_delay", "disturbance_tracking", "mean_ice_load", "rms_ice_load")
+"""The figures a run's row can hold (``aff.verify.studies.campaign``), by the names of
+``aff simulate --json`` and ``aff case-study ice --json``; a vector figure makes a column per
+axis."""
+
+SUMMARY_FIGURES = ("rms_position_error", "mean_abs_thrust", "thrust_variation_per_s")
+"""The figures the summary's fronts need: a row keeps them whatever ``metrics`` says."""
+
 SAMPLINGS = ("latin-hypercube", "random")
 """How a sampled design draws its points from its sweeps' ranges."""
 
@@ -97,6 +109,9 @@ CAMPAIGN_FORMAT = FileFormat("campaign", (
             "the seeds of every run (sensor noise, ice)"),
         Key("backend", "string", "-", '"python"', ", ".join(f'"{b}"' for b in BACKENDS),
             "the DP computer: the Python reference or the generated C step"),
+        Key("metrics", "[strings]", "-", "every figure", ", ".join(FIGURES),
+            "the figures each row keeps (besides " + ", ".join(SUMMARY_FIGURES)
+            + ", which the fronts need)"),
         Key("design", "array of tables", "-", REQUIRED, "at least one", "the designs"),
         Key("scenario", "array of tables", "-", "one default vessel scenario", "at least one",
             "the scenarios"))),
@@ -151,6 +166,7 @@ class DesignVariant:
     document: dict
     swept: tuple      # ((key, value, scale?), ...): what the grid set, or the factor on it
     source: str       # what its relative paths are taken from, as design_from_dict takes it
+    digest: str       # the design's digest (``Design.digest``)
 
 
 @dataclass(frozen=True)
@@ -205,6 +221,7 @@ class Campaign:
     backend: str
     designs: tuple       # DesignVariant, grid points of every design in file order
     scenarios: tuple     # ScenarioSpec
+    metrics: tuple = None   # the figures its rows keep (FIGURES); None: every one
 
 
 @dataclass(frozen=True)
@@ -217,6 +234,8 @@ class CampaignRun:
     scenario: ScenarioSpec
     seed: int
     backend: str
+    scenario_digest: str        # :meth:`ScenarioSpec.digest`
+    metrics: tuple = None       # as the campaign's
 
 
 def _swept_document(document, key, value, scale, where):
@@ -394,7 +413,8 @@ def _design_variants(grid, where, folder):
             design = design_from_dict(document, source)           # refuse it now, not mid-run
         except ConfigError as error:
             raise ConfigError(f"{where}: {name}: {error}") from None
-        variants.append((DesignVariant(family, name, document, point, source), design))
+        variants.append((DesignVariant(family, name, document, point, source, design.digest),
+                         design))
     return variants
 
 
@@ -486,7 +506,16 @@ def campaign_from_dict(document, source, folder=Path(".")):
     name = document.get("name", Path(source).stem)
     if not isinstance(name, str) or not name:
         raise ConfigError(f"{source}: name: expected a non-empty string")
-    return Campaign(name, seeds, backend, tuple(designs), scenarios)
+    metrics = document.get("metrics")
+    if metrics is not None:
+        if not isinstance(metrics, list) or not metrics:
+            raise ConfigError(f"{source}: metrics: expected a non-empty list of figure names")
+        unknown = [m for m in metrics if m not in FIGURES]
+        if unknown:
+            raise ConfigError(f"{source}: metrics: unknown figure {unknown[0]!r}; figures: "
+                              f"{', '.join(FIGURES)}")
+        metrics = tuple(dict.fromkeys([*SUMMARY_FIGURES, *metrics]))
+    return Campaign(name, seeds, backend, tuple(designs), scenarios, metrics)
 
 
 CAMPAIGN_DIR = Path(__file__).parent / "campaigns"
@@ -507,14 +536,18 @@ def campaign_runs(campaign):
     """Every run of a campaign, designs outermost, then scenarios, then seeds.
 
     A run's ``key`` is a digest of its design document, its scenario
-    (:meth:`ScenarioSpec.digest`), its seed and the backend: two runs with one
-    key compute the same figures, whichever campaign or machine runs them.
+    (:meth:`ScenarioSpec.digest`), its seed, the backend and the figures its row
+    keeps (when the campaign chooses them): two runs with one key make the
+    same row, whichever campaign or machine of the same workbench runs them.
     """
     runs = []
+    digests = {spec.name: spec.digest() for spec in campaign.scenarios}
     for design, scenario, seed in itertools.product(campaign.designs, campaign.scenarios,
                                                     campaign.seeds):
+        kept = [list(campaign.metrics)] if campaign.metrics else []
         key = hashlib.sha256(json.dumps(
-            [design.document, scenario.digest(), seed, campaign.backend],
+            [design.document, digests[scenario.name], seed, campaign.backend, *kept],
             sort_keys=True).encode()).hexdigest()
-        runs.append(CampaignRun(len(runs), key, design, scenario, seed, campaign.backend))
+        runs.append(CampaignRun(len(runs), key, design, scenario, seed, campaign.backend,
+                                digests[scenario.name], campaign.metrics))
     return runs

@@ -15,9 +15,10 @@ from aff.verify.cli import main
 from aff.verify.simulation.export_cache import CACHE_VARIABLE, c_step_computer
 from aff.verify.simulation.scenario_file import load_scenario
 from aff.verify.simulation.vessel import Scenario, fault_report, run_metrics, simulate_design
-from aff.verify.studies.campaign import (JOURNAL, LOST, TABLE, campaign_summary, flat_figures,
-                                         read_journal, run_campaign)
-from aff.verify.studies.campaign_file import campaign_from_dict, campaign_runs, load_campaign
+from aff.verify.studies.campaign import (JOURNAL, LOST, PROVENANCE, TABLE, campaign_summary,
+                                         flat_figures, read_journal, run_campaign)
+from aff.verify.studies.campaign_file import (FIGURES, SUMMARY_FIGURES, campaign_from_dict,
+                                              campaign_runs, load_campaign)
 from aff.verify.studies.ice_case_study import ice_metrics, run_ice
 from aff.verify.studies.ice_scenario import TABLE_5, IceScenario
 from aff.verify.task_engine import task_client
@@ -29,7 +30,7 @@ SMALL = {"name": "small", "seeds": [0, 3],
          "scenario": [{"name": "short", "duration": 3.0}]}
 """Six runs, two of which fail: mu = 150 1/s is too fast a filter for the 0.02 s sample."""
 
-PROVENANCE = ("aff", "host", "wall_s")
+CHANGING = ("aff", "host", "wall_s")
 
 
 def small_campaign():
@@ -39,7 +40,7 @@ def small_campaign():
 def figures_of(rows):
     """The rows without provenance, and without the nulls a table gives a row's missing
     columns."""
-    return [{k: v for k, v in row.items() if k not in PROVENANCE and v is not None}
+    return [{k: v for k, v in row.items() if k not in CHANGING and v is not None}
             for row in rows]
 
 
@@ -179,6 +180,7 @@ def test_ice_runs_on_the_c_backend_build_each_design_once_per_machine(tmp_path, 
                       c_step_computer(design, scenario.loop.sample_time))
         direct = flat_figures(ice_metrics(run))
         assert {name: row[name] for name in direct} == direct                 # bit for bit
+        assert {name.split(".")[0] for name in direct} <= set(FIGURES)
     assert len([p for p in (tmp_path / "builds").iterdir() if p.is_dir()]) == 1
 
 
@@ -198,3 +200,20 @@ def test_a_scenario_file_s_faults_give_their_detection_figures(tmp_path):
     assert row["faults"] == 1 and row["faults_detected"] == 1
     assert row["faults_isolated"] == int(fault["isolated"])
     assert row["longest_detection_delay"] == fault["detected_at"] - 5.0
+    assert {name.split(".")[0] for name in row if name not in PROVENANCE} <= set(FIGURES)
+    assert row["design_digest"] == design.digest
+
+
+def test_a_campaign_s_metrics_choose_its_rows_figures(tmp_path):
+    document = copy.deepcopy(SMALL)
+    document.update(metrics=["max_heading_error"], seeds=[0])
+    document["design"] = [document["design"][1]]
+    campaign = campaign_from_dict(document, "small.toml")
+    (row,) = run_campaign(campaign, tmp_path / "out")
+    assert {name.split(".")[0] for name in row if name not in PROVENANCE} == {
+        "max_heading_error", *SUMMARY_FIGURES}
+    del document["metrics"]
+    (whole,) = run_campaign(campaign_from_dict(document, "small.toml"), tmp_path / "whole")
+    assert whole["key"] != row["key"]                # another row: another run
+    assert all(whole[name] == row[name] for name in row if name not in PROVENANCE)
+    assert row["scenario_digest"] == campaign.scenarios[0].digest()

@@ -91,6 +91,8 @@ def test_relative_paths_are_taken_from_the_campaign_file_s_folder(tmp_path):
      "does not set it"),
     (lambda c: c["design"][0]["sweep"].append({"key": "C2", "scale": [2.0]}), "table.key"),
     (lambda c: c.update(backend="fortran"), "backend"),
+    (lambda c: c.update(metrics=["rms_position_eror"]), "unknown figure 'rms_position_eror'"),
+    (lambda c: c.update(metrics=[]), "metrics"),
     (lambda c: c.update(seeds=[1, 1]), "listed twice"),
     (lambda c: c.update(seeds=[-1]), "seeds"),
     (lambda c: c["scenario"][0].update(kind="storm"), "kind"),
