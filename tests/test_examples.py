@@ -46,3 +46,13 @@ def test_the_certified_export_runs_as_an_fmu_beside_the_python_reference(tmp_pat
     difference, = _numbers(r"max_rel_difference ([0-9.e+-]+)", text)
     assert difference < 1e-9
     assert (tmp_path / "fmu" / "ads_aff.fmu").is_file()
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in EXAMPLES.glob("*.toml")))
+def test_the_example_scenarios_are_valid_scenarios(name):
+    from aff.design.design_file import load_design
+    from aff.verify.simulation.scenario_file import load_scenario
+
+    scenario = load_scenario(EXAMPLES / name, load_design("ads-aff").vessel)
+    if name == "mismatched-plant.toml":
+        assert scenario.plant.mass == (1.2,) * 3 and scenario.plant.damping == (0.5, 0.5, 1.0)

@@ -248,7 +248,8 @@ def simulate(args):
     from aff.verify.simulation.scenario_file import load_scenario
     from aff.verify.simulation.software_in_loop import compare_runs
     from aff.verify.simulation.vessel import (Scenario, compass_names, fault_report, gyro_names,
-                                              reference_names, run_metrics, simulate_design)
+                                              plant_description, reference_names, run_metrics,
+                                              simulate_design)
 
     chosen = load_design(args.design)
     if args.plot:
@@ -283,7 +284,8 @@ def simulate(args):
         backend.update(compare_runs(run, reference))
     report = {"design": chosen.name, "digest": chosen.digest, "law": chosen.law,
               "scenario": args.scenario or "default (ice-like impacts on a varying mean)",
-              "duration": scenario.duration, "seed": scenario.seed, **run_metrics(run),
+              "duration": scenario.duration, "seed": scenario.seed,
+              "plant": plant_description(scenario), **run_metrics(run),
               **fault_report(run, scenario.faults, reference_names(scenario),
                               compass_names(scenario), gyro_names(scenario)),
               "real_time_factor": scenario.duration / wall, **backend}

@@ -206,9 +206,13 @@ def format_run_report(report):
     """Render an ``aff simulate`` document for a person."""
     surge, sway, yaw = report["mean_abs_thrust"]
     estimation = report["rms_disturbance_estimation_error"]
+    plant = report["plant"]
+    differs = plant["mass_scale"] != [1.0] * 3 or plant["damping_scale"] != [1.0] * 3
     return "\n".join([
         f"simulation of {report['design']} ({report['law']}) on {report['scenario']}, "
         f"{report['duration']:g} s, seed {report['seed']}",
+        *([f"  plant against the model: mass x{plant['mass_scale']}, damping "
+           f"x{plant['damping_scale']}"] if differs else []),
         f"  position error: RMS {report['rms_position_error']:.4g} m, "
         f"max {report['max_position_error']:.4g} m",
         f"  heading error: RMS {report['rms_heading_error']:.4g} deg, "

@@ -36,6 +36,10 @@ A scenario file reads (every key optional; the defaults are
     time_constant = 0.3           # s
     slew_rate = 60.0              # deg/s
 
+    [plant]                       # the simulated vessel against the design's model
+    mass_scale = 1.2              # factor on M, or [surge, sway, yaw] (default 1: the model's)
+    damping_scale = [0.5, 0.5, 1.0]   # factor on the linear and quadratic damping
+
     [[position_reference]]        # up to 3; none: one, "position:1", with [noise] eta
     name = "position:1"           # default "position:K", K from 1 in file order
     noise = 0.002                 # m per horizontal axis, or [x, y] (default: [noise] eta)
@@ -90,6 +94,7 @@ from aff.models.sensors.gyros import MAX_GYROS, Gyro
 from aff.models.sensors.held_readings import MAX_PERIOD
 from aff.models.sensors.position_references import MAX_LATENCY, MAX_REFERENCES, PositionReference
 from aff.models.vessel.loads import IceLoad, LoadSum, RampLoad, StepLoad
+from aff.models.vessel.mismatch import PlantScale
 from aff.models.vessel.thrusters import ThrusterDynamics
 from aff.verify.simulation.vessel import Scenario
 
@@ -121,6 +126,9 @@ MAX_DRIFT_SPEED = 10.0
 
 MAX_SLEW_RATE = 3600.0
 """Largest thruster slew rate [deg/s]."""
+
+MAX_PLANT_SCALE = 10.0
+"""Largest factor of a [plant] table on the model's mass or damping."""
 
 
 def _sensor_table(kind, prefix, noise_unit, noise_top, noise_default, extra=()):
@@ -175,6 +183,8 @@ SCENARIO_FORMAT = FileFormat("scenario", (
         Key("load", "array of tables", "-", "an ice-like load", "", "the loads, added up"),
         Key("noise", "table", "-", "see [noise]", "", "the sensors' noise"),
         Key("thrusters", "table", "-", "see [thrusters]", "", "the thrusters' dynamics"),
+        Key("plant", "table", "-", "see [plant]", "", "how the simulated vessel differs from "
+            "the design's model"),
         Key("fault", "array of tables", "-", "none", "", "sensor faults"),
         Key("position_reference", "array of tables", "-", "one, position:1", "",
             "the position references"),
@@ -256,6 +266,15 @@ SCENARIO_FORMAT = FileFormat("scenario", (
         Key("slew_rate", "float", "deg/s", f"{math.degrees(_DEFAULTS.thrusters.slew_rate):g}",
             f"> 0, at most {MAX_SLEW_RATE:g}",
             "how fast an azimuth turns", (0.0, MAX_SLEW_RATE)))),
+    Table("[plant]", "The simulated vessel against the design's model (its controller keeps "
+          "the model; `aff.models.vessel.mismatch`). The plant's thrust lag is [thrusters] "
+          "time_constant.", (
+        Key("mass_scale", "float or [3 floats]", "-", "1", f"> 0, at most {MAX_PLANT_SCALE:g}",
+            "factor on M = M_RB + M_A, one or per DOF (surge, sway, yaw): M_ii times s_i, "
+            "M_ij times sqrt(s_i s_j)", (0.0, MAX_PLANT_SCALE)),
+        Key("damping_scale", "float or [3 floats]", "-", "1", f"> 0, at most {MAX_PLANT_SCALE:g}",
+            "factor on the linear damping D (as on M) and on each quadratic damping "
+            "coefficient", (0.0, MAX_PLANT_SCALE)))),
     Table("[[position_reference]]", f"Up to {MAX_REFERENCES} position references; without "
           "any, one, position:1, with [noise] eta's position noise.", _sensor_table(
               "position_reference", "position",
@@ -463,6 +482,12 @@ def scenario_from_dict(document, source, vessel):
             math.radians(positive_float(
                 thrusters.get("slew_rate", math.degrees(defaults.thrusters.slew_rate)),
                 f"{source}: [thrusters] slew_rate", "deg/s", MAX_SLEW_RATE)))
+    plant = document.get("plant", {})
+    check_keys(plant, SCENARIO_FORMAT.allowed("[plant]"), f"{source}: [plant]")
+    if plant:
+        fields["plant"] = PlantScale(*(
+            _plant_factors(plant.get(key, 1.0), f"{source}: [plant] {key}")
+            for key in ("mass_scale", "damping_scale")))
     if "position_reference" in document:
         fields["position_references"] = _position_references(
             _tables(document["position_reference"], source, "position_reference"), source,
@@ -478,6 +503,16 @@ def scenario_from_dict(document, source, vessel):
         fields["faults"] = tuple(_fault(entry, f"{source}: fault {i}") for i, entry in
                                  enumerate(_tables(document["fault"], source, "fault"), start=1))
     return replace(defaults, **fields)
+
+
+def _plant_factors(value, where):
+    """A [plant] factor: one number for every DOF, or three (surge, sway, yaw)."""
+    factors = ([finite_float(value, where)] * 3 if not isinstance(value, list)
+               else list(finite_vector(value, 3, where, "surge, sway, yaw factors")))
+    if not all(0.0 < f <= MAX_PLANT_SCALE for f in factors):
+        raise ConfigError(f"{where}: expected factors > 0 and at most {MAX_PLANT_SCALE:g}, "
+                          f"got {factors}")
+    return tuple(factors)
 
 
 def _sensor_tables(tables, source, kind, prefix, most, keys):

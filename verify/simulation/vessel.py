@@ -35,6 +35,7 @@ from aff.models.sensors.redundancy import RedundantSensors
 from aff.models.sensors.sampling import SAMPLE_TIME
 from aff.models.vessel.dynamics import vessel_dynamics, vessel_interval
 from aff.models.vessel.loads import IceLoad
+from aff.models.vessel.mismatch import PlantScale, plant_vessel
 from aff.models.vessel.references import SetpointReference
 from aff.models.vessel.thrusters import ThrusterBank, ThrusterDynamics
 
@@ -64,6 +65,15 @@ class Scenario:
     gyros: tuple = ()                            # Gyro; none: one, gyro_noise's ("observer")
     thrusters: ThrusterDynamics = field(
         default_factory=lambda: ThrusterDynamics(time_constant=0.3, slew_rate=math.radians(60)))
+    plant: PlantScale = PlantScale()             # the simulated vessel against the model
+
+
+def plant_description(scenario):
+    """The simulated plant of a scenario against the design's model (JSON-ready): the
+    factors on its mass and damping per DOF, and its thrusters' time constant [s]."""
+    return {"mass_scale": list(scenario.plant.mass),
+            "damping_scale": list(scenario.plant.damping),
+            "thrust_time_constant": scenario.thrusters.time_constant}
 
 
 def position_references(scenario):
@@ -362,8 +372,9 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None, p
     plant : object, optional
         The vessel and what loads it, with the ``load_now``, ``advance`` and
         ``loads`` of ``PrescribedLoadPlant`` (the ice tank of
-        ``aff.models.ice.tank.IceTankPlant``, say); default: the vessel under
-        ``scenario.load``.
+        ``aff.models.ice.tank.IceTankPlant``, say), built for the vessel of
+        ``scenario.plant``; default: the design's vessel scaled by
+        ``scenario.plant`` (``aff.models.vessel.mismatch``) under ``scenario.load``.
     actuators : object, optional
         The thrusters the DP computer commands, with the ``force``, ``command``
         and ``stage_forces`` of ``ThrusterActuators``; default: the vessel's
@@ -385,10 +396,11 @@ def simulate_design(design, scenario=Scenario(), progress=None, computer=None, p
     def reference_at(k):
         return np.array([eta_d[k], eta_d_dot[k], eta_d_ddot[k]])
 
+    simulated = plant_vessel(vessel, scenario.plant)     # the DP computer keeps the model
     if plant is None:
         load = scenario.load or IceLoad(scenario.duration, vessel.length, seed=scenario.seed)
-        plant = PrescribedLoadPlant(vessel, load, t, m)
-    dynamics = BufferedFunction(vessel_dynamics(vessel))
+        plant = PrescribedLoadPlant(simulated, load, t, m)
+    dynamics = BufferedFunction(vessel_dynamics(simulated))
     if computer is None:
         sensors, computer = warmed_up(design, scenario, eta_d[0])
     else:

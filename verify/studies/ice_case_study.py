@@ -25,10 +25,12 @@ import numpy as np
 
 from aff.design.vessel.controllers import check_filter_step
 from aff.models.errors import ConfigError, DesignError, SimulationError
+from aff.models.vessel.mismatch import plant_vessel
 from aff.verify.runtime import available_cores
 from aff.verify.simulation.export_cache import c_step_computer
 from aff.verify.simulation.software_in_loop import CStepComputer
-from aff.verify.simulation.vessel import fault_report, run_metrics, simulate_design
+from aff.verify.simulation.vessel import (fault_report, plant_description, run_metrics,
+                                          simulate_design)
 from aff.verify.task_engine import run_tasks
 
 COMPARED = ("rms_position_error", "max_position_error", "max_heading_error")
@@ -122,7 +124,7 @@ def run_ice(design, scenario, seed, computer=None, progress=None):
         If the closed loop diverged.
     """
     try:
-        plant = scenario.plant(design.vessel, seed)
+        plant = scenario.plant(plant_vessel(design.vessel, scenario.loop.plant), seed)
     except ValueError as error:
         raise ConfigError(f"the ice field of seed {seed}: {error}") from None
     try:
@@ -272,7 +274,8 @@ def run_case_study(designs, scenario, seeds, backend="c", workers=None,
         and ``spread``, and ``false_alarms``: how often its DP computer raised a
         status bit over all these fault-free runs (``fault_report``);
         ``series`` holds the first seed's time series per design; ``workers``
-        (None on a scheduler's) and ``scheduler`` say where the runs ran.
+        (None on a scheduler's) and ``scheduler`` say where the runs ran, and
+        ``plant`` (``plant_description``) what vessel they drove.
 
     Raises
     ------
@@ -295,7 +298,7 @@ def run_case_study(designs, scenario, seeds, backend="c", workers=None,
     results = run_tasks(_run_task, tasks, workers, lambda done, total, result: on_run(
         done, total, f"{result[0]} seed {result[1]}"), scheduler, progress)
     report = {"seeds": seeds, "backend": backend, "workers": None if scheduler else workers,
-              "scheduler": scheduler,
+              "scheduler": scheduler, "plant": plant_description(scenario.loop),
               "duration": scenario.duration, "sample_time": scenario.loop.sample_time,
               "filter_bandwidth": bandwidth, "wall_s": time.perf_counter() - started,
               "series": {}}

@@ -43,6 +43,7 @@ case: Table 7 ice, Table 5 setpoints, the Table 2 hull)::
 
     [noise]                       # as in an `aff simulate` scenario
     [thrusters]                   # as in an `aff simulate` scenario
+    [plant]                       # as in an `aff simulate` scenario
 
 The positioning frame {n} moves along the tank (+x) at the drift speed; the
 vessel holds the origin of {n} at each segment's heading, so each segment
@@ -164,7 +165,9 @@ def _format():
             Key("segment", "array of tables", "-", "Table 5", "",
                 "heading setpoints, each for a length of ice"),
             Key("noise", "table", "-", "as a scenario's", "", "the sensors' noise"),
-            Key("thrusters", "table", "-", "as a scenario's", "", "the thrusters' dynamics"))),
+            Key("thrusters", "table", "-", "as a scenario's", "", "the thrusters' dynamics"),
+            Key("plant", "table", "-", "as a scenario's", "",
+                "how the simulated vessel differs from the design's model"))),
         Table("[tank]", "The numerical ice tank (HSVA's large tank is 78 m x 10 m).", (
             positive("length", "m", defaults.tank_size[0], ICE_RANGES["tank"],
                      "along the drift, at least twice the largest floe"),
@@ -208,6 +211,7 @@ def _format():
                 "one sample at the drift speed at least", "of ice it is held for",
                 (0.0, ICE_RANGES["segment"])))),
         SCENARIO_FORMAT.table("[noise]"), SCENARIO_FORMAT.table("[thrusters]"),
+        SCENARIO_FORMAT.table("[plant]"),
     ))
 
 
@@ -233,7 +237,7 @@ def ice_scenario_from_dict(document, source, vessel):
     """
     check_keys(document, ICE_SCENARIO_FORMAT.allowed(""), source)
     defaults = IceScenario()
-    loop_keys = ("seed", "sample_time", "substeps", "noise", "thrusters")
+    loop_keys = ("seed", "sample_time", "substeps", "noise", "thrusters", "plant")
     loop = scenario_from_dict({"substeps": ENGINE_STEPS}
                               | {k: document[k] for k in loop_keys if k in document}, source,
                               vessel)

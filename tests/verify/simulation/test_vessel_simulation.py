@@ -24,6 +24,7 @@ from aff.models.sensors.gyros import Gyro
 from aff.models.sensors.position_references import PositionReference
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
 from aff.models.vessel.loads import RampLoad, StepLoad
+from aff.models.vessel.mismatch import PlantScale, plant_vessel
 from aff.models.vessel.presets import ads
 from aff.models.vessel.thrusters import ThrusterDynamics
 from aff.verify.simulation.scenario_file import load_scenario, scenario_from_dict
@@ -466,3 +467,33 @@ def test_the_fault_report_names_what_the_dp_computer_flagged_and_when():
     assert report["false_alarms"] == 0
     quiet = simulate_design(load_design("ads-aff"), Scenario(duration=16.0))
     assert fault_report(quiet, ())["false_alarms"] == 0 and not np.any(quiet.status)
+
+
+def test_the_simulated_vessel_is_the_scenario_s_plant_and_the_controller_keeps_the_model(
+        tmp_path):
+    """With [plant] mass_scale 1.4, the run's velocity follows M_p nu' = tau + d + rho_p (to
+    the trapezoid rule's error over a sample), not the model's M; a [plant] of ones is the
+    default run, bit for bit."""
+    design = load_design("ads-npid")
+    path = tmp_path / "heavy.toml"
+    path.write_text("duration = 6.0\n[plant]\nmass_scale = 1.4\ndamping_scale = [1.0, 2.0, "
+                    "0.5]\n")
+    scenario = load_scenario(path, design.vessel)
+    assert scenario.plant == PlantScale((1.4,) * 3, (1.0, 2.0, 0.5))
+    run = simulate_design(design, scenario)
+
+    def residual(vessel):
+        rates = vessel_dynamics(vessel)
+        nu_dot = np.array([np.asarray(rates(run.eta[k], run.nu[k], run.tau_applied[k],
+                                            run.d[min(k, len(run.d) - 1)])[1]).ravel()
+                           for k in range(len(run.t))])
+        h = run.t[1] - run.t[0]
+        return np.abs(np.diff(run.nu, axis=0) - 0.5 * h * (nu_dot[1:] + nu_dot[:-1])).max()
+
+    plant = residual(plant_vessel(design.vessel, scenario.plant))
+    assert plant < 0.1 * residual(design.vessel)
+    ones = tmp_path / "ones.toml"
+    ones.write_text("duration = 6.0\n[plant]\nmass_scale = [1.0, 1.0, 1.0]\n")
+    same = simulate_design(design, load_scenario(ones, design.vessel))
+    default = simulate_design(design, Scenario(duration=6.0))
+    assert np.array_equal(same.eta, default.eta) and np.array_equal(same.nu, default.nu)

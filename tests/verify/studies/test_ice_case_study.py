@@ -4,6 +4,7 @@ import json
 import math
 import statistics
 import types
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -11,9 +12,11 @@ from cli_helpers import aff_here, assert_bad_input
 
 from aff.design.design_file import load_design
 from aff.models.errors import ConfigError
+from aff.models.vessel.mismatch import PlantScale
 from aff.models.vessel.presets import ads
-from aff.verify.studies.ice_case_study import compare, disturbance_tracking, low_pass, summarise
-from aff.verify.studies.ice_scenario import IceScenario, ice_scenario_from_dict
+from aff.verify.studies.ice_case_study import (compare, disturbance_tracking, low_pass, run_ice,
+                                               summarise)
+from aff.verify.studies.ice_scenario import IceScenario, ice_scenario_from_dict, load_ice_scenario
 
 SHORT = """
 seed = 3
@@ -155,6 +158,8 @@ def test_case_study_command_reports_both_designs_per_seed(tmp_path):
             statistics.median(r["max_position_error"] for r in per_seed))
         for record in per_seed:
             assert max(np.abs(record["mean_ice_load"])) > 0.0
+    assert report["plant"] == {"mass_scale": [1.0] * 3, "damping_scale": [1.0] * 3,
+                               "thrust_time_constant": 0.3}
     wins = report["comparison"]["aff_better"]["max_position_error"]
     assert wins == sum(a["max_position_error"] < b["max_position_error"] for a, b in
                        zip(report["aff"]["per_seed"], report["npid"]["per_seed"]))
@@ -186,3 +191,17 @@ def test_a_seed_makes_the_tank_reproducible_through_breaking_and_the_active_zone
     (first, breaks), (second, again) = push(), push()
     assert breaks > 0 and breaks == again
     np.testing.assert_array_equal(first, second)
+
+
+def test_an_ice_scenario_s_plant_table_scales_the_vessel_in_the_tank(tmp_path):
+    """[plant] in an ice scenario: the tank drives the scaled vessel (a heavier hull moves
+    otherwise on the same ice), and the loop keeps the design's model."""
+    design = load_design("ads-npid")
+    path = tmp_path / "heavy.toml"
+    path.write_text(SHORT.replace("seed = 3", "seed = 3\n[plant]\nmass_scale = 2.0", 1))
+    heavy = load_ice_scenario(path, design.vessel)
+    assert heavy.loop.plant.mass == (2.0, 2.0, 2.0)
+    nominal = replace(heavy, loop=replace(heavy.loop, plant=PlantScale()))
+    short = [replace(s, segments=((0.0, 0.05),)) for s in (heavy, nominal)]
+    runs = [run_ice(design, s, 3) for s in short]
+    assert not np.allclose(runs[0].nu, runs[1].nu)
