@@ -22,6 +22,21 @@ Lyapunov function that works at both vertices works for every such r(t).
 
 For the nPID baseline the matrix is the plant linearised at rest under the
 PID law (states eta, nu, int e) together with the observer error.
+
+A plant that is not the model (``aff.models.vessel.mismatch``: mass and
+damping scaled per DOF) changes the loop in two ways. Its acceleration is
+M_p^-1 (tau + d + rho_p): the tracking errors evolve by the plant's M_p and
+rho_p, while Gamma, the filter's injection M a - tau - rho and its rho stay
+the model's, so the loop's matrices are those of the plant and the
+controller together, differentiated as before. And along a turning
+reference the origin of the errors needs the thrust -d - rho_p(v_d) where
+Gamma(0) supplies -rho(v_d): the filter makes up the difference, so at
+the equilibrium Delta = d + rho_p(v_d) - rho(v_d), the rejection error and
+the thrust error sit at -(rho_p - rho)(v_d), and the Jacobians are taken
+there (``ErrorSystem.drift`` is the rate left at that point: zero when the
+filter's disturbance model holds a constant load, as the three shipped
+filters' do). With the plant equal to the model both shifts vanish and the
+matrices are the nominal ones, entry for entry.
 """
 
 from dataclasses import dataclass
@@ -34,6 +49,7 @@ from aff.design.vessel.laws import backstepping_state
 from aff.design.vessel.rejection import fallback_gain, injection
 from aff.models.kinematics import rotation_yaw
 from aff.models.vessel.dynamics import hydrodynamic_terms, vessel_dynamics
+from aff.models.vessel.mismatch import PlantScale, plant_vessel
 
 
 @dataclass(frozen=True)
@@ -43,11 +59,14 @@ class ErrorSystem:
     ``nominal(r) -> (A, B)``: x~' = A x~ + B eps, eq. (53) in x~ coordinates.
     ``full(r) -> (A, E)``: the loop with its filter, input the disturbance
     model's w (d' for the direct and CLF filters).
+    ``drift(r) -> rate``: the full loop's rate at the point it is linearised at
+    (zero where that point is an equilibrium; see the module docstring).
     In both the first six states are x~ = (eta~_v, nu~).
     """
 
     nominal: ca.Function
     full: ca.Function
+    drift: ca.Function
 
 
 @dataclass(frozen=True)
@@ -67,17 +86,21 @@ class TrackingLoop:
     gamma: ca.SX           # the nominal law Gamma(x~) [N, N, N m]
     rho: ca.SX             # rho(eta, nu) [N, N, N m]
     z2: ca.SX              # nu~ + K_1 eta~_v of the backstepping
-    tracking_rates: object  # (applied thrust, load) -> x~'
+    tracking_rates: object  # (applied thrust, load) -> x~', by the plant's dynamics
+    rho_mismatch: ca.SX    # rho_p(eta, nu) - rho(eta, nu): what the model misses [N, N, N m]
 
 
-def tracking_loop(design):
-    """Build the :class:`TrackingLoop` of a ``prop1`` or ``prop2`` design."""
+def tracking_loop(design, plant=PlantScale()):
+    """Build the :class:`TrackingLoop` of a ``prop1`` or ``prop2`` design driving the vessel
+    ``plant`` makes of its model (``aff.models.vessel.mismatch.PlantScale``)."""
     family = design.law_family
     if not family.feedforward:
         raise ValueError(f"error systems exist for the AFF laws, not {design.law!r}")
     vessel = design.vessel
-    mass = ca.DM(vessel.mass)
-    system = error_dynamics(vessel)
+    simulated = plant_vessel(vessel, plant)
+    mass = ca.DM(simulated.mass)
+    system = error_dynamics(vessel)             # the errors and a_d are kinematics: the same
+    plant_system = error_dynamics(simulated)
 
     position_error, velocity_error = ca.SX.sym("eta_v_err", 3), ca.SX.sym("nu_err", 3)
     yaw_rate, heading_d = ca.SX.sym("r"), ca.SX.sym("psi_d")
@@ -93,12 +116,13 @@ def tracking_loop(design):
     _, z2 = backstepping_state(design.k1, errors[0], errors[1])
 
     def tracking_rates(tau, load):
-        position_rate, momentum_rate = system["rates"](eta, nu, tau, load, eta_d, eta_d_dot,
-                                                       eta_d_ddot)
+        position_rate, momentum_rate = plant_system["rates"](eta, nu, tau, load, eta_d,
+                                                             eta_d_dot, eta_d_ddot)
         return ca.vertcat(position_rate, ca.solve(mass, momentum_rate))
 
     return TrackingLoop(ca.vertcat(position_error, velocity_error), yaw_rate, heading_d,
-                        eta, nu, gamma, rho, z2, tracking_rates)
+                        eta, nu, gamma, rho, z2, tracking_rates,
+                        hydrodynamic_terms(simulated)(eta, nu) - rho)
 
 
 def at_origin(expressions, symbols):
@@ -106,12 +130,20 @@ def at_origin(expressions, symbols):
     return ca.substitute(expressions, symbols, [ca.DM.zeros(p.shape) for p in symbols])
 
 
-def error_system(design, thrust_lag=None):
+def at_point(expressions, symbols, values):
+    """The expressions with each symbol of ``symbols`` replaced by its entry of ``values``."""
+    return ca.substitute(expressions, symbols, values)
+
+
+def error_system(design, thrust_lag=None, plant=PlantScale()):
     """Build the :class:`ErrorSystem` of a ``prop1`` or ``prop2`` design.
 
     Parameters
     ----------
     design : aff.design.design_file.Design
+    plant : aff.models.vessel.mismatch.PlantScale
+        How the vessel the loop drives differs from the design's model (module
+        docstring); default: not at all.
     thrust_lag : float, optional
         With a time constant T [s], the loop gets first-order thrusters,
         tau_o' = (Gamma - Delta - tau_o) / T, and the thrust error
@@ -123,12 +155,14 @@ def error_system(design, thrust_lag=None):
         linearisation along the turning reference, and they depend on |r| as
         well as r: use r = -r_max, 0, r_max as vertices.
     """
-    loop = tracking_loop(design)
+    loop = tracking_loop(design, plant)
     vessel = design.vessel
-    dynamics = vessel_dynamics(vessel)
+    dynamics = vessel_dynamics(plant_vessel(vessel, plant))      # the acceleration measured
     tracking, gamma, rho = loop.tracking, loop.gamma, loop.rho
     eta, nu, yaw_rate, heading_d = loop.eta, loop.nu, loop.yaw_rate, loop.heading_d
     tracking_rates = loop.tracking_rates
+    # what Delta carries at the equilibrium beyond d: the plant's rho less the model's, on v_d
+    offset = at_origin([loop.rho_mismatch], [tracking, heading_d])[0]
 
     def actuation(delta, load, load_rate):
         """(applied thrust, extra states, their rates) for a given Delta."""
@@ -142,7 +176,9 @@ def error_system(design, thrust_lag=None):
     applied, lag_state, lag_rate = actuation(load - eps, load, ca.DM.zeros(3))
     nominal_state = ca.vertcat(tracking, lag_state)
     nominal_rate = ca.vertcat(tracking_rates(applied, load), lag_rate)
-    nominal_point = [nominal_state, eps, load, heading_d]
+    nominal_symbols = [tracking, lag_state, eps, load, heading_d]
+    nominal_point = [ca.DM.zeros(6), -offset if thrust_lag is not None else ca.SX(0, 1),
+                     -offset, ca.DM.zeros(3), ca.DM(0)]
 
     rejection = design.rejection_filter
     xi, xi_err = ca.SX.sym("xi", rejection.order), ca.SX.sym("xi_err", rejection.order)
@@ -157,16 +193,21 @@ def error_system(design, thrust_lag=None):
                                                         applied + delta, rho), loop.z2)
     state = ca.vertcat(tracking, xi_err, lag_state)
     rate = ca.vertcat(tracking_rates(applied, load_of_xi), xi_rate - filter_rate, lag_rate)
-    point = [tracking, xi_err, lag_state, xi, heading_d]
+    symbols = [tracking, xi_err, lag_state, xi, heading_d, noise]
+    point = [ca.DM.zeros(6), -ca.DM(rejection.c_d_inverse) @ offset,
+             -offset if thrust_lag is not None else ca.SX(0, 1), ca.DM.zeros(rejection.order),
+             ca.DM(0), ca.DM.zeros(noise.shape)]
 
     nominal = ca.Function("nominal_error_system", [yaw_rate],
-                          at_origin([ca.jacobian(nominal_rate, nominal_state),
-                                     ca.jacobian(nominal_rate, eps)], nominal_point),
-                          ["r"], ["A", "B"])
+                          at_point([ca.jacobian(nominal_rate, nominal_state),
+                                    ca.jacobian(nominal_rate, eps)], nominal_symbols,
+                                   nominal_point), ["r"], ["A", "B"])
     full = ca.Function("closed_loop_error_system", [yaw_rate],
-                       at_origin([ca.jacobian(rate, state), ca.jacobian(rate, noise)], point),
-                       ["r"], ["A", "E"])
-    return ErrorSystem(nominal, full)
+                       at_point([ca.jacobian(rate, state), ca.jacobian(rate, noise)], symbols,
+                                point), ["r"], ["A", "E"])
+    drift = ca.Function("closed_loop_drift", [yaw_rate], at_point([rate], symbols, point),
+                        ["r"], ["rate"])
+    return ErrorSystem(nominal, full, drift)
 
 
 def nominal_matrices(design, yaw_rate=0.0):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.linalg import solve_discrete_lyapunov
+from scipy.linalg import expm, solve_discrete_lyapunov
 
 import aff.verify.simulation.vessel as vessel_simulation
 from aff.design.design_file import load_design
@@ -16,6 +16,7 @@ from aff.design.vessel.closed_loop import error_system
 from aff.design.vessel.sampled_loop import SampledLoop
 from aff.models.errors import CertificationError
 from aff.models.vessel.loads import RampLoad
+from aff.models.vessel.mismatch import PlantScale
 from aff.verify.certificates.certificate import certify
 from aff.verify.certificates.lmi import decay_rate, l2_gain
 from aff.verify.certificates.recheck import check_certificate
@@ -92,6 +93,76 @@ def test_the_sampled_loop_predicts_the_sampled_simulation(design, lag, monkeypat
     position_error = run.eta - run.eta_d                  # heading ~ 0: NED ~ body frame
     assert _relative(predicted[:, :3], position_error) < 2e-3
     assert _relative(predicted[:-1, 6:9], run.d[:-1] - run.delta) < 1e-9
+
+
+MISMATCH = PlantScale((1.4, 0.7, 1.3), (0.5, 2.0, 1.5))
+"""A plant far from the ads model: mass and damping factors per DOF."""
+
+
+@pytest.mark.parametrize("lag", [None, 0.3])
+def test_the_mismatched_loop_predicts_the_simulation_of_that_plant(design, lag, monkeypatch):
+    """The controller code on the nonlinear vessel of MISMATCH (a [plant] of the scenario)
+    under a ramp load, at h = 2 ms, against the continuous error system of that plant: the
+    errors agree to the sampling's O(h); the model's own error system misses them."""
+    if lag is not None:
+        monkeypatch.setattr(vessel_simulation, "IdealActuators", lambda: _FirstOrderThrust(lag))
+    bare = replace(design, vessel=replace(design.vessel, thrusters=()))
+    h, load_rate = 0.002, np.array([2.0, 1.5, 1.0])        # N/s, N/s, N m/s
+    scenario = Scenario(duration=6.0, sample_time=h, substeps=4,
+                        load=RampLoad(0.0, 1e3, tuple(1e3 * load_rate)),
+                        eta_noise=(0, 0, 0), nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0),
+                        motion_source="truth", plant=MISMATCH)
+    run = simulate_design(bare, scenario)
+
+    def predicted(system):
+        a, e = (np.asarray(m) for m in system.full(0.0))
+        n = a.shape[0]
+        step = expm(np.block([[a, e], [np.zeros((3, n + 3))]]) * h)
+        state, states = np.concatenate([np.zeros(n), load_rate]), []
+        for _ in run.t:
+            states.append(state[:n])
+            state = step @ state
+        return np.array(states)
+
+    position_error, rejection_error = run.eta - run.eta_d, run.d[:-1] - run.delta
+    errors = {}
+    for name, plant in (("plant", MISMATCH), ("model", PlantScale())):
+        states = predicted(error_system(design, lag, plant))
+        errors[name] = (_relative(states[:, :3], position_error),
+                        _relative(states[:-1, 6:9], rejection_error))
+    assert max(errors["plant"]) < 5e-3
+    assert errors["model"][1] > 20.0 * errors["plant"][1]
+
+
+@pytest.mark.parametrize("lag", [None, 0.3])
+@pytest.mark.parametrize("kind", ["direct", "clf", "model"])
+def test_a_mismatched_loop_is_linearised_at_its_equilibrium(lag, kind):
+    """Turning at r_max, the plant's rho differs from the model's, so Delta must carry the
+    difference: the loop is linearised where it is at rest (its drift is zero), and that
+    difference, from the two vessels' own rho, is not zero."""
+    from aff.design.design_file import design_from_dict
+    from aff.models.vessel.dynamics import hydrodynamic_terms
+    from aff.models.vessel.mismatch import plant_vessel
+
+    document = load_design("ads-aff").document
+    design = design_from_dict({**document, "rejection": {"kind": kind, "mu": 2.0}}, "mismatch")
+    system = error_system(design, lag, MISMATCH)
+    for r in (-design.r_max, design.r_max):
+        nu = [0.0, 0.0, r]
+        difference = (np.asarray(hydrodynamic_terms(plant_vessel(design.vessel, MISMATCH))(
+            np.zeros(3), nu)) - np.asarray(hydrodynamic_terms(design.vessel)(np.zeros(3), nu)))
+        assert np.abs(difference).max() > 1.0                          # N m: a real offset
+        assert np.abs(np.asarray(system.drift(r))).max() < 1e-9 * np.abs(difference).max()
+
+
+def test_the_loop_of_a_plant_equal_to_its_model_is_the_nominal_loop(design):
+    for lag in (None, 0.3):
+        ones, nominal = error_system(design, lag, PlantScale()), error_system(design, lag)
+        for r in (-0.05, 0.05):
+            for mine, theirs in zip((*ones.full(r), *ones.nominal(r)),
+                                    (*nominal.full(r), *nominal.nominal(r))):
+                assert np.array_equal(np.asarray(mine), np.asarray(theirs))
+            assert not np.asarray(ones.drift(r)).any()
 
 
 def _schur_matrix(seed, n, radius):
