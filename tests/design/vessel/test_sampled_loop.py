@@ -72,18 +72,24 @@ class _FirstOrderThrust:
         return self._tau
 
 
-@pytest.mark.parametrize("lag", [None, 0.3])
-def test_the_sampled_loop_predicts_the_sampled_simulation(design, lag, monkeypatch):
-    """The controller code on the nonlinear vessel under a ramp load, against the linear map."""
+def _ramp_run(design, lag, monkeypatch, h, load_rate, duration, substeps, plant=PlantScale()):
+    """The controller code (truth motion, no noise) on the vessel without thrusters, with
+    first-order thrust of time constant ``lag`` (or ideal), under the load ramp ``load_rate``."""
     if lag is not None:
         monkeypatch.setattr(vessel_simulation, "IdealActuators", lambda: _FirstOrderThrust(lag))
     bare = replace(design, vessel=replace(design.vessel, thrusters=()))
-    h, load_rate = 0.02, np.array([0.5, 0.3, 0.2])      # N/s, N/s, N m/s
-    scenario = Scenario(duration=20.0, sample_time=h, substeps=10,
+    scenario = Scenario(duration=duration, sample_time=h, substeps=substeps,
                         load=RampLoad(0.0, 1e3, tuple(1e3 * load_rate)),
                         eta_noise=(0, 0, 0), nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0),
-                        motion_source="truth")
-    run = simulate_design(bare, scenario)
+                        motion_source="truth", plant=plant)
+    return simulate_design(bare, scenario)
+
+
+@pytest.mark.parametrize("lag", [None, 0.3])
+def test_the_sampled_loop_predicts_the_sampled_simulation(design, lag, monkeypatch):
+    """The controller code on the nonlinear vessel under a ramp load, against the linear map."""
+    h, load_rate = 0.02, np.array([0.5, 0.3, 0.2])      # N/s, N/s, N m/s
+    run = _ramp_run(design, lag, monkeypatch, h, load_rate, 20.0, 10)
     system = SampledLoop(design, h, lag).full(0.0)
     state, predicted = np.zeros(system.a.shape[0]), []
     for _ in run.t:
@@ -104,15 +110,8 @@ def test_the_mismatched_loop_predicts_the_simulation_of_that_plant(design, lag, 
     """The controller code on the nonlinear vessel of MISMATCH (a [plant] of the scenario)
     under a ramp load, at h = 2 ms, against the continuous error system of that plant: the
     errors agree to the sampling's O(h); the model's own error system misses them."""
-    if lag is not None:
-        monkeypatch.setattr(vessel_simulation, "IdealActuators", lambda: _FirstOrderThrust(lag))
-    bare = replace(design, vessel=replace(design.vessel, thrusters=()))
     h, load_rate = 0.002, np.array([2.0, 1.5, 1.0])        # N/s, N/s, N m/s
-    scenario = Scenario(duration=6.0, sample_time=h, substeps=4,
-                        load=RampLoad(0.0, 1e3, tuple(1e3 * load_rate)),
-                        eta_noise=(0, 0, 0), nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0),
-                        motion_source="truth", plant=MISMATCH)
-    run = simulate_design(bare, scenario)
+    run = _ramp_run(design, lag, monkeypatch, h, load_rate, 6.0, 4, MISMATCH)
 
     def predicted(system):
         a, e = (np.asarray(m) for m in system.full(0.0))
