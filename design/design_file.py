@@ -62,8 +62,10 @@ from aff.design.sensing.observer_noise import ObserverNoise
 from aff.design.shipped import DESIGN_DIR
 from aff.design.vessel.law_families import LAW_FAMILIES
 from aff.design.vessel.rejection import REJECTION_FILTERS
-from aff.models.config import (check_keys, entries_at_most, finite_vector, load_named_or_file,
-                               matrix3, positive_float, symmetric_positive_definite)
+from aff.design.vessel.uncertainty import ModelUncertainty
+from aff.models.config import (check_keys, entries_at_most, finite_float, finite_vector,
+                               load_named_or_file, matrix3, positive_float,
+                               symmetric_positive_definite)
 from aff.models.errors import ConfigError
 from aff.models.file_format import REQUIRED, FileFormat, Key, Table
 from aff.models.sensors.accelerometers import singularity_reason
@@ -129,7 +131,9 @@ def _format():
                 "observer)", "", "the accelerometer suite and the observer's noise model"),
             Key("limits", "table", "-", "none", "", "what gain tuning must respect"),
             Key("footprint", "table", "-", "twice the fault-free errors plus 2 cm and 0.5 deg",
-                "", "what a single sensor failure may cost (aff faults)"))),
+                "", "what a single sensor failure may cost (aff faults)"),
+            Key("uncertainty", "table", "-", "none: the plant is the model", "",
+                "the box of plants the certificate must hold for (an AFF law)"))),
         Table("[vessel]", "The vessel: a preset, or its matrices (not both).", (
             Key("preset", "string", "-", "none", ", ".join(f'"{name}"' for name in PRESETS),
                 "a shipped vessel"),
@@ -158,6 +162,17 @@ def _format():
             Key("time_constant", "float", "s", f"{DEFAULT_THRUST_TIME_CONSTANT:g}",
                 f"> 0, at most {MAX_TIME_CONSTANT:g}", "first-order thrust lag T_t",
                 (0.0, MAX_TIME_CONSTANT)),)),
+        Table("[uncertainty]", "How far the vessel may be from the model: `aff certify` holds "
+              "for every plant of this box (`design/vessel/uncertainty.py`), one factor for "
+              "every DOF.", (
+            Key("mass", "float", "-", "0", "0 to below 1",
+                "relative error of the plant's M: s_m M with |s_m - 1| at most this",
+                (0.0, 1.0)),
+            Key("damping", "float", "-", "0", "0 to below 1",
+                "relative error of the plant's linear and quadratic damping", (0.0, 1.0)),
+            Key("thrust_time_constant", "[min, max]", "s", "the [actuators] time_constant",
+                f"0 < min <= max <= {MAX_TIME_CONSTANT:g}",
+                "the plant's thrust lag, anywhere in the range (certify --with-actuators)"))),
         Table("[sensors]", "An AFF design's accelerometer suite and the noise its observer is "
               "tuned for.", (
             Key("suite", "string", "-", "required when the table is given",
@@ -212,6 +227,7 @@ class Design:
     thrust_time_constant: float = DEFAULT_THRUST_TIME_CONSTANT  # T_t [s]
     limits: dict = field(default_factory=dict)  # [limits]: keys of LIMIT_KEYS, vectors as arrays
     footprint: dict = field(default_factory=dict)  # [footprint]: position [m], heading [deg]
+    uncertainty: ModelUncertainty = None  # [uncertainty]: the box of plants, or None
     suite: object = None     # aff.models.sensors.suites.SensorSuite of [sensors], or None
     observer_noise: ObserverNoise = DEFAULT_OBSERVER_NOISE  # the observer's tuning ([sensors])
     document: dict = field(default_factory=dict)  # the parsed file, for hashing
@@ -233,6 +249,34 @@ class Design:
         """SHA-256 of the design document in canonical JSON: names this exact design."""
         text = json.dumps(self.document, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _uncertainty(table, where):
+    """The [uncertainty] table as a ``ModelUncertainty``."""
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where}: expected a table")
+    check_keys(table, DESIGN_FORMAT.allowed("[uncertainty]"), where)
+    errors = {}
+    for key in ("mass", "damping"):
+        value = table.get(key, 0.0)
+        if isinstance(value, list):
+            raise ConfigError(f"{where} {key}: expected one relative error for every DOF; a "
+                              "box per DOF is not certified (the loop is not affine in it: "
+                              "design/vessel/uncertainty.py)")
+        errors[key] = finite_float(value, f"{where} {key}")
+        if not 0.0 <= errors[key] < 1.0:
+            raise ConfigError(f"{where} {key}: expected 0 to below 1, got {errors[key]:g}")
+    lags = None
+    if "thrust_time_constant" in table:
+        given = table["thrust_time_constant"]
+        if not isinstance(given, list) or len(given) != 2:
+            raise ConfigError(f"{where} thrust_time_constant: expected [min, max] in s")
+        lags = tuple(positive_float(v, f"{where} thrust_time_constant", "s", MAX_TIME_CONSTANT)
+                     for v in given)
+        if lags[0] > lags[1]:
+            raise ConfigError(f"{where} thrust_time_constant: expected min <= max, got "
+                              f"{list(lags)}")
+    return ModelUncertainty(errors["mass"], errors["damping"], lags)
 
 
 def _vessel(table, where):
@@ -326,6 +370,11 @@ def design_from_dict(document, source):
             MAX_TIME_CONSTANT)
     fields["limits"] = _limits(document.get("limits", {}), f"{source}: [limits]")
     fields["footprint"] = _footprint(document.get("footprint", {}), f"{source}: [footprint]")
+    if "uncertainty" in document:
+        fields["uncertainty"] = _uncertainty(document["uncertainty"], f"{source}: [uncertainty]")
+        if not family.feedforward:
+            raise ConfigError(f"{source}: [uncertainty]: the certificates over a box cover the "
+                              f"AFF laws, not {law}")
     sensors = document.get("sensors", {})
     check_keys(sensors, DESIGN_FORMAT.allowed("[sensors]"), f"{source}: [sensors]",
                required=("suite",) if sensors else ())

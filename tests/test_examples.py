@@ -48,11 +48,19 @@ def test_the_certified_export_runs_as_an_fmu_beside_the_python_reference(tmp_pat
     assert (tmp_path / "fmu" / "ads_aff.fmu").is_file()
 
 
+DESIGNS = ("ads-aff-uncertain.toml",)
+"""The example files that are designs; the other TOML examples are scenarios."""
+
+
 @pytest.mark.parametrize("name", sorted(p.name for p in EXAMPLES.glob("*.toml")))
-def test_the_example_scenarios_are_valid_scenarios(name):
+def test_the_example_files_are_valid_scenarios_and_designs(name):
     from aff.design.design_file import load_design
     from aff.verify.simulation.scenario_file import load_scenario
 
+    if name in DESIGNS:
+        design = load_design(EXAMPLES / name)
+        assert design.uncertainty.mass == 0.2 and design.uncertainty.damping == 0.5
+        return
     scenario = load_scenario(EXAMPLES / name, load_design("ads-aff").vessel)
     if name == "mismatched-plant.toml":
         assert scenario.plant.mass == (1.2,) * 3 and scenario.plant.damping == (0.5, 0.5, 1.0)

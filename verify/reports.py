@@ -328,6 +328,15 @@ def format_certificate(document):
         f"sampled at h = {document['sample_time']:g} s" if document.get("sample_time") else "",
         f"thrust lag {document['thrust_time_constant']:g} s"
         if document.get("with_actuators") else "") if part)
+    box = document.get("uncertainty")
+    if box:
+        lags = box["thrust_time_constant"]
+        lines.append(f"  for every plant of the box: mass +-{100 * box['mass']:g} %, damping "
+                     f"+-{100 * box['damping']:g} %"
+                     + (f", thrust lag {lags[0]:g} to {lags[1]:g} s" if lags else "")
+                     + f" ({len(box['corners'])} corners; inside, the worst scaled eigenvalue "
+                     f"{document['dense_check']['largest_scaled_eigenvalue']:.3g} on a grid "
+                     f"of {document['dense_check']['plants']} plants)")
     lines += [
         f"  loop: {loop or 'continuous time, thrust as commanded'}; vertices r = "
         f"{', '.join(f'{r:g}' for r in document['yaw_rates'])} rad/s; "
@@ -343,7 +352,7 @@ def format_certificate(document):
         f"{document['l2_gain_d_dot']:.4g}",
         f"  re-check margins (scaled eigenvalues): P {document['min_eig_margin']['P']:.3g}, "
         f"LMI blocks {document['min_eig_margin']['lmi']:.3g}"]
-    if document.get("dense_check"):
+    if document.get("dense_check") and not box:
         lines.append(f"  between the vertices: worst scaled eigenvalue "
                      f"{document['dense_check']['largest_scaled_eigenvalue']:.3g} over "
                      f"{document['dense_check']['yaw_rates']} frozen yaw rates")

@@ -37,7 +37,8 @@ from aff.models.errors import CertificationError
 from aff.verify.certificates.inequalities import MARGIN, spectral_decay
 from aff.verify.certificates.lmi import (SOLVERS, decay_feasible, decay_rate, l2_gain,
                                          solvers_tried, ultimate_bound_gain)
-from aff.verify.certificates.recheck import (FORMAT, SAMPLED_VERTEX_COUNTS, check_certificate,
+from aff.verify.certificates.recheck import (FORMAT, SAMPLED_VERTEX_COUNTS, box_corners,
+                                             box_dense_check, box_statement, check_certificate,
                                              dense_check, frozen_systems, vertex_systems)
 
 
@@ -81,10 +82,17 @@ def certify(design, with_actuators=False, sample_time=None, progress=None):
                           f"{design.law} baseline has no LMI certificate here"}
     if sample_time is not None:
         check_sampled(design)
+        if design.uncertainty is not None:
+            return {"certified": False, "design": design.name, "law": design.law,
+                    "reason": "the sampled loop of a plant that is not the model is not built "
+                              "yet: certify the design's [uncertainty] box in continuous time "
+                              "(without --sampled)"}
     if progress is not None:
         loop = f"sampled at h = {sample_time:g} s, " if sample_time else ""
+        box = (f" and {len(box_corners(design, 0.0 if with_actuators else None))} corners of "
+               "its [uncertainty] box" if design.uncertainty else "")
         progress(f"certifying {design.name}: decay rate, ISS and L2 gains, {loop}over "
-                 f"|r| <= {design.r_max:g} rad/s ...")
+                 f"|r| <= {design.r_max:g} rad/s{box} ...")
     lag = design.thrust_time_constant if with_actuators else None
     return _certificate(design, lag, sample_time)
 
@@ -115,19 +123,23 @@ def _certify_on(design, lag, sample_time, count, name_scale):
                     for kind in ("nominal", "full")},
         "analytic": {"k": constants.k, "lambda": constants.lam, "gamma": constants.gamma},
         "with_actuators": with_actuators, "thrust_time_constant": lag,
-        "sample_time": sample_time, "certified": False,
+        "sample_time": sample_time, "uncertainty": box_statement(design, lag),
+        "certified": False,
     }
     try:
         lmis, figures, solvers = _solve_all(vertices, sample_time)
     except CertificationError as refusal:
-        document.update(reason=str(refusal), status="not certified")
+        box = design.uncertainty
+        document.update(reason=(f"over the [uncertainty] box (mass +-{box.mass:g}, damping "
+                                f"+-{box.damping:g}): " if box else "") + str(refusal),
+                        status="not certified")
         if name_scale and (with_actuators or sample_time is not None):
             scale, edge = largest_gain_scale(design, lag, sample_time)
             document.update(max_gain_scale=scale, stability_gain_scale=edge)
             loop = " and ".join(part for part in (
                 f"thrust lag T_t = {lag:g} s" if lag is not None else "",
                 f"sampling at h = {sample_time:g} s" if sample_time is not None else "") if part)
-            document["reason"] = (f"with {loop}: {refusal}; the gains "
+            document["reason"] = (f"with {loop}: {document['reason']}; the gains "
                                   + (f"certify when scaled by {scale:.3g}" if scale
                                      else "do not certify at any scaling tried")
                                   + (f" (beyond {edge:.3g} no common Lyapunov function exists)"
@@ -145,6 +157,11 @@ def _certify_on(design, lag, sample_time, count, name_scale):
     valid, reasons, margins = check_certificate(document)
     document["min_eig_margin"] = margins
     between = False
+    if valid and design.uncertainty is not None:
+        document["dense_check"] = box_dense_check(document, design, lag)
+        if document["dense_check"]["largest_scaled_eigenvalue"] >= -MARGIN:
+            valid = False
+            reasons.append("an inequality fails inside the box (see dense_check)")
     if valid and count is not None:
         document["dense_check"] = dense_check(document, frozen_systems(design, lag, sample_time))
         between = document["dense_check"]["largest_scaled_eigenvalue"] >= -MARGIN

@@ -25,7 +25,9 @@ import math
 import numpy as np
 
 from aff.design.vessel.closed_loop import error_system
+from aff.design.vessel.uncertainty import BOX_GRID
 from aff.models.file_format import FileFormat, Key, Table
+from aff.models.vessel.mismatch import PlantScale
 from aff.verify.certificates.inequalities import MARGIN, delta_form, lmi_matrix, scaled_eigenvalues
 
 FORMAT = "aff-certificate/1"
@@ -69,7 +71,10 @@ FIELDS = {
     "P": "equal to the full loop's decay LMI's P",
     "min_eig_margin": "recomputed from the P's and the LMI blocks",
     "comparison": "recomputed from the stated figures and analytic",
-    "dense_check": "sampled, with the design: recomputed at 201 frozen yaw rates",
+    "dense_check": "sampled, with the design: recomputed at 201 frozen yaw rates; over a box, "
+                   "with the design: recomputed on its grid of plants at 21 yaw rates",
+    "uncertainty": "null, or with the design: its [uncertainty] box and the corners the "
+                   "vertex matrices are rebuilt at",
 }
 """How :func:`check_certificate` checks each field of a certificate ("with the design": when
 the certified design is given; a refusal's ``reason`` and gain scales make it INVALID)."""
@@ -120,7 +125,10 @@ _MEANINGS = {
     "P": ("matrix", "its decay LMI's P"),
     "min_eig_margin": ("object", "the smallest eigenvalue margins found by the re-check"),
     "comparison": ("object", "the certified figures over the paper's analytic ones"),
-    "dense_check": ("object", "a sampled loop's inequalities at 201 frozen yaw rates")}
+    "dense_check": ("object", "a sampled loop's inequalities at 201 frozen yaw rates, or a "
+                    "box's on a grid of its plants"),
+    "uncertainty": ("object or null", "the box of plants certified (mass, damping, "
+                    "thrust_time_constant) and its corners")}
 """The type and meaning of each certificate field (``CERTIFICATE_FORMAT``)."""
 
 CERTIFICATE_FORMAT = FileFormat("certificate", (
@@ -146,16 +154,58 @@ _STATED_FIGURES = {
 """Per format, each stated figure and the (kind, system, key) of the LMI it repeats."""
 
 
-def frozen_systems(design, thrust_lag, sample_time):
-    """r -> ((A, B) nominal, (A, B) full) of the continuous or the sampled loop."""
+def frozen_systems(design, thrust_lag, sample_time, plant=PlantScale()):
+    """r -> ((A, B) nominal, (A, B) full) of the continuous or the sampled loop, driving the
+    vessel ``plant`` makes of the model (the continuous loop only)."""
     if sample_time is None:
-        system = error_system(design, thrust_lag)
+        system = error_system(design, thrust_lag, plant)
         return lambda r: tuple(tuple(np.asarray(m) for m in part(r))
                                for part in (system.nominal, system.full))
     from aff.design.vessel.sampled_loop import SampledLoop  # scipy.linalg: sampled loops only
 
+    if not plant.nominal:
+        raise ValueError("the sampled loop is built for the model's plant only")
     loop = SampledLoop(design, sample_time, thrust_lag)
     return lambda r: tuple((part.a, part.b) for part in loop.systems(r))
+
+
+def box_corners(design, thrust_lag):
+    """The (plant, thrust lag) pairs a certificate holds at: the corners of the design's
+    [uncertainty] box (``aff.design.vessel.uncertainty``), or the model alone."""
+    box = design.uncertainty
+    if box is None:
+        return [(PlantScale(), thrust_lag)]
+    lags = box.lags(thrust_lag) if thrust_lag is not None else [None]
+    return [(plant, lag) for plant in box.plants() for lag in lags]
+
+
+def box_statement(design, thrust_lag):
+    """The ``uncertainty`` a certificate states: the box and its corners (None without one)."""
+    if design.uncertainty is None:
+        return None
+    return {**design.uncertainty.describe(),
+            "corners": [{"mass_scale": plant.mass[0], "damping_scale": plant.damping[0],
+                         "thrust_time_constant": lag}
+                        for plant, lag in box_corners(design, thrust_lag)]}
+
+
+BOX_DENSE_RATES = 21
+"""Frozen yaw rates of the dense check at each plant of a box's grid."""
+
+
+def box_dense_check(document, design, thrust_lag):
+    """The largest scaled eigenvalue of every certified inequality over a grid of the box
+    (``BOX_GRID`` of each range: corners, mid-edges, centre) times ``BOX_DENSE_RATES`` yaw
+    rates: negative means every inequality holds there too."""
+    box = design.uncertainty
+    lags = box.lags(thrust_lag, BOX_GRID) if thrust_lag is not None else [None]
+    worst = -math.inf
+    plants = [(plant, lag) for plant in box.plants(BOX_GRID) for lag in lags]
+    for plant, lag in plants:
+        found = dense_check(document, frozen_systems(design, lag, None, plant), BOX_DENSE_RATES)
+        worst = max(worst, found["largest_scaled_eigenvalue"])
+    return {"yaw_rates": BOX_DENSE_RATES, "plants": len(plants),
+            "largest_scaled_eigenvalue": worst}
 
 
 def vertex_systems(design, thrust_lag=None, sample_time=None, count=None):
@@ -180,14 +230,18 @@ def vertex_systems(design, thrust_lag=None, sample_time=None, count=None):
         ``yaw_rates``; ``nominal``: lists ``A`` of A_i of (53) and ``B`` of
         B_i (input eps); ``full``: the same for the loop with its filter,
         input d' or w. B_i is the same at every vertex in continuous time.
+        With an [uncertainty] box the vertices are every corner of
+        :func:`box_corners` (outer) at every yaw rate (inner).
     """
-    frozen = frozen_systems(design, thrust_lag, sample_time)
     rates = [-design.r_max, design.r_max] if design.r_max > 0.0 else [0.0]
     if (thrust_lag is not None or sample_time is not None) and design.r_max > 0.0:
         rates = [-design.r_max, 0.0, design.r_max]
         if sample_time is not None and count is not None:
             rates = [float(r) for r in np.linspace(-design.r_max, design.r_max, count)]
-    systems = [frozen(r) for r in rates]
+    systems = []
+    for plant, lag in box_corners(design, thrust_lag):       # the model alone without a box
+        frozen = frozen_systems(design, lag, sample_time, plant)
+        systems += [frozen(r) for r in rates]
     return {"yaw_rates": rates,
             **{kind: {"A": [pair[index][0] for pair in systems],
                       "B": [pair[index][1] for pair in systems]}
@@ -334,6 +388,21 @@ def _check(document, design):
                         and np.allclose(stored_b, rebuilt[kind]["B"], rtol=1e-9, atol=1e-15))
                 if not same:
                     reasons.append(f"{kind} vertex matrices differ from the design's")
+            if document.get("uncertainty") != box_statement(
+                    design, document.get("thrust_time_constant")):
+                reasons.append(f"uncertainty: the certificate states "
+                               f"{document.get('uncertainty')!r}, its design's box is "
+                               f"{box_statement(design, document.get('thrust_time_constant'))!r}")
+            elif design.uncertainty is not None and not reasons:
+                found = box_dense_check(document, design, document.get("thrust_time_constant"))
+                if found["largest_scaled_eigenvalue"] >= -MARGIN:
+                    reasons.append(f"an inequality fails inside the box (worst scaled "
+                                   f"eigenvalue {found['largest_scaled_eigenvalue']:.3g})")
+                stated = document.get("dense_check")
+                if not isinstance(stated, dict) or _differs(
+                        stated.get("largest_scaled_eigenvalue"),
+                        found["largest_scaled_eigenvalue"]):
+                    reasons.append(f"dense_check: {stated!r}, re-derived {found!r}")
             if sample_time is not None and document.get("r_max", 0.0) > 0.0 and not reasons:
                 frozen = frozen_systems(design, document.get("thrust_time_constant"),
                                          sample_time)
@@ -385,8 +454,9 @@ def _stated_claims(document, margins):
         reasons.append(f"certified: {document.get('certified')!r}; a certificate states true")
     if document.get("status") != "optimal":
         reasons.append(f"status: {document.get('status')!r}; only an optimal solve certifies")
-    if "dense_check" in document and document.get("sample_time") is None:
-        reasons.append("dense_check: only a sampled certificate has one")
+    if ("dense_check" in document and document.get("sample_time") is None
+            and document.get("uncertainty") is None):
+        reasons.append("dense_check: only a sampled certificate, or one over a box, has one")
     lag = document.get("thrust_time_constant")
     if lag is not None and not (_is_number(lag) and math.isfinite(lag)
                                 and lag > 0.0):

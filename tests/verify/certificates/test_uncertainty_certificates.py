@@ -1,0 +1,96 @@
+"""Certificates over a box of plants ([uncertainty]): its corners, the re-check, refusals."""
+
+import copy
+import json
+
+import numpy as np
+import pytest
+
+from aff.design.design_file import design_from_dict, load_design
+from aff.design.vessel.closed_loop import error_system
+from aff.models.errors import ConfigError
+from aff.models.vessel.mismatch import PlantScale
+from aff.verify.bench import TOO_FAST
+from aff.verify.certificates.certificate import certify
+from aff.verify.certificates.recheck import check_certificate
+
+
+def _boxed(document, **box):
+    return design_from_dict({**copy.deepcopy(document), "uncertainty": box}, "boxed.toml")
+
+
+@pytest.fixture(scope="module")
+def boxed():
+    """ads-aff over +-20 % mass and +-50 % damping, and its certificate."""
+    design = _boxed(load_design("ads-aff").document, mass=0.2, damping=0.5)
+    return design, certify(design)
+
+
+def test_a_box_is_certified_at_each_corner_and_every_yaw_rate(boxed):
+    design, document = boxed
+    assert document["certified"], document.get("reason")
+    corners = document["uncertainty"]["corners"]
+    assert sorted((c["mass_scale"], c["damping_scale"]) for c in corners) == [
+        (0.8, 0.5), (0.8, 1.5), (1.2, 0.5), (1.2, 1.5)]
+    stored = [np.asarray(a) for a in document["systems"]["full"]["A_vertices"]]
+    assert len(stored) == 4 * len(document["yaw_rates"])
+    for index, corner in enumerate(corners):                  # corners outer, rates inner
+        system = error_system(design, None, PlantScale((corner["mass_scale"],) * 3,
+                                                       (corner["damping_scale"],) * 3))
+        for offset, r in enumerate(document["yaw_rates"]):
+            a = stored[index * len(document["yaw_rates"]) + offset]
+            assert np.allclose(a, np.asarray(system.full(r)[0]), rtol=1e-12, atol=0.0)
+    nominal = certify(load_design("ads-aff"))
+    assert document["decay_rate"] <= nominal["decay_rate"]          # more plants, less room
+    assert document["dense_check"]["plants"] == 9
+    assert document["dense_check"]["largest_scaled_eigenvalue"] < 0.0
+
+
+def test_the_box_is_a_claim_the_re_check_confirms_with_the_design(boxed):
+    design, document = boxed
+    document = json.loads(json.dumps(document))
+    assert check_certificate(document, design)[0]
+    claimed = copy.deepcopy(document)
+    claimed["uncertainty"]["mass"] = 0.3
+    valid, reasons, _ = check_certificate(claimed, design)
+    assert not valid and any(reason.startswith("uncertainty:") for reason in reasons)
+    fewer = copy.deepcopy(document)
+    for kind in ("nominal", "full"):                  # one corner's vertices dropped
+        for key in ("A_vertices", "B_vertices"):
+            del fewer["systems"][kind][key][:2]
+    fewer["A_vertices"] = fewer["systems"]["full"]["A_vertices"]
+    valid, reasons, _ = check_certificate(fewer, design)
+    assert not valid and any("vertex matrices differ" in reason for reason in reasons)
+    model = load_design("ads-aff")                   # the same loop claimed for no box
+    assert not check_certificate(document, model)[0]
+
+
+def test_a_box_a_corner_destabilises_is_refused_and_a_smaller_one_certifies():
+    """Gains fast for the thrust lag: the plant 1.9 times heavier is unstable, so +-90 % is
+    refused at once; +-2 % certifies."""
+    fast = {**TOO_FAST, "law": {**TOO_FAST["law"], "C1": [3.5] * 3,
+                                "C2": [59500.0, 98000.0, 252000.0]}}
+    heavy = error_system(design_from_dict(fast, "fast"), 0.3, PlantScale((1.9,) * 3))
+    assert max(np.linalg.eigvals(np.asarray(heavy.full(r)[0])).real.max()
+               for r in (-0.05, 0.0, 0.05)) > 0.0
+    refusal = certify(_boxed(fast, mass=0.9), with_actuators=True)
+    assert not refusal["certified"] and "[uncertainty] box (mass +-0.9" in refusal["reason"]
+    assert certify(_boxed(fast, mass=0.02), with_actuators=True)["certified"]
+
+
+def test_the_sampled_loop_of_a_box_is_refused_not_certified_for_the_model(boxed):
+    design, _ = boxed
+    refusal = certify(design, sample_time=0.02)
+    assert not refusal["certified"] and "not built yet" in refusal["reason"]
+
+
+@pytest.mark.parametrize("box, fragment", [
+    ({"mass": [0.1, 0.2, 0.1]}, "one relative error for every DOF"),
+    ({"mass": 1.0}, "expected 0 to below 1"), ({"damping": -0.1}, "damping"),
+    ({"thrust_time_constant": [0.4, 0.2]}, "min <= max"),
+    ({"thrust_time_constant": 0.3}, "[min, max]"), ({"masses": 0.1}, "unknown key 'masses'")])
+def test_a_bad_uncertainty_table_is_refused_naming_the_key(box, fragment):
+    with pytest.raises(ConfigError, match=fragment.replace("[", r"\[").replace("]", r"\]")):
+        _boxed(load_design("ads-aff").document, **box)
+    with pytest.raises(ConfigError, match=r"\[uncertainty\]"):
+        _boxed(load_design("ads-npid").document, mass=0.1)
