@@ -480,6 +480,8 @@ def certify_command(args):
     from aff.verify.result_files import prepare_output
 
     chosen = load_design(args.design)
+    if args.margins:
+        return _margins(args, chosen)
     if args.out:
         prepare_output(args.out, ".json")
     sample_time = _sample_time(args.sample_time) if args.sampled else None
@@ -487,6 +489,28 @@ def certify_command(args):
                        progress=_progress)
     document["design_source"] = args.design
     return _report_certificate(args, document, format_certificate)
+
+
+def _margins(args, design):
+    """``aff certify DESIGN --margins``: the largest model errors that still certify."""
+    from aff.verify.certificates.margins import certified_margins
+    from aff.verify.reports import format_margins
+
+    for option in ("sampled", "out"):
+        if getattr(args, option):
+            raise ConfigError(f"--{option}: not with --margins (the margins are of the "
+                              "continuous loop's certificates, and none is written)")
+    if not design.law_family.feedforward:
+        report = {"design": design.name, "law": design.law, "margins": False,
+                  "reason": f"the {design.law} baseline has no LMI certificate here, so no "
+                            "certified margins (its stability under a mismatched plant is "
+                            "not analysed yet)"}
+        _emit(args, report, format_margins)
+        return 1
+    report = certified_margins(design, args.with_actuators, _progress)
+    report["margins"] = True
+    _emit(args, report, format_margins)
+    return 0
 
 
 def _report_certificate(args, document, render):
@@ -879,6 +903,10 @@ def build_parser():
                           "the sample time, acceleration one sample late; direct and CLF "
                           "filters); if it fails, report the largest gain scaling that certifies")
     _add_sample_time_argument(sub, "controller sample time for --sampled")
+    sub.add_argument("--margins", action="store_true",
+                     help="instead: the largest relative error of the plant's mass, of its "
+                          "damping, and of both, for which the certificate still holds "
+                          "(a bisection on the [uncertainty] box, about 20 certificates)")
     sub.set_defaults(handler=certify_command)
 
     sub = commands.add_parser(

@@ -597,6 +597,28 @@ def format_ice_case_study(report):
     return "\n".join(lines)
 
 
+def format_margins(report):
+    """Text of ``aff certify --margins``: per parameter the largest certified relative error."""
+    if not report["margins"]:
+        return f"margins of {report['design']}: none certified: {report['reason']}"
+    lines = [f"certified margins of {report['design']} ("
+             + ("with its thrust lag" if report["with_actuators"] else "continuous time")
+             + f", to {100 * report['resolution']:.2g} %; {report['certificates']} "
+             "certificates): the largest relative error of the plant, one factor for every DOF"]
+    for name in ("mass", "damping", "uniform"):
+        entry = report[name]
+        if entry["margin"] is None:
+            lines.append(f"  {name}: none (the model itself does not certify)")
+            continue
+        beyond = (f"; {100 * entry['failed_at']:.3g} % does not" if entry["failed_at"]
+                  is not None else " (the largest tried)")
+        label = "mass and damping" if name == "uniform" else name
+        lines.append(f"  {label:<17} "
+                     f"+-{100 * entry['margin']:.3g} % certifies (decay rate "
+                     f"{entry['decay_rate']:.4g} 1/s){beyond}")
+    return "\n".join(lines)
+
+
 def format_certificate_check(report, path):
     """Text of ``aff check-certificate``: the verdict on the file at ``path``, reasons, margins."""
     lines = [f"certificate {path}: {'VALID' if report['valid'] else 'INVALID'}"]

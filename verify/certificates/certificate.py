@@ -50,7 +50,7 @@ def _as_lists(matrix):
     return np.asarray(matrix, dtype=float).tolist()
 
 
-def certify(design, with_actuators=False, sample_time=None, progress=None):
+def certify(design, with_actuators=False, sample_time=None, progress=None, name_scale=True):
     """Certify an AFF design; return the certificate document.
 
     ``certified`` is False, with ``reason``, when any LMI is infeasible, a
@@ -70,6 +70,9 @@ def certify(design, with_actuators=False, sample_time=None, progress=None):
     progress : callable, optional
         Called with one line saying what is certified, once the design is
         known to be covered.
+    name_scale : bool
+        With a refusal, search for the gain scale that certifies (seconds of
+        certificates); False skips it (a caller that only asks yes or no).
 
     Raises
     ------
@@ -94,7 +97,7 @@ def certify(design, with_actuators=False, sample_time=None, progress=None):
         progress(f"certifying {design.name}: decay rate, ISS and L2 gains, {loop}over "
                  f"|r| <= {design.r_max:g} rad/s{box} ...")
     lag = design.thrust_time_constant if with_actuators else None
-    return _certificate(design, lag, sample_time)
+    return _certificate(design, lag, sample_time, name_scale)
 
 
 def _certificate(design, lag, sample_time, name_scale=True):

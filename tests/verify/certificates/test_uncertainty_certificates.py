@@ -2,6 +2,7 @@
 
 import copy
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -94,3 +95,26 @@ def test_a_bad_uncertainty_table_is_refused_naming_the_key(box, fragment):
         _boxed(load_design("ads-aff").document, **box)
     with pytest.raises(ConfigError, match=r"\[uncertainty\]"):
         _boxed(load_design("ads-npid").document, mass=0.1)
+
+
+@pytest.mark.slow
+def test_the_margins_are_errors_that_certify_next_to_ones_that_do_not(monkeypatch, capsys):
+    from aff.design.vessel.uncertainty import ModelUncertainty
+    from aff.verify.certificates import margins
+    from aff.verify.cli import main
+
+    monkeypatch.setattr(margins, "BISECTIONS", 3)
+    design = load_design("ads-aff")
+    report = margins.certified_margins(design)
+    assert report["resolution"] == margins.LARGEST_ERROR / 8
+    uniform = report["uniform"]
+    assert 0.0 < uniform["margin"] < uniform["failed_at"] <= margins.LARGEST_ERROR
+    assert uniform["failed_at"] - uniform["margin"] == pytest.approx(report["resolution"])
+    for error, certifies in ((uniform["margin"], True), (uniform["failed_at"], False)):
+        box = ModelUncertainty(mass=error, damping=error)
+        document = certify(replace(design, uncertainty=box))
+        assert document["certified"] is certifies
+    # a box of both errors holds a box of either alone, so it cannot certify further
+    assert uniform["margin"] <= min(report["mass"]["margin"], report["damping"]["margin"])
+    assert main(["certify", "ads-npid", "--margins"]) == 1
+    assert "no LMI certificate here" in capsys.readouterr().out
