@@ -251,8 +251,9 @@ class Design:
         return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _uncertainty(table, where):
-    """The [uncertainty] table as a ``ModelUncertainty``."""
+def _uncertainty(table, where, thrust_time_constant):
+    """The [uncertainty] table as a ``ModelUncertainty``; its lag range must hold the design's
+    ``thrust_time_constant`` [s]."""
     if not isinstance(table, dict):
         raise ConfigError(f"{where}: expected a table")
     check_keys(table, DESIGN_FORMAT.allowed("[uncertainty]"), where)
@@ -276,6 +277,9 @@ def _uncertainty(table, where):
         if lags[0] > lags[1]:
             raise ConfigError(f"{where} thrust_time_constant: expected min <= max, got "
                               f"{list(lags)}")
+        if not lags[0] <= thrust_time_constant <= lags[1]:
+            raise ConfigError(f"{where} thrust_time_constant: {list(lags)} s does not hold the "
+                              f"design's [actuators] time_constant, {thrust_time_constant:g} s")
     return ModelUncertainty(errors["mass"], errors["damping"], lags)
 
 
@@ -371,7 +375,9 @@ def design_from_dict(document, source):
     fields["limits"] = _limits(document.get("limits", {}), f"{source}: [limits]")
     fields["footprint"] = _footprint(document.get("footprint", {}), f"{source}: [footprint]")
     if "uncertainty" in document:
-        fields["uncertainty"] = _uncertainty(document["uncertainty"], f"{source}: [uncertainty]")
+        fields["uncertainty"] = _uncertainty(
+            document["uncertainty"], f"{source}: [uncertainty]",
+            fields.get("thrust_time_constant", DEFAULT_THRUST_TIME_CONSTANT))
         if not family.feedforward:
             raise ConfigError(f"{source}: [uncertainty]: the certificates over a box cover the "
                               f"AFF laws, not {law}")

@@ -510,7 +510,7 @@ def _margins(args, design):
     report = certified_margins(design, args.with_actuators, _progress)
     report["margins"] = True
     _emit(args, report, format_margins)
-    return 0
+    return 0 if report["mass"]["margin"] is not None else 1    # None: the model fails too
 
 
 def _report_certificate(args, document, render):

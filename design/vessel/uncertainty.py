@@ -22,10 +22,12 @@ lines beta = (1-delta) alpha and beta = (1+delta) alpha, whose vertices are
 the images of the box's four corners. An LMI affine in A that holds at the
 vertices of a convex set holds on all of it, and for each fixed yaw rate
 the set of (alpha, beta, 1/T) is that quadrilateral times an interval; for
-each fixed plant the loop is affine (piecewise affine, with the lag) in r.
-So a certificate at every corner of the box (four plants, times the two
-ends of the lag's range) and every vertex yaw rate holds for every plant in
-the box and every r(t) in the envelope. A factor per DOF would break this:
+each fixed plant the loop is piecewise affine in r with a kink at r = 0
+(the plant's quadratic damping d_r |r| r is not the model's, so a term in
+|r| survives Gamma's cancellation). So a certificate at every corner of the
+box (four plants, times the two ends of the lag's range) and at r = -r_max,
+0, r_max holds for every plant in the box and every r(t) in the envelope.
+The design's own [actuators] time_constant must lie in the lag's range. A factor per DOF would break this:
 with the sway-yaw coupling of M and D the matrices are not affine in the
 factors' inverses (a chord's midpoint misses by 14 % on the ADS), so such a
 box is refused rather than certified on its corners.
@@ -37,8 +39,9 @@ from dataclasses import dataclass
 from aff.models.vessel.mismatch import PlantScale
 
 BOX_GRID = (0.0, 0.5, 1.0)
-"""Where in each of the box's ranges (0: one end, 1: the other) the dense check evaluates the
-loop, besides the corners it is certified at."""
+"""Where in each of the box's ranges of s_m, s_d and T (0: one end, 1: the other) the dense
+check evaluates the loop, besides the corners it is certified at (the middle of a range of
+s_m is not that of 1/s_m: a check, not a vertex, so either serves)."""
 
 
 @dataclass(frozen=True)

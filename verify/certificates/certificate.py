@@ -139,8 +139,10 @@ def _certify_on(design, lag, sample_time, count, name_scale):
         if name_scale and (with_actuators or sample_time is not None):
             scale, edge = largest_gain_scale(design, lag, sample_time)
             document.update(max_gain_scale=scale, stability_gain_scale=edge)
+            lags = design.uncertainty.lags(lag) if design.uncertainty and lag else [lag]
             loop = " and ".join(part for part in (
-                f"thrust lag T_t = {lag:g} s" if lag is not None else "",
+                (f"thrust lag T_t = {lag:g} s" if len(lags) == 1 else
+                 f"thrust lag {lags[0]:g} to {lags[-1]:g} s") if lag is not None else "",
                 f"sampling at h = {sample_time:g} s" if sample_time is not None else "") if part)
             document["reason"] = (f"with {loop}: {document['reason']}; the gains "
                                   + (f"certify when scaled by {scale:.3g}" if scale

@@ -9,7 +9,11 @@ with a decay rate and gains for every plant of the box), not of stability:
 each plant of a larger box may still be stable. A bisection step that
 certifies moves the lower end up, one that does not moves the upper end
 down, so the margin reported is one that certified, within ``resolution``
-of the first that did not.
+of the first that did not. The bisection assumes that a box certifies when
+a larger one does: true of the LMIs (the boxes' quadrilaterals are nested),
+and in practice as far as the solver and the dense check agree. With the
+thrust lag, the boxes keep the design's T_t (any lag range of its own
+[uncertainty] table is not part of these margins).
 """
 
 from dataclasses import replace

@@ -183,7 +183,10 @@ def box_statement(design, thrust_lag):
     """The ``uncertainty`` a certificate states: the box and its corners (None without one)."""
     if design.uncertainty is None:
         return None
-    return {**design.uncertainty.describe(),
+    stated = design.uncertainty.describe()
+    if thrust_lag is None:                    # no lag in the loop: its range is not certified
+        stated["thrust_time_constant"] = None
+    return {**stated,
             "corners": [{"mass_scale": plant.mass[0], "damping_scale": plant.damping[0],
                          "thrust_time_constant": lag}
                         for plant, lag in box_corners(design, thrust_lag)]}
@@ -216,7 +219,9 @@ def vertex_systems(design, thrust_lag=None, sample_time=None, count=None):
     design : aff.design.design_file.Design
     thrust_lag : float, optional
         Certify the loop with first-order thrusters of this time constant [s]
-        (see ``aff.design.vessel.closed_loop.error_system``); r = 0 is then a vertex too.
+        (see ``aff.design.vessel.closed_loop.error_system``); r = 0 is then a vertex too,
+        as it is over an [uncertainty] box (the plant's quadratic damping, which the
+        model's rho does not cancel, adds a term in |r|).
     sample_time : float, optional
         Certify the sampled loop at this controller sample time [s]
         (``aff.design.vessel.sampled_loop``); r = 0 is then a vertex too.
@@ -229,12 +234,13 @@ def vertex_systems(design, thrust_lag=None, sample_time=None, count=None):
     dict
         ``yaw_rates``; ``nominal``: lists ``A`` of A_i of (53) and ``B`` of
         B_i (input eps); ``full``: the same for the loop with its filter,
-        input d' or w. B_i is the same at every vertex in continuous time.
+        input d' or w. B_i is the same at every vertex of one plant in continuous time.
         With an [uncertainty] box the vertices are every corner of
         :func:`box_corners` (outer) at every yaw rate (inner).
     """
     rates = [-design.r_max, design.r_max] if design.r_max > 0.0 else [0.0]
-    if (thrust_lag is not None or sample_time is not None) and design.r_max > 0.0:
+    kinked = thrust_lag is not None or sample_time is not None or design.uncertainty is not None
+    if kinked and design.r_max > 0.0:
         rates = [-design.r_max, 0.0, design.r_max]
         if sample_time is not None and count is not None:
             rates = [float(r) for r in np.linspace(-design.r_max, design.r_max, count)]

@@ -33,6 +33,11 @@ def test_a_box_is_certified_at_each_corner_and_every_yaw_rate(boxed):
     corners = document["uncertainty"]["corners"]
     assert sorted((c["mass_scale"], c["damping_scale"]) for c in corners) == [
         (0.8, 0.5), (0.8, 1.5), (1.2, 0.5), (1.2, 1.5)]
+    # r = 0 is a vertex: the plant's quadratic damping leaves a term in |r| (a kink there)
+    assert document["yaw_rates"] == [-0.05, 0.0, 0.05]
+    corner = error_system(design, None, PlantScale((0.8,) * 3, (1.5,) * 3))
+    chord = 0.5 * sum(np.asarray(corner.full(r)[0]) for r in (-0.05, 0.05))
+    assert np.abs(np.asarray(corner.full(0.0)[0]) - chord).max() > 1.0
     stored = [np.asarray(a) for a in document["systems"]["full"]["A_vertices"]]
     assert len(stored) == 4 * len(document["yaw_rates"])
     for index, corner in enumerate(corners):                  # corners outer, rates inner
@@ -89,7 +94,8 @@ def test_the_sampled_loop_of_a_box_is_refused_not_certified_for_the_model(boxed)
     ({"mass": [0.1, 0.2, 0.1]}, "one relative error for every DOF"),
     ({"mass": 1.0}, "expected 0 to below 1"), ({"damping": -0.1}, "damping"),
     ({"thrust_time_constant": [0.4, 0.2]}, "min <= max"),
-    ({"thrust_time_constant": 0.3}, "[min, max]"), ({"masses": 0.1}, "unknown key 'masses'")])
+    ({"thrust_time_constant": 0.3}, "[min, max]"), ({"masses": 0.1}, "unknown key 'masses'"),
+    ({"thrust_time_constant": [0.4, 0.6]}, "does not hold the design's")])
 def test_a_bad_uncertainty_table_is_refused_naming_the_key(box, fragment):
     with pytest.raises(ConfigError, match=fragment.replace("[", r"\[").replace("]", r"\]")):
         _boxed(load_design("ads-aff").document, **box)
