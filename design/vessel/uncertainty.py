@@ -27,10 +27,12 @@ each fixed plant the loop is piecewise affine in r with a kink at r = 0
 |r| survives Gamma's cancellation). So a certificate at every corner of the
 box (four plants, times the two ends of the lag's range) and at r = -r_max,
 0, r_max holds for every plant in the box and every r(t) in the envelope.
-The design's own [actuators] time_constant must lie in the lag's range. A factor per DOF would break this:
-with the sway-yaw coupling of M and D the matrices are not affine in the
-factors' inverses (a chord's midpoint misses by 14 % on the ADS), so such a
-box is refused rather than certified on its corners.
+The design's own [actuators] time_constant must lie in the lag's range.
+
+A factor per DOF would break this: with the sway-yaw coupling of M and D
+the matrices are not affine in the factors' inverses (a chord's midpoint
+misses by 14 % on the ADS), so such a box is refused rather than certified
+on its corners.
 """
 
 import math
