@@ -859,11 +859,8 @@ def build_parser():
                      help="continue the campaign whose journal --out holds: only the runs it "
                           "lacks are run")
     _add_engine_arguments(sub)
-    sub.add_argument("--json", action="store_true",
-                     help="print the summary and every row (runs) as JSON")
-    sub.add_argument("--plot", metavar="FILE",
-                     help="write the Pareto fronts, with the seeds' spread, to FILE (PNG, PDF "
-                          "or SVG, by its suffix)")
+    _add_report_arguments(sub, "the summary and every row (runs)",
+                          "the Pareto fronts with the seeds' spread")
     sub.set_defaults(handler=campaign_command)
 
     sub = commands.add_parser(
