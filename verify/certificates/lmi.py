@@ -305,11 +305,15 @@ def _reported_rate(rate, p, solver, status):
     return rate * (1.0 - SLACK), p, solver, status
 
 
-SEARCH_OPTIONS = {"CLARABEL": {"tol_feas": 1e-7}}
-"""Solver options of :class:`EllipsoidProblem` in discrete time: near the best alpha Clarabel
-stops with a dual residual just above its default 1e-8 (status AlmostSolved) on some sampled
-loops. What the certificate states is re-checked with a margin
-(``aff.verify.certificates.recheck``), not taken from the solver's tolerances."""
+GAIN_OPTIONS = {"CLARABEL": {"tol_feas": 1e-7, "tol_gap_rel": 1e-7}}
+"""Solver options of the gain problems (the ellipsoid of :class:`EllipsoidProblem` and the L2
+gain of :func:`l2_gain`). Their optimum lies on the boundary of the feasible set, and near it
+Clarabel stalls with a dual residual or a relative gap of a few 1e-8, just above its default
+tolerances of 1e-8, and reports AlmostSolved: on some sampled loops, and for the L2 gain over
+every corner of an [uncertainty] box (residual 5e-8, gap 3e-8). Asked for 1e-7 it reports Solved
+at the same point. A stated gain backs off the optimum by ``SLACK`` (1e-3, four orders more) and
+is re-checked with a margin (``aff.verify.certificates.recheck``), not taken from the solver's
+tolerances."""
 
 
 def _strictly(inequality):
@@ -376,7 +380,8 @@ class EllipsoidProblem:
                                                 - scalars[..., 0, :, :] * np.eye(outputs))]
             inequalities += [_strictly(_q_form_inequality(f, g, alpha))
                              for f, g in zip(self.f_bar, self.g_bar)]
-            q, scalars, solver, status = _solve(ConicProgram(n, 1, inequalities, objective=0))
+            q, scalars, solver, status = _solve(ConicProgram(n, 1, inequalities, objective=0),
+                                                GAIN_OPTIONS)
             bound = float(scalars[0])
             if not bound > 0.0:
                 raise CertificationError(f"alpha = {alpha:.3g}: the solver returned a bound "
@@ -388,7 +393,7 @@ class EllipsoidProblem:
                                          alpha=alpha))
             for f, g in zip(self.f_bar, self.g_bar)]
         p, scalars, solver, status = _solve(ConicProgram(n, 1, inequalities, objective=0),
-                                            SEARCH_OPTIONS)
+                                            GAIN_OPTIONS)
         rho = float(scalars[0])
         if not rho > 0.0:
             raise CertificationError(f"alpha = {alpha:.3g}: the solver returned rho = {rho}")
@@ -624,7 +629,8 @@ def l2_gain(vertices, b, c, sample_time=None):
         _strictly(_vertex_inequality("l2", scaling.system(a), sample_time, "gain",
                                      g=scaling.input_matrix(b_i), c=c_bar))
         for a, b_i in zip(vertices, b)]
-    p_bar, scalars, solver, status = _solve(ConicProgram(n, 1, inequalities, objective=0))
+    p_bar, scalars, solver, status = _solve(ConicProgram(n, 1, inequalities, objective=0),
+                                            GAIN_OPTIONS)
     gamma_squared = float(scalars[0])
     scale = scaling.input * scaling.output
     gain = math.sqrt(max(gamma_squared, 0.0)) / scale * (1.0 + SLACK)
