@@ -41,6 +41,27 @@ M a - tau_o - rho(measured) gains M n_a - R n_x, R = drho/dx~, so that
 
 (see :meth:`SampledLoop.measurement_noise`).
 
+A plant that is not the model (``aff.models.vessel.mismatch``). The plant
+between samples is then the vessel's, M_p and rho_p, linearised where the
+loop is at rest along the turn, as for the continuous loop
+(``aff.design.vessel.closed_loop``): x~ = 0 and eps = v = tau^ = -(rho_p -
+rho)(v_d). And the filter no longer sees the load: with the plant's
+acceleration the injection of sample k is
+
+    M a_k - tau_k - rho_k = d_k + f(x~_k, u_k),
+    f = (M M_p^-1 - I)(Gamma(0) + u) + M M_p^-1 rho_p - rho,
+
+where u_k = tau_k + d_k - Gamma(0) is the thrust deficit the acceleration
+is paired with: tau^_k with the thrust lag, and without it the thrust of
+the end of the last sample, u_k = v(t_k^-) = K x~_{k-1} + eps_{k-1} +
+h d'_{k-1} by (b), which the loop then carries as a state. So (a) becomes
+
+    eps_{k+1} = eps_k - h L_d (eps_k + F_x x~_k + F_u u_k) [- h L_d Z x~_k] + h d'_k,   (a')
+
+with F_x and F_u the Jacobians of f at the point of rest. For the model
+itself f is zero: u enters nothing, and the loop restricted to (x~, eps,
+tau^) is the model's, entry for entry.
+
 The model filter (65) is not covered: Euler-discretised, its estimation
 error is driven by the disturbance state itself (the true xi evolves by
 e^{A_d h}, the observer by I + h A_d), so its sampled loop has no input of
@@ -57,8 +78,11 @@ import casadi as ca
 import numpy as np
 from scipy.linalg import expm
 
-from aff.design.vessel.closed_loop import at_origin, tracking_loop
+from aff.design.vessel.closed_loop import at_point, tracking_loop
+from aff.design.vessel.rejection import injection
 from aff.models.errors import DesignError
+from aff.models.vessel.dynamics import vessel_dynamics
+from aff.models.vessel.mismatch import PlantScale, plant_vessel
 
 
 def check_sampled(design):
@@ -100,6 +124,11 @@ class SampledLoop:
         Controller sample time h [s].
     thrust_lag : float, optional
         First-order thrust time constant T [s]; None for thrust as commanded.
+    plant : aff.models.vessel.mismatch.PlantScale, optional
+        The vessel the loop drives, if not the model (module docstring). Given,
+        even equal to the model, the loop without the thrust lag carries the
+        thrust deficit u_k of (a'), so that the loops of a box of plants have
+        one state; None: the model's loop, without u.
 
     Raises
     ------
@@ -108,52 +137,64 @@ class SampledLoop:
         (``RejectionFilter.sampled_loop``; see the module docstring).
     """
 
-    def __init__(self, design, sample_time, thrust_lag=None):
+    def __init__(self, design, sample_time, thrust_lag=None, plant=None):
         check_sampled(design)
         self.design, self.h, self.lag = design, float(sample_time), thrust_lag
+        self.carries_thrust = plant is not None and thrust_lag is None    # u_k of (a')
+        plant = PlantScale() if plant is None else plant
         self.gain = design.rejection_filter.l_d              # L_d = mu I for (58) and (61)
-        loop = tracking_loop(design)
-        tracking = loop.tracking
+        loop = tracking_loop(design, plant)
+        tracking, heading_d = loop.tracking, loop.heading_d
+        # at rest along the turn, the thrust deficit makes up what the model's rho misses
+        rest = -at_point([loop.rho_mismatch], [tracking, heading_d],
+                         [ca.DM.zeros(6), ca.DM(0)])[0]
         thrust_deficit = ca.SX.sym("v", 3)
         gamma_at_origin = ca.substitute(loop.gamma, tracking, ca.DM.zeros(6))
         if thrust_lag is None:
             state = tracking
             rate = loop.tracking_rates(gamma_at_origin + thrust_deficit, ca.DM.zeros(3))
             load_rate_input = ca.DM.zeros(6, 3)
+            paired, rest_state = thrust_deficit, ca.DM.zeros(6)
         else:
             lag_state = ca.SX.sym("tau_hat", 3)
             state = ca.vertcat(tracking, lag_state)
             rate = ca.vertcat(loop.tracking_rates(gamma_at_origin + lag_state, ca.DM.zeros(3)),
                               (thrust_deficit - lag_state) / thrust_lag)
             load_rate_input = ca.vertcat(ca.DM.zeros(6, 3), ca.DM.eye(3))
-        point = [state, thrust_deficit, loop.heading_d]
+            paired, rest_state = lag_state, ca.vertcat(ca.DM.zeros(6), rest)
+        applied = gamma_at_origin + paired                   # with d = 0: f needs tau + d only
+        acceleration = vessel_dynamics(plant_vessel(design.vessel, plant))(
+            loop.eta, loop.nu, applied, ca.DM.zeros(3))[1]
+        seen = injection(design.vessel.mass, acceleration, applied, loop.rho)   # d + f, d = 0
+        point = ([state, thrust_deficit, heading_d], [rest_state, rest, ca.DM(0)])
         z2_gain = (ca.jacobian(loop.z2, tracking) if design.rejection_filter.couples_z2
                    else ca.DM.zeros(3, 6))
         self._jacobians = ca.Function(
             "sampled_plant", [loop.yaw_rate],
-            at_origin([ca.jacobian(rate, state), ca.jacobian(rate, thrust_deficit),
-                       ca.jacobian(loop.gamma, tracking), z2_gain], point) + [load_rate_input],
-            ["r"], ["A_p", "B_v", "K", "Z", "B_w"])
+            at_point([ca.jacobian(rate, state), ca.jacobian(rate, thrust_deficit),
+                      ca.jacobian(loop.gamma, tracking), z2_gain,
+                      ca.jacobian(seen, tracking), ca.jacobian(seen, paired)], *point)
+            + [load_rate_input], ["r"], ["A_p", "B_v", "K", "Z", "F_x", "F_u", "B_w"])
         self._rho_gain = ca.Function("rho_gain", [loop.yaw_rate],
-                                     at_origin([ca.jacobian(loop.rho, tracking)], point))
+                                     at_point([ca.jacobian(loop.rho, tracking)], *point))
         self.mass = np.asarray(design.vessel.mass)
 
     def plant_step(self, yaw_rate):
-        """(Phi, G_v, G_d, K, Z) of eq. (c) at a frozen yaw rate r [rad/s]."""
-        a_p, b_v, k, z, b_w = (np.asarray(m) for m in self._jacobians(yaw_rate))
+        """(Phi, G_v, G_d, K, Z, F_x, F_u) of eqs. (c) and (a') at a frozen yaw rate r [rad/s]."""
+        a_p, b_v, k, z, f_x, f_u, b_w = (np.asarray(m) for m in self._jacobians(yaw_rate))
         n = a_p.shape[0]
         augmented = np.zeros((n + 6, n + 6))
         augmented[:n, :n], augmented[:n, n:n + 3], augmented[:n, n + 3:] = a_p, b_v, b_w
         augmented[n:n + 3, n + 3:] = np.eye(3)                 # v' = d' within the sample
         step = expm(augmented * self.h)
-        return step[:n, :n], step[:n, n:n + 3], step[:n, n + 3:], k, z
+        return step[:n, :n], step[:n, n:n + 3], step[:n, n + 3:], k, z, f_x, f_u
 
     def nominal(self, yaw_rate):
         """The sampled counterpart of (53): x_p,k+1 = (Phi + G_v K S) x_p,k + G_v eps_k."""
         return self._nominal(self.plant_step(yaw_rate))
 
     def full(self, yaw_rate):
-        """The loop with its filter: state (x~, eps[, tau^]), input d'_k [N/s, N/s, N m/s]."""
+        """The loop with its filter: state (x~, eps[, tau^ or u]), input d'_k [N/s, N/s, N m/s]."""
         return self._full(self.plant_step(yaw_rate))
 
     def systems(self, yaw_rate):
@@ -162,18 +203,32 @@ class SampledLoop:
         return self._nominal(step), self._full(step)
 
     def _nominal(self, step):
-        phi, g_v, _, k, _ = step
+        phi, g_v, _, k, *_ = step
         return SampledSystem(phi + g_v @ k @ self._tracking_selection(phi), g_v)
 
     def _full(self, step):
-        phi, g_v, g_d, k, z = step
+        """Eqs. (c) and (a'), with u_{k+1} = K x~_k + eps_k + h d'_k if the loop carries it,
+        in the order (x_p, eps, u), then permuted to (x~, eps, tau^ or u)."""
+        phi, g_v, g_d, k, z, f_x, f_u = step
         n, gain_h = phi.shape[0], self.gain * self.h
         selection = self._tracking_selection(phi)
-        a = np.block([[phi + g_v @ k @ selection, g_v],
-                      [-gain_h @ z @ selection, np.eye(3) - gain_h]])
-        b = np.vstack([g_d, self.h * np.eye(3)])
-        order = list(range(6)) + list(range(n, n + 3)) + list(range(6, n))   # (x~, eps, tau^)
-        return SampledSystem(a[np.ix_(order, order)], b[order])
+        # the thrust the injection pairs with: tau^ of x_p, or u in columns of its own
+        paired = np.eye(3, n, 6) if self.lag is not None else np.zeros((3, n))
+        eps_row = [-gain_h @ ((z + f_x) @ selection + f_u @ paired), np.eye(3) - gain_h]
+        rows = [[phi + g_v @ k @ selection, g_v], eps_row]
+        inputs = [g_d, self.h * np.eye(3)]
+        if self.carries_thrust:
+            rows = [rows[0] + [np.zeros((n, 3))], eps_row + [-gain_h @ f_u],
+                    [k @ selection, np.eye(3), np.zeros((3, 3))]]
+            inputs.append(self.h * np.eye(3))
+        order = self._order(n)
+        return SampledSystem(np.block(rows)[np.ix_(order, order)], np.vstack(inputs)[order])
+
+    def _order(self, n_plant):
+        """(x~, eps, tau^ or u) from (x_p, eps, u): x_p = (x~[, tau^]) has n_plant states."""
+        carried = 3 if self.carries_thrust else 0
+        return (list(range(6)) + list(range(n_plant, n_plant + 3)) + list(range(6, n_plant))
+                + list(range(n_plant + 3, n_plant + 3 + carried)))
 
     def measurement_noise(self, yaw_rate):
         """How white measurement noise enters the loop of :meth:`full`.
@@ -190,15 +245,17 @@ class SampledLoop:
             The commanded thrust less the load-holding one,
             tau_c - (Gamma(0) - d) = c_thrust X_k + d_thrust n_k [N, N, N m].
         """
-        _, g_v, _, k, z = self.plant_step(yaw_rate)
+        _, g_v, _, k, z, *_ = self.plant_step(yaw_rate)
         rho_gain = np.asarray(self._rho_gain(yaw_rate)[0])
         n_plant, gain_h = g_v.shape[0], self.gain * self.h
-        noise = np.block([[g_v @ k, np.zeros((n_plant, 3))],
-                          [-gain_h @ (z - rho_gain), -gain_h @ self.mass]])
-        order = list(range(6)) + list(range(n_plant, n_plant + 3)) + list(range(6, n_plant))
-        c_thrust = np.hstack([k, np.eye(3), np.zeros((3, n_plant - 6))])
+        rows = [[g_v @ k, np.zeros((n_plant, 3))],
+                [-gain_h @ (z - rho_gain), -gain_h @ self.mass]]
+        if self.carries_thrust:                       # the thrust commanded on the noisy x~
+            rows.append([k, np.zeros((3, 3))])
+        noise = np.block(rows)[self._order(n_plant)]
+        c_thrust = np.hstack([k, np.eye(3), np.zeros((3, noise.shape[0] - 9))])
         d_thrust = np.hstack([k, np.zeros((3, 3))])
-        return noise[order], c_thrust, d_thrust
+        return noise, c_thrust, d_thrust
 
     @staticmethod
     def _tracking_selection(phi):

@@ -22,6 +22,14 @@ than the margin, an inequality fails there, and ``certify`` tries again on
 that changes from sample to sample, since the decrease of V holds at each
 step whatever r_k is.
 
+Over a design's ``[uncertainty]`` box (``aff.design.vessel.uncertainty``) the vertices
+are every corner of the box at every vertex yaw rate. In continuous time the
+loop is affine in the box's parameters, so the corners suffice; the sampled
+loop's matrices are exponentials, I + h A + O(h^2), so only nearly so, and
+the ``dense_check`` then evaluates every inequality at 201 yaw rates on a grid
+of nine plants of the box (27 with a lag range), as it checks the yaw rates
+between the vertices.
+
 The certificate stores every matrix needed to re-check each LMI, and is
 re-checked before it is handed out by ``aff.verify.certificates.recheck``,
 with numpy alone, as anyone can re-check it.
@@ -38,8 +46,9 @@ from aff.verify.certificates.inequalities import MARGIN, spectral_decay
 from aff.verify.certificates.lmi import (SOLVERS, decay_feasible, decay_rate, l2_gain,
                                          solvers_tried, ultimate_bound_gain)
 from aff.verify.certificates.recheck import (FORMAT, SAMPLED_VERTEX_COUNTS, box_corners,
-                                             box_dense_check, box_statement, check_certificate,
-                                             dense_check, frozen_systems, vertex_systems)
+                                             box_statement, check_certificate,
+                                             design_dense_check, needs_dense_check,
+                                             vertex_systems)
 
 
 def _tracking_output(n):
@@ -85,11 +94,6 @@ def certify(design, with_actuators=False, sample_time=None, progress=None, name_
                           f"{design.law} baseline has no LMI certificate here"}
     if sample_time is not None:
         check_sampled(design)
-        if design.uncertainty is not None:
-            return {"certified": False, "design": design.name, "law": design.law,
-                    "reason": "the sampled loop of a plant that is not the model is not built "
-                              "yet: certify the design's [uncertainty] box in continuous time "
-                              "(without --sampled)"}
     if progress is not None:
         loop = f"sampled at h = {sample_time:g} s, " if sample_time else ""
         box = (f" and {len(box_corners(design, 0.0 if with_actuators else None))} corners of "
@@ -162,17 +166,14 @@ def _certify_on(design, lag, sample_time, count, name_scale):
     valid, reasons, margins = check_certificate(document)
     document["min_eig_margin"] = margins
     between = False
-    if valid and design.uncertainty is not None:
-        document["dense_check"] = box_dense_check(document, design, lag)
+    if valid and needs_dense_check(design, sample_time):
+        document["dense_check"] = design_dense_check(document, design, lag, sample_time)
         if document["dense_check"]["largest_scaled_eigenvalue"] >= -MARGIN:
             valid = False
-            reasons.append("an inequality fails inside the box (see dense_check)")
-    if valid and count is not None:
-        document["dense_check"] = dense_check(document, frozen_systems(design, lag, sample_time))
-        between = document["dense_check"]["largest_scaled_eigenvalue"] >= -MARGIN
-        if between:
-            valid = False
-            reasons.append(f"an inequality fails between the {count} vertices (see dense_check)")
+            between = count is not None     # more yaw-rate vertices may mend a sampled loop
+            reasons.append(f"an inequality fails between the {len(vertices['yaw_rates'])} "
+                           "vertex yaw rates" + (" or inside the box" if design.uncertainty
+                                                 else "") + " (see dense_check)")
     document["certified"] = valid
     if valid:
         document["comparison"] = {

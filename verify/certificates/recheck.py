@@ -72,7 +72,8 @@ FIELDS = {
     "min_eig_margin": "recomputed from the P's and the LMI blocks",
     "comparison": "recomputed from the stated figures and analytic",
     "dense_check": "sampled, with the design: recomputed at 201 frozen yaw rates; over a box, "
-                   "with the design: recomputed on its grid of plants at 21 yaw rates",
+                   "with the design: recomputed on its grid of plants at 21 yaw rates (201 "
+                   "sampled)",
     "uncertainty": "null, or with the design: its [uncertainty] box and the corners the "
                    "vertex matrices are rebuilt at",
 }
@@ -154,27 +155,26 @@ _STATED_FIGURES = {
 """Per format, each stated figure and the (kind, system, key) of the LMI it repeats."""
 
 
-def frozen_systems(design, thrust_lag, sample_time, plant=PlantScale()):
+def frozen_systems(design, thrust_lag, sample_time, plant=None):
     """r -> ((A, B) nominal, (A, B) full) of the continuous or the sampled loop, driving the
-    vessel ``plant`` makes of the model (the continuous loop only)."""
+    vessel ``plant`` makes of the model (None: the model; see ``SampledLoop`` for what a
+    plant given changes in the sampled loop's state)."""
     if sample_time is None:
-        system = error_system(design, thrust_lag, plant)
+        system = error_system(design, thrust_lag, plant or PlantScale())
         return lambda r: tuple(tuple(np.asarray(m) for m in part(r))
                                for part in (system.nominal, system.full))
     from aff.design.vessel.sampled_loop import SampledLoop  # scipy.linalg: sampled loops only
 
-    if not plant.nominal:
-        raise ValueError("the sampled loop is built for the model's plant only")
-    loop = SampledLoop(design, sample_time, thrust_lag)
+    loop = SampledLoop(design, sample_time, thrust_lag, plant)
     return lambda r: tuple((part.a, part.b) for part in loop.systems(r))
 
 
 def box_corners(design, thrust_lag):
     """The (plant, thrust lag) pairs a certificate holds at: the corners of the design's
-    [uncertainty] box (``aff.design.vessel.uncertainty``), or the model alone."""
+    [uncertainty] box (``aff.design.vessel.uncertainty``), or (None: the model) alone."""
     box = design.uncertainty
     if box is None:
-        return [(PlantScale(), thrust_lag)]
+        return [(None, thrust_lag)]
     lags = box.lags(thrust_lag) if thrust_lag is not None else [None]
     return [(plant, lag) for plant in box.plants() for lag in lags]
 
@@ -193,22 +193,34 @@ def box_statement(design, thrust_lag):
 
 
 BOX_DENSE_RATES = 21
-"""Frozen yaw rates of the dense check at each plant of a box's grid."""
+"""Frozen yaw rates of the dense check at each plant of a box's grid, in continuous time (where
+the loop is piecewise affine in r: the rates check the plants between the corners); a sampled
+loop's are ``DENSE_RATES``, as without a box."""
 
 
-def box_dense_check(document, design, thrust_lag):
-    """The largest scaled eigenvalue of every certified inequality over a grid of the box
-    (``BOX_GRID`` of each range: corners, mid-edges, centre) times ``BOX_DENSE_RATES`` yaw
-    rates: negative means every inequality holds there too."""
+def needs_dense_check(design, sample_time):
+    """Whether a certificate of the design has a ``dense_check``: over a box, or sampled (with
+    an envelope; its matrices are not affine in r)."""
+    return design.uncertainty is not None or (sample_time is not None and design.r_max > 0.0)
+
+
+def design_dense_check(document, design, thrust_lag, sample_time):
+    """The largest scaled eigenvalue of every certified inequality between the vertices:
+    negative means every inequality holds there too.
+
+    Sampled, at ``DENSE_RATES`` frozen yaw rates across the envelope; over an [uncertainty]
+    box, at each plant of a grid of it (``BOX_GRID`` of each range: corners, mid-edges,
+    centre), at ``BOX_DENSE_RATES`` rates in continuous time.
+    """
     box = design.uncertainty
+    if box is None:
+        return dense_check(document, frozen_systems(design, thrust_lag, sample_time))
+    rates = DENSE_RATES if sample_time is not None else BOX_DENSE_RATES
     lags = box.lags(thrust_lag, BOX_GRID) if thrust_lag is not None else [None]
-    worst = -math.inf
     plants = [(plant, lag) for plant in box.plants(BOX_GRID) for lag in lags]
-    for plant, lag in plants:
-        found = dense_check(document, frozen_systems(design, lag, None, plant), BOX_DENSE_RATES)
-        worst = max(worst, found["largest_scaled_eigenvalue"])
-    return {"yaw_rates": BOX_DENSE_RATES, "plants": len(plants),
-            "largest_scaled_eigenvalue": worst}
+    worst = max(dense_check(document, frozen_systems(design, lag, sample_time, plant),
+                            rates)["largest_scaled_eigenvalue"] for plant, lag in plants)
+    return {"yaw_rates": rates, "plants": len(plants), "largest_scaled_eigenvalue": worst}
 
 
 def vertex_systems(design, thrust_lag=None, sample_time=None, count=None):
@@ -399,27 +411,18 @@ def _check(document, design):
                 reasons.append(f"uncertainty: the certificate states "
                                f"{document.get('uncertainty')!r}, its design's box is "
                                f"{box_statement(design, document.get('thrust_time_constant'))!r}")
-            elif design.uncertainty is not None and not reasons:
-                found = box_dense_check(document, design, document.get("thrust_time_constant"))
-                if found["largest_scaled_eigenvalue"] >= -MARGIN:
-                    reasons.append(f"an inequality fails inside the box (worst scaled "
-                                   f"eigenvalue {found['largest_scaled_eigenvalue']:.3g})")
-                stated = document.get("dense_check")
-                if not isinstance(stated, dict) or _differs(
-                        stated.get("largest_scaled_eigenvalue"),
-                        found["largest_scaled_eigenvalue"]):
-                    reasons.append(f"dense_check: {stated!r}, re-derived {found!r}")
-            if sample_time is not None and document.get("r_max", 0.0) > 0.0 and not reasons:
-                frozen = frozen_systems(design, document.get("thrust_time_constant"),
-                                         sample_time)
-                worst = dense_check(document, frozen)["largest_scaled_eigenvalue"]
+            elif needs_dense_check(design, sample_time) and not reasons:
+                found = design_dense_check(document, design,
+                                           document.get("thrust_time_constant"), sample_time)
+                worst = found["largest_scaled_eigenvalue"]
                 if worst >= -MARGIN:
-                    reasons.append(f"an inequality fails between the vertices (worst scaled "
-                                   f"eigenvalue {worst:.3g} over {DENSE_RATES} yaw rates)")
+                    where = "inside the box" if design.uncertainty else "between the vertices"
+                    reasons.append(f"an inequality fails {where} (worst scaled eigenvalue "
+                                   f"{worst:.3g} over {found['yaw_rates']} yaw rates)")
                 stated = document.get("dense_check")
                 if not isinstance(stated, dict) or _differs(
                         stated.get("largest_scaled_eigenvalue"), worst):
-                    reasons.append(f"dense_check: {stated!r}, re-derived {worst:.6g}")
+                    reasons.append(f"dense_check: {stated!r}, re-derived {found!r}")
     margins = {"P": p_margin, "lmi": block_margin}
     if not lmis:
         reasons.append("lmis: the certificate holds no LMI")

@@ -164,6 +164,43 @@ def test_the_loop_of_a_plant_equal_to_its_model_is_the_nominal_loop(design):
             assert not np.asarray(ones.drift(r)).any()
 
 
+@pytest.mark.parametrize("lag", [None, 0.3])
+def test_the_sampled_loop_of_a_plant_predicts_the_sampled_simulation_of_it(design, lag,
+                                                                            monkeypatch):
+    """The controller code at h = 20 ms on the nonlinear vessel of MISMATCH under a ramp load,
+    against the sampled loop of that plant (eq. (a'), with u_k without the lag): agreement to
+    the linearisation's error (7e-5 and 1e-4), where the model's sampled loop misses the
+    filter's error by a sixth (pairing the acceleration with the sample's own command instead
+    of u_k misses by 1e-2)."""
+    h, load_rate = 0.02, np.array([0.5, 0.3, 0.2])      # N/s, N/s, N m/s
+    run = _ramp_run(design, lag, monkeypatch, h, load_rate, 20.0, 10, MISMATCH)
+    errors = {}
+    for name, plant in (("plant", MISMATCH), ("model", None)):
+        system = SampledLoop(design, h, lag, plant).full(0.0)
+        state, predicted = np.zeros(system.a.shape[0]), []
+        for _ in run.t:
+            predicted.append(state)
+            state = system.a @ state + system.b @ load_rate
+        predicted = np.array(predicted)
+        errors[name] = (_relative(predicted[:, :3], run.eta - run.eta_d),
+                        _relative(predicted[:-1, 6:9], run.d[:-1] - run.delta))
+    assert max(errors["plant"]) < 5e-4
+    assert errors["model"][1] > 20.0 * errors["plant"][1]
+
+
+@pytest.mark.parametrize("lag", [None, 0.3])
+def test_the_sampled_loop_of_a_plant_equal_to_its_model_is_the_models(design, lag):
+    """Given as a plant, the model's loop is the same on (x~, eps, tau^); without the lag the
+    thrust deficit u it carries enters nothing (to rounding: M M^-1 - I)."""
+    for r in (-0.05, 0.0, 0.05):
+        model = SampledLoop(design, 0.02, lag).full(r)
+        given = SampledLoop(design, 0.02, lag, PlantScale()).full(r)
+        n = model.a.shape[0]
+        assert given.a.shape[0] == n + (3 if lag is None else 0)
+        assert np.array_equal(given.a[:n, :n], model.a) and np.array_equal(given.b[:n], model.b)
+        assert np.abs(given.a[:n, n:]).max(initial=0.0) < 1e-15
+
+
 def _schur_matrix(seed, n, radius):
     """A random real matrix with spectral radius ``radius`` and an eigenbasis of condition <= 4.
 

@@ -84,10 +84,39 @@ def test_a_box_a_corner_destabilises_is_refused_and_a_smaller_one_certifies():
     assert certify(_boxed(fast, mass=0.02), with_actuators=True)["certified"]
 
 
-def test_the_sampled_loop_of_a_box_is_refused_not_certified_for_the_model(boxed):
+@pytest.fixture(scope="module")
+def sampled_boxed(boxed):
+    """The certificate of the box for the sampled loop with the thrust lag, as a user's file."""
     design, _ = boxed
-    refusal = certify(design, sample_time=0.02)
-    assert not refusal["certified"] and "not built yet" in refusal["reason"]
+    return json.loads(json.dumps(certify(design, with_actuators=True, sample_time=0.02)))
+
+
+def test_the_sampled_loop_with_its_lag_certifies_over_the_box(boxed, sampled_boxed):
+    """Every corner's sampled loop (SampledLoop of that plant) at every vertex yaw rate,
+    checked at 201 rates on the box's grid of nine plants, and re-checked from the design."""
+    from aff.design.vessel.sampled_loop import SampledLoop
+
+    design, _ = boxed
+    document = sampled_boxed
+    assert document["certified"], document.get("reason")
+    assert document["sample_time"] == 0.02 and document["thrust_time_constant"] == 0.3
+    rates, corners = document["yaw_rates"], document["uncertainty"]["corners"]
+    stored = [np.asarray(a) for a in document["systems"]["full"]["A_vertices"]]
+    assert len(stored) == len(corners) * len(rates) == 12
+    for index, corner in enumerate(corners):
+        loop = SampledLoop(design, 0.02, 0.3, PlantScale((corner["mass_scale"],) * 3,
+                                                         (corner["damping_scale"],) * 3))
+        for offset, r in enumerate(rates):
+            assert np.array_equal(stored[index * len(rates) + offset], loop.full(r).a)
+    assert document["dense_check"] == {**document["dense_check"], "yaw_rates": 201, "plants": 9}
+    assert document["dense_check"]["largest_scaled_eigenvalue"] < 0.0
+    assert check_certificate(document, design)[0]
+    model = certify(load_design("ads-aff"), with_actuators=True, sample_time=0.02)
+    assert document["decay_rate"] <= model["decay_rate"]
+    forged = copy.deepcopy(document)
+    forged["dense_check"]["largest_scaled_eigenvalue"] = -1.0
+    valid, reasons, _ = check_certificate(forged, design)
+    assert not valid and any(reason.startswith("dense_check:") for reason in reasons)
 
 
 @pytest.mark.parametrize("box, fragment", [
