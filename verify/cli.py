@@ -217,11 +217,12 @@ def _optimise(args, chosen):
         scenario = replace(scenario, duration=_duration(args.duration))
     h = scenario.sample_time
     check_tunable(chosen)
+    box = " over its [uncertainty] box" if chosen.uncertainty else ""
     _progress(f"tuning {chosen.name}: minimising the certified l2 gain d' -> eta~ of the loop "
-              f"sampled at h = {h:g} s with thrust lag {chosen.thrust_time_constant:g} s ...")
+              f"sampled at h = {h:g} s with thrust lag {chosen.thrust_time_constant:g} s{box} ...")
     result = tune(chosen, scenario, progress=_progress)
     tuned = result["design"]
-    _progress(f"certifying {tuned.name} (sampled, with thrust lag) ...")
+    _progress(f"certifying {tuned.name} (sampled, with thrust lag{box}) ...")
     certificate = certify(tuned, with_actuators=True, sample_time=h)
     simulation = (compare_in_simulation(chosen, tuned, scenario, seeds, _progress,
                                         result["limits"]) if seeds else None)
@@ -492,25 +493,22 @@ def certify_command(args):
 
 
 def _margins(args, design):
-    """``aff certify DESIGN --margins``: the largest model errors that still certify."""
-    from aff.verify.certificates.margins import certified_margins
+    """``aff certify DESIGN --margins``: the largest model errors that still certify, and the
+    largest for which the loop is stable."""
+    from aff.verify.certificates.margins import robustness_margins
     from aff.verify.reports import format_margins
 
-    for option in ("sampled", "out"):
-        if getattr(args, option):
-            raise ConfigError(f"--{option}: not with --margins (the margins are of the "
-                              "continuous loop's certificates, and none is written)")
-    if not design.law_family.feedforward:
-        report = {"design": design.name, "law": design.law, "margins": False,
-                  "reason": f"the {design.law} baseline has no LMI certificate here, so no "
-                            "certified margins (its stability under a mismatched plant is "
-                            "not analysed yet)"}
-        _emit(args, report, format_margins)
-        return 1
-    report = certified_margins(design, args.with_actuators, _progress)
-    report["margins"] = True
+    if args.out:
+        raise ConfigError("--out: not with --margins (it writes no certificate)")
+    if not design.law_family.feedforward and (args.with_actuators or args.sampled):
+        option = "--sampled" if args.sampled else "--with-actuators"
+        raise ConfigError(f"{option}: the {design.law} loop is analysed at rest in continuous "
+                          "time with thrust as commanded; drop it for --margins")
+    sample_time = _sample_time(args.sample_time) if args.sampled else None
+    report = robustness_margins(design, args.with_actuators, sample_time, _progress)
     _emit(args, report, format_margins)
-    return 0 if report["mass"]["margin"] is not None else 1    # None: the model fails too
+    held = report["certified"] or report["stability"]
+    return 0 if held["mass"]["margin"] is not None else 1    # None: the model fails too
 
 
 def _report_certificate(args, document, render):
@@ -851,7 +849,8 @@ def build_parser():
                     "Exit 0 every run done, 1 some failed (they are rows with their error), "
                     "2 bad input.")
     sub.add_argument("campaign", metavar="CAMPAIGN",
-                     help="a shipped campaign (smoke, aff-vs-npid-ice) or a campaign TOML file")
+                     help="a shipped campaign (smoke, aff-vs-npid-ice, mismatch-corners) or a "
+                          "campaign TOML file")
     sub.add_argument("--out", metavar="DIR",
                      help="folder of the journal and the table (default: "
                           "aff-out/campaign-NAME)")
@@ -903,7 +902,10 @@ def build_parser():
     sub.add_argument("--margins", action="store_true",
                      help="instead: the largest relative error of the plant's mass, of its "
                           "damping, and of both, for which the certificate still holds "
-                          "(a bisection on the [uncertainty] box, about 20 certificates)")
+                          "(a bisection on the [uncertainty] box, about 20 certificates; "
+                          "with --with-actuators and --sampled, of that loop), and for which "
+                          "the loop is stable on a grid of the box (the nPID's at rest, its "
+                          "only margins)")
     sub.set_defaults(handler=certify_command)
 
     sub = commands.add_parser(

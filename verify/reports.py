@@ -598,24 +598,37 @@ def format_ice_case_study(report):
 
 
 def format_margins(report):
-    """Text of ``aff certify --margins``: per parameter the largest certified relative error."""
-    if not report["margins"]:
-        return f"margins of {report['design']}: none certified: {report['reason']}"
-    lines = [f"certified margins of {report['design']} ("
-             + ("with its thrust lag" if report["with_actuators"] else "continuous time")
-             + f", to {100 * report['resolution']:.2g} %; {report['certificates']} "
-             "certificates): the largest relative error of the plant, one factor for every DOF"]
-    for name in ("mass", "damping", "uniform"):
-        entry = report[name]
-        if entry["margin"] is None:
-            lines.append(f"  {name}: none (the model itself does not certify)")
-            continue
-        beyond = (f"; {100 * entry['failed_at']:.3g} % does not" if entry["failed_at"]
-                  is not None else " (the largest tried)")
-        label = "mass and damping" if name == "uniform" else name
-        lines.append(f"  {label:<17} "
-                     f"+-{100 * entry['margin']:.3g} % certifies (decay rate "
-                     f"{entry['decay_rate']:.4g} 1/s){beyond}")
+    """Text of ``aff certify --margins``: per parameter the largest relative error certified,
+    and the largest for which every plant checked is stable."""
+    loop = ", ".join(part for part in (
+        "with its thrust lag" if report["with_actuators"] else "",
+        f"sampled at h = {report['sample_time']:g} s" if report["sample_time"] else "")
+        if part) or "continuous time"
+    lines = [f"margins of {report['design']} ({loop}, to {100 * report['resolution']:.2g} %): "
+             "the largest relative error of the plant, one factor for every DOF"]
+
+    def add(entries, holds, figure, unit_name):
+        for name in ("mass", "damping", "uniform"):
+            entry = entries[name]
+            label = "mass and damping" if name == "uniform" else name
+            if entry["margin"] is None:
+                lines.append(f"    {label:<17} none (the model itself fails)")
+                continue
+            beyond = (f"; {100 * entry['failed_at']:.3g} % does not" if entry["failed_at"]
+                      is not None else " (the largest tried)")
+            lines.append(f"    {label:<17} +-{100 * entry['margin']:.3g} % {holds} "
+                         f"({unit_name} {entry[figure]:.4g} 1/s){beyond}")
+
+    if report["certified"] is None:
+        lines.append(f"  certified: none ({report['reason']})")
+    else:
+        lines.append(f"  certified ({report['certified']['certificates']} certificates):")
+        add(report["certified"], "certifies", "decay_rate", "decay rate")
+    rates = (f" at {report['stability_rates']} yaw rates" if report.get("stability_rates")
+             else " at rest")
+    lines.append(f"  stable (every one of {report['stability_grid']} plants of the box"
+                 f"{rates}; not a certificate):")
+    add(report["stability"], "is stable", "spectral_decay", "least decay")
     return "\n".join(lines)
 
 

@@ -21,7 +21,8 @@ vertex systems A(-r_max) and A(+r_max) at every instant, and one quadratic
 Lyapunov function that works at both vertices works for every such r(t).
 
 For the nPID baseline the matrix is the plant linearised at rest under the
-PID law (states eta, nu, int e) together with the observer error.
+PID law (states eta, nu, int e) together with the observer error
+(:func:`npid_matrix`).
 
 A plant that is not the model (``aff.models.vessel.mismatch``: mass and
 damping scaled per DOF) changes the loop in two ways. Its acceleration is
@@ -228,34 +229,63 @@ def fallback_matrix(design, yaw_rate=0.0):
     return np.block([[a, b], [-gain @ np.hstack([design.k1, np.eye(3)]), np.zeros((3, 3))]])
 
 
-def closed_loop_matrix(design, yaw_rate=0.0):
+def closed_loop_matrix(design, yaw_rate=0.0, plant=PlantScale()):
     """The autonomous closed-loop error matrix (d' = 0, w = 0) of a design at yaw rate r.
+
+    Parameters
+    ----------
+    design : aff.design.design_file.Design
+    yaw_rate : float
+        r [rad/s] for an AFF design; the nPID's loop is that at rest.
+    plant : aff.models.vessel.mismatch.PlantScale
+        The vessel the loop drives (default: the model).
 
     Returns
     -------
     ndarray
         (x~, xi~): (x~, eps) for the direct and CLF filters (9 x 9), and
-        (eta, nu, int e, observer error) for the nPID.
+        (eta, nu, int e, observer error) for the nPID (:func:`npid_matrix`).
     """
     if not design.law_family.feedforward:
-        return _npid_matrix(design)
-    return np.asarray(error_system(design).full(yaw_rate)[0])
+        return npid_matrix(design, plant)
+    return np.asarray(error_system(design, None, plant).full(yaw_rate)[0])
 
 
-def _npid_matrix(design):
+def npid_matrix(design, plant=PlantScale()):
+    """The nPID loop with its observer (``aff.design.vessel.npid``) at rest, driving ``plant``.
+
+    Linearised at rest (psi = 0, so R = I, and the quadratic damping has no
+    slope), in the state (eta, nu, int e, e_eta, e_nu, e_b) with the observer
+    errors e = true - estimate (the load b constant), the thrust is
+    tau = -K_p (eta - e_eta) - K_d (nu - e_nu) - K_i int e, and
+
+        eta' = nu,   M_p nu' = -D_p nu + tau,   (int e)' = eta - e_eta,
+        e_eta' = e_nu - K_1 e_eta,   e_b' = -K_3 e_eta,
+        e_nu' = nu' - M^-1 (-D (nu - e_nu) - e_b + tau + K_4 e_eta),
+
+    the observer running on the model's M and D. With the plant equal to the
+    model, e_nu' = M^-1 (-D e_nu + e_b - K_4 e_eta) no longer depends on the
+    vessel's own state: the matrix is block triangular, and its eigenvalues
+    are those of the PID loop and of the observer, each placed by the tuning
+    rule. (18, 18) ndarray.
+    """
     gains, vessel = design.npid, design.vessel
-    mass_inverse = np.linalg.inv(vessel.mass)
+    simulated = plant_vessel(vessel, plant)
+    mass_inverse, plant_mass_inverse = np.linalg.inv(vessel.mass), np.linalg.inv(simulated.mass)
+    damping, plant_damping = vessel.linear_damping, simulated.linear_damping
     zero, identity = np.zeros((3, 3)), np.eye(3)
-    plant = np.block([
-        [zero, identity, zero],
-        [-mass_inverse @ gains.kp, -mass_inverse @ (vessel.linear_damping + gains.kd),
-         -mass_inverse @ gains.ki],
-        [identity, zero, zero]])
-    observer = np.block([
-        [-gains.k1, identity, zero],
-        [-mass_inverse @ gains.k4, -mass_inverse @ vessel.linear_damping, mass_inverse],
-        [-gains.k3, zero, zero]])
-    return np.block([[plant, np.zeros((9, 9))], [np.zeros((9, 9)), observer]])
+    thrust = np.hstack([-gains.kp, -gains.kd, -gains.ki, gains.kp, gains.kd, zero])
+    velocity_rate = plant_mass_inverse @ (np.hstack([zero, -plant_damping, zero, zero, zero,
+                                                     zero]) + thrust)
+    estimate_rate = mass_inverse @ (np.hstack([zero, -damping, zero, gains.k4, damping,
+                                               -identity]) + thrust)
+    return np.vstack([
+        np.hstack([zero, identity, zero, zero, zero, zero]),
+        velocity_rate,
+        np.hstack([identity, zero, zero, -identity, zero, zero]),
+        np.hstack([zero, zero, zero, -gains.k1, identity, zero]),
+        velocity_rate - estimate_rate,
+        np.hstack([zero, zero, zero, -gains.k3, zero, zero])])
 
 
 def closed_loop_poles(design, yaw_rate=0.0):

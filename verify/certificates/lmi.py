@@ -305,15 +305,18 @@ def _reported_rate(rate, p, solver, status):
     return rate * (1.0 - SLACK), p, solver, status
 
 
-GAIN_OPTIONS = {"CLARABEL": {"tol_feas": 1e-7, "tol_gap_rel": 1e-7}}
+GAIN_OPTIONS = {"CLARABEL": {"tol_feas": 1e-5, "tol_gap_rel": 1e-6}}
 """Solver options of the gain problems (the ellipsoid of :class:`EllipsoidProblem` and the L2
-gain of :func:`l2_gain`). Their optimum lies on the boundary of the feasible set, and near it
-Clarabel stalls with a dual residual or a relative gap of a few 1e-8, just above its default
-tolerances of 1e-8, and reports AlmostSolved: on some sampled loops, and for the L2 gain over
-every corner of an [uncertainty] box (residual 5e-8, gap 3e-8). Asked for 1e-7 it reports Solved
-at the same point. A stated gain backs off the optimum by ``SLACK`` (1e-3, four orders more) and
-is re-checked with a margin (``aff.verify.certificates.recheck``), not taken from the solver's
-tolerances."""
+gain of :func:`l2_gain`). Their optimum lies on the boundary of the feasible set, where
+Clarabel's dual residual stalls above its default tolerance of 1e-8 while the primal one is
+1e-9 or less, and it reports AlmostSolved: on some sampled loops, for the L2 gain over every
+corner of an [uncertainty] box (5e-8), and for the sampled loops of a box (1e-7 to 1e-5, the
+most without the thrust lag, whose loop carries the thrust of the sample before). The dual
+residual measures how far the gain is from the least one, not whether the primal point (P and
+the gain) satisfies the LMIs: that is re-checked with a margin (``aff.verify.certificates
+.recheck``), and a stated gain backs off by ``SLACK`` (1e-3). So the gain problems accept a
+residual of 1e-5 and a relative gap of 1e-6: a gain within 1e-5 of the least, shown by the
+solver's own dual."""
 
 
 def _strictly(inequality):

@@ -486,7 +486,7 @@ def scenario_from_dict(document, source, vessel):
     check_keys(plant, SCENARIO_FORMAT.allowed("[plant]"), f"{source}: [plant]")
     if plant:
         fields["plant"] = PlantScale(*(
-            _plant_factors(plant.get(key, 1.0), f"{source}: [plant] {key}")
+            plant_factors(plant.get(key, 1.0), f"{source}: [plant] {key}")
             for key in ("mass_scale", "damping_scale")))
     if "position_reference" in document:
         fields["position_references"] = _position_references(
@@ -505,8 +505,9 @@ def scenario_from_dict(document, source, vessel):
     return replace(defaults, **fields)
 
 
-def _plant_factors(value, where):
-    """A [plant] factor: one number for every DOF, or three (surge, sway, yaw)."""
+def plant_factors(value, where):
+    """A [plant] factor: one number for every DOF, or three (surge, sway, yaw), each > 0 and at
+    most ``MAX_PLANT_SCALE``; a tuple of three."""
     factors = ([finite_float(value, where)] * 3 if not isinstance(value, list)
                else list(finite_vector(value, 3, where, "surge, sway, yaw factors")))
     if not all(0.0 < f <= MAX_PLANT_SCALE for f in factors):

@@ -56,7 +56,8 @@ from aff.models.config import (check_keys, finite_float, load_named_or_file, pos
                                whole_number)
 from aff.models.errors import ConfigError
 from aff.models.file_format import REQUIRED, FileFormat, Key, Table
-from aff.verify.simulation.scenario_file import load_scenario
+from aff.models.vessel.mismatch import PlantScale
+from aff.verify.simulation.scenario_file import MAX_PLANT_SCALE, load_scenario, plant_factors
 from aff.verify.simulation.vessel import Scenario
 from aff.verify.studies.ice_scenario import IceScenario, check_fits, load_ice_scenario
 
@@ -152,7 +153,14 @@ CAMPAIGN_FORMAT = FileFormat("campaign", (
             "vessel only: the length of each run", (0.0, MAX_DURATION)),
         Key("segment_length", "float", "m", "the scenario's (17 m, Table 5)",
             "> 0; the run must stay in the tank",
-            "ice only: the length of ice of every heading setpoint", (0.0, math.inf)))),
+            "ice only: the length of ice of every heading setpoint", (0.0, math.inf)),
+        Key("mass_scale", "float or [3 floats]", "-", "the scenario's [plant]",
+            f"> 0, at most {MAX_PLANT_SCALE:g}", "the simulated vessel's mass factors against "
+            "the design's model, as a scenario's [plant] (with damping_scale, in place of it)",
+            (0.0, MAX_PLANT_SCALE)),
+        Key("damping_scale", "float or [3 floats]", "-", "the scenario's [plant]",
+            f"> 0, at most {MAX_PLANT_SCALE:g}", "the same for its damping",
+            (0.0, MAX_PLANT_SCALE)))),
 ))
 """The campaign file, table by table (``aff.models.file_format``)."""
 
@@ -179,13 +187,15 @@ class ScenarioSpec:
     name: str
     duration: float = None          # [s], vessel scenarios; None: the scenario's own
     segment_length: float = None    # [m], ice scenarios; None: the scenario's own
+    plant: PlantScale = None        # the simulated vessel; None: the scenario's own
 
     def digest(self):
         """SHA-256 of the scenario's kind, file contents and settings (its run keys use it)."""
         text = Path(self.file).read_text() if self.file else ""
-        return hashlib.sha256(json.dumps([self.kind, self.duration, text]
-                                         + ([self.segment_length] if self.segment_length
-                                            else [])).encode()).hexdigest()
+        return hashlib.sha256(json.dumps(
+            [self.kind, self.duration, text]
+            + ([self.segment_length] if self.segment_length else [])
+            + ([self.plant.mass, self.plant.damping] if self.plant else [])).encode()).hexdigest()
 
     def scenario(self, vessel):
         """The scenario for a design of ``vessel``, before its seed is set: an
@@ -202,9 +212,12 @@ class ScenarioSpec:
                 scenario = replace(scenario, segments=tuple(
                     (heading, self.segment_length) for heading, _ in scenario.segments))
                 check_fits(scenario, "segment_length")
+            if self.plant:
+                scenario = replace(scenario, loop=replace(scenario.loop, plant=self.plant))
             return scenario
         scenario = load_scenario(self.file, vessel) if self.file else Scenario()
-        return replace(scenario, duration=self.duration or scenario.duration)
+        return replace(scenario, duration=self.duration or scenario.duration,
+                       plant=self.plant or scenario.plant)
 
     def sample_time(self, vessel):
         """The DP computer's sample time h [s] in this scenario."""
@@ -445,6 +458,9 @@ def _scenario(entry, where, folder):
                                   f"is {kind!r})")
             settings[key] = positive_float(entry[key], f"{where}: {key}", unit,
                                            at_most=MAX_DURATION if key == "duration" else None)
+    if "mass_scale" in entry or "damping_scale" in entry:
+        settings["plant"] = PlantScale(*(plant_factors(entry.get(key, 1.0), f"{where}: {key}")
+                                         for key in ("mass_scale", "damping_scale")))
     return ScenarioSpec(kind, file, name, **settings)
 
 

@@ -21,6 +21,14 @@ acceleration a sample late, and with first-order thrusters
   points that meet the other limits, the one with the lowest gain whose
   decay LMI is feasible at that rate (one solve per point tried) is chosen.
 
+A design with an ``[uncertainty]`` box (``aff.design.vessel.uncertainty``) is a
+requirement: gamma and the decay rate are then certified at every corner of
+the box (``aff.verify.certificates.recheck.box_corners``) times the yaw-rate
+vertices, one Lyapunov function for all, so the tuned gains minimise the
+worst certified gain over the box and the tuned design's certificate (``aff
+certify --sampled --with-actuators``) holds over it. The bandwidth and the
+noise limits stay those of the model's loop.
+
 The decay rate of start and answer is reported either way (a bisection
 each), since a lower l2 gain may come with a slower decay. A limit on the
 peak heading error is a simulated figure: ``compare_in_simulation`` checks
@@ -60,6 +68,7 @@ from aff.design.vessel.closed_loop import nominal_matrices
 from aff.design.vessel.sampled_loop import SampledLoop
 from aff.models.errors import CertificationError, DesignError
 from aff.verify.certificates.lmi import decay_feasible, decay_rate, l2_gain
+from aff.verify.certificates.recheck import box_corners
 from aff.verify.simulation.vessel import run_metrics, simulate_design
 
 SEARCH_FACTOR = 10.0
@@ -84,9 +93,10 @@ def loop_figures(design, sample_time, variances, error_range=None):
     Returns
     -------
     dict
-        ``l2_gain`` (d' -> eta~, certified at the vertices r = -r_max, 0, r_max;
-        inf if the LMI is infeasible; the tuned design's full certificate adds
-        the check between the vertices),
+        ``l2_gain`` (d' -> eta~, certified at the vertices r = -r_max, 0, r_max,
+        at every corner of the design's [uncertainty] box; inf if the LMI is
+        infeasible; the tuned design's full certificate adds the check between
+        the vertices),
         ``bandwidth`` [rad/s], ``noise_thrust`` [N, N, N m], ``mu_h``, and
         ``feedback_thrust`` [N, N, N m] when ``error_range`` is given.
     """
@@ -116,10 +126,14 @@ def loop_figures(design, sample_time, variances, error_range=None):
 
 
 def _vertex_loops(design, sample_time):
-    """The sampled loop with thrust lag and its systems at the vertices r = -r_max, 0, r_max."""
-    loop = SampledLoop(design, sample_time, design.thrust_time_constant)
+    """The model's sampled loop with thrust lag, and the systems its certificate is stated at:
+    r = -r_max, 0, r_max, at every corner of the design's [uncertainty] box if it has one."""
+    lag = design.thrust_time_constant
     rates = [-design.r_max, 0.0, design.r_max] if design.r_max > 0.0 else [0.0]
-    return loop, [loop.full(r) for r in rates]
+    loops = [SampledLoop(design, sample_time, corner_lag, plant)
+             for plant, corner_lag in box_corners(design, lag)]
+    model = loops[0] if design.uncertainty is None else SampledLoop(design, sample_time, lag)
+    return model, [loop.full(r) for loop in loops for r in rates]
 
 
 def loop_decay_rate(design, sample_time):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from loop_runs import FirstOrderThrust, ramp_run
 from scipy.linalg import expm, solve_discrete_lyapunov
 
 import aff.verify.simulation.vessel as vessel_simulation
@@ -15,7 +16,6 @@ from aff.design.design_file import load_design
 from aff.design.vessel.closed_loop import error_system
 from aff.design.vessel.sampled_loop import SampledLoop
 from aff.models.errors import CertificationError
-from aff.models.vessel.loads import RampLoad
 from aff.models.vessel.mismatch import PlantScale
 from aff.verify.certificates.certificate import certify
 from aff.verify.certificates.lmi import decay_rate, l2_gain
@@ -53,43 +53,11 @@ def test_the_sampled_loop_tends_to_the_continuous_one(design, lag, yaw_rate):
         assert b_fine < 1e-6 or 8.0 < b_coarse / b_fine < 12.0
 
 
-class _FirstOrderThrust:
-    """tau_o' = (tau_c - tau_o) / T on the generalized force, integrated exactly."""
-
-    def __init__(self, time_constant):
-        self.time_constant, self._tau, self._command = time_constant, np.zeros(3), np.zeros(3)
-
-    def command(self, command):
-        self._command = np.asarray(command.tau, dtype=float)
-
-    def stage_forces(self, dt, stages):
-        elapsed = dt * np.arange(stages + 1)[:, None]
-        forces = self._command + (self._tau - self._command) * np.exp(-elapsed / self.time_constant)
-        self._tau = forces[-1]
-        return forces.T
-
-    def force(self):
-        return self._tau
-
-
-def _ramp_run(design, lag, monkeypatch, h, load_rate, duration, substeps, plant=PlantScale()):
-    """The controller code (truth motion, no noise) on the vessel without thrusters, with
-    first-order thrust of time constant ``lag`` (or ideal), under the load ramp ``load_rate``."""
-    if lag is not None:
-        monkeypatch.setattr(vessel_simulation, "IdealActuators", lambda: _FirstOrderThrust(lag))
-    bare = replace(design, vessel=replace(design.vessel, thrusters=()))
-    scenario = Scenario(duration=duration, sample_time=h, substeps=substeps,
-                        load=RampLoad(0.0, 1e3, tuple(1e3 * load_rate)),
-                        eta_noise=(0, 0, 0), nu_noise=(0, 0, 0), nu_dot_noise=(0, 0, 0),
-                        motion_source="truth", plant=plant)
-    return simulate_design(bare, scenario)
-
-
 @pytest.mark.parametrize("lag", [None, 0.3])
 def test_the_sampled_loop_predicts_the_sampled_simulation(design, lag, monkeypatch):
     """The controller code on the nonlinear vessel under a ramp load, against the linear map."""
     h, load_rate = 0.02, np.array([0.5, 0.3, 0.2])      # N/s, N/s, N m/s
-    run = _ramp_run(design, lag, monkeypatch, h, load_rate, 20.0, 10)
+    run = ramp_run(design, lag, monkeypatch, h, load_rate, 20.0, 10)
     system = SampledLoop(design, h, lag).full(0.0)
     state, predicted = np.zeros(system.a.shape[0]), []
     for _ in run.t:
@@ -111,7 +79,7 @@ def test_the_mismatched_loop_predicts_the_simulation_of_that_plant(design, lag, 
     under a ramp load, at h = 2 ms, against the continuous error system of that plant: the
     errors agree to the sampling's O(h); the model's own error system misses them."""
     h, load_rate = 0.002, np.array([2.0, 1.5, 1.0])        # N/s, N/s, N m/s
-    run = _ramp_run(design, lag, monkeypatch, h, load_rate, 6.0, 4, MISMATCH)
+    run = ramp_run(design, lag, monkeypatch, h, load_rate, 6.0, 4, MISMATCH)
 
     def predicted(system):
         a, e = (np.asarray(m) for m in system.full(0.0))
@@ -173,7 +141,7 @@ def test_the_sampled_loop_of_a_plant_predicts_the_sampled_simulation_of_it(desig
     filter's error by a sixth (pairing the acceleration with the sample's own command instead
     of u_k misses by 1e-2)."""
     h, load_rate = 0.02, np.array([0.5, 0.3, 0.2])      # N/s, N/s, N m/s
-    run = _ramp_run(design, lag, monkeypatch, h, load_rate, 20.0, 10, MISMATCH)
+    run = ramp_run(design, lag, monkeypatch, h, load_rate, 20.0, 10, MISMATCH)
     errors = {}
     for name, plant in (("plant", MISMATCH), ("model", None)):
         system = SampledLoop(design, h, lag, plant).full(0.0)
@@ -284,7 +252,7 @@ def test_sampling_too_slow_for_the_gains_is_refused_with_the_scaling_that_works(
 def test_measurement_noise_gives_the_simulated_thrust_noise(design, monkeypatch):
     """The discrete Lyapunov equation of the sampled loop against the simulated command RMS."""
     lag = design.thrust_time_constant
-    monkeypatch.setattr(vessel_simulation, "IdealActuators", lambda: _FirstOrderThrust(lag))
+    monkeypatch.setattr(vessel_simulation, "IdealActuators", lambda: FirstOrderThrust(lag))
     bare = replace(design, vessel=replace(design.vessel, thrusters=()))
     scenario = Scenario(duration=200.0, load=lambda t: np.zeros(np.shape(t) + (3,)),
                         motion_source="truth")

@@ -6,6 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from loop_runs import ramp_run
 
 from aff.design.design_file import design_from_dict, load_design
 from aff.design.vessel.closed_loop import error_system
@@ -119,6 +120,31 @@ def test_the_sampled_loop_with_its_lag_certifies_over_the_box(boxed, sampled_box
     assert not valid and any(reason.startswith("dense_check:") for reason in reasons)
 
 
+@pytest.mark.slow
+def test_simulations_at_the_corners_stay_within_the_certified_bound(boxed, sampled_boxed,
+                                                                     monkeypatch):
+    """The controller code at h = 20 ms with first-order thrust (T_t = 0.3 s) on the nonlinear
+    vessel at each corner of the box, under a load ramp along the direction its sampled loop
+    amplifies most: |x~(t)| never exceeds the certified ultimate bound gamma |d'|, and comes
+    near it (the bound is no formality)."""
+    from aff.design.vessel.sampled_loop import SampledLoop
+
+    design, _ = boxed
+    bound = sampled_boxed["iss_gain_d_dot"]                  # per unit sup |d'| [N/s]
+    peaks = []
+    for corner in sampled_boxed["uncertainty"]["corners"]:
+        plant = PlantScale((corner["mass_scale"],) * 3, (corner["damping_scale"],) * 3)
+        system = SampledLoop(design, 0.02, 0.3, plant).full(0.0)
+        steady = np.linalg.solve(np.eye(len(system.a)) - system.a, system.b)[:6]
+        direction = np.linalg.svd(steady)[2][0]              # the ramp x~ grows most under
+        load_rate = 50.0 * direction / np.linalg.norm(direction)     # |d'| = 50 N/s
+        run = ramp_run(design, 0.3, monkeypatch, 0.02, load_rate, 120.0, 4, plant)
+        tracking = np.hstack([run.eta - run.eta_d, run.nu])  # at rest at psi ~ 0: x~
+        peaks.append(np.linalg.norm(tracking, axis=1).max() / (bound * 50.0))
+    assert max(peaks) < 1.0
+    assert min(peaks) > 0.5                                 # 0.86 at every corner
+
+
 @pytest.mark.parametrize("box, fragment", [
     ({"mass": [0.1, 0.2, 0.1]}, "one relative error for every DOF"),
     ({"mass": 1.0}, "expected 0 to below 1"), ({"damping": -0.1}, "damping"),
@@ -133,23 +159,44 @@ def test_a_bad_uncertainty_table_is_refused_naming_the_key(box, fragment):
 
 
 @pytest.mark.slow
-def test_the_margins_are_errors_that_certify_next_to_ones_that_do_not(monkeypatch, capsys):
+def test_the_margins_are_errors_that_certify_next_to_ones_that_do_not(monkeypatch):
     from aff.design.vessel.uncertainty import ModelUncertainty
     from aff.verify.certificates import margins
-    from aff.verify.cli import main
 
     monkeypatch.setattr(margins, "BISECTIONS", 3)
     design = load_design("ads-aff")
     report = margins.certified_margins(design)
-    assert report["resolution"] == margins.LARGEST_ERROR / 8
     uniform = report["uniform"]
     assert 0.0 < uniform["margin"] < uniform["failed_at"] <= margins.LARGEST_ERROR
-    assert uniform["failed_at"] - uniform["margin"] == pytest.approx(report["resolution"])
+    assert uniform["failed_at"] - uniform["margin"] == pytest.approx(margins.LARGEST_ERROR / 8)
     for error, certifies in ((uniform["margin"], True), (uniform["failed_at"], False)):
         box = ModelUncertainty(mass=error, damping=error)
         document = certify(replace(design, uncertainty=box))
         assert document["certified"] is certifies
     # a box of both errors holds a box of either alone, so it cannot certify further
     assert uniform["margin"] <= min(report["mass"]["margin"], report["damping"]["margin"])
-    assert main(["certify", "ads-npid", "--margins"]) == 1
-    assert "no LMI certificate here" in capsys.readouterr().out
+
+
+def test_the_npid_stability_margin_is_an_error_stable_next_to_one_that_is_not(capsys):
+    """No certificate, so stability on the box's grid: each plant's loop at rest
+    (npid_matrix), all Hurwitz at the margin, one not at the error beyond it."""
+    from aff.design.vessel.closed_loop import npid_matrix
+    from aff.design.vessel.uncertainty import ModelUncertainty
+    from aff.verify.certificates.margins import STABILITY_GRID
+    from aff.verify.cli import main
+
+    assert main(["certify", "ads-npid", "--margins", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["certified"] is None and "no LMI certificate here" in report["reason"]
+    mass = report["stability"]["mass"]
+    assert 0.0 < mass["margin"] < mass["failed_at"] < 0.95
+    design = load_design("ads-npid")
+    for error, stable in ((mass["margin"], True), (mass["failed_at"], False)):
+        abscissae = [np.linalg.eigvals(npid_matrix(design, plant)).real.max()
+                     for plant in ModelUncertainty(mass=error).plants(STABILITY_GRID)]
+        assert bool(max(abscissae) < 0.0) is stable
+    assert -max(np.linalg.eigvals(npid_matrix(design, plant)).real.max() for plant in
+                ModelUncertainty(mass=mass["margin"]).plants(STABILITY_GRID)) == pytest.approx(
+        mass["spectral_decay"], rel=1e-12)
+    assert main(["certify", "ads-npid", "--margins", "--sampled"]) == 2
+    assert "analysed at rest in continuous time" in capsys.readouterr().err

@@ -56,14 +56,33 @@ def test_a_run_s_key_names_what_it_depends_on_and_nothing_else():
     assert len(changed - set(keys)) == 7 * 2                    # the runs of that scenario
 
 
-def test_the_shipped_campaigns_are_smoke_and_aff_vs_npid_ice():
+def test_the_shipped_campaigns_are_smoke_aff_vs_npid_ice_and_mismatch_corners():
     runs = campaign_runs(load_campaign("smoke"))
     assert len(runs) == 8 and {run.design.family for run in runs} == {"aff", "npid"}
-    with pytest.raises(ConfigError, match="campaigns: aff-vs-npid-ice, smoke"):
+    with pytest.raises(ConfigError, match="campaigns: aff-vs-npid-ice, mismatch-corners, smoke"):
         load_campaign("smoek")
     ice = load_campaign("aff-vs-npid-ice")
     assert len(campaign_runs(ice)) == (3 * 3 + 5) * 4 and ice.backend == "c"
     assert [spec.kind for spec in ice.scenarios] == ["ice"]
+    corners = load_campaign("mismatch-corners")
+    assert len(campaign_runs(corners)) == 2 * 10 * 4
+    vessel = load_design("ads-aff").vessel
+    plants = {(spec.kind, (spec.scenario(vessel).plant if spec.kind == "vessel"
+                           else spec.scenario(vessel).loop.plant)) for spec in corners.scenarios}
+    assert {(kind, plant.mass[0], plant.damping[0]) for kind, plant in plants} == {
+        (kind, m, d) for kind in ("vessel", "ice")
+        for m, d in ((1.0, 1.0), (0.8, 0.5), (0.8, 1.5), (1.2, 0.5), (1.2, 1.5))}
+    assert len({spec.digest() for spec in corners.scenarios}) == 10
+
+
+def test_a_campaign_scenario_s_plant_is_checked_as_a_scenario_s(tmp_path):
+    text = 'seeds = [0]\n[[design]]\nsource = "ads-aff"\n[[scenario]]\n'
+    for entry, fragment in (("mass_scale = 0.0", "mass_scale: expected factors > 0"),
+                            ("damping_scale = [1.0, 2.0]", "damping_scale"),
+                            ("mass_scale = 11.0", "at most 10")):
+        (tmp_path / "c.toml").write_text(text + entry + "\n")
+        with pytest.raises(ConfigError, match=fragment):
+            load_campaign(tmp_path / "c.toml")
 
 
 def test_relative_paths_are_taken_from_the_campaign_file_s_folder(tmp_path):

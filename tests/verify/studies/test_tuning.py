@@ -1,6 +1,7 @@
 """Gain tuning: a lower certified gain, every limit met (checked independently), and the CLI."""
 
 from dataclasses import replace
+from pathlib import Path
 
 import control
 import numpy as np
@@ -124,6 +125,37 @@ def test_a_decay_rate_limit_holds_for_the_tuned_gains(tuned):
     for f in delta_form(vertices, None, SCENARIO.sample_time)[0]:
         block = lmi_matrix("decay", f, p, SCENARIO.sample_time, rate=limit)
         assert scaled_eigenvalues(block)[-1] < 0.0
+
+
+@pytest.mark.slow
+def test_a_box_is_a_requirement_the_tuned_design_certifies_over():
+    """With [uncertainty], the gain minimised is the one certified at every corner of the
+    box: it bounds each corner's frozen H-infinity norms, exceeds the model's own certified
+    gain for the same gains, and the tuned design's certificate holds over the box."""
+    from aff.models.vessel.mismatch import PlantScale
+    from aff.verify.studies.tuning import loop_figures, noise_variances
+
+    boxed = load_design(str(Path(__file__).parents[3] / "examples" / "ads-aff-uncertain.toml"))
+    result = tune(boxed, SCENARIO, max_evaluations=16)
+    design, gain = result["design"], result["tuned"]["l2_gain"]
+    assert design.uncertainty == boxed.uncertainty and gain <= result["start"]["l2_gain"]
+    norms = []
+    for s_m in (0.8, 1.2):
+        for s_d in (0.5, 1.5):
+            plant = PlantScale((s_m,) * 3, (s_d,) * 3)
+            loop = SampledLoop(design, SCENARIO.sample_time, design.thrust_time_constant, plant)
+            for r in (-design.r_max, 0.0, design.r_max):
+                system = loop.full(r)
+                norms.append(control.norm(control.ss(
+                    system.a, system.b, np.eye(3, system.a.shape[0]), np.zeros((3, 3)),
+                    SCENARIO.sample_time), p="inf"))
+    assert max(norms) <= gain <= 1.1 * max(norms)
+    model = loop_figures(replace(design, uncertainty=None), SCENARIO.sample_time,
+                         noise_variances(SCENARIO))["l2_gain"]
+    assert model < gain
+    certificate = certify(design, with_actuators=True, sample_time=SCENARIO.sample_time)
+    assert certificate["certified"], certificate.get("reason")
+    assert certificate["uncertainty"]["mass"] == 0.2
 
 
 @pytest.fixture(scope="module")
