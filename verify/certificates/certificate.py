@@ -46,9 +46,8 @@ from aff.verify.certificates.inequalities import MARGIN, spectral_decay
 from aff.verify.certificates.lmi import (SOLVERS, decay_feasible, decay_rate, l2_gain,
                                          solvers_tried, ultimate_bound_gain)
 from aff.verify.certificates.recheck import (FORMAT, SAMPLED_VERTEX_COUNTS, box_corners,
-                                             box_statement, check_certificate,
-                                             design_dense_check, needs_dense_check,
-                                             vertex_systems)
+                                             box_statement, check_certificate, design_dense_check,
+                                             needs_dense_check, vertex_systems)
 
 
 def _tracking_output(n):
