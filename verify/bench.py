@@ -19,6 +19,7 @@ from aff.design.dp.step import pack_state, reference_computer, step_function
 from aff.design.sensing.observer import AccelerationObserver
 from aff.design.sensing.placement import optimise_placement
 from aff.design.sensing.placement_file import load_placement
+from aff.design.vessel.uncertainty import ModelUncertainty
 from aff.models.errors import CertificationError
 from aff.models.sensors.compasses import MAX_COMPASSES
 from aff.models.sensors.dp_sensors import DpMeasurement
@@ -100,8 +101,9 @@ def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS, quick=False):
         ``aff_over_npid_cost``; ``certificates``: ``certificate`` (per solver,
         one LMI solve and a decay-rate search of ads-aff, the rate and its
         margin), ``scs_over_clarabel_time``, ``certificate_variants`` (of
-        :func:`certificate_variant_timing`) and ``refusal`` (of
-        :func:`refusal_timing`); ``placement``: per N (4 and 6, the ``ads-hull``
+        :func:`certificate_variant_timing`), ``box_certificate_variants`` (the same over
+        ``BENCH_BOX``), ``box_over_model_time`` (per variant, the ratio of their wall
+        times) and ``refusal`` (of :func:`refusal_timing`); ``placement``: per N (4 and 6, the ``ads-hull``
         problem) the IPOPT time per start and for all starts, and
         ``placement_6_over_4``; ``observer``: ``observer_step_us`` (one update
         of the LTV Kalman observer, Table 6 suite) and
@@ -131,8 +133,14 @@ def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS, quick=False):
                  "thrust lag ...")
         progress("bench: refusing a design too fast for its thrusters, continuous and "
                  "sampled ...")
-        report.update(certificate=solvers, certificate_variants=certificate_variant_timing(
-            load_design("ads-aff"), scenario.sample_time),
+        model = load_design("ads-aff")
+        variants = certificate_variant_timing(model, scenario.sample_time)
+        progress("bench: aff certify ads-aff over a box of +-20 % mass and +-50 % damping ...")
+        boxed = certificate_variant_timing(replace(model, uncertainty=BENCH_BOX),
+                                           scenario.sample_time)
+        report.update(certificate=solvers, certificate_variants=variants,
+            box_certificate_variants=boxed, box_over_model_time={
+                name: boxed[name]["seconds"] / variants[name]["seconds"] for name in variants},
             refusal=refusal_timing(scenario.sample_time),
             scs_over_clarabel_time=(scs["decay_search_s"] / clarabel["decay_search_s"]
                                     if scs["certified"] and clarabel["certified"] else None))
@@ -224,6 +232,11 @@ def _export_timing(scenario, progress, ice_duration):
                  f"{ice_duration:g} s simulated, and in open water ...")
         figures["ice_tank"] = ice_tank_timing(directory, built, ice_duration)
     return figures
+
+
+BENCH_BOX = ModelUncertainty(mass=0.2, damping=0.5)
+"""The [uncertainty] box the bench certifies ads-aff over: that of
+``examples/ads-aff-uncertain.toml``."""
 
 
 def certificate_variant_timing(design, sample_time):

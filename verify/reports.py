@@ -663,6 +663,12 @@ def format_bench_report(report):
                  else "NOT certified")
         lines.append(f"aff certify ads-aff ({variant.replace('_', ' ')}): "
                      f"{figures['seconds']:.3g} s, {figures['solves']} solver calls, {state}")
+    for variant, figures in report.get("box_certificate_variants", {}).items():
+        state = (f"decay rate {figures['decay_rate']:.3g} 1/s" if figures["certified"]
+                 else "NOT certified")
+        lines.append(f"aff certify ads-aff over the box ({variant.replace('_', ' ')}): "
+                     f"{figures['seconds']:.3g} s, {figures['solves']} solver calls, {state}; "
+                     f"{report['box_over_model_time'][variant]:.3g} x the model's time")
     for variant, figures in report.get("refusal", {}).items():
         named = (f"names the gain scale {figures['max_gain_scale']:.3g}, which "
                  + ("certifies" if figures["named_scale_certifies"] else "does NOT certify")

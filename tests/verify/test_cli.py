@@ -502,6 +502,13 @@ def test_bench_reports_simulation_certificates_and_start_up():
                for v in variants.values())
     # the thrust lag slows the loop: its certified decay is below the loop without it
     assert variants["with_actuators"]["decay_rate"] < variants["continuous"]["decay_rate"]
+    boxed = report["box_certificate_variants"]
+    assert set(boxed) == set(variants) and all(v["certified"] for v in boxed.values())
+    for name, figures in boxed.items():       # more plants, less room, and more solves
+        assert figures["decay_rate"] < variants[name]["decay_rate"]
+        assert figures["solves"] > variants[name]["solves"]
+        assert np.isclose(report["box_over_model_time"][name],
+                          figures["seconds"] / variants[name]["seconds"])
     refusal = report["refusal"]
     assert set(refusal) == {"with_actuators", "sampled_with_actuators"}
     assert all(not r["certified"] and 0.0 < r["max_gain_scale"] < 1.0
