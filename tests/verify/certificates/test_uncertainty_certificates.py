@@ -145,6 +145,23 @@ def test_simulations_at_the_corners_stay_within_the_certified_bound(boxed, sampl
     assert min(peaks) > 0.5                                 # 0.86 at every corner
 
 
+@pytest.mark.slow
+def test_a_lag_range_is_certified_at_both_ends_of_it(boxed):
+    """thrust_time_constant = [0.2, 0.4] s: eight corners (four plants, two lags), each at
+    three yaw rates, checked on 27 plants and lags, and re-checked from the design."""
+    design, _ = boxed
+    ranged = _boxed(design.document, mass=0.2, damping=0.5, thrust_time_constant=[0.2, 0.4])
+    document = json.loads(json.dumps(certify(ranged, with_actuators=True)))
+    assert document["certified"], document.get("reason")
+    corners = document["uncertainty"]["corners"]
+    assert sorted({c["thrust_time_constant"] for c in corners}) == [0.2, 0.4]
+    assert len(corners) == 8 and len(document["systems"]["full"]["A_vertices"]) == 24
+    assert document["dense_check"]["plants"] == 27
+    assert check_certificate(document, ranged)[0]
+    single = certify(design, with_actuators=True)              # the design's own 0.3 s only
+    assert document["decay_rate"] < single["decay_rate"]
+
+
 @pytest.mark.parametrize("box, fragment", [
     ({"mass": [0.1, 0.2, 0.1]}, "one relative error for every DOF"),
     ({"mass": 1.0}, "expected 0 to below 1"), ({"damping": -0.1}, "damping"),
