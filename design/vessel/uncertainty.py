@@ -6,7 +6,8 @@ damping (linear and quadratic) s_d times the model's with |s_d - 1| <=
 ``damping``, one factor for every degree of freedom, and optionally its
 thrust lag anywhere in [T_min, T_max]. The controller keeps the model
 (``aff.models.vessel.mismatch``; the loop of one such plant is
-``aff.design.vessel.closed_loop.error_system(design, lag, plant)``).
+``aff.design.vessel.closed_loop.error_system(design, lag, plant)``, and sampled
+``aff.design.vessel.sampled_loop.SampledLoop(design, h, lag, plant)``).
 
 Why the corners of the box suffice. The loop's rate depends on the plant
 through M_p^-1 (tau + d + rho_p), and with one factor for every DOF
@@ -28,6 +29,10 @@ each fixed plant the loop is piecewise affine in r with a kink at r = 0
 box (four plants, times the two ends of the lag's range) and at r = -r_max,
 0, r_max holds for every plant in the box and every r(t) in the envelope.
 The design's own [actuators] time_constant must lie in the lag's range.
+The sampled loop's matrices are exponentials of these, I + h A + O(h^2): affine
+only to first order in h, so for it the check on a grid of plants inside the
+box (``aff.verify.certificates.certificate``) is what covers the plants
+between the corners.
 
 A factor per DOF would break this: with the sway-yaw coupling of M and D
 the matrices are not affine in the factors' inverses (a chord's midpoint
