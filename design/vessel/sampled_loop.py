@@ -246,7 +246,7 @@ class SampledLoop:
             tau_c - (Gamma(0) - d) = c_thrust X_k + d_thrust n_k [N, N, N m].
         """
         _, g_v, _, k, z, *_ = self.plant_step(yaw_rate)
-        rho_gain = np.asarray(self._rho_gain(yaw_rate)[0])
+        rho_gain = np.asarray(self._rho_gain(yaw_rate))      # one output: the (3, 6) DM itself
         n_plant, gain_h = g_v.shape[0], self.gain * self.h
         rows = [[g_v @ k, np.zeros((n_plant, 3))],
                 [-gain_h @ (z - rho_gain), -gain_h @ self.mass]]

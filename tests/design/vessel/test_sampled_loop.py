@@ -266,6 +266,11 @@ def test_measurement_noise_gives_the_simulated_thrust_noise(design, monkeypatch)
                                 + d_thrust @ covariance @ d_thrust.T))
     simulated = run.tau_command[500:].std(axis=0)       # after the first 10 s
     assert np.allclose(simulated, predicted, rtol=0.06)
+    # the injection's rho on the noisy nu: at rest drho/dnu = -D, so the direct filter's
+    # eps gains -h mu D n_nu (0.15 % of the yaw noise thrust, below the comparison above)
+    h, mu = scenario.sample_time, design.mu
+    assert np.allclose(noise[6:9, 3:6], -h * mu * design.vessel.linear_damping,
+                       rtol=1e-12, atol=1e-12)
 
 
 def test_a_sampled_certificate_with_a_vertex_removed_fails(design, sampled_certificate):
