@@ -103,8 +103,8 @@ def run_bench(progress=lambda line: None, sections=BENCH_SECTIONS, quick=False):
         margin), ``scs_over_clarabel_time``, ``certificate_variants`` (of
         :func:`certificate_variant_timing`), ``box_certificate_variants`` (the same over
         ``BENCH_BOX``), ``box_over_model_time`` (per variant, the ratio of their wall
-        times) and ``refusal`` (of :func:`refusal_timing`); ``placement``: per N (4 and 6, the ``ads-hull``
-        problem) the IPOPT time per start and for all starts, and
+        times) and ``refusal`` (of :func:`refusal_timing`); ``placement``: per N (4 and 6,
+        the ``ads-hull`` problem) the IPOPT time per start and for all starts, and
         ``placement_6_over_4``; ``observer``: ``observer_step_us`` (one update
         of the LTV Kalman observer, Table 6 suite) and
         ``observer_share_of_sample``; ``export``: the figures of

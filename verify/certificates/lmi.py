@@ -311,12 +311,14 @@ gain of :func:`l2_gain`). Their optimum lies on the boundary of the feasible set
 Clarabel's dual residual stalls above its default tolerance of 1e-8 while the primal one is
 1e-9 or less, and it reports AlmostSolved: on some sampled loops, for the L2 gain over every
 corner of an [uncertainty] box (5e-8), and for the sampled loops of a box (1e-7 to 1e-5, the
-most without the thrust lag, whose loop carries the thrust of the sample before). The dual
-residual measures how far the gain is from the least one, not whether the primal point (P and
-the gain) satisfies the LMIs: that is re-checked with a margin (``aff.verify.certificates
-.recheck``), and a stated gain backs off by ``SLACK`` (1e-3). So the gain problems accept a
-residual of 1e-5 and a relative gap of 1e-6: a gain within 1e-5 of the least, shown by the
-solver's own dual."""
+most without the thrust lag, whose loop carries the thrust of the sample before). Clarabel has
+one tolerance, ``tol_feas``, for both residuals, so these problems accept 1e-5 for both and a
+relative gap of 1e-6. A point so accepted may miss the strictness ``STRICT`` of its LMIs; that
+does not make a certificate: every P and gain a certificate states is re-checked with a margin
+at the stated gain (``aff.verify.certificates.recheck``), independently of the solver, so the
+worst a loose solve can do is a refusal. A gain stated backs off the solver's by ``SLACK``
+(1e-3). The gains used in a search without a certificate (``aff.verify.studies.tuning``) are
+the solver's figures."""
 
 
 def _strictly(inequality):

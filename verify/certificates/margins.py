@@ -121,10 +121,20 @@ def certified_margins(design, with_actuators=False, sample_time=None,
 def least_decay(design, box, with_actuators=False, sample_time=None):
     """The least spectral decay rate [1/s] of the frozen loops of the plants on the grid of
     ``box`` (``STABILITY_GRID``), at STABILITY_RATES yaw rates for an AFF design, at rest for
-    the nPID: positive if every one is stable."""
+    the nPID: positive if every one is stable.
+
+    Raises
+    ------
+    ValueError
+        For the nPID with a thrust lag or a sample time (its loop is derived at rest, in
+        continuous time, with thrust as commanded).
+    """
     lag = design.thrust_time_constant if with_actuators else None
     plants = box.plants(STABILITY_GRID)
     if not design.law_family.feedforward:
+        if with_actuators or sample_time is not None:
+            raise ValueError(f"the {design.law} loop is analysed at rest in continuous time, "
+                             "with thrust as commanded")
         return min(spectral_decay(npid_matrix(design, plant)) for plant in plants)
     rates = np.linspace(-design.r_max, design.r_max, STABILITY_RATES) if design.r_max else [0.0]
     return min(spectral_decay(frozen(r)[1][0], sample_time) for plant in plants
@@ -169,9 +179,6 @@ def robustness_margins(design, with_actuators=False, sample_time=None,
         report["certified"] = certified_margins(design, with_actuators, sample_time, progress)
         report["stability_rates"] = STABILITY_RATES if design.r_max else 1
     else:
-        if with_actuators or sample_time is not None:
-            raise ValueError(f"the {design.law} loop is analysed at rest in continuous time, "
-                             "with thrust as commanded")
         report["certified"] = None
         report["reason"] = (f"the {design.law} baseline has no LMI certificate here: its "
                             "stability margins only, of its loop at rest")

@@ -420,7 +420,9 @@ def _check(document, design):
                     reasons.append(f"an inequality fails {where} (worst scaled eigenvalue "
                                    f"{worst:.3g} over {found['yaw_rates']} yaw rates)")
                 stated = document.get("dense_check")
-                if not isinstance(stated, dict) or _differs(
+                if not isinstance(stated, dict) or set(stated) != set(found) or any(
+                        stated[key] != found[key] for key in found
+                        if key != "largest_scaled_eigenvalue") or _differs(
                         stated.get("largest_scaled_eigenvalue"), worst):
                     reasons.append(f"dense_check: {stated!r}, re-derived {found!r}")
     margins = {"P": p_margin, "lmi": block_margin}
@@ -463,9 +465,12 @@ def _stated_claims(document, margins):
         reasons.append(f"certified: {document.get('certified')!r}; a certificate states true")
     if document.get("status") != "optimal":
         reasons.append(f"status: {document.get('status')!r}; only an optimal solve certifies")
-    if ("dense_check" in document and document.get("sample_time") is None
+    sampled_envelope = (document.get("sample_time") is not None
+                        and _is_number(document.get("r_max")) and document["r_max"] > 0.0)
+    if ("dense_check" in document and not sampled_envelope
             and document.get("uncertainty") is None):
-        reasons.append("dense_check: only a sampled certificate, or one over a box, has one")
+        reasons.append("dense_check: only a sampled certificate over an envelope r_max > 0, "
+                       "or one over a box, has one")
     lag = document.get("thrust_time_constant")
     if lag is not None and not (_is_number(lag) and math.isfinite(lag)
                                 and lag > 0.0):

@@ -118,6 +118,11 @@ def test_the_sampled_loop_with_its_lag_certifies_over_the_box(boxed, sampled_box
     forged["dense_check"]["largest_scaled_eigenvalue"] = -1.0
     valid, reasons, _ = check_certificate(forged, design)
     assert not valid and any(reason.startswith("dense_check:") for reason in reasons)
+    for key, claim in (("yaw_rates", 100001), ("plants", 1000)):   # a denser check claimed
+        counted = copy.deepcopy(document)
+        counted["dense_check"][key] = claim
+        valid, reasons, _ = check_certificate(counted, design)
+        assert not valid and any(reason.startswith("dense_check:") for reason in reasons)
 
 
 @pytest.mark.slow
