@@ -12,10 +12,12 @@ from aff.verify.simulation.vessel import Scenario, simulate_design
 
 
 class FirstOrderThrust:
-    """tau_o' = (tau_c - tau_o) / T on the generalized force, integrated exactly."""
+    """tau_o' = (tau_c - tau_o) / T on the generalized force, integrated exactly, from
+    ``initial`` (held as the command until the first one)."""
 
-    def __init__(self, time_constant):
-        self.time_constant, self._tau, self._command = time_constant, np.zeros(3), np.zeros(3)
+    def __init__(self, time_constant, initial=(0.0, 0.0, 0.0)):
+        self.time_constant = time_constant
+        self._tau, self._command = np.array(initial, dtype=float), np.array(initial, dtype=float)
 
     def command(self, command):
         self._command = np.asarray(command.tau, dtype=float)

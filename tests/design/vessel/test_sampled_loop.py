@@ -2,7 +2,9 @@
 
 import json
 from dataclasses import replace
+from types import SimpleNamespace
 
+import casadi as ca
 import control
 import numpy as np
 import pytest
@@ -13,10 +15,14 @@ from scipy.linalg import expm, solve_discrete_lyapunov
 
 import aff.verify.simulation.vessel as vessel_simulation
 from aff.design.design_file import load_design
-from aff.design.vessel.closed_loop import error_system
+from aff.design.sensing.motion_source import MotionEstimate
+from aff.design.vessel.closed_loop import at_point, error_system, tracking_loop
+from aff.design.vessel.controllers import AFFController
+from aff.design.vessel.error_dynamics import error_dynamics
 from aff.design.vessel.sampled_loop import SampledLoop
 from aff.models.errors import CertificationError
-from aff.models.vessel.mismatch import PlantScale
+from aff.models.vessel.dynamics import vessel_dynamics, vessel_interval
+from aff.models.vessel.mismatch import PlantScale, plant_vessel
 from aff.verify.certificates.certificate import certify
 from aff.verify.certificates.lmi import decay_rate, l2_gain
 from aff.verify.certificates.recheck import check_certificate
@@ -154,6 +160,74 @@ def test_the_sampled_loop_of_a_plant_predicts_the_sampled_simulation_of_it(desig
                         _relative(predicted[:-1, 6:9], run.d[:-1] - run.delta))
     assert max(errors["plant"]) < 5e-4
     assert errors["model"][1] > 20.0 * errors["plant"][1]
+
+
+def _turning_run(design, lag, r, kick, h=0.02, steps=300, substeps=10):
+    """The AFF controller code turning at the yaw rate r on the nonlinear vessel of MISMATCH
+    (a test-local loop: eq. (18) of the plant by ``vessel_interval``, first-order or ideal
+    thrust, truth motion, no load), started at the linearisation's point of rest (Delta =
+    (rho_p - rho)(v_d), the thrust holding the turn) with the vessel kicked by ``kick`` (eta,
+    nu). Per sample: x~, eps less its rest value, and the thrust at t_k^- (u or tau^)."""
+    simulated = plant_vessel(design.vessel, MISMATCH)
+    interval, dynamics = vessel_interval(simulated, substeps), vessel_dynamics(simulated)
+    errors = error_dynamics(design.vessel)["errors"]
+    loop = tracking_loop(design, MISMATCH)
+    offset = np.asarray(ca.Function("offset", [loop.yaw_rate], [at_point(
+        [loop.rho_mismatch], [loop.tracking, loop.heading_d], [ca.DM.zeros(6), ca.DM(0)])[0]])(
+        r)).ravel()
+    controller = AFFController(design, h)
+    controller.filter_state, controller.delta = offset.copy(), offset.copy()   # d = 0
+    start = (np.zeros(3), np.array([0.0, 0.0, 0.0]), np.zeros(3))
+    rest_thrust = np.asarray(controller.law(np.zeros(3), np.array([0.0, 0.0, r]), start[0],
+                                            np.array([0.0, 0.0, r]), start[2])[0]).ravel()
+    applied = rest_thrust - offset
+    thrust = FirstOrderThrust(lag, applied) if lag is not None else None
+    eta, nu = kick[:3].copy(), np.array([0.0, 0.0, r]) + kick[3:]
+    acceleration, states = np.full(3, np.nan), []
+    for k in range(steps):
+        reference = (np.array([0.0, 0.0, r * k * h]), np.array([0.0, 0.0, r]), np.zeros(3))
+        estimate = MotionEstimate(eta, nu, acceleration)            # nu' of the sample before
+        acceleration = np.asarray(dynamics(eta, nu, applied, np.zeros(3))[1]).ravel()
+        command = np.asarray(controller.step(k * h, estimate, reference, applied)).ravel()
+        position_error, velocity_error = errors(eta, nu, reference[0], reference[1])
+        states.append(np.concatenate([np.asarray(position_error).ravel(),      # Delta_k: the
+                                      np.asarray(velocity_error).ravel(),      # one of the
+                                      offset - controller.delta, applied]))    # command
+        if thrust is None:
+            stages, applied = np.tile(command[:, None], 2 * substeps + 1), command
+        else:
+            thrust.command(SimpleNamespace(tau=command))
+            stages = thrust.stage_forces(h / (2 * substeps), 2 * substeps)
+            applied = thrust.force().copy()
+        eta, nu = (np.asarray(v).ravel() for v in interval(
+            eta, nu, stages, np.zeros((3, 2 * substeps + 1)), h))
+    return np.array(states)
+
+
+@pytest.mark.parametrize("lag", [None, 0.3])
+def test_the_sampled_loop_of_a_plant_holds_along_a_turn(design, lag):
+    """Turning at r_max, where the plant's rho is not the model's: started where the loop is
+    linearised, the controller code on the nonlinear vessel of MISMATCH stays there, and a
+    kick follows the sampled loop of that plant, the error shrinking with the kick's square
+    (eps recorded a sample late, the error stayed at 4-9 %: a first-order miss is caught)."""
+    r = design.r_max
+    rest = _turning_run(design, lag, r, np.zeros(6))
+    assert np.abs(rest[:, :9]).max() < 1e-9
+    assert np.abs(rest[:, 9:] - rest[0, 9:]).max() < 1e-9 * np.abs(rest[0, 9:]).max()
+    system = SampledLoop(design, 0.02, lag, MISMATCH).full(r)
+    errors = []
+    for scale in (1.0, 0.1):
+        kicked = _turning_run(design, lag, r, scale * np.array([0.02, -0.02, 0.004, 0.01,
+                                                                -0.005, 0.001]))
+        deviation = kicked - rest
+        state, predicted = np.concatenate([deviation[0, :6], np.zeros(6)]), []
+        for _ in deviation:
+            predicted.append(state)
+            state = system.a @ state
+        predicted = np.array(predicted)
+        errors.append(max(_relative(predicted[:, :6], deviation[:, :6]),
+                          _relative(predicted[:, 6:], deviation[:, 6:])))
+    assert errors[0] < 0.02 and 8.0 < errors[0] / errors[1] < 12.0      # 0.6-0.8 % at 2 cm
 
 
 @pytest.mark.parametrize("lag", [None, 0.3])
