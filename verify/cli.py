@@ -884,7 +884,9 @@ def build_parser():
         description="Certify a Prop. 1/2 design with LMIs (Clarabel, SCS as fallback) "
                     "over the yaw-rate envelope |r| <= r_max of its closed-loop error system "
                     "(vertices r = +-r_max; with --sampled or --with-actuators also r = 0, and "
-                    "a check at 201 rates between the vertices for --sampled): the decay rate, "
+                    "a check at 201 rates between the vertices for --sampled; with the "
+                    "design's [uncertainty] box at every corner of it, and a check on a grid "
+                    "of its plants): the decay rate, "
                     "the ultimate-bound (ISS) gain and the L2 gain from eps and from d' to the "
                     "tracking error, side by side with the analytic k, lambda, gamma. "
                     "Exit 0 certified, 1 not certifiable (with the reason), 2 bad input.")
