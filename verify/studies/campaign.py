@@ -35,8 +35,9 @@ from aff.design.design_file import design_from_dict
 from aff.models.errors import ConfigError
 from aff.verify.result_files import atomic_path, prepare_folder
 from aff.verify.simulation.export_cache import c_step_computer
-from aff.verify.simulation.vessel import (compass_names, fault_report, gyro_names, reference_names,
-                                          run_metrics, simulate_design)
+from aff.verify.simulation.vessel import (compass_names, fault_report, gyro_names,
+                                          plant_description, reference_names, run_metrics,
+                                          simulate_design)
 from aff.verify.studies.campaign_file import campaign_runs
 from aff.verify.studies.ice_case_study import ice_metrics, run_ice
 from aff.verify.studies.pareto import pareto_front
@@ -89,17 +90,20 @@ def flat_figures(figures, prefix=""):
 
 
 def run_figures(run):
-    """Simulate one campaign run; its figures of merit (nested, JSON-ready)."""
+    """Simulate one campaign run; its figures of merit (nested, JSON-ready), and ``plant``:
+    the vessel it drove against the design's model (``plant_description``)."""
     design = design_from_dict(run.design.document, run.design.source)
     scenario = run.scenario.scenario(design.vessel)
     computer = (c_step_computer(design, run.scenario.sample_time(design.vessel))
                 if run.backend == "c" else None)
     if run.scenario.kind == "ice":
         bandwidth = design.mu if design.law_family.feedforward else None
-        return ice_metrics(run_ice(design, scenario, run.seed, computer), bandwidth)
+        return {**ice_metrics(run_ice(design, scenario, run.seed, computer), bandwidth),
+                "plant": plant_description(scenario.loop)}
     scenario = replace(scenario, seed=run.seed)
     simulated = simulate_design(design, scenario, computer=computer)
-    return {**run_metrics(simulated), **fault_figures(simulated, scenario)}
+    return {**run_metrics(simulated), **fault_figures(simulated, scenario),
+            "plant": plant_description(scenario)}
 
 
 def fault_figures(run, scenario):
@@ -128,7 +132,7 @@ def campaign_row(run):
     try:
         figures = run_figures(run)
         row.update(flat_figures({name: value for name, value in figures.items()
-                                 if run.metrics is None or name in run.metrics}))
+                                 if run.metrics is None or name in (*run.metrics, "plant")}))
     except Exception as error:         # any failure of one run is its row's, not the campaign's
         row["error"] = f"{type(error).__name__}: {error}"
     row.update(aff=version("aff"), host=socket.gethostname(),
@@ -267,7 +271,8 @@ def campaign_summary(campaign, rows):
     -------
     dict
         ``run_count``, ``failed``; ``designs``: per (design, scenario) the family, the
-        swept values, the seeds that ran, ``medians`` and ``spread`` ([min, max]) of
+        swept values, the ``plant`` it drove (the ``plant.*`` columns of its rows), the
+        seeds that ran, ``medians`` and ``spread`` ([min, max]) of
         each figure and of each cost of COSTS; ``fronts``: per cost, scenario and
         family the designs on the front with their median cost and error.
     """
@@ -279,10 +284,12 @@ def campaign_summary(campaign, rows):
             "design": row["design"], "scenario": row["scenario"], "family": row["family"],
             "swept": {name: value for name, value in row.items()
                       if name.startswith(("scale:", "set:"))},
+            "plant": {name: value for name, value in row.items() if name.startswith("plant.")},
             "seeds": [], "samples": []})
         entry["seeds"].append(row["seed"])
         entry["samples"].append({**{name: value for name, value in row.items()
-                                    if name not in PROVENANCE and name not in entry["swept"]},
+                                    if name not in PROVENANCE and name not in entry["swept"]
+                                    and name not in entry["plant"]},
                                  **{cost: row_cost(row, cost) for cost in COSTS}})
     for entry in designs.values():
         samples = entry.pop("samples")

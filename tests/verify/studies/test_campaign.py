@@ -58,6 +58,7 @@ def test_each_row_is_the_run_s_own_figures_and_a_failed_run_is_a_row(tmp_path):
     table = pq.read_table(tmp_path / "out" / TABLE).to_pylist()
     assert figures_of(table) == figures_of(rows)
     assert len((tmp_path / "out" / JOURNAL).read_text().splitlines()) == 6
+    assert [row[f"plant.mass_scale.{a}"] for a in "XYN"] == [1.0, 1.0, 1.0]   # the model
 
 
 def test_an_interrupted_campaign_resumed_gives_the_rows_of_an_uninterrupted_one(tmp_path):
@@ -200,7 +201,7 @@ def test_a_scenario_file_s_faults_give_their_detection_figures(tmp_path):
     assert row["faults"] == 1 and row["faults_detected"] == 1
     assert row["faults_isolated"] == int(fault["isolated"])
     assert row["longest_detection_delay"] == fault["detected_at"] - 5.0
-    assert {name.split(".")[0] for name in row if name not in PROVENANCE} <= set(FIGURES)
+    assert {name.split(".")[0] for name in row if name not in PROVENANCE} <= {*FIGURES, "plant"}
     assert row["design_digest"] == design.digest
 
 
@@ -211,9 +212,30 @@ def test_a_campaign_s_metrics_choose_its_rows_figures(tmp_path):
     campaign = campaign_from_dict(document, "small.toml")
     (row,) = run_campaign(campaign, tmp_path / "out")
     assert {name.split(".")[0] for name in row if name not in PROVENANCE} == {
-        "max_heading_error", *SUMMARY_FIGURES}
+        "max_heading_error", "plant", *SUMMARY_FIGURES}
     del document["metrics"]
     (whole,) = run_campaign(campaign_from_dict(document, "small.toml"), tmp_path / "whole")
     assert whole["key"] != row["key"]                # another row: another run
     assert all(whole[name] == row[name] for name in row if name not in PROVENANCE)
     assert row["scenario_digest"] == campaign.scenarios[0].digest()
+
+
+def test_a_campaign_scenario_s_plant_drives_its_runs_and_names_itself(tmp_path):
+    """mass_scale and damping_scale of a [[scenario]]: the run is aff simulate's with that
+    [plant], bit for bit, and its row (and the summary) says which plant it drove."""
+    from aff.models.vessel.mismatch import PlantScale
+
+    document = copy.deepcopy(SMALL)
+    document.update(seeds=[0], design=[document["design"][1]])
+    document["scenario"] = [{"name": "heavy", "duration": 3.0, "mass_scale": 1.5,
+                             "damping_scale": [0.5, 1.0, 2.0]}]
+    campaign = campaign_from_dict(document, "small.toml")
+    (row,) = run_campaign(campaign, tmp_path / "out")
+    plant = PlantScale((1.5,) * 3, (0.5, 1.0, 2.0))
+    expected = run_metrics(simulate_design(load_design("ads-npid"), replace(
+        Scenario(), seed=0, duration=3.0, plant=plant)))
+    assert row["rms_position_error"] == expected["rms_position_error"]
+    assert [row[f"plant.damping_scale.{a}"] for a in "XYN"] == [0.5, 1.0, 2.0]
+    (entry,) = campaign_summary(campaign, [row])["designs"]
+    assert entry["plant"]["plant.mass_scale.X"] == 1.5
+    assert not any(name.startswith("plant.") for name in entry["medians"])
